@@ -1,0 +1,2 @@
+"""The `executive` command: run, validate, show, inspect, schema, calibrate,
+sweep and bench."""

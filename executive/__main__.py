@@ -1,0 +1,5 @@
+"""`python -m executive` is the `executive` command."""
+
+from executive.cli import main
+
+raise SystemExit(main())
