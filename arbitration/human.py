@@ -1,0 +1,187 @@
+"""The operator's model (MODEL.md, Eq 7-9).
+
+The implemented model (Section 4.2.2) predicts the next trial time from the
+learning curve alone: E(t_h) = N(j). The full model adds the take-back
+constant c (the system takes control back once the operator has taken longer
+than c*N), per-attempt success rates by failure count, and the operator's
+catastrophic rate.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from arbitration import checks
+from arbitration.learning import Prediction, continue_curve, predict
+from arbitration.system import Attempt, SystemModel
+
+
+@dataclass(frozen=True)
+class HumanTrial:
+    """One of an operator's trials of a skill: how long they worked on it,
+    the prediction N made before it (None if there was none), and whether
+    they completed it (False: the system took control back)."""
+
+    time: float
+    prediction: float | None = None
+    completed: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "time", checks.duration(self.time, "trial time"))
+        if self.prediction is not None:
+            object.__setattr__(self, "prediction", checks.duration(self.prediction, "prediction"))
+        checks.flag(self.completed, "completed")
+
+
+@dataclass(frozen=True)
+class HumanHistory:
+    """Everything recorded of one operator on one (agent, skill), oldest
+    first: their trials and their individual attempts (failures_before is
+    F_h, the operator's own failures in that trial)."""
+
+    trials: tuple[HumanTrial, ...] = ()
+    attempts: tuple[Attempt, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "trials", _typed(self.trials, HumanTrial, "trials"))
+        object.__setattr__(self, "attempts", _typed(self.attempts, Attempt, "attempts"))
+
+    @classmethod
+    def from_times(cls, times: Sequence[float]) -> HumanHistory:
+        """A history of completed trials with no recorded failures."""
+        return cls(trials=tuple(HumanTrial(t) for t in checks.durations(times, "times")))
+
+    @cached_property
+    def times(self) -> tuple[float, ...]:
+        """Completed trial times x_1..x_j, the learning curve's data."""
+        return tuple(t.time for t in self.trials if t.completed)
+
+    @property
+    def j(self) -> int:
+        """R_h: trials of this skill the operator has completed."""
+        return len(self.times)
+
+
+def _typed(items: Iterable[object], kind: type, what: str) -> tuple:
+    items = tuple(items)
+    for n, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise ValueError(f"{what}[{n}] must be a {kind.__name__}, got {item!r}")
+    return items
+
+
+@dataclass(frozen=True)
+class HumanEstimate:
+    """E(t_h | F_h, R_h = j, F_r = k) of Eq 9 and the matching repair
+    exposure C_H (expected catastrophic failures)."""
+
+    time: float
+    repair: float
+
+
+def take_back_probability(history: HumanHistory, take_back: float) -> float:
+    """P_to = P(t_h > c*N): the smoothed share of past trials (with a
+    prediction) that ran over c times it; exactly 0 when c is infinite. A
+    trial the system took back counts as over."""
+    c = checks.positive_or_inf(take_back, "take-back constant c")
+    if math.isinf(c):
+        return 0.0
+    judged = [t for t in history.trials if t.prediction is not None]
+    exceeded = sum(1 for t in judged if not t.completed or t.time > c * t.prediction)
+    return (exceeded + 1) / (len(judged) + 2)
+
+
+class HumanModel:
+    """One operator on one skill: the implemented predictor N(j) and the
+    full model of Eq 8-9.
+
+    The full recursion needs N(j+1), N(j+2), ... before those trials happen;
+    we continue the learning curve by appending each prediction as if it had
+    been observed (for the logarithmic branch that is exactly the fitted
+    curve's next value, since a point on the fit leaves the fit unchanged).
+    Below depth d_h + 2 the recursion is explicit; at that depth the closed
+    form of the same statistics repeating ends it.
+    """
+
+    def __init__(
+        self, history: HumanHistory, prior: float | None = None, take_back: float = math.inf
+    ):
+        if not isinstance(history, HumanHistory):
+            raise ValueError(f"history must be a HumanHistory, got {history!r}")
+        self.history = history
+        self.take_back = checks.positive_or_inf(take_back, "take-back constant c")
+        self.prediction: Prediction = predict(history.times, prior)
+        self.p_take_back = take_back_probability(history, self.take_back)
+        self._curve_cache: list[float] = []
+        # Per-failure-count success and catastrophic rates, borrowed as for
+        # the system; no recorded attempt means certain success.
+        self._rates = (
+            [(g.p, g.k) for g in SystemModel.from_attempts(history.attempts).groups]
+            if history.attempts
+            else [(1.0, 0.0)]
+        )
+
+    @property
+    def depth(self) -> int:
+        """Where the recursion is closed: d_h + 2 (groups 0..d_h+1 exist);
+        1 with no recorded attempt, where every level is the same."""
+        return len(self._rates) if self.history.attempts else 1
+
+    def success_rate(self, failures: int) -> float:
+        """P(S_h | F_h = failures)."""
+        return self._rate(checks.count(failures, "failures"))[0]
+
+    def _rate(self, i: int) -> tuple[float, float]:
+        return self._rates[min(i, len(self._rates) - 1)]
+
+    def _curve(self, steps: int) -> list[float]:
+        # N(j), N(j+1), ...: memoised, since one decision asks several times.
+        if len(self._curve_cache) < steps:
+            self._curve_cache = continue_curve(self.history.times, steps, self.prediction.value)
+        return self._curve_cache[:steps]
+
+    def implemented_time(self) -> float | None:
+        """E(t_h) of the implemented model (Section 4.2.2): N(j)."""
+        return self.prediction.value
+
+    def expected_time(
+        self, failures: int = 0, system_take_back: float = 0.0, system_repair: float = 0.0
+    ) -> HumanEstimate:
+        """Eq 9 from F_h = `failures`. `system_take_back` is E_r(k), the
+        system's expected time if it takes control back (0 inside the system
+        model, Eq 5); `system_repair` its repair exposure."""
+        f = checks.count(failures, "failures")
+        e_r = checks.non_negative(system_take_back, "system_take_back")
+        c_r = checks.non_negative(system_repair, "system_repair")
+        if self.prediction.value is None:
+            raise ValueError("no prediction for this operator: no trials and no prior")
+        p_to, c = self.p_take_back, self.take_back
+        stop = max(self.depth, f)
+        predictions = self._curve(stop - f + 1)
+
+        def over_time(n: float) -> tuple[float, float]:
+            # The P_to branch: c*N spent, then the system's remainder.
+            if p_to == 0.0:
+                return 0.0, 0.0
+            return p_to * (c * n + e_r), p_to * c_r
+
+        p, k = self._rate(stop)
+        n = predictions[-1]
+        keep = (1.0 - p_to) * (1.0 - p)  # M(notS, i): a failed attempt, still the operator's
+        t_over, c_over = over_time(n)
+        if keep >= 1.0:
+            time, repair = math.inf, math.inf if k > 0 else 0.0
+        else:
+            time = ((1.0 - p_to) * n + t_over) / (1.0 - keep)
+            repair = (k + c_over) / (1.0 - keep)
+        for i in range(stop - 1, f - 1, -1):
+            p, k = self._rate(i)
+            n = predictions[i - f]
+            keep = (1.0 - p_to) * (1.0 - p)
+            t_over, c_over = over_time(n)
+            time = (1.0 - p_to) * n + (keep * time if keep > 0 else 0.0) + t_over
+            repair = k + (keep * repair if keep > 0 else 0.0) + c_over
+        return HumanEstimate(time=time, repair=repair)

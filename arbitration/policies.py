@@ -1,0 +1,183 @@
+"""Who acts next: the policies of DESIGN.md behind one interface.
+
+A policy looks at a `Situation` (the system's failures so far in this trial,
+the system model, the operator's history and prior) and returns a
+`Decision`. `principled` is the paper's implemented model; `full` is Eq 1
+with prices, the take-back constant and operator failures; the rest are the
+baselines it is measured against. Every policy fills in the same estimates,
+so logs of different policies can be compared line by line.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, replace
+
+from arbitration import checks
+from arbitration.cost import (
+    AUTONOMOUS,
+    OPERATOR,
+    UNIT_PRICES,
+    Decision,
+    Prices,
+    ask_operator,
+    cost_benefit,
+)
+from arbitration.human import HumanHistory, HumanModel
+from arbitration.system import SystemModel
+
+
+@dataclass(frozen=True)
+class Situation:
+    """What a decision point knows."""
+
+    failures: int
+    system: SystemModel | None
+    human: HumanHistory
+    prior: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "failures", checks.count(self.failures, "failures"))
+        if self.system is not None and not isinstance(self.system, SystemModel):
+            raise ValueError(f"system must be a SystemModel or None, got {self.system!r}")
+        if not isinstance(self.human, HumanHistory):
+            raise ValueError(f"human must be a HumanHistory, got {self.human!r}")
+        if self.prior is not None:
+            object.__setattr__(self, "prior", checks.duration(self.prior, "prior"))
+
+
+class Policy(ABC):
+    name: str
+
+    @abstractmethod
+    def decide(self, situation: Situation) -> Decision: ...
+
+
+class ModelPolicy(Policy):
+    """Decides by Eq 1 on the models. With prices h = r_a = 1, r_t = rep = 0
+    and c = infinity (the defaults) it is the paper's implemented model."""
+
+    def __init__(
+        self,
+        name: str,
+        prices: Prices = UNIT_PRICES,
+        take_back: float = math.inf,
+        full: bool = False,
+    ):
+        self.name = name
+        self.prices = prices
+        self.take_back = checks.positive_or_inf(take_back, "take-back constant c")
+        self.full = full
+
+    def decide(self, situation: Situation) -> Decision:
+        f = situation.failures
+        model = HumanModel(
+            situation.human, situation.prior, self.take_back if self.full else math.inf
+        )
+        prediction = model.prediction
+        blank = Decision(
+            policy=self.name,
+            choice=AUTONOMOUS,
+            reason="",
+            failures=f,
+            trials=situation.human.j,
+            e_t_r=None,
+            handoff_at=None,
+            e_t_h=prediction.value,
+            predictor=prediction.label,
+            cost=None,
+            benefit=None,
+        )
+        system = situation.system
+        if system is None:
+            return replace(blank, reason="no system data: its own attempts calibrate it")
+        if prediction.value is None:
+            if f >= system.d + 2:
+                return replace(
+                    blank,
+                    choice=OPERATOR,
+                    reason="system has no attempt left and no human estimate",
+                )
+            return replace(blank, reason="no human estimate (no trials, no prior): system acts")
+        if self.full:
+            # Inside the system model the hand-off is final (Eq 5: E_r = 0).
+            handoff = model.expected_time(0, system_take_back=0.0)
+            estimate = system.expected_time(f, handoff.time, handoff.repair)
+            # Asked now, the operator may be taken back from, and the system
+            # then goes on with the failures it had.
+            now = model.expected_time(
+                0, system_take_back=estimate.time, system_repair=estimate.repair
+            )
+            human_time, human_repair = now.time, now.repair
+        else:
+            estimate = system.expected_time(f, prediction.value)
+            human_time, human_repair = prediction.value, 0.0
+        decision = replace(
+            blank,
+            e_t_r=estimate.time,
+            handoff_at=estimate.handoff_at,
+            e_t_h=human_time,
+            system_repair=estimate.repair,
+            human_repair=human_repair,
+        )
+        if math.isinf(estimate.time) and estimate.handoff_at is None:
+            return replace(
+                decision,
+                choice=OPERATOR,
+                reason=f"system has no attempt left after {f} failures (d = {system.d})",
+            )
+        cost, benefit = cost_benefit(
+            self.prices, human_time, human_repair, estimate.time, estimate.repair
+        )
+        decision = replace(decision, cost=cost, benefit=benefit)
+        if ask_operator(cost, benefit):
+            return replace(
+                decision, choice=OPERATOR, reason=f"benefit {benefit:.2f} > cost {cost:.2f}"
+            )
+        return replace(decision, reason=f"benefit {benefit:.2f} <= cost {cost:.2f}")
+
+
+class FixedPolicy(Policy):
+    """A baseline: the estimates are computed and logged as `principled`
+    would, but the choice is a rule: operator from `operator_after`
+    autonomous failures on (0 = always the operator, None = never)."""
+
+    def __init__(self, name: str, operator_after: int | None):
+        self.name = name
+        self.operator_after = operator_after
+        self._estimates = ModelPolicy(name)
+
+    def decide(self, situation: Situation) -> Decision:
+        informed = self._estimates.decide(situation)
+        k = self.operator_after
+        if k is not None and situation.failures >= k:
+            rule = "rule: always the operator" if k == 0 else f"rule: operator after {k} failures"
+            return replace(informed, choice=OPERATOR, reason=rule)
+        rule = "rule: always autonomous" if k is None else f"rule: autonomous below {k} failures"
+        return replace(informed, choice=AUTONOMOUS, reason=rule)
+
+
+POLICY_NAMES = ("principled", "full", "autonomous", "operator", "threshold:K")
+
+
+def get_policy(name: str, prices: Prices | None = None, take_back: float = math.inf) -> Policy:
+    """The policy called `name`. `prices` and `take_back` (c) are the
+    mission's settings; only `full` uses them (`principled` is the paper's
+    implemented model, whose prices and c are fixed)."""
+    if not isinstance(name, str):
+        raise ValueError(f"policy name must be a string, got {name!r}")
+    if name == "principled":
+        return ModelPolicy("principled")
+    if name == "full":
+        return ModelPolicy("full", prices or UNIT_PRICES, take_back, full=True)
+    if name == "autonomous":
+        return FixedPolicy("autonomous", None)
+    if name == "operator":
+        return FixedPolicy("operator", 0)
+    if name.startswith("threshold:"):
+        k = name.removeprefix("threshold:")
+        if not k.isdigit():
+            raise ValueError(f"policy {name!r}: K in threshold:K must be a whole number >= 0")
+        return FixedPolicy(name, int(k))
+    raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(POLICY_NAMES)}")

@@ -1,0 +1,105 @@
+"""The operator's model: the full Eq 8-9 by hand and its limits."""
+
+import math
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from arbitration.human import HumanHistory, HumanModel, HumanTrial, take_back_probability
+from arbitration.learning import fit_log_curve, predict_next
+from arbitration.system import Attempt
+
+TIMES = [100, 80, 70, 65, 60]
+
+
+def test_implemented_model_is_the_learning_curve():
+    model = HumanModel(HumanHistory.from_times(TIMES))
+    assert model.implemented_time() == pytest.approx(54.327, abs=5e-4)
+    assert model.expected_time().time == pytest.approx(model.implemented_time())
+
+
+def test_failures_continue_along_the_curve_by_hand():
+    # p0 = 1/2 (one failure, one success at F_h = 0), p1 = 1:
+    # E = N(5) + 1/2 * N(6), N(6) being the same fitted curve at k = 7.
+    history = HumanHistory(
+        trials=HumanHistory.from_times(TIMES).trials,
+        attempts=(Attempt(0, False, 30), Attempt(1, True, 40), Attempt(0, True, 50)),
+    )
+    model = HumanModel(history)
+    a, b = fit_log_curve(TIMES)
+    assert model.success_rate(0) == 0.5 and model.success_rate(1) == 1.0
+    expected = (a * math.log(6) + b) + 0.5 * (a * math.log(7) + b)
+    assert model.expected_time().time == pytest.approx(expected)
+
+
+def test_take_back_probability_is_smoothed():
+    trials = (
+        HumanTrial(100, prediction=50),  # over 1.5 * 50
+        HumanTrial(60, prediction=50),  # under
+        HumanTrial(40),  # no prediction: not judged
+        HumanTrial(30, prediction=20, completed=False),  # taken back: over
+    )
+    history = HumanHistory(trials=trials)
+    assert take_back_probability(history, 1.5) == pytest.approx(3 / 5)
+    assert take_back_probability(history, math.inf) == 0.0
+    assert take_back_probability(HumanHistory(), 2.0) == pytest.approx(1 / 2)
+    assert history.times == (100, 60, 40)  # the taken-back trial is not on the curve
+
+
+def test_take_back_term_counts_the_time_already_spent():
+    model = HumanModel(HumanHistory.from_times(TIMES), take_back=2.0)
+    n = predict_next(TIMES)
+    assert model.p_take_back == 0.5
+    e = model.expected_time(0, system_take_back=30.0).time
+    assert e == pytest.approx(0.5 * n + 0.5 * (2.0 * n + 30.0))
+
+
+def test_stationary_closed_form_for_an_operator_who_always_fails():
+    history = HumanHistory(attempts=(Attempt(0, False, 10), Attempt(1, False, 10)))
+    never = HumanModel(history, prior=40.0)
+    assert math.isinf(never.expected_time().time)
+    with_take_back = HumanModel(history, prior=40.0, take_back=2.0)
+    # E = [(1 - P)N + P(cN + E_r)] / P with P = 1/2, N = 40, E_r = 7
+    assert with_take_back.expected_time(0, system_take_back=7.0).time == pytest.approx(127.0)
+
+
+def test_repair_exposure_of_a_careless_operator():
+    attempts = (Attempt(0, False, 10, catastrophic=True), Attempt(0, True, 10))
+    model = HumanModel(HumanHistory(attempts=attempts), prior=20.0)
+    # k = 1/2 and p = 1/2 at every depth (group 1 borrows group 0). The closed
+    # form at depth 2 is k / (1 - (1 - p)) = 1; then C1 = 1/2 + 1/2 * 1 = 1 = C0.
+    assert model.expected_time().repair == pytest.approx(1.0)
+
+
+def test_no_prediction_is_an_error_and_bad_input_is_refused():
+    with pytest.raises(ValueError, match="no trials and no prior"):
+        HumanModel(HumanHistory()).expected_time()
+    with pytest.raises(ValueError, match="c must be greater than 0"):
+        HumanModel(HumanHistory(), take_back=0)
+    with pytest.raises(ValueError, match="system_take_back must be a non-negative"):
+        HumanModel(HumanHistory.from_times([5])).expected_time(0, -1)
+    with pytest.raises(ValueError, match="trial time must be finite"):
+        HumanTrial(float("nan"))
+    with pytest.raises(ValueError, match=r"trials\[0\] must be a HumanTrial"):
+        HumanHistory(trials=(5.0,))
+
+
+times_st = st.lists(st.floats(1, 500, allow_nan=False), min_size=1, max_size=25)
+
+
+@given(times_st, st.integers(0, 4), st.floats(0, 1000), st.integers(1, 6))
+def test_full_equals_implemented_without_take_back_or_failures(times, failures, e_r, wins):
+    successes = tuple(Attempt(0, True, 10.0) for _ in range(wins))
+    model = HumanModel(HumanHistory(HumanHistory.from_times(times).trials, successes))
+    full = model.expected_time(failures, system_take_back=e_r)
+    assert full.time == pytest.approx(model.implemented_time(), rel=1e-12)
+    assert full.repair == 0.0
+
+
+@given(times_st, st.floats(1.01, 10), st.floats(0, 1000))
+def test_take_back_raises_the_estimate_when_the_system_is_slow(times, c, e_r):
+    history = HumanHistory.from_times(times)
+    n = HumanModel(history).implemented_time()
+    with_c = HumanModel(history, take_back=c).expected_time(0, system_take_back=e_r).time
+    assert with_c >= n - 1e-9
