@@ -1,0 +1,871 @@
+"""The model store (arbitration/store.py): round trips, JSON lines, bad input,
+and real processes on a real file (concurrent writers, a writer killed or
+interrupted in the middle of a transaction)."""
+
+from __future__ import annotations
+
+import io
+import itertools
+import json
+import math
+import os
+import re
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from arbitration.human import HumanHistory, HumanTrial
+from arbitration.store import (
+    ALL,
+    OUTCOMES,
+    SCHEMA_VERSION,
+    AttemptRecord,
+    ModelStore,
+    TrialRecord,
+)
+from arbitration.system import Attempt, SystemModel
+from tests.arbitration import store_worker
+
+ROOT = Path(__file__).resolve().parents[2]
+WORKER = Path(store_worker.__file__).resolve()
+DOCK = ("manipulator", "manipulator.dock")
+
+
+def trial(
+    outcomes, durations=None, operator=None, run_id="run-1", skill="manipulator.dock", t0=0.0, **kw
+) -> TrialRecord:
+    """A well-formed trial from its outcomes; completed follows the last one."""
+    durations = durations or [10.0 + i for i in range(len(outcomes))]
+    attempts, t = [], t0
+    for i, (outcome, d) in enumerate(zip(outcomes, durations, strict=True)):
+        attempts.append(AttemptRecord(i, outcome, d, t))
+        t += d
+    agent = skill.split(".")[0]
+    return TrialRecord(
+        run_id, agent, skill, operator, tuple(attempts), completed=outcomes[-1] == "success", **kw
+    )
+
+
+@pytest.fixture(params=["memory", "file"])
+def store(request, tmp_path):
+    path = ":memory:" if request.param == "memory" else tmp_path / "store.db"
+    with ModelStore(path) as s:
+        yield s
+
+
+# ------------------------------------------------------------- round trips
+
+
+def test_system_attempts_come_back_in_order_with_outcomes(store):
+    store.record_trials([trial(["failure", "catastrophic", "success"], [20.5, 3.25, 31.0])])
+    store.record_trials([trial(["success"], [29.0], run_id="run-2")])
+    store.record_trials([trial(["failure"], [17.0], run_id="run-3")])
+    assert store.system_attempts(*DOCK) == [
+        Attempt(0, False, 20.5, False),
+        Attempt(1, False, 3.25, True),
+        Attempt(2, True, 31.0, False),
+        Attempt(0, True, 29.0, False),
+        Attempt(0, False, 17.0, False),
+    ]
+
+
+def test_system_attempts_exclude_operators_and_other_skills(store):
+    store.record_trials(
+        [
+            trial(["success"], [30.0]),
+            trial(["success"], [99.0], operator="alice"),
+            trial(["success"], [77.0], skill="manipulator.grasp"),
+            trial(["success"], [55.0], skill="crane.dock"),
+        ]
+    )
+    assert store.system_attempts(*DOCK) == [Attempt(0, True, 30.0)]
+    assert store.system_attempts("crane", "crane.dock") == [Attempt(0, True, 55.0)]
+
+
+def test_system_model_matches_from_attempts(store):
+    # MODEL.md's worked example made of valid trials: an i=1 attempt needs an
+    # i=0 failure before it, so i=0 has a second F20. i=0: S30, S34, F20, F20;
+    # i=1: S40, F16.
+    store.record_trials([trial(["success"], [30.0], run_id="a")])
+    store.record_trials([trial(["success"], [34.0], run_id="b")])
+    store.record_trials([trial(["failure", "success"], [20.0, 40.0], run_id="c")])
+    store.record_trials([trial(["failure", "failure"], [20.0, 16.0], run_id="d")])
+    model = store.system_model(*DOCK)
+    direct = SystemModel.from_attempts(
+        [
+            Attempt(0, True, 30.0),
+            Attempt(0, True, 34.0),
+            Attempt(0, False, 20.0),
+            Attempt(1, True, 40.0),
+            Attempt(0, False, 20.0),
+            Attempt(1, False, 16.0),
+        ]
+    )
+    assert model.groups == direct.groups
+    g0, g1 = model.groups[0], model.groups[1]
+    assert (g0.p, g0.s, g0.f, g0.attempts) == (0.5, 32.0, 20.0, 4)
+    assert (g1.p, g1.s, g1.f, g1.attempts) == (0.5, 40.0, 16.0, 2)
+    # by hand, H = 60: h=1 gives 56, h=2 gives 55, h=3 gives 16 + (20 + 57)/2
+    estimate = model.expected_time(0, 60.0)
+    assert (estimate.time, estimate.handoff_at) == (54.5, 3)
+    for f in (0, 1, 2, 3):
+        assert model.expected_time(f, 25.0) == direct.expected_time(f, 25.0)
+
+
+def test_system_model_is_none_without_system_attempts(store):
+    assert store.system_model(*DOCK) is None
+    store.record_trials([trial(["success"], operator="alice")])
+    assert store.system_model(*DOCK) is None
+    assert store.system_attempts(*DOCK) == []
+
+
+def test_human_history_round_trip(store):
+    store.record_trials(
+        [
+            trial(["failure", "success"], [12.0, 40.0], operator="alice", prediction=70.0),
+            trial(["success"], [5.0], operator="bob"),  # someone else's
+        ]
+    )
+    store.record_trials([trial(["catastrophic"], [8.5], operator="alice", run_id="run-2")])
+    store.record_trials(
+        [
+            trial(
+                ["success"],
+                [33.0],
+                operator="alice",
+                run_id="run-3",
+                prediction=45.5,
+                duration=35.0,
+            )
+        ]
+    )
+    history = store.human_history("alice", *DOCK)
+    assert isinstance(history, HumanHistory)
+    assert history.trials == (
+        HumanTrial(52.0, 70.0, True),  # duration defaults to the attempts' sum
+        HumanTrial(8.5, None, False),
+        HumanTrial(35.0, 45.5, True),  # an explicit duration is kept
+    )
+    assert history.times == (52.0, 35.0)
+    assert history.j == 2
+    assert history.attempts == (
+        Attempt(0, False, 12.0),
+        Attempt(1, True, 40.0),
+        Attempt(0, False, 8.5, True),
+        Attempt(0, True, 33.0),
+    )
+    assert store.human_history("carol", *DOCK) == HumanHistory()
+
+
+def test_first_trial_mean_uses_each_other_operators_first_completed_trial(store):
+    assert store.first_trial_mean(*DOCK, excluding="alice") is None
+    store.record_trials([trial(["success"], [100.0], operator="alice")])
+    assert store.first_trial_mean(*DOCK, excluding="alice") is None  # only the asker
+    assert store.first_trial_mean(*DOCK, excluding=None) == 100.0
+    store.record_trials([trial(["failure"], [7.0], operator="bob")])  # not completed
+    store.record_trials([trial(["success"], [80.0], operator="bob")])  # bob's first completed
+    store.record_trials([trial(["success"], [20.0], operator="bob")])
+    store.record_trials([trial(["success"], [60.0], operator="carol")])
+    store.record_trials([trial(["success"], [1.0])])  # the system is not an operator
+    store.record_trials([trial(["success"], [2.0], operator="dave", skill="manipulator.grasp")])
+    assert store.first_trial_mean(*DOCK, excluding="alice") == 70.0
+    assert store.first_trial_mean(*DOCK, excluding="bob") == 80.0
+    assert store.first_trial_mean(*DOCK) == 80.0
+    assert store.first_trial_mean("manipulator", "manipulator.grasp", excluding="x") == 2.0
+
+
+def test_listings_and_counts(store):
+    assert store.counts() == {"trials": 0, "attempts": 0}
+    assert store.operators() == [] and store.skills() == [] and store.runs() == []
+    store.record_trials(
+        [
+            trial(["failure", "failure"], run_id="r2"),
+            trial(["success"], operator="zoe", run_id="r2"),
+        ]
+    )
+    store.record_trials([trial(["success"], operator="amy", skill="crane.lift", run_id="r1")])
+    assert store.counts() == {"trials": 3, "attempts": 4}
+    assert store.operators() == ["amy", "zoe"]
+    assert store.skills() == [("crane", "crane.lift"), ("manipulator", "manipulator.dock")]
+    assert store.runs() == ["r2", "r1"]
+
+
+def test_trials_come_back_as_equal_records_with_filters(store):
+    records = [
+        trial(["failure", "success"], [1.1, 2.2], node="square/side[2]/dock_first"),
+        trial(["success"], [3.3], operator="alice", prediction=4.4, run_id="run-2"),
+        trial(["catastrophic"], [5.5], operator="bob", skill="crane.lift", run_id="run-2"),
+    ]
+    store.record_trials(records)
+    assert store.trials() == records
+    assert store.trials(None) == records[:1]
+    assert store.trials("alice") == records[1:2]
+    assert store.trials(run_id="run-2") == records[1:]
+    assert store.trials(ALL, skill="crane.lift") == records[2:]
+    assert store.trials("bob", agent="manipulator") == []
+
+
+def test_file_store_keeps_its_data_when_reopened(tmp_path):
+    path = tmp_path / "models.db"
+    records = [
+        trial(["failure", "success"], [9.0, 11.0]),
+        trial(["success"], [30.0], operator="alice", prediction=31.0),
+    ]
+    with ModelStore(path) as s:
+        s.record_trials(records)
+    with ModelStore(str(path)) as s:
+        assert s.trials() == records
+        assert s.system_attempts(*DOCK) == [Attempt(0, False, 9.0), Attempt(1, True, 11.0)]
+        assert s.integrity_check() == "ok"
+    raw = sqlite3.connect(path)
+    assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 1
+    tables = {r[0] for r in raw.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    assert tables == {"trials", "attempts"}
+    raw.close()
+
+
+def test_a_failed_write_leaves_nothing_of_its_batch(store, monkeypatch):
+    store.record_trials([trial(["success"], run_id="before")])
+    calls = []
+    original = ModelStore._insert_attempt
+
+    def fail_on_second_trial(self, conn, trial_id, seq, attempt):
+        calls.append(trial_id)
+        if len(set(calls)) == 2 and seq == 1:
+            raise RuntimeError("disk on fire")
+        original(self, conn, trial_id, seq, attempt)
+
+    monkeypatch.setattr(ModelStore, "_insert_attempt", fail_on_second_trial)
+    batch = [
+        trial(["failure", "failure"], run_id="lost"),
+        trial(["failure", "success"], operator="alice", run_id="lost"),
+    ]
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        store.record_trials(batch)
+    assert store.counts() == {"trials": 1, "attempts": 1}
+    assert store.runs() == ["before"]
+    monkeypatch.undo()
+    store.record_trials(batch)  # the store still takes writes
+    assert store.counts() == {"trials": 3, "attempts": 5}
+
+
+def test_ctrl_c_inside_a_write_rolls_it_back(store, monkeypatch):
+    original = ModelStore._insert_attempt
+
+    def interrupted(self, conn, trial_id, seq, attempt):
+        original(self, conn, trial_id, seq, attempt)
+        if seq == 1:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(ModelStore, "_insert_attempt", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        store.record_trials([trial(["failure", "failure", "success"])])
+    monkeypatch.undo()
+    assert store.counts() == {"trials": 0, "attempts": 0}
+    store.record_trials([trial(["success"])])
+    assert store.counts() == {"trials": 1, "attempts": 1}
+
+
+def test_revision_changes_on_every_commit_by_anyone(tmp_path):
+    path = tmp_path / "s.db"
+    with ModelStore(path) as s, ModelStore(path) as other:
+        first = s.revision()
+        s.counts()
+        s.system_model(*DOCK)
+        assert s.revision() == first  # reads change nothing
+        s.record_trials([trial(["success"])])
+        second = s.revision()
+        assert second != first
+        s.record_trials([])  # nothing written
+        assert s.revision() == second
+        other.record_trials([trial(["success"], run_id="elsewhere")])
+        assert s.revision() != second
+
+
+def test_a_closed_store_says_so(tmp_path):
+    s = ModelStore(tmp_path / "s.db")
+    s.close()
+    s.close()  # twice is fine
+    with pytest.raises(ValueError, match="closed"):
+        s.counts()
+    with pytest.raises(ValueError, match="closed"):
+        s.record_trials([trial(["success"])])
+
+
+# ------------------------------------------------------------- JSON lines
+
+
+def mixed_records():
+    return [
+        trial(
+            ["failure", "catastrophic", "success"],
+            [20.1, 3.3, 27.9],
+            run_id="calib-0001",
+            node="square/side[0]/dock_first",
+        ),
+        trial(["failure"], [0.1 + 0.2], run_id="calib-0002", t0=12.5),
+        trial(
+            ["success"], [41.0], operator="alice", prediction=1 / 3, run_id="m-1", duration=44.25
+        ),
+        trial(
+            ["failure", "success"], [1e-9, 1e9], operator="bob", run_id="m-1", skill="crane.lift"
+        ),
+    ]
+
+
+def test_export_import_round_trips_exactly(tmp_path):
+    path = tmp_path / "calib.jsonl"
+    with ModelStore() as a:
+        a.record_trials(mixed_records())
+        assert a.export_jsonl(path) == 4
+    first = path.read_text()
+    with ModelStore(tmp_path / "b.db") as b:
+        assert b.import_jsonl(path) == 4
+        assert b.trials() == mixed_records()
+        again = io.StringIO()
+        assert b.export_jsonl(again) == 4
+    assert again.getvalue() == first
+    assert sorted(p.name for p in tmp_path.iterdir() if "jsonl" in p.name) == ["calib.jsonl"]
+
+
+def test_export_replaces_a_file_whole_and_refuses_a_missing_directory(tmp_path):
+    path = tmp_path / "out.jsonl"
+    path.write_text("old content that is longer than the new one\n" * 100)
+    with ModelStore() as s:
+        s.record_trials(mixed_records()[:2])
+        assert s.export_jsonl(path, operator=None) == 2
+        assert len(path.read_text().splitlines()) == 2
+        assert [p.name for p in tmp_path.iterdir()] == ["out.jsonl"]  # no partial file left
+        with pytest.raises(ValueError, match=r"nowhere/out\.jsonl: cannot write"):
+            s.export_jsonl(tmp_path / "nowhere" / "out.jsonl")
+
+
+def test_export_writes_one_trial_per_line_with_sorted_keys():
+    out = io.StringIO()
+    with ModelStore() as s:
+        s.record_trials(mixed_records()[:1])
+        s.export_jsonl(out)
+    (line,) = out.getvalue().splitlines()
+    assert line == (
+        '{"agent": "manipulator", "attempts": [{"duration": 20.1, "failures_before": 0, '
+        '"outcome": "failure", "t_start": 0.0}, {"duration": 3.3, "failures_before": 1, '
+        '"outcome": "catastrophic", "t_start": 20.1}, {"duration": 27.9, "failures_before": 2, '
+        '"outcome": "success", "t_start": 23.400000000000002}], "completed": true, '
+        '"duration": 51.3, "node": "square/side[0]/dock_first", "operator": null, '
+        '"prediction": null, "run_id": "calib-0001", "skill": "manipulator.dock"}'
+    )
+
+
+def test_export_selects_by_operator():
+    with ModelStore() as s:
+        s.record_trials(mixed_records())
+        for operator, runs in ((ALL, 4), (None, 2), ("alice", 1), ("nobody", 0)):
+            out = io.StringIO()
+            assert s.export_jsonl(out, operator=operator) == runs
+            lines = [json.loads(x) for x in out.getvalue().splitlines()]
+            assert len(lines) == runs
+            if operator is not ALL:
+                assert {x["operator"] for x in lines} <= {operator}
+
+
+def test_import_prefixes_run_ids_and_takes_minimal_lines():
+    lines = [
+        {
+            "agent": "crane",
+            "skill": "crane.lift",
+            "run_id": "c1",
+            "completed": True,
+            "attempts": [{"duration": 5, "failures_before": 0, "outcome": "success", "t_start": 0}],
+        },
+        "",  # blank lines are skipped
+    ]
+    text = "\n".join(json.dumps(x) if x else x for x in lines)
+    with ModelStore() as s:
+        assert s.import_jsonl(io.StringIO(text), run_id_prefix="cal/") == 1
+        (rec,) = s.trials()
+    assert rec == TrialRecord(
+        "cal/c1", "crane", "crane.lift", None, (AttemptRecord(0, "success", 5.0, 0.0),), True
+    )
+    assert rec.duration == 5.0 and rec.prediction is None and rec.node is None
+
+
+def good_line(**changes) -> dict:
+    line = {
+        "agent": "manipulator",
+        "skill": "manipulator.dock",
+        "run_id": "calib-1",
+        "operator": None,
+        "completed": True,
+        "duration": 30.0,
+        "node": None,
+        "prediction": None,
+        "attempts": [
+            {"duration": 10.0, "failures_before": 0, "outcome": "failure", "t_start": 0.0},
+            {"duration": 20.0, "failures_before": 1, "outcome": "success", "t_start": 10.0},
+        ],
+    }
+    line.update(changes)
+    return line
+
+
+def bad_attempt(n, **changes) -> list:
+    attempts = good_line()["attempts"]
+    attempts[n] = {**attempts[n], **changes}
+    return attempts
+
+
+BAD_LINES = [  # (line text, what the message must say)
+    ('{"agent": "manipulator", ', "bad JSON"),
+    (json.dumps(good_line(skill=None)), "skill must be a non-empty string"),
+    (json.dumps({k: v for k, v in good_line().items() if k != "run_id"}), "missing key run_id"),
+    (json.dumps(good_line(colour="red")), "unknown key 'colour'"),
+    (json.dumps(good_line(completed="yes")), "completed must be true or false"),
+    (
+        json.dumps(good_line(attempts=bad_attempt(0, duration=-1.5))),
+        r"attempts\[0\].duration must not be negative",
+    ),
+    (
+        '{"agent": "manipulator", "skill": "manipulator.dock", "run_id": "x", "completed": true,'
+        ' "attempts": [{"duration": NaN, "failures_before": 0, "outcome": "success",'
+        ' "t_start": 0}]}',
+        r"attempts\[0\].duration must be finite",
+    ),
+    (
+        json.dumps(good_line(attempts=bad_attempt(1, outcome="win"))),
+        r"attempts\[1\].outcome must be one of success, failure, catastrophic",
+    ),
+    (
+        json.dumps(good_line(attempts=bad_attempt(1, failures_before=0))),
+        r"attempts\[1\].failures_before must be 1",
+    ),
+    (
+        json.dumps(good_line(attempts=bad_attempt(0, failures_before=1.0))),
+        r"attempts\[0\].failures_before must be a whole number",
+    ),
+    (
+        json.dumps(good_line(attempts=[{"dur": 1, "failures_before": 0, "outcome": "success"}])),
+        r"attempts\[0\]: missing keys duration, t_start; unknown key 'dur'",
+    ),
+    (json.dumps(good_line(attempts=[])), "at least one attempt"),
+    (json.dumps(good_line(completed=False)), "completed is false but the last attempt succeeded"),
+    (json.dumps([1, 2]), "must be a JSON object"),
+    ('{"agent": "a", "agent": "b"}', "duplicate key 'agent'"),
+]
+
+
+def test_import_reports_every_bad_line_and_imports_nothing(tmp_path):
+    path = tmp_path / "calib.jsonl"
+    good = json.dumps(good_line())
+    lines = [good]
+    for text, _ in BAD_LINES:
+        lines += [text, good]
+    path.write_text("\n".join(lines) + "\n")
+    with ModelStore() as s:
+        s.record_trials([trial(["success"], run_id="already")])
+        with pytest.raises(ValueError) as raised:
+            s.import_jsonl(path)
+        assert s.counts() == {"trials": 1, "attempts": 1}  # nothing imported
+    message = str(raised.value)
+    reported = [x for x in message.splitlines() if x.startswith(f"{path}:")]
+    assert len(reported) == len(BAD_LINES), message
+    assert message.startswith(f"{len(BAD_LINES)} bad lines in {path}; nothing imported")
+    for k, (_, expected) in enumerate(BAD_LINES):
+        lineno = 2 + 2 * k
+        prefix = f"{path}:{lineno}: "
+        assert reported[k].startswith(prefix), reported[k]
+        assert re.search(expected, reported[k]), (expected, reported[k])
+
+
+def test_import_of_a_missing_file_or_bytes_is_a_value_error(tmp_path):
+    with ModelStore() as s:
+        with pytest.raises(ValueError, match=r"nope\.jsonl: cannot read"):
+            s.import_jsonl(tmp_path / "nope.jsonl")
+        (tmp_path / "bin.jsonl").write_bytes(b"\xff\xfe\x00")
+        with pytest.raises(ValueError, match="not UTF-8"):
+            s.import_jsonl(tmp_path / "bin.jsonl")
+        with pytest.raises(ValueError, match="as text"):
+            s.import_jsonl(io.BytesIO(b"{}"))
+
+
+outcome = st.sampled_from(("failure", "catastrophic"))
+seconds = st.floats(min_value=0, max_value=1e6, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def trial_records(draw):
+    failures = draw(st.lists(outcome, max_size=4))
+    completed = draw(st.booleans()) or not failures
+    outcomes = [*failures, "success"] if completed else failures
+    durations = draw(st.lists(seconds, min_size=len(outcomes), max_size=len(outcomes)))
+    starts = sorted(draw(st.lists(seconds, min_size=len(outcomes), max_size=len(outcomes))))
+    operator = draw(st.one_of(st.none(), st.sampled_from(("alice", "bob", "ünïcode \u2028"))))
+    return TrialRecord(
+        run_id=draw(st.text(min_size=1, max_size=8).filter(str.strip)),
+        agent="crane",
+        skill=draw(st.sampled_from(("crane.lift", "crane.dock"))),
+        operator=operator,
+        attempts=tuple(
+            AttemptRecord(i, o, d, t)
+            for i, (o, d, t) in enumerate(zip(outcomes, durations, starts, strict=True))
+        ),
+        completed=completed,
+        prediction=draw(st.one_of(st.none(), seconds)) if operator else None,
+        duration=draw(st.one_of(st.none(), seconds)),
+        node=draw(st.one_of(st.none(), st.just("square/side[1]/dock_second"))),
+    )
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(trial_records(), max_size=6))
+def test_any_valid_trials_round_trip_through_store_and_jsonl(records):
+    with ModelStore() as a, ModelStore() as b:
+        a.record_trials(records)
+        assert a.trials() == records
+        text = io.StringIO()
+        a.export_jsonl(text)
+        b.import_jsonl(io.StringIO(text.getvalue()))
+        assert b.trials() == records
+        for agent_skill in a.skills():
+            assert a.system_attempts(*agent_skill) == [
+                x.to_attempt()
+                for r in records
+                if r.operator is None and (r.agent, r.skill) == agent_skill
+                for x in r.attempts
+            ]
+
+
+# ------------------------------------------------------------- bad input
+
+
+def A(n=0, outcome="success", duration=1.0, t_start=0.0):
+    return AttemptRecord(n, outcome, duration, t_start)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: A(duration=-1.0), "duration must not be negative"),
+        (lambda: A(duration=math.nan), "duration must be finite"),
+        (lambda: A(duration=math.inf), "duration must be finite"),
+        (lambda: A(duration="5"), "duration must be a number of seconds"),
+        (lambda: A(t_start=-0.5), "t_start must not be negative"),
+        (lambda: A(n=-1), "failures_before must not be negative"),
+        (lambda: A(n=True), "failures_before must be a whole number"),
+        (lambda: A(outcome="ok"), "outcome must be one of success, failure, catastrophic"),
+        (lambda: TrialRecord("", "m", "m.dock", None, (A(),), True), "run_id must be a non-empty"),
+        (lambda: TrialRecord("r", " ", "m.dock", None, (A(),), True), "agent must be a non-empty"),
+        (
+            lambda: TrialRecord("r", "m", "dock", None, (A(),), True),
+            "skill must be named 'agent.action'",
+        ),
+        (lambda: TrialRecord("r", "m", "crane.dock", None, (A(),), True), "with agent 'm'"),
+        (lambda: TrialRecord("r", "m", "m.", None, (A(),), True), "skill must be named"),
+        (lambda: TrialRecord("r", "m.x", "m.x.dock", None, (A(),), True), "agent must not contain"),
+        (lambda: TrialRecord("r", "m", "m.dock", "", (A(),), True), "operator must be a non-empty"),
+        (lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, node=""), "node must be"),
+        (lambda: TrialRecord("r", "m", "m.dock", None, (), True), "at least one attempt"),
+        (lambda: TrialRecord("r", "m", "m.dock", None, A(), True), "sequence of AttemptRecord"),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (Attempt(0, True, 1.0),), True),
+            r"attempts\[0\] must be an AttemptRecord",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(1),), True),
+            r"attempts\[0\].failures_before must be 0",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(0, "failure"), A(2)), True),
+            r"attempts\[1\].failures_before must be 1",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(0), A(1)), True),
+            r"attempts\[0\] succeeded but is not the last",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(0, "failure"),), True),
+            "completed is true but the last attempt's outcome is 'failure'",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(0),), False),
+            "completed is false but the last attempt succeeded",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(0),), 1),
+            "completed must be true or false",
+        ),
+        (
+            lambda: TrialRecord(
+                "r", "m", "m.dock", None, (A(0, "failure", 1, 5.0), A(1, t_start=4.0)), True
+            ),
+            r"attempts\[1\].t_start \(4.0\) is before",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, prediction=3.0),
+            "a system trial .* has none",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", "al", (A(),), True, prediction=-3.0),
+            "prediction must not be negative",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", "al", (A(),), True, duration=math.nan),
+            "duration must be finite",
+        ),
+    ],
+)
+def test_bad_records_raise_value_errors_that_say_what_is_wrong(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_bad_store_arguments_raise_value_errors():
+    with ModelStore() as s:
+        with pytest.raises(ValueError, match="use record_trial for one"):
+            s.record_trials(trial(["success"]))
+        with pytest.raises(ValueError, match=r"records\[1\] must be a TrialRecord"):
+            s.record_trials([trial(["success"]), "trial"])
+        with pytest.raises(ValueError, match="operator must be a non-empty"):
+            s.human_history(None, *DOCK)
+        with pytest.raises(ValueError, match="skill must be a non-empty"):
+            s.system_model("manipulator", "")
+        with pytest.raises(ValueError, match="run_id_prefix must be a string"):
+            s.import_jsonl(io.StringIO(""), run_id_prefix=3)
+        assert s.counts() == {"trials": 0, "attempts": 0}
+
+
+def test_unusable_paths_are_refused_at_open(tmp_path):
+    with pytest.raises(ValueError, match=r"missing.*does not exist"):
+        ModelStore(tmp_path / "missing" / "store.db")
+    with pytest.raises(ValueError, match="is a directory"):
+        ModelStore(tmp_path)
+    (tmp_path / "plain").write_text("x")
+    with pytest.raises(ValueError, match="is not a directory"):
+        ModelStore(tmp_path / "plain" / "store.db")
+    with pytest.raises(ValueError, match="':memory:' or a file path"):
+        ModelStore("")
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux /proc")
+def test_a_directory_nobody_can_create_files_in_is_refused_at_open():
+    # /proc refuses new files even to root, who passes every permission check
+    with pytest.raises(ValueError, match=r"^/proc/store\.db: cannot open the model store"):
+        ModelStore("/proc/store.db")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
+def test_a_read_only_store_is_refused_at_open(tmp_path):
+    path = tmp_path / "ro.db"
+    ModelStore(path).close()
+    path.chmod(0o444)
+    with pytest.raises(ValueError, match=str(path)):
+        ModelStore(path)
+
+
+def test_files_that_are_not_stores_are_refused_clearly(tmp_path):
+    text = tmp_path / "notes.txt"
+    text.write_text("this is not a database, just some notes\n" * 50)
+    with pytest.raises(ValueError, match=r"notes\.txt: not a model store \(not an SQLite"):
+        ModelStore(text)
+    assert text.read_text().startswith("this is not")  # left alone
+    other = tmp_path / "other.db"
+    raw = sqlite3.connect(other)
+    raw.execute("CREATE TABLE birds (name TEXT)")
+    raw.commit()
+    raw.close()
+    with pytest.raises(ValueError, match=r"not a model store .*birds"):
+        ModelStore(other)
+    raw = sqlite3.connect(other)
+    assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "delete"  # untouched
+    raw.close()
+
+
+def test_a_newer_schema_version_is_refused(tmp_path):
+    path = tmp_path / "future.db"
+    ModelStore(path).close()
+    raw = sqlite3.connect(path)
+    raw.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
+    raw.close()
+    with pytest.raises(ValueError, match=f"schema version {SCHEMA_VERSION + 1}, newer than"):
+        ModelStore(path)
+
+
+def test_an_empty_file_becomes_a_store(tmp_path):
+    path = tmp_path / "touched.db"
+    path.touch()
+    with ModelStore(path) as s:
+        s.record_trials([trial(["success"])])
+        assert s.counts() == {"trials": 1, "attempts": 1}
+
+
+def test_outcomes_constant():
+    assert OUTCOMES == ("success", "failure", "catastrophic")
+    assert [A(0, o).to_attempt() for o in OUTCOMES] == [
+        Attempt(0, True, 1.0, False),
+        Attempt(0, False, 1.0, False),
+        Attempt(0, False, 1.0, True),
+    ]
+
+
+# ------------------------------------------------------------- real processes
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        if proc.poll() is not None:
+            out, err = proc.communicate()
+            pytest.fail(f"worker exited ({proc.returncode}) early:\n{out}\n{err}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail(f"worker never created {path}")
+        time.sleep(0.005)
+
+
+def _start(*args: object) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, str(WORKER), *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+    )
+
+
+def _finish(procs: list[subprocess.Popen], timeout: float = 60) -> list[str]:
+    outputs = []
+    try:
+        for proc in procs:
+            out, err = proc.communicate(timeout=timeout)
+            assert proc.returncode == 0, err
+            outputs.append(out)
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    return outputs
+
+
+# pause 0: the writers contend for every transaction (SQLite's busy handler
+# lets one of them run ahead); pause 0.5 ms: their transactions interleave.
+@pytest.mark.parametrize("pause", [0.0, 0.0005])
+def test_two_processes_writing_at_once_lose_no_row(tmp_path, pause):
+    path = tmp_path / "shared.db"  # does not exist yet: both writers create it at once
+    go = tmp_path / "go"
+    count = 300
+    procs = [
+        _start("write", path, worker, count, pause, tmp_path / f"ready{worker}", go)
+        for worker in (0, 1)
+    ]
+    for worker, proc in enumerate(procs):
+        _wait_for(tmp_path / f"ready{worker}", proc)
+    go.touch()
+    results = [json.loads(out) for out in _finish(procs)]
+    # the writers really overlapped, or this test proves nothing
+    assert results[0]["start"] < results[1]["end"] and results[1]["start"] < results[0]["end"]
+
+    expected = {w: [r for task in store_worker.make_tasks(w, count) for r in task] for w in (0, 1)}
+    with ModelStore(path) as s:
+        assert s.integrity_check() == "ok"
+        stored = s.trials()
+        attempts = sum(len(r.attempts) for rs in expected.values() for r in rs)
+        assert s.counts() == {"trials": len(expected[0]) + len(expected[1]), "attempts": attempts}
+        for w in (0, 1):  # each writer's rows, exact and in its own order
+            assert [r for r in stored if r.run_id.startswith(f"w{w}-")] == expected[w]
+        # each task's segments are adjacent: a transaction is never split
+        for a, b in itertools.pairwise(stored):
+            if a.operator is None and not a.completed:
+                assert b.run_id == a.run_id and b.operator is not None
+    writers = [r.run_id[:2] for r in stored]
+    switches = sum(a != b for a, b in itertools.pairwise(writers))
+    assert switches >= (10 if pause else 1)
+
+
+def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
+    go = tmp_path / "go"
+    paths = [tmp_path / f"fresh{n}.db" for n in range(30)]
+    procs = [_start("open", tmp_path / f"ready{k}", go, *paths) for k in range(6)]
+    for k, proc in enumerate(procs):
+        _wait_for(tmp_path / f"ready{k}", proc)
+    go.touch()
+    _finish(procs)
+    (task,) = store_worker.make_tasks(9, 1)
+    for path in paths:
+        with ModelStore(path) as s:
+            assert s.trials() == task * 6
+            assert s.integrity_check() == "ok"
+
+
+def _hang(tmp_path):
+    path = tmp_path / "victim.db"
+    marker = tmp_path / "marker"
+    proc = subprocess.Popen(
+        [sys.executable, str(WORKER), "hang", str(path), str(marker)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+    )
+    _wait_for(marker, proc)
+    state = json.loads(marker.read_text())
+    # The worker is inside its transaction: it holds the write lock, its rows
+    # are on disk in the WAL file, and none of them is visible to a reader.
+    assert Path(f"{path}-wal").stat().st_size > state["wal_before"]
+    raw = sqlite3.connect(path, timeout=0.1)
+    with pytest.raises(sqlite3.OperationalError, match="locked"):
+        raw.execute("BEGIN IMMEDIATE")
+    assert (
+        raw.execute(
+            "SELECT COUNT(*) FROM trials WHERE run_id = ?", (store_worker.VICTIM_RUN,)
+        ).fetchone()[0]
+        == 0
+    )
+    raw.close()
+    return path, proc
+
+
+def _check_after_victim(path):
+    committed = [r for task in store_worker.committed_tasks() for r in task]
+    with ModelStore(path) as s:
+        assert s.integrity_check() == "ok"
+        assert s.trials() == committed  # every committed trial, nothing of the victim
+        assert store_worker.VICTIM_RUN not in s.runs()
+        assert s.counts() == {
+            "trials": len(committed),
+            "attempts": sum(len(r.attempts) for r in committed),
+        }
+        victim = store_worker.victim_task()
+        s.record_trials(victim)  # the store takes new writes
+        assert s.trials(run_id=store_worker.VICTIM_RUN) == victim
+    with ModelStore(path) as s:
+        assert s.trials() == committed + victim
+
+
+def test_a_writer_killed_mid_transaction_leaves_no_partial_trial(tmp_path):
+    path, proc = _hang(tmp_path)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=20)
+    assert proc.returncode == -signal.SIGKILL
+    _check_after_victim(path)
+
+
+def test_a_writer_interrupted_mid_transaction_rolls_back(tmp_path):
+    path, proc = _hang(tmp_path)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 130, err
+    committed = [r for task in store_worker.committed_tasks() for r in task]
+    assert json.loads(out)["trials"] == len(committed)  # what the writer itself saw after ^C
+    _check_after_victim(path)
