@@ -49,6 +49,9 @@ class Situation:
 
 class Policy(ABC):
     name: str
+    # c: the executive takes control back from an operator who has worked
+    # longer than c*N. Only `full` sets it; the implemented model has c = inf.
+    take_back: float = math.inf
 
     @abstractmethod
     def decide(self, situation: Situation) -> Decision: ...

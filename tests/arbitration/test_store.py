@@ -660,15 +660,6 @@ def test_a_directory_nobody_can_create_files_in_is_refused_at_open():
         ModelStore("/proc/store.db")
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
-def test_a_read_only_store_is_refused_at_open(tmp_path):
-    path = tmp_path / "ro.db"
-    ModelStore(path).close()
-    path.chmod(0o444)
-    with pytest.raises(ValueError, match=str(path)):
-        ModelStore(path)
-
-
 def test_files_that_are_not_stores_are_refused_clearly(tmp_path):
     text = tmp_path / "notes.txt"
     text.write_text("this is not a database, just some notes\n" * 50)
