@@ -1,0 +1,275 @@
+"""The action vocabulary and the one lifecycle every action follows.
+
+``ACTIONS`` is the registry the mission compiler checks missions against
+(skill name -> ``ActionSpec``). ``ActionRun`` is the template-method base
+class, after py_trees' ``Behaviour``: subclasses implement ``on_start``,
+``on_step`` (returning an ``ActionOutcome`` to finish, or None to keep going)
+and ``on_abort``; the base class owns the state (pending/running/done), the
+timing against the world's simulated clock, and the outcome. The concrete
+actions live in ``world.skills``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any, Literal
+
+if TYPE_CHECKING:  # pragma: no cover
+    from world.core import World
+    from world.operators import SimulatedOperator
+
+Result = Literal["success", "failure", "catastrophic"]
+RESULTS: tuple[str, ...] = ("success", "failure", "catastrophic")
+AGENTS: tuple[str, ...] = ("manipulator", "crane", "eye")
+SIDES: tuple[int, ...] = (0, 1, 2, 3)
+ENDS: tuple[str, ...] = ("first", "second")
+
+
+@dataclass(frozen=True)
+class ActionSpec:
+    """What a skill is called, who performs it, and which parameters it takes."""
+
+    agent: str
+    action: str
+    params: MappingProxyType  # name -> type, e.g. {"side": int, "end": str}
+    allowed: MappingProxyType  # name -> tuple of allowed values
+    description: str
+    autonomous: bool = True  # can the system run it at all (grasp: no)
+
+    @property
+    def skill(self) -> str:
+        return f"{self.agent}.{self.action}"
+
+    def check(self, params: dict[str, Any]) -> dict[str, Any]:
+        """Validate a params dict; returns it, raises ValueError naming the problem."""
+        if not isinstance(params, dict):
+            raise ValueError(f"{self.skill}: params must be a mapping, got {params!r}")
+        unknown = sorted(set(params) - set(self.params))
+        if unknown:
+            raise ValueError(f"{self.skill}: unknown parameter(s) {', '.join(unknown)}")
+        for name, typ in self.params.items():
+            if name not in params:
+                raise ValueError(f"{self.skill}: missing parameter {name!r}")
+            value = params[name]
+            if type(value) is not typ:
+                raise ValueError(
+                    f"{self.skill}: parameter {name!r} must be {typ.__name__}, got {value!r}"
+                )
+            allowed = self.allowed.get(name)
+            if allowed is not None and value not in allowed:
+                raise ValueError(
+                    f"{self.skill}: parameter {name!r} must be one of {list(allowed)}, "
+                    f"got {value!r}"
+                )
+        return params
+
+
+def _spec(agent, action, params, description, autonomous=True) -> ActionSpec:
+    allowed = {"side": SIDES, "end": ENDS}
+    return ActionSpec(
+        agent=agent,
+        action=action,
+        params=MappingProxyType(dict(params)),
+        allowed=MappingProxyType({k: v for k, v in allowed.items() if k in params}),
+        description=description,
+        autonomous=autonomous,
+    )
+
+
+ACTIONS: MappingProxyType = MappingProxyType(
+    {
+        s.skill: s
+        for s in (
+            _spec(
+                "manipulator",
+                "grasp",
+                {"side": int},
+                "the operator places beam `side` in the manipulator's grip (step 1)",
+                autonomous=False,
+            ),
+            _spec(
+                "eye",
+                "acquire",
+                {"side": int, "end": str},
+                "the roving eye moves to a viewpoint and acquires beam `side`'s end and its node",
+            ),
+            _spec(
+                "crane",
+                "brace",
+                {"side": int, "end": str},
+                "the crane braces the node beam `side`'s `end` docks into, releasing any "
+                "other node first (steps 3 and 6)",
+            ),
+            _spec(
+                "crane",
+                "release",
+                {"side": int, "end": str},
+                "the crane releases its brace of the node beam `side`'s `end` docks into",
+            ),
+            _spec(
+                "manipulator",
+                "dock",
+                {"side": int, "end": str},
+                "visually servo beam `side`'s end into its node until the latch engages",
+            ),
+            _spec(
+                "manipulator",
+                "release",
+                {"side": int},
+                "open the grip on beam `side` and retract the arm",
+            ),
+            _spec(
+                "manipulator",
+                "move",
+                {"side": int},
+                "drive the base from side `side`'s station to side (side+1)%4's",
+            ),
+        )
+    }
+)
+
+
+def node_of(side: int, end: str) -> int:
+    """The node a beam end docks into: beam k's first end -> node k, second -> k+1."""
+    return side if end == "first" else (side + 1) % 4
+
+
+@dataclass(frozen=True)
+class ActionOutcome:
+    """How one attempt ended. ``duration`` and times are simulated seconds."""
+
+    result: Result
+    duration: float
+    t_start: float
+    t_end: float
+    detail: str = ""
+    by: str | None = None  # operator name, None when autonomous
+
+    @property
+    def success(self) -> bool:
+        return self.result == "success"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What ``on_step`` returns to finish a run; the base class adds the timing."""
+
+    result: Result
+    detail: str = ""
+
+
+class ActionRun:
+    """One attempt of one skill, autonomous (``operator is None``) or teleoperated.
+
+    Lifecycle (owned here): ``World.start`` builds the run and calls
+    ``_begin`` -> ``on_start`` (which sets the first controls); at the end of
+    each control period ``World.step`` calls ``_tick`` -> ``on_step(dt)``, which
+    reads the state the physics reached by ``world.now`` and sets the controls
+    for the next period; a returned ``Verdict`` ends the run at ``world.now``.
+    ``abort()`` calls ``on_abort`` and ends it with failure "aborted".
+    """
+
+    needs_physics: bool = False  # subclasses set it while contact dynamics matter
+    trial: Any = None  # the world's Trial this attempt belongs to
+
+    def __init__(
+        self,
+        world: World,
+        spec: ActionSpec,
+        params: dict[str, Any],
+        operator: SimulatedOperator | None,
+        run_id: int,
+        failures_before: int,
+    ) -> None:
+        self.world = world
+        self.spec = spec
+        self.params = dict(params)
+        self.operator = operator
+        self.run_id = run_id
+        self.failures_before = failures_before  # within the current trial, ground truth
+        self.t_start = world.now
+        self.status = "pending"
+        self.outcome: ActionOutcome | None = None
+        self.phase = ""
+        self.notes: dict[str, Any] = {}
+
+    # -- read-only views -------------------------------------------------
+    @property
+    def skill(self) -> str:
+        return self.spec.skill
+
+    @property
+    def agent(self) -> str:
+        return self.spec.agent
+
+    @property
+    def by(self) -> str | None:
+        return None if self.operator is None else self.operator.name
+
+    @property
+    def elapsed(self) -> float:
+        """Simulated seconds since the run started."""
+        return self.world.now - self.t_start
+
+    @property
+    def done(self) -> bool:
+        return self.status == "done"
+
+    def __repr__(self) -> str:
+        return (
+            f"<{type(self).__name__} #{self.run_id} {self.skill} {self.params} "
+            f"by={self.by} {self.status} {self.phase}>"
+        )
+
+    # -- protocol owned by the base class -------------------------------
+    def _begin(self) -> None:
+        self.status = "running"
+        verdict = self.on_start()
+        if verdict is not None:
+            self._finish(verdict)
+
+    def _tick(self, dt: float) -> None:
+        if self.status != "running":
+            return
+        verdict = self.on_step(dt)
+        if verdict is not None:
+            self._finish(verdict)
+
+    def _finish(self, verdict: Verdict) -> None:
+        t_end = self.world.now
+        self.outcome = ActionOutcome(
+            result=verdict.result,
+            duration=round(t_end - self.t_start, 9),
+            t_start=self.t_start,
+            t_end=t_end,
+            detail=verdict.detail,
+            by=self.by,
+        )
+        self.status = "done"
+        self.needs_physics = False
+        self.world._on_finished(self)
+
+    def abort(self) -> ActionOutcome:
+        """End the run now: the world is left as it is, the outcome is 'aborted'."""
+        if self.status == "done":
+            assert self.outcome is not None
+            return self.outcome
+        self.on_abort()
+        self._finish(Verdict("failure", "aborted"))
+        assert self.outcome is not None
+        return self.outcome
+
+    # -- what subclasses implement ---------------------------------------
+    def on_start(self) -> Verdict | None:
+        """Set up; may finish at once by returning a Verdict."""
+        return None
+
+    def on_step(self, dt: float) -> Verdict | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def on_abort(self) -> None:
+        """Stop moving; leave the world consistent."""
+
+    def on_physics_step(self, dt: float) -> None:
+        """Called after every physics step while the run is a world monitor."""

@@ -1,0 +1,534 @@
+"""The world: the scene, its seeded randomness, the simulated clock, the runs.
+
+``World(settings, seed)`` owns every random draw of the simulation: one
+``SeedSequence(seed)`` spawned, in a fixed order, into the generators of the
+layout, the estimation errors, the faults, the per-frame sensing jitter and
+the base's clutter perception. ``world.now`` is the simulated clock. Runs are
+started by skill name (``world.start``) and advanced together by
+``world.step``; physics is stepped only while something physical happens (a
+run asks for it, or a body is still moving), everything else is kinematic.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import struct
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pymunk
+from pymunk import Vec2d
+
+from world.actions import ACTIONS, ActionOutcome, ActionRun, node_of
+from world.operators import SimulatedOperator
+from world.scene import Scene, add_clutter, build_scene, corners, side_frame
+from world.settings import WorldSettings
+
+STREAMS = ("layout", "estimate", "faults", "sensing", "move")
+
+
+@dataclass(frozen=True)
+class Anomaly:
+    """Something an operator watching the scene could see but the system cannot."""
+
+    kind: str
+    since: float
+    affects: tuple[str, ...]  # agents whose runs it can concern
+    detail: str
+    nodes: tuple[int, ...] = ()  # nodes it leaves unbraced
+
+    def concerns(self, skill: str, params: dict) -> bool:
+        """Does it matter to an attempt of (skill, params)? A stuck crane matters
+        to the crane's runs and to docking into a node it should be bracing."""
+        agent = skill.partition(".")[0]
+        if agent not in self.affects:
+            return False
+        if skill == "manipulator.dock":
+            return node_of(params["side"], params["end"]) in self.nodes
+        return agent != "manipulator"
+
+
+@dataclass
+class Trial:
+    """Successive attempts at one task: the per-trial estimation bias persists."""
+
+    skill: str
+    key: tuple
+    bias: np.ndarray
+    failures: int = 0
+    attempts: int = 0
+
+
+@dataclass(frozen=True)
+class AttemptRecord:
+    failures_before: int
+    result: str
+    duration: float
+    detail: str
+
+
+@dataclass(frozen=True)
+class GroupStats:
+    """Autonomous attempts with ``i`` failures before them (MODEL.md's p_i, s_i, f_i, k_i)."""
+
+    attempts: int
+    successes: int
+    catastrophic: int
+    p: float
+    s: float | None
+    f: float | None
+    k: float
+
+
+@dataclass(frozen=True)
+class SystemStats:
+    skill: str
+    params: dict
+    trials: int
+    attempts: tuple[AttemptRecord, ...]
+    groups: dict[int, GroupStats]
+    mean_trial_time: float  # sum of attempt durations per trial, until success or give-up
+    trial_success_rate: float
+
+
+def _key(skill: str, params: dict) -> tuple:
+    return (skill, *sorted(params.items()))
+
+
+class World:
+    """The square assembly scene in Pymunk, driven in simulated time."""
+
+    def __init__(self, settings: WorldSettings | None = None, seed: int = 0) -> None:
+        self.settings = settings if settings is not None else WorldSettings()
+        self.seed = int(seed)
+        self._seed_streams(np.random.SeedSequence(self.seed))
+        s = self.settings
+        self.scene: Scene = build_scene(s, self.rng["layout"])
+        self.ticks = 0
+        self._place_clutter()
+        self.held: int | None = None  # beam in the grip
+        self.grip_joints: list = []
+        self.grip_offset = 0.0
+        self.latches: dict[tuple[int, str], tuple[int, pymunk.Constraint]] = {}
+        self.brace: tuple[int, pymunk.Constraint] | None = None
+        self.crane_belief: int | None = None  # the node the crane thinks it braces
+        self.crane_belief_pos: Vec2d | None = None  # where it thinks its hook is
+        self.crane_stuck = False
+        self.crane_stuck_since: float | None = None
+        self.crane_stuck_target: int | None = None
+        self.base_side = 0
+        self.acquired: dict[tuple[int, str], float] = {}  # (side, end) -> eye distance
+        self.dropped_at: float | None = None
+        self.trials: dict[tuple, Trial] = {}
+        self.history: list[tuple[str, dict, ActionOutcome, int]] = []
+        self._active: list[ActionRun] = []
+        self._runs = 0
+        self._monitors: list[ActionRun] = []
+        self.physics_steps = 0
+
+    # ------------------------------------------------------------------ rng
+    def _seed_streams(self, seq: np.random.SeedSequence) -> None:
+        self.rng = {
+            name: np.random.Generator(np.random.PCG64(child))
+            for name, child in zip(STREAMS, seq.spawn(len(STREAMS)), strict=True)
+        }
+
+    def _place_clutter(self) -> None:
+        s, rng = self.settings, self.rng["layout"]
+        cl = s.clutter
+        forced = {(v.side, v.end) for v in cl.occluded_views}
+        clear = {(v.side, v.end) for v in cl.clear_views}
+        for side in range(4):
+            for end in ("first", "second"):
+                draw = float(rng.random())
+                jitter = rng.normal(0.0, 0.03, size=2)
+                if (side, end) in clear:
+                    continue
+                if (side, end) in forced or draw < cl.occlusion_probability:
+                    node = corners(s)[node_of(side, end)]
+                    view = self.viewpoint(side, end, 0.0)
+                    ray = (view - node).normalized()
+                    centre = node + ray * cl.occluder_distance + Vec2d(*jitter)
+                    add_clutter(self.scene, "occluder", f"side {side} {end}", centre,
+                                ray.angle, cl.occluder_size)
+        for corner in range(4):
+            draw = float(rng.random())
+            jitter = rng.normal(0.0, cl.clutter_jitter, size=2)
+            if corner in cl.clear_corners:
+                continue
+            if corner in cl.cluttered_corners or draw < cl.corner_clutter_probability:
+                centre = self.corner_waypoint(corner) + Vec2d(*jitter)
+                add_clutter(self.scene, "obstacle", f"corner {corner}", centre,
+                            math.pi / 4, cl.clutter_size)
+
+    # ------------------------------------------------------------ geometry
+    @property
+    def now(self) -> float:
+        """Simulated seconds since the world was built."""
+        return round(self.ticks * self.settings.physics.control_dt, 9)
+
+    @property
+    def dt(self) -> float:
+        return self.settings.physics.control_dt
+
+    def nominal_corner(self, node: int) -> Vec2d:
+        return corners(self.settings)[node]
+
+    def station(self, side: int) -> Vec2d:
+        c = corners(self.settings)
+        _, n = side_frame(self.settings, side)
+        return (c[side] + c[(side + 1) % 4]) / 2 + n * self.settings.layout.station_offset
+
+    def corner_waypoint(self, node: int) -> Vec2d:
+        """Where the base turns round node ``node``'s corner, going from side node-1."""
+        off = self.settings.layout.station_offset
+        _, n_prev = side_frame(self.settings, (node - 1) % 4)
+        _, n_next = side_frame(self.settings, node)
+        return self.nominal_corner(node) + (n_prev + n_next) * off
+
+    def viewpoint(self, side: int, end: str, angle_deg: float) -> Vec2d:
+        """The eye's viewpoint for an acquisition, rotated ``angle_deg`` about the node."""
+        lay = self.settings.layout
+        d, n = side_frame(self.settings, side)
+        node = self.nominal_corner(node_of(side, end))
+        toward_tip = d if end == "first" else -d
+        v = toward_tip * lay.view_along + n * lay.view_distance
+        return node + v.rotated(math.radians(angle_deg))
+
+    def tip_position(self, side: int, end: str) -> Vec2d:
+        return self.scene.tips[side][end].offset.rotated(self.scene.beams[side].angle) + \
+            self.scene.beams[side].position
+
+    def node_position(self, node: int) -> Vec2d:
+        return self.scene.nodes[node].position
+
+    # ---------------------------------------------------------------- runs
+    def start(
+        self,
+        skill: str,
+        params: dict[str, Any] | None = None,
+        operator: SimulatedOperator | None = None,
+    ) -> ActionRun:
+        """Start one attempt of ``skill``; teleoperated when ``operator`` is given."""
+        from world.skills import SKILLS
+
+        if skill not in ACTIONS:
+            raise ValueError(f"unknown skill {skill!r} (known: {', '.join(ACTIONS)})")
+        spec = ACTIONS[skill]
+        params = spec.check(dict(params or {}))
+        if operator is None and not spec.autonomous:
+            raise ValueError(f"{skill} cannot run autonomously: it needs an operator")
+        for run in self._active:
+            if run.agent == spec.agent:
+                raise RuntimeError(f"agent {spec.agent} is busy with {run!r}")
+        trial = self._trial(skill, params)
+        self._runs += 1
+        run = SKILLS[skill](self, spec, params, operator, self._runs, trial.failures)
+        run.trial = trial
+        trial.attempts += 1
+        self._active.append(run)
+        run._begin()
+        return run
+
+    def _trial(self, skill: str, params: dict) -> Trial:
+        key = _key(skill, params)
+        trial = self.trials.get(key)
+        if trial is None:
+            scale = self.settings.manipulator.bias_scale
+            bias = self.rng["estimate"].normal(0.0, scale, size=2)
+            trial = self.trials[key] = Trial(skill, key, bias)
+        return trial
+
+    def new_trial(self, skill: str, params: dict[str, Any] | None = None) -> None:
+        """Begin a new trial of (skill, params): the next attempt redraws the bias.
+
+        A trial also ends by itself when an attempt succeeds; failures (and
+        catastrophic failures) keep it open.
+        """
+        ACTIONS[skill].check(dict(params or {}))
+        self.trials.pop(_key(skill, dict(params or {})), None)
+
+    def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
+        trial = self.trials.get(_key(skill, params))
+        return 0 if trial is None else trial.failures
+
+    def _on_finished(self, run: ActionRun) -> None:
+        if run in self._active:
+            self._active.remove(run)
+        if run in self._monitors:
+            self._monitors.remove(run)
+        out = run.outcome
+        assert out is not None
+        self.history.append((run.skill, dict(run.params), out, run.failures_before))
+        trial = run.trial
+        if out.result == "success":
+            if self.trials.get(trial.key) is trial:
+                del self.trials[trial.key]
+            if run.operator is not None:
+                run.operator.complete_trial(run.skill)
+        else:
+            trial.failures += 1
+
+    @property
+    def active(self) -> tuple[ActionRun, ...]:
+        return tuple(self._active)
+
+    def busy(self, agent: str) -> bool:
+        return any(r.agent == agent for r in self._active)
+
+    def step(self) -> None:
+        """Advance one control period: the physics (only if something physical is
+        happening), the clock, then every active run's controller, which reads the
+        new state and sets the controls for the next period."""
+        dt = self.dt
+        if any(r.needs_physics for r in self._active) or self._moving():
+            self._physics(self.settings.physics.substeps)
+        self.ticks += 1
+        for run in list(self._active):
+            run._tick(dt)
+
+    def advance(self, seconds: float) -> None:
+        """Step for ``seconds`` of simulated time (rounded to control periods)."""
+        for _ in range(max(0, round(seconds / self.dt))):
+            self.step()
+
+    def run_until_done(self, run: ActionRun, limit: float = 3600.0) -> ActionOutcome:
+        """Step until ``run`` ends (other runs advance too); returns its outcome."""
+        end = self.now + limit
+        while not run.done:
+            if self.now > end:
+                run.abort()
+                break
+            self.step()
+        assert run.outcome is not None
+        return run.outcome
+
+    def run(self, skill: str, params: dict | None = None,
+            operator: SimulatedOperator | None = None) -> ActionOutcome:
+        """Start ``skill`` and step until it ends."""
+        return self.run_until_done(self.start(skill, params, operator))
+
+    def _moving(self) -> bool:
+        eps = self.settings.physics.settle_speed
+        sc = self.scene
+        for body in (*sc.nodes, *sc.beams, sc.ee):
+            v = body.velocity
+            if abs(v.x) > eps or abs(v.y) > eps or abs(body.angular_velocity) > 10 * eps:
+                return True
+        return False
+
+    def _physics(self, n: int) -> None:
+        sc, pdt = self.scene, self.settings.physics.dt
+        probe = sc.probe
+        for _ in range(n):
+            probe.force = 0.0
+            sc.space.step(pdt)
+            self.physics_steps += 1
+            if probe.error is not None:
+                err, probe.error = probe.error, None
+                raise RuntimeError(f"collision callback failed: {err}")
+            if self.held is not None:
+                self._check_grip()
+            for run in self._monitors:
+                run.on_physics_step(pdt)
+
+    # -------------------------------------------------------- grip, latch
+    def grip_point(self) -> Vec2d:
+        beam = self.scene.beams[self.held]
+        return beam.local_to_world((self.grip_offset, 0))
+
+    def _check_grip(self) -> None:
+        if (self.scene.ee.position - self.grip_point()).length > \
+                self.settings.manipulator.drop_distance:
+            self.drop_beam()
+
+    def attach_grip(self, beam: int, offset: float = 0.0) -> None:
+        sc, arm = self.scene, self.settings.manipulator
+        body = sc.beams[beam]
+        self.held, self.grip_offset = beam, offset
+        pivot = pymunk.PivotJoint(sc.ee, body, (0, 0), (offset, 0))
+        pivot.max_force, pivot.collide_bodies = arm.grip_force, False
+        gear = pymunk.GearJoint(sc.ee, body, body.angle - sc.ee.angle, 1.0)
+        gear.max_force, gear.collide_bodies = arm.grip_torque, False
+        sc.space.add(pivot, gear)
+        self.grip_joints = [pivot, gear]
+
+    def release_grip(self) -> None:
+        if self.grip_joints:
+            self.scene.space.remove(*self.grip_joints)
+        self.grip_joints = []
+        self.held = None
+
+    def drop_beam(self) -> None:
+        self.release_grip()
+        self.dropped_at = self.now
+
+    def latch(self, side: int, end: str, node: int) -> None:
+        sc = self.scene
+        tip = self.tip_position(side, end)
+        joint = pymunk.PivotJoint(sc.beams[side], sc.nodes[node], tip)
+        joint.collide_bodies = False
+        sc.space.add(joint)
+        self.latches[(side, end)] = (node, joint)
+
+    def set_brace(self, node: int) -> None:
+        sc, cr = self.scene, self.settings.crane
+        self.clear_brace()
+        joint = pymunk.PivotJoint(sc.hook, sc.nodes[node], sc.nodes[node].position)
+        joint.max_force, joint.max_bias = cr.brace_force, cr.brace_bias
+        joint.collide_bodies = False
+        sc.space.add(joint)
+        self.brace = (node, joint)
+
+    def clear_brace(self) -> None:
+        if self.brace is not None:
+            self.scene.space.remove(self.brace[1])
+        self.brace = None
+
+    def braced(self, node: int) -> bool:
+        return self.brace is not None and self.brace[0] == node
+
+    def teleport(self, body: pymunk.Body, position: Vec2d, angle: float | None = None) -> None:
+        """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
+        body.position = position
+        if angle is not None:
+            body.angle = angle
+        if body.body_type != pymunk.Body.STATIC:
+            body.velocity = (0, 0)
+            body.angular_velocity = 0
+        if body.shapes:
+            self.scene.space.reindex_shapes_for_body(body)
+
+    def place_arm(self, position: Vec2d, angle: float) -> None:
+        """Move the arm's control body and end effector together (and the held beam)."""
+        sc = self.scene
+        if self.held is not None:
+            beam = sc.beams[self.held]
+            self.teleport(beam, position - Vec2d(self.grip_offset, 0).rotated(angle), angle)
+        self.teleport(sc.ctrl, position, angle)
+        self.teleport(sc.ee, position, angle)
+
+    # ------------------------------------------------------------ faults
+    def stick_crane(self, target: int) -> None:
+        self.crane_stuck = True
+        self.crane_stuck_since = self.now
+        self.crane_stuck_target = target
+
+    def free_crane(self) -> None:
+        self.crane_stuck = False
+        self.crane_stuck_since = None
+        self.crane_stuck_target = None
+
+    def summary(self) -> dict[str, Any]:
+        """The assembly's state in plain values (for logs and scripts)."""
+        return {
+            "t": self.now,
+            "held": self.held,
+            "latches": sorted(f"{side}:{end}->{node}" for (side, end), (node, _) in
+                              self.latches.items()),
+            "braced": None if self.brace is None else self.brace[0],
+            "crane_stuck": self.crane_stuck,
+            "base_side": self.base_side,
+            "acquired": sorted(f"{side}:{end}" for side, end in self.acquired),
+        }
+
+    def observable_anomalies(self) -> list[Anomaly]:
+        """What an operator watching the scene could notice (the system cannot)."""
+        out = []
+        if self.crane_stuck:
+            nodes = {self.crane_stuck_target}
+            if self.crane_belief is not None and not self.braced(self.crane_belief):
+                nodes.add(self.crane_belief)
+            out.append(
+                Anomaly(
+                    "crane_stuck",
+                    float(self.crane_stuck_since),
+                    ("crane", "manipulator"),
+                    f"crane hook stopped short of node {self.crane_stuck_target}",
+                    tuple(sorted(nodes)),
+                )
+            )
+        return out
+
+    # ------------------------------------------------------------ truth
+    def state_bytes(self) -> bytes:
+        buf = bytearray()
+        for b in self.scene.space.bodies:
+            buf += struct.pack("<6d", *b.position, b.angle, *b.velocity, b.angular_velocity)
+        buf += struct.pack("<q", self.ticks)
+        return bytes(buf)
+
+    def digest(self) -> str:
+        """Hash of every body's position, angle and velocities, and the clock."""
+        return hashlib.sha256(self.state_bytes()).hexdigest()[:16]
+
+    def snapshot(self) -> World:
+        """A deep copy (the space, runs, trials and generators included)."""
+        return copy.deepcopy(self)
+
+    def reseed(self, seed: Iterable[int] | int) -> None:
+        """Replace every generator (used on copies for ground-truth simulation)."""
+        self._seed_streams(np.random.SeedSequence(seed))
+
+    def true_system_stats(
+        self,
+        skill: str,
+        params: dict[str, Any] | None = None,
+        trials: int = 50,
+        seed: int = 0,
+        max_attempts: int = 6,
+    ) -> SystemStats:
+        """Ground truth for the oracle: autonomous attempt statistics of a trial of
+        (skill, params) from the world's current state, simulated on copies; the
+        live world (its generators included) is not touched. Results are as the
+        system observes them (a stuck crane's brace counts as a success)."""
+        params = ACTIONS[skill].check(dict(params or {}))
+        if not ACTIONS[skill].autonomous:
+            raise ValueError(f"{skill} cannot run autonomously")
+        base = copy.deepcopy(self)
+        for run in list(base._active):
+            run.abort()
+        records: list[AttemptRecord] = []
+        trial_times, trial_ok = [], 0
+        for i in range(trials):
+            w = copy.deepcopy(base)
+            w.reseed([int(seed), i])
+            w.new_trial(skill, params)
+            total = 0.0
+            for a in range(max_attempts):
+                out = w.run_until_done(w.start(skill, params))
+                records.append(AttemptRecord(a, out.result, out.duration, out.detail))
+                total += out.duration
+                if out.result == "success":
+                    trial_ok += 1
+                if out.result != "failure":
+                    break
+            trial_times.append(total)
+        groups = {}
+        for i in sorted({r.failures_before for r in records}):
+            rs = [r for r in records if r.failures_before == i]
+            ok = [r.duration for r in rs if r.result == "success"]
+            bad = [r.duration for r in rs if r.result != "success"]
+            cat = sum(r.result == "catastrophic" for r in rs)
+            groups[i] = GroupStats(
+                attempts=len(rs),
+                successes=len(ok),
+                catastrophic=cat,
+                p=len(ok) / len(rs),
+                s=float(np.mean(ok)) if ok else None,
+                f=float(np.mean(bad)) if bad else None,
+                k=cat / len(rs),
+            )
+        return SystemStats(
+            skill=skill,
+            params=params,
+            trials=trials,
+            attempts=tuple(records),
+            groups=groups,
+            mean_trial_time=float(np.mean(trial_times)) if trial_times else 0.0,
+            trial_success_rate=trial_ok / trials if trials else 0.0,
+        )

@@ -1,0 +1,316 @@
+"""Simulated operators: ground-truth learning curves, noise, slips, attention.
+
+A profile (``OperatorProfile``, loaded from ``missions/operators.yaml`` by
+``load_operator_profiles``) gives, per skill, a learning curve from one of
+three families, so the paper's log predictor is tested against curves it does
+not share:
+
+- ``log``:         t(k) = max(floor, a*ln(k) + b)
+- ``power``:       t(k) = asymptote + (first - asymptote) * k**(-rate)
+- ``exponential``: t(k) = asymptote + (first - asymptote) * exp(-rate*(k-1))
+
+with ``k`` = 1, 2, ... the operator's trial index of that skill. A
+``SimulatedOperator`` draws each teleoperated attempt's target duration as
+curve(k) times lognormal noise of mean 1, and with the profile's small
+``failure_rate`` a slip: a gross error of placement that the physics then
+turns into a failure. Its learning advances when a trial is completed: the
+world calls ``complete_trial(skill)`` when a teleoperated attempt succeeds.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from world.actions import ACTIONS
+
+if TYPE_CHECKING:  # pragma: no cover
+    from world.actions import ActionRun
+    from world.core import World
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class LogCurve(_Model):
+    family: Literal["log"]
+    a: float = Field(le=0, description="slope per ln(trial); <= 0, operators learn")
+    b: float = Field(gt=0, description="first-trial time, s")
+    floor: float = Field(gt=0, description="the curve never goes below this, s")
+
+    def __call__(self, k: int) -> float:
+        return max(self.floor, self.a * math.log(k) + self.b)
+
+
+class PowerCurve(_Model):
+    family: Literal["power"]
+    first: float = Field(gt=0)
+    asymptote: float = Field(gt=0)
+    rate: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _order(self) -> PowerCurve:
+        if self.asymptote > self.first:
+            raise ValueError("asymptote must not exceed first")
+        return self
+
+    def __call__(self, k: int) -> float:
+        return self.asymptote + (self.first - self.asymptote) * k ** (-self.rate)
+
+
+class ExponentialCurve(_Model):
+    family: Literal["exponential"]
+    first: float = Field(gt=0)
+    asymptote: float = Field(gt=0)
+    rate: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _order(self) -> ExponentialCurve:
+        if self.asymptote > self.first:
+            raise ValueError("asymptote must not exceed first")
+        return self
+
+    def __call__(self, k: int) -> float:
+        return self.asymptote + (self.first - self.asymptote) * math.exp(-self.rate * (k - 1))
+
+
+Curve = Annotated[LogCurve | PowerCurve | ExponentialCurve, Field(discriminator="family")]
+
+
+class SkillProfile(_Model):
+    curve: Curve
+    noise: float | None = Field(None, ge=0, le=2, description="lognormal sd; None: profile's")
+    failure_rate: float | None = Field(None, ge=0, lt=1)
+
+
+class OperatorProfile(_Model):
+    """One simulated operator. ``skills`` is keyed by agent, then action."""
+
+    description: str = ""
+    noise: float = Field(0.2, ge=0, le=2, description="trial-to-trial lognormal sd")
+    failure_rate: float = Field(0.03, ge=0, lt=1, description="chance of a slip per attempt")
+    precision: float = Field(0.003, gt=0, description="placement sd when teleoperating, m")
+    hand_mass: float = Field(
+        5.0, gt=0, description="effective mass of the arm under teleoperation, kg"
+    )
+    notice_delay: float | None = Field(
+        10.0, ge=0, description="s until a watching operator notices a stuck crane; null: never"
+    )
+    takeover_rate: float = Field(
+        0.0, ge=0, description="human-initiated takeovers per minute of watching"
+    )
+    skills: dict[str, dict[str, SkillProfile]]
+
+    def skill(self, skill: str) -> SkillProfile:
+        """The profile of ``skill`` ('agent.action'); KeyError naming it if absent."""
+        agent, _, action = skill.partition(".")
+        try:
+            return self.skills[agent][action]
+        except KeyError:
+            raise KeyError(f"operator profile has no skill {skill!r}") from None
+
+
+class ProfileError(ValueError):
+    """A profile file that is refused; ``errors`` lists 'path: message' strings."""
+
+    def __init__(self, errors: list[str], source: str = "") -> None:
+        self.errors = errors
+        head = f"{source}: " if source else ""
+        super().__init__(head + "; ".join(errors))
+
+
+_MESSAGES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "missing": "field required",
+    "extra_forbidden": "unknown field",
+}
+
+
+def _format_errors(prefix: str, exc: ValidationError) -> list[str]:
+    out = []
+    for err in exc.errors():
+        loc = [str(p) for p in err["loc"]]
+        # drop the discriminator tag pydantic inserts into a union's location
+        if "curve" in loc:
+            i = loc.index("curve")
+            if i + 1 < len(loc) and loc[i + 1] in ("log", "power", "exponential"):
+                del loc[i + 1]
+        template = _MESSAGES.get(err["type"])
+        ctx = {k: (f"{v:g}" if isinstance(v, float) else v)
+               for k, v in (err.get("ctx") or {}).items()}
+        if template is not None:
+            try:
+                msg = template.format(**ctx)
+            except (KeyError, IndexError):
+                msg = err["msg"]
+        else:
+            msg = err["msg"]
+            if msg.startswith("Value error, "):
+                msg = msg[len("Value error, ") :]
+        path = ".".join([prefix, *loc]) if loc else prefix
+        out.append(f"{path}: {msg}")
+    return out
+
+
+def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorProfile]:
+    """Validate already-parsed YAML data: a mapping name -> profile."""
+    if not isinstance(data, dict) or not data:
+        raise ProfileError(["(top level): must be a mapping of operator name -> profile"], source)
+    errors: list[str] = []
+    profiles: dict[str, OperatorProfile] = {}
+    for name, raw in data.items():
+        if not isinstance(name, str):
+            errors.append(f"{name!r}: operator names must be strings")
+            continue
+        if isinstance(raw, dict) and isinstance(raw.get("skills"), dict):
+            for agent, actions in raw["skills"].items():
+                if not isinstance(actions, dict):
+                    errors.append(f"{name}.skills.{agent}: must be a mapping of action -> skill")
+                    continue
+                for action in actions:
+                    if f"{agent}.{action}" not in ACTIONS:
+                        errors.append(
+                            f"{name}.skills.{agent}.{action}: unknown skill "
+                            f"(known: {', '.join(ACTIONS)})"
+                        )
+        try:
+            profiles[name] = OperatorProfile.model_validate(raw)
+        except ValidationError as exc:
+            errors.extend(_format_errors(name, exc))
+    if errors:
+        raise ProfileError(errors, source)
+    return profiles
+
+
+def load_operator_profiles(path: str | Path) -> dict[str, OperatorProfile]:
+    """Read and validate an operator profile file; raises ProfileError naming every field."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except yaml.YAMLError as exc:
+        raise ProfileError([f"not valid YAML: {exc}"], str(path)) from None
+    return parse_operator_profiles(data, str(path))
+
+
+DEFAULT_PROFILES = Path(__file__).resolve().parent.parent / "missions" / "operators.yaml"
+
+
+class SimulatedOperator:
+    """An operator who learns: per-skill trial counts, seeded noise and slips."""
+
+    def __init__(self, profile: OperatorProfile, name: str, rng: np.random.Generator) -> None:
+        self.profile = profile
+        self.name = name
+        self.rng = rng
+        self._trials: dict[str, int] = {}
+        self._whim_at: dict[int, float] = {}
+
+    def __repr__(self) -> str:
+        return f"<SimulatedOperator {self.name} trials={self._trials}>"
+
+    # -- learning ----------------------------------------------------------
+    def trials_done(self, skill: str) -> int:
+        """Trials of ``skill`` this operator has completed (R_h = j)."""
+        return self._trials.get(skill, 0)
+
+    def complete_trial(self, skill: str) -> None:
+        """One more completed trial of ``skill`` (the world calls this on success)."""
+        self.profile.skill(skill)  # refuses a skill the profile lacks
+        self._trials[skill] = self._trials.get(skill, 0) + 1
+
+    def set_trials_done(self, skill: str, n: int) -> None:
+        """Restore past practice (e.g. from the model store): ``n`` completed trials."""
+        self.profile.skill(skill)
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ValueError(f"trials done must be a non-negative int, got {n!r}")
+        self._trials[skill] = n
+
+    def curve_time(self, skill: str, k: int) -> float:
+        """The ground-truth curve value for trial index ``k`` (1-based)."""
+        if k < 1:
+            raise ValueError("trial index k starts at 1")
+        return float(self.profile.skill(skill).curve(k))
+
+    def true_expected_time(self, skill: str) -> float:
+        """Ground truth: the expected duration of this operator's next trial of ``skill``.
+
+        The noise has mean 1, so this is the curve at the next trial index. It is
+        the time of a successful attempt; ``true_expected_trial_time`` adds the
+        expected retries after slips.
+        """
+        return self.curve_time(skill, self.trials_done(skill) + 1)
+
+    def true_expected_trial_time(self, skill: str) -> float:
+        """Expected total time of the next trial, counting retries after slips."""
+        return self.true_expected_time(skill) / (1.0 - self.failure_rate(skill))
+
+    def noise(self, skill: str) -> float:
+        s = self.profile.skill(skill).noise
+        return self.profile.noise if s is None else s
+
+    def failure_rate(self, skill: str) -> float:
+        s = self.profile.skill(skill).failure_rate
+        return self.profile.failure_rate if s is None else s
+
+    # -- one attempt -------------------------------------------------------
+    def draw_attempt(self, skill: str) -> tuple[float, bool]:
+        """(target duration in s, slip?) for the next teleoperated attempt."""
+        base = self.true_expected_time(skill)
+        sd = self.noise(skill)
+        factor = float(np.exp(self.rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
+        slip = bool(self.rng.random() < self.failure_rate(skill))
+        return base * factor, slip
+
+    def placement_error(self, scale: float = 1.0) -> np.ndarray:
+        """A 2-D placement error (m) at the operator's precision times ``scale``."""
+        return self.rng.normal(0.0, self.profile.precision * scale, size=2)
+
+    # -- attention -----------------------------------------------------------
+    def notices(self, world: World, skill: str | None = None, params: dict | None = None
+                ) -> bool:
+        """Has this operator, watching, noticed an anomaly by now (one that concerns
+        an attempt of ``skill`` with ``params``, when given)?"""
+        delay = self.profile.notice_delay
+        if delay is None:
+            return False
+        for anomaly in world.observable_anomalies():
+            if skill is not None and not anomaly.concerns(skill, params or {}):
+                continue
+            if world.now - anomaly.since >= delay - 1e-9:
+                return True
+        return False
+
+    def wants_control(self, run: ActionRun, world: World) -> bool:
+        """Human-initiated change: True once the operator watching autonomous ``run``
+        has noticed a problem that concerns it (a stuck crane, after the notice
+        delay) or on their own whim (a seeded time per run from ``takeover_rate``)."""
+        if run.operator is not None or run.done:
+            return False
+        if self.notices(world, run.skill, run.params):
+            return True
+        rate = self.profile.takeover_rate
+        if rate <= 0:
+            return False
+        if run.run_id not in self._whim_at:
+            self._whim_at[run.run_id] = run.t_start + float(self.rng.exponential(60.0 / rate))
+        return world.now >= self._whim_at[run.run_id]
+
+
+def make_operator(
+    name: str, seed: int, profiles: dict[str, OperatorProfile] | None = None
+) -> SimulatedOperator:
+    """Convenience: the named profile (default file) with a generator seeded by ``seed``."""
+    profiles = load_operator_profiles(DEFAULT_PROFILES) if profiles is None else profiles
+    if name not in profiles:
+        raise KeyError(f"no operator profile {name!r} (have: {', '.join(profiles)})")
+    return SimulatedOperator(profiles[name], name, np.random.default_rng(seed))

@@ -1,0 +1,185 @@
+"""The world's validated settings: layout, bodies, physics, agents, faults.
+
+One pydantic v2 model, ``WorldSettings``, that a mission file fills (every
+section and field has a default giving the paper's scenario). ``extra="forbid"``
+everywhere and no tuple fields, so the JSON Schema (draft 7) works for editors.
+Positions are ``Vec`` objects ``{x, y}`` in metres; angles are in degrees.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+End = Literal["first", "second"]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Vec(_Model):
+    """A point or offset on the plane, metres."""
+
+    x: float = 0.0
+    y: float = 0.0
+
+
+class ViewRef(_Model):
+    """One of the eight acquisitions of the square: side k, first or second end."""
+
+    side: int = Field(ge=0, le=3)
+    end: End
+
+
+class LayoutSettings(_Model):
+    """Where things are. Node k sits at a corner; beam k spans node k to node k+1."""
+
+    square_side: float = Field(1.3, gt=0.5, le=5.0, description="node centre to centre, m")
+    origin: Vec = Field(default_factory=Vec, description="node 0's nominal position")
+    node_jitter: float = Field(0.004, ge=0, le=0.05, description="seeded placement noise, m")
+    station_offset: float = Field(0.9, gt=0, description="base station distance out of a side")
+    carry_offset: float = Field(0.3, ge=0, description="beam held this far out of its side")
+    view_distance: float = Field(1.4, gt=0.3, description="eye viewpoint distance from its node")
+    view_along: float = Field(0.3, description="eye viewpoint offset along the side, m")
+    park_crane: Vec = Field(default_factory=lambda: Vec(x=0.65, y=0.65))
+
+
+class BodySettings(_Model):
+    """Masses, sizes and floor friction of the passive bodies."""
+
+    node_mass: float = Field(4.0, gt=0)
+    node_radius: float = Field(0.10, gt=0)
+    node_floor_friction: float = Field(0.5, ge=0, description="N, sliding friction")
+    node_floor_torque: float = Field(0.05, ge=0, description="N m")
+    beam_mass: float = Field(2.0, gt=0)
+    beam_width: float = Field(0.05, gt=0)
+    tip_radius: float = Field(0.025, gt=0)
+    dock_gap: float = Field(
+        0.08, gt=0, description="beam shorter than the side by this: the second end's gap"
+    )
+    beam_floor_friction: float = Field(1.0, ge=0)
+    beam_floor_torque: float = Field(0.2, ge=0)
+    ee_mass: float = Field(5.0, gt=0, description="end effector (arm wrist) mass, kg")
+
+
+class PhysicsSettings(_Model):
+    control_dt: float = Field(0.1, gt=0, le=1.0, description="control period, s")
+    substeps: int = Field(6, ge=1, le=100, description="physics steps per control period")
+    iterations: int = Field(10, ge=1, le=100)
+    settle_speed: float = Field(
+        1e-3, gt=0, description="physics keeps stepping while a body moves faster (m/s)"
+    )
+
+    @property
+    def dt(self) -> float:
+        return self.control_dt / self.substeps
+
+
+class ManipulatorSettings(_Model):
+    """Arm impedance, grip, latch, visual servoing and its estimation errors."""
+
+    stiffness: float = Field(1500.0, gt=0, description="arm impedance, N/m")
+    damping: float = Field(150.0, ge=0, description="N s/m")
+    rot_stiffness: float = Field(200.0, gt=0)
+    rot_damping: float = Field(20.0, ge=0)
+    grip_force: float = Field(38.0, gt=0, description="N before the grip slips")
+    grip_torque: float = Field(20.0, gt=0)
+    drop_distance: float = Field(0.01, gt=0, description="grip slip that loses the beam, m")
+    seat_tolerance: float = Field(0.015, gt=0, description="grasp offset that fails a grasp")
+    latch_force: float = Field(15.0, gt=0, description="N sustained to engage the latch")
+    latch_frames: int = Field(6, ge=1, description="physics steps the force must hold")
+    lateral_tolerance: float = Field(0.008, gt=0, description="latch alignment tolerance, m")
+    press_depth: float = Field(0.02, ge=0, description="commanded insertion past contact")
+    standoff: float = Field(0.06, gt=0, description="pre-contact distance, m")
+    transport_speed: float = Field(0.03, gt=0, description="m/s, kinematic approach")
+    insert_speed: float = Field(0.03, gt=0, description="m/s, insertion")
+    servo_time: float = Field(6.0, ge=0, description="visual servo settling per attempt, s")
+    press_timeout: float = Field(2.0, gt=0, description="s pressing without a latch")
+    backoff: float = Field(0.06, ge=0, description="retreat after a failed attempt, m")
+    bias_scale: float = Field(0.008, ge=0, description="per-trial estimation bias sd, m")
+    noise_scale: float = Field(0.004, ge=0, description="per-attempt estimation noise sd, m")
+    release_time: float = Field(3.0, gt=0)
+
+
+class CraneSettings(_Model):
+    speed: float = Field(0.15, gt=0, description="hook speed, m/s")
+    grasp_time: float = Field(4.0, ge=0, description="lower and close on the node, s")
+    release_time: float = Field(3.0, ge=0)
+    brace_force: float = Field(150.0, gt=0)
+    brace_bias: float = Field(0.5, ge=0)
+    hook_tolerance: float = Field(0.02, gt=0, description="hook offset that misses a node, m")
+    stuck_probability: float = Field(
+        0.15, ge=0, le=1, description="chance an autonomous brace sticks"
+    )
+
+
+class EyeSettings(_Model):
+    speed: float = Field(0.25, gt=0)
+    fov_deg: float = Field(70.0, gt=0, lt=180, description="full field of view")
+    range: float = Field(3.5, gt=0)
+    frames: int = Field(5, ge=1, description="consecutive clear frames to acquire")
+    frame_time: float = Field(0.4, gt=0, description="s per processed frame")
+    timeout: float = Field(4.0, gt=0, description="s of looking before giving up")
+    jitter: float = Field(0.01, ge=0, description="per-frame pose jitter, m")
+    retry_angles_deg: list[float] = Field(
+        default_factory=lambda: [0.0, 45.0, -45.0, 80.0, -80.0],
+        min_length=1,
+        description="autonomous viewpoint per attempt of a trial (cycled); + is away "
+        "from the side's middle",
+    )
+
+
+class ClutterSettings(_Model):
+    """Static clutter: occluders of the eye's default views, obstacles for the base."""
+
+    occlusion_probability: float = Field(0.25, ge=0, le=1, description="per view, seeded")
+    occluded_views: list[ViewRef] = Field(default_factory=list, description="always occluded")
+    clear_views: list[ViewRef] = Field(default_factory=list, description="never occluded")
+    occluder_size: float = Field(0.25, gt=0)
+    occluder_distance: float = Field(0.55, gt=0, description="from the node along the view")
+    corner_clutter_probability: float = Field(0.5, ge=0, le=1, description="per corner")
+    cluttered_corners: list[int] = Field(default_factory=list, description="always cluttered")
+    clear_corners: list[int] = Field(default_factory=list)
+    clutter_size: float = Field(0.35, gt=0)
+    clutter_jitter: float = Field(0.08, ge=0)
+
+
+class MoveSettings(_Model):
+    open_speed: float = Field(0.25, gt=0)
+    clutter_speed: float = Field(0.06, gt=0, description="autonomous speed near clutter")
+    clutter_zone: float = Field(0.8, gt=0, description="distance counted as near clutter")
+    clearance: float = Field(0.04, ge=0, description="planned margin from perceived clutter")
+    perception_noise: float = Field(0.07, ge=0, description="clutter position sd, m")
+    base_length: float = Field(0.5, gt=0)
+    base_width: float = Field(0.4, gt=0)
+
+
+class WorldSettings(_Model):
+    """Everything the world needs besides the seed. Defaults: the paper's scenario."""
+
+    layout: LayoutSettings = Field(default_factory=LayoutSettings)
+    bodies: BodySettings = Field(default_factory=BodySettings)
+    physics: PhysicsSettings = Field(default_factory=PhysicsSettings)
+    manipulator: ManipulatorSettings = Field(default_factory=ManipulatorSettings)
+    crane: CraneSettings = Field(default_factory=CraneSettings)
+    eye: EyeSettings = Field(default_factory=EyeSettings)
+    clutter: ClutterSettings = Field(default_factory=ClutterSettings)
+    move: MoveSettings = Field(default_factory=MoveSettings)
+
+    @model_validator(mode="after")
+    def _geometry(self) -> WorldSettings:
+        b, lay = self.bodies, self.layout
+        beam_len = lay.square_side - 2 * (b.node_radius + b.tip_radius) - b.dock_gap
+        if beam_len <= 0.1:
+            raise ValueError("layout.square_side is too small for the node and tip radii")
+        if self.manipulator.standoff >= b.dock_gap - 0.005:
+            raise ValueError("manipulator.standoff must be < bodies.dock_gap - 0.005")
+        return self
+
+    @property
+    def beam_length(self) -> float:
+        """Distance between the two tip centres of a beam."""
+        b = self.bodies
+        return self.layout.square_side - 2 * (b.node_radius + b.tip_radius) - b.dock_gap

@@ -1,0 +1,623 @@
+"""The concrete actions: one ``ActionRun`` subclass per skill of ``ACTIONS``.
+
+Each is a small controller over phases. Autonomous and teleoperated attempts
+share the controller; an operator changes its pace (the attempt's target
+duration, from their learning curve) and its precision (their placement
+errors instead of the eye's estimate; a slip is a gross placement error).
+Whether an attempt succeeds is decided by the physics or the geometry, never
+by a draw on the result.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+from pymunk import Vec2d
+
+from world.actions import ActionRun, Verdict, node_of
+from world.scene import LOS_FILTER, side_frame
+
+
+def _ok(detail: str) -> Verdict:
+    return Verdict("success", detail)
+
+
+def _fail(detail: str) -> Verdict:
+    return Verdict("failure", detail)
+
+
+def _angle_diff(a: float, b: float) -> float:
+    return (b - a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _unit(rng: np.random.Generator) -> Vec2d:
+    a = float(rng.uniform(0, 2 * math.pi))
+    return Vec2d(math.cos(a), math.sin(a))
+
+
+class _Paced(ActionRun):
+    """Common start: an operator's target duration and slip for this attempt."""
+
+    def _pace(self, autonomous_time: float) -> float:
+        if self.operator is None:
+            self.slip = False
+            return autonomous_time
+        t, self.slip = self.operator.draw_attempt(self.skill)
+        return t
+
+
+# ---------------------------------------------------------------- grasp
+class Grasp(_Paced):
+    """The operator places beam ``side`` in the grip (pre-scripted step 1)."""
+
+    def on_start(self):
+        w, k = self.world, self.params["side"]
+        if w.held is not None:
+            return _fail(f"gripper already holds beam {w.held}")
+        if w.base_side != k:
+            return _fail(f"manipulator is at side {w.base_side}'s station, not side {k}'s")
+        self.T = self._pace(0.0)
+        err = self.operator.placement_error(1.5)[0]
+        if self.slip:
+            err += 0.03 * (1 if self.operator.rng.random() < 0.5 else -1)
+        self.offset = float(err)
+        self.phase = "placing"
+        return None
+
+    def on_step(self, dt):
+        if self.elapsed + 1e-9 < self.T:
+            return None
+        w, k, sc = self.world, self.params["side"], self.world.scene
+        arm = w.settings.manipulator
+        beam = sc.beams[k]
+        if not any(key[0] == k for key in w.latches):
+            d, n = side_frame(w.settings, k)
+            reach = w.settings.bodies.node_radius + w.settings.bodies.tip_radius
+            tip = w.nominal_corner(k) + d * (reach + arm.standoff)
+            centre = tip + d * (w.settings.beam_length / 2) + n * w.settings.layout.carry_offset
+            w.teleport(beam, centre, d.angle)
+        if abs(self.offset) > arm.seat_tolerance:
+            return _fail(f"beam not seated in the grip ({self.offset * 1000:+.0f} mm)")
+        grip = beam.local_to_world((self.offset, 0))
+        w.teleport(sc.ctrl, grip, beam.angle)
+        w.teleport(sc.ee, grip, beam.angle)
+        w.attach_grip(k, self.offset)
+        return _ok(f"beam {k} in the grip")
+
+
+# -------------------------------------------------------------- acquire
+def line_of_sight(world, eye: Vec2d, heading: float, point: Vec2d, bodies) -> str | None:
+    """None when ``point`` is seen from ``eye``; otherwise why not."""
+    es = world.settings.eye
+    to = point - eye
+    if to.length > es.range:
+        return "target out of range"
+    if abs(_angle_diff(heading, to.angle)) > math.radians(es.fov_deg) / 2:
+        return "target out of the field of view"
+    hit = world.scene.space.segment_query_first(eye, point, 0.0, LOS_FILTER)
+    if hit is None or hit.shape.body in bodies:
+        return None
+    return "line of sight blocked"
+
+
+def targets(world, side: int, end: str):
+    """The points an acquisition must see (node, beam tip) and the bodies that count."""
+    node = node_of(side, end)
+    sc = world.scene
+    return [world.node_position(node), world.tip_position(side, end)], {
+        sc.nodes[node], sc.beams[side]}
+
+
+def targets_blocked(world, side: int, end: str, eye: Vec2d) -> str | None:
+    """None when the eye at ``eye``, looking at them, sees both targets."""
+    pts, bodies = targets(world, side, end)
+    heading = ((pts[0] + pts[1]) / 2 - eye).angle
+    for p in pts:
+        why = line_of_sight(world, eye, heading, p, bodies)
+        if why is not None:
+            return why
+    return None
+
+
+class Acquire(_Paced):
+    """The roving eye acquires beam ``side``'s ``end`` and the node it docks into."""
+
+    def _targets(self):
+        return targets(self.world, self.params["side"], self.params["end"])
+
+    def _blocked(self, eye: Vec2d) -> str | None:
+        return targets_blocked(self.world, self.params["side"], self.params["end"], eye)
+
+    def on_start(self):
+        w, k, end = self.world, self.params["side"], self.params["end"]
+        es = w.settings.eye
+        w.acquired.clear()  # the eye servos on what it sees: moving it loses the others
+        if self.operator is None:
+            angles = es.retry_angles_deg  # positive: away from the side's middle
+            sign = -1.0 if end == "first" else 1.0
+            angle = sign * angles[self.failures_before % len(angles)]
+            self.goal = w.viewpoint(k, end, angle)
+            self.speed = es.speed
+        else:
+            T = self._pace(0.0)
+            candidates = sorted(range(-90, 91, 10), key=lambda a: (abs(a), a))
+            goal = w.viewpoint(k, end, 0.0)
+            for a in candidates:  # a person sees the clutter and picks a clear view
+                v = w.viewpoint(k, end, float(a))
+                if self._blocked(v) is None:
+                    goal = v
+                    break
+            goal = goal + Vec2d(*self.operator.placement_error(20.0))
+            if self.slip:
+                goal = w.viewpoint(k, end, 0.0) + _unit(self.operator.rng) * 0.4
+            self.goal = goal
+            travel = max(0.2, T - es.frames * es.frame_time)
+            self.speed = max(1e-3, (goal - w.scene.eye.position).length / travel)
+        self.phase = "travel"
+        self.count = 0
+        self.look = 0.0
+        self.next_frame = 0.0
+        self.why = "line of sight blocked"
+        return None
+
+    def on_step(self, dt):
+        w = self.world
+        es = w.settings.eye
+        eye = w.scene.eye
+        pts, _ = self._targets()
+        if self.phase == "travel":
+            to = self.goal - eye.position
+            step = self.speed * dt
+            pos = self.goal if to.length <= step else eye.position + to.normalized() * step
+            w.teleport(eye, pos, ((pts[0] + pts[1]) / 2 - pos).angle)
+            if to.length <= step:
+                self.phase = "look"
+            return None
+        self.look += dt
+        if self.look + 1e-9 >= self.next_frame:
+            self.next_frame += es.frame_time
+            jitter = w.rng["sensing"].normal(0.0, es.jitter, size=2)
+            why = self._blocked(eye.position + Vec2d(*jitter))
+            if why is None:
+                self.count += 1
+            else:
+                self.count, self.why = 0, why
+            if self.count >= es.frames:
+                k, end = self.params["side"], self.params["end"]
+                w.acquired[(k, end)] = (pts[0] - eye.position).length
+                return _ok("acquired")
+        if self.look + 1e-9 >= es.timeout:
+            return _fail(self.why)
+        return None
+
+
+# ---------------------------------------------------------------- crane
+class Brace(_Paced):
+    """The crane braces the node beam ``side``'s ``end`` docks into: it opens its
+    grasp on any other node first (the paper's step 6 in one task), moves the
+    hook over the node, grasps it from above and holds it."""
+
+    def on_start(self):
+        w = self.world
+        n = self.node = node_of(self.params["side"], self.params["end"])
+        cr = w.settings.crane
+        hook = w.scene.hook
+        self.notes["freed"] = False
+        if self.operator is not None and w.crane_stuck:
+            w.free_crane()  # the operator's intervention
+            self.notes["freed"] = True
+        if w.braced(n) and not w.crane_stuck:
+            self.T, self.rel, self.travel, self.stuck_at = 1.0, 0.0, 0.0, None
+            self.phase = "check"
+            return None
+        other = (w.brace is not None and w.brace[0] != n) or (
+            w.crane_belief is not None and w.crane_belief != n)
+        node = w.node_position(n)
+        self.stuck_at = None
+        if self.operator is None:
+            self.rel = cr.release_time if other else 0.0
+            self.goal = node + Vec2d(*w.rng["faults"].normal(0.0, 0.002, size=2))
+            belief = w.crane_belief_pos if w.crane_belief_pos is not None else hook.position
+            self.travel = (self.goal - belief).length / cr.speed
+            self.T = self.rel + self.travel + cr.grasp_time
+            self.speed = cr.speed
+            if w.crane_stuck:
+                self.stuck_at = 0.0
+            elif w.rng["faults"].random() < cr.stuck_probability:
+                u = float(w.rng["faults"].uniform(0.15, 0.7))
+                self.stuck_at = self.rel + u * (self.travel + cr.grasp_time)
+        else:
+            self.T = self._pace(0.0)
+            err = Vec2d(*self.operator.placement_error(3.0))
+            if self.slip:
+                err += _unit(self.operator.rng) * 0.05
+            self.goal = node + err
+            self.rel = min(cr.release_time, 0.2 * self.T) if other else 0.0
+            dwell = min(cr.grasp_time, 0.4 * self.T)
+            self.travel = self.T - self.rel - dwell
+            self.speed = (self.goal - hook.position).length / max(self.travel, 1e-6)
+        self.phase = "release" if self.rel > 0 else "travel"
+        return None
+
+    def on_step(self, dt):
+        w, n = self.world, self.node
+        t = self.elapsed
+        if self.phase == "release" and t + 1e-9 >= self.rel:
+            w.clear_brace()  # the gripper opens even when the gantry is stuck
+            w.crane_belief = None
+            self.phase = "travel"
+        if self.stuck_at is not None and t + 1e-9 >= self.stuck_at and not w.crane_stuck:
+            w.stick_crane(n)
+        if self.phase == "travel" and not w.crane_stuck and t + 1e-9 >= self.rel:
+            hook = w.scene.hook
+            to = self.goal - hook.position
+            step = self.speed * dt
+            w.teleport(hook, self.goal if to.length <= step else
+                       hook.position + to.normalized() * step)
+        if t + 1e-9 < self.T:
+            if self.phase == "travel" and t + 1e-9 >= self.rel + self.travel:
+                self.phase = "grasp"
+            return None
+        freed = "freed the stuck crane; " if self.notes["freed"] else ""
+        if self.phase == "check":
+            return _ok("already braced")
+        w.crane_belief, w.crane_belief_pos = n, Vec2d(*self.goal)
+        if w.crane_stuck:  # the system cannot tell: it reports what it commanded
+            return _ok("braced")
+        hook = w.scene.hook
+        if (hook.position - w.node_position(n)).length > w.settings.crane.hook_tolerance:
+            w.crane_belief = None
+            return _fail(freed + "hook missed the node")
+        w.set_brace(n)
+        w.crane_belief_pos = Vec2d(*hook.position)
+        return _ok(freed + "braced")
+
+
+class ReleaseBrace(_Paced):
+    """The crane opens its grasp on the node of beam ``side``'s ``end``."""
+
+    def on_start(self):
+        w = self.world
+        n = self.node = node_of(self.params["side"], self.params["end"])
+        self.notes["freed"] = False
+        if self.operator is not None and w.crane_stuck:
+            w.free_crane()
+            self.notes["freed"] = True
+        if not (w.braced(n) or w.crane_belief == n):
+            return _fail(f"crane is not holding node {n}")
+        self.T = self._pace(w.settings.crane.release_time)
+        self.phase = "release"
+        return None
+
+    def on_step(self, dt):
+        if self.elapsed + 1e-9 < self.T:
+            return None
+        w, n = self.world, self.node
+        if w.braced(n):
+            w.clear_brace()
+        w.crane_belief = None
+        return _ok("freed the stuck crane; released" if self.notes["freed"] else "released")
+
+
+# ----------------------------------------------------------------- dock
+class Dock(_Paced):
+    """Visual servoing of a beam end into its node; the latch decides."""
+
+    def on_start(self):
+        w, k, end = self.world, self.params["side"], self.params["end"]
+        s = w.settings
+        arm, bd = s.manipulator, s.bodies
+        sc = w.scene
+        if w.held != k:
+            return _fail(f"not holding beam {k}")
+        if (k, end) in w.latches:
+            return _ok("already latched")
+        if end == "second" and (k, "first") not in w.latches:
+            return _fail("first end not latched")
+        dist = w.acquired.get((k, end))
+        if dist is None and self.operator is None:  # an operator sees the workspace
+            return _fail(f"no pose estimate: beam {k} {end} end not acquired")
+        self.node = node = node_of(k, end)
+        self.latched = False
+        self.peak = 0.0
+        self.count = 0
+        self.lateral = None
+        self.fix = 0.0
+        if self.operator is None:
+            scale = dist / s.layout.view_distance
+            err = self.trial.bias * scale + w.rng["estimate"].normal(
+                0.0, arm.noise_scale * scale, size=2
+            )
+            sc.ee.mass = bd.ee_mass
+            T = None
+        else:
+            T = self._pace(0.0)
+            err = self.operator.placement_error(1.0)
+            if self.slip:
+                sign = 1 if self.operator.rng.random() < 0.5 else -1
+                err = err + np.array([0.0, sign * 2.5 * arm.lateral_tolerance])
+            sc.ee.mass = self.operator.profile.hand_mass
+            noticed = self.operator.notices(w, self.skill, self.params)
+            if w.crane_stuck and not w.braced(node) and noticed:
+                self.fix = self.operator.true_expected_time("crane.brace")
+        sc.ee.moment = pymunk.moment_for_box(sc.ee.mass, (0.2, 0.2))
+        self.err = np.asarray(err, dtype=float)
+        self.phase = "fix crane" if self.fix > 0 else "transport"
+        self._plan(T)
+        return None
+
+    def _plan(self, T):
+        w, k, end = self.world, self.params["side"], self.params["end"]
+        s = w.settings
+        arm, bd = s.manipulator, s.bodies
+        sc = w.scene
+        h = s.beam_length / 2
+        off = w.grip_offset
+        N = w.node_position(self.node)
+        self.node_start = Vec2d(*N)
+        reach = bd.node_radius + bd.tip_radius
+        if end == "first":
+            d, _ = side_frame(s, k)
+            u = -d
+        else:
+            self.pivot = w.tip_position(k, "first")
+            u = (N - self.pivot).normalized()
+        perp = Vec2d(-u.y, u.x)
+        nhat = N + u * float(self.err[0]) + perp * float(self.err[1])
+        if end == "second":
+            u = (nhat - self.pivot).normalized()
+        self.u = u
+        if end == "first":
+            theta = (-u).angle
+            tip0 = nhat - u * (reach + arm.standoff)
+            centre0 = tip0 - u * h
+        else:
+            theta = u.angle
+            centre0 = self.pivot + u * h
+            tip0 = centre0 + u * h
+        ee0 = centre0 + Vec2d(off, 0).rotated(theta)
+        tip1 = nhat - u * (reach - arm.press_depth)
+        self.ee1 = ee0 + (tip1 - tip0)
+        self.ee0, self.theta = ee0, theta
+        self.from_pos, self.from_angle = Vec2d(*sc.ee.position), sc.ee.angle
+        dtheta = _angle_diff(self.from_angle, theta)
+        self.dtheta = dtheta
+        move = (ee0 - self.from_pos).length + abs(dtheta) * h
+        insert = (self.ee1 - ee0).length / arm.insert_speed
+        if T is None:
+            self.t_transport = move / arm.transport_speed + arm.servo_time
+        else:
+            self.t_transport = max(0.5, T - insert - 0.3 - self.fix)
+        self.tp = 0.0
+
+    def _pose(self, f: float):
+        if self.params["end"] == "first":
+            pos = self.from_pos + (self.ee0 - self.from_pos) * f
+            return pos, self.from_angle + self.dtheta * f
+        ang = self.from_angle + self.dtheta * f
+        h = self.world.settings.beam_length / 2
+        return self.pivot + Vec2d(h + self.world.grip_offset, 0).rotated(ang), ang
+
+    def _start_insert(self):
+        w, k, end = self.world, self.params["side"], self.params["end"]
+        probe = w.scene.probe
+        probe.tip, probe.node = w.scene.tips[k][end], w.scene.node_shapes[self.node]
+        self.needs_physics = True
+        w._monitors.append(self)
+        self.phase = "insert"
+        self.t_press = 0.0
+
+    def on_physics_step(self, dt):
+        w, arm = self.world, self.world.settings.manipulator
+        if self.latched or w.held != self.params["side"]:
+            return
+        f = w.scene.probe.force
+        self.peak = max(self.peak, f)
+        self.count = self.count + 1 if f >= arm.latch_force else 0
+        if self.count >= arm.latch_frames:
+            k, end = self.params["side"], self.params["end"]
+            beam = w.scene.beams[k]
+            axis = Vec2d(1, 0).rotated(beam.angle)
+            tip = w.tip_position(k, end)
+            self.lateral = abs(axis.cross(w.node_position(self.node) - tip))
+            if self.lateral <= arm.lateral_tolerance:
+                w.latch(k, end, self.node)
+                self.latched = True
+                w.scene.ctrl.velocity = (0, 0)
+
+    def _stop(self):
+        sc = self.world.scene
+        sc.ctrl.velocity = (0, 0)
+        sc.probe.tip = sc.probe.node = None
+        self.needs_physics = False
+
+    def on_abort(self):
+        self._stop()
+
+    def on_step(self, dt):
+        w, k = self.world, self.params["side"]
+        arm = w.settings.manipulator
+        sc = w.scene
+        if w.held != k:
+            self._stop()
+            return Verdict("catastrophic", "grip overloaded: beam dropped")
+        if self.latched:
+            self._stop()
+            sc.ctrl.position = sc.ee.position  # relax the push
+            return _ok("latched")
+        if self.phase == "fix crane":
+            if self.elapsed + 1e-9 >= self.fix:
+                w.free_crane()
+                w.clear_brace()
+                w.teleport(sc.hook, w.node_position(self.node))
+                w.set_brace(self.node)
+                w.crane_belief, w.crane_belief_pos = self.node, Vec2d(*sc.hook.position)
+                self.phase = "transport"
+            return None
+        if self.phase == "transport":
+            self.tp += dt
+            f = min(1.0, self.tp / self.t_transport) if self.t_transport > 0 else 1.0
+            w.place_arm(*self._pose(f))
+            if f >= 1.0:
+                self._start_insert()
+            return None
+        if self.phase == "insert":
+            rem = self.ee1 - sc.ctrl.position
+            step = arm.insert_speed * dt
+            if rem.length <= step:
+                sc.ctrl.velocity = rem / dt
+                self.phase = "press"
+            else:
+                sc.ctrl.velocity = rem.normalized() * arm.insert_speed
+            return None
+        if self.phase == "press":
+            sc.ctrl.velocity = (0, 0)
+            self.t_press += dt
+            if self.t_press + 1e-9 >= arm.press_timeout:
+                self.phase = "backoff"
+                self.t_back = 0.0
+            return None
+        # backoff
+        self.t_back += dt
+        if self.t_back <= arm.backoff / arm.insert_speed + 1e-9:
+            sc.ctrl.velocity = -self.u * arm.insert_speed
+            return None
+        self._stop()
+        sc.ctrl.position = sc.ee.position
+        return _fail(self._why())
+
+    def _why(self) -> str:
+        w, arm = self.world, self.world.settings.manipulator
+        moved = (w.node_position(self.node) - self.node_start).length
+        if not w.braced(self.node) and moved > 0.01:
+            return "node rolled away"
+        if self.peak < arm.latch_force:
+            return "no contact force: stopped short of the node"
+        if self.lateral is not None and self.lateral > arm.lateral_tolerance:
+            return f"misaligned by {self.lateral * 1000:.0f} mm: latch did not engage"
+        return "latch did not engage"
+
+
+# -------------------------------------------------------- release beam
+class ReleaseBeam(_Paced):
+    def on_start(self):
+        w, k = self.world, self.params["side"]
+        if w.held != k:
+            return _fail(f"not holding beam {k}")
+        self.T = self._pace(w.settings.manipulator.release_time)
+        self.phase = "release"
+        return None
+
+    def on_step(self, dt):
+        if self.elapsed + 1e-9 < self.T:
+            return None
+        w, k = self.world, self.params["side"]
+        w.release_grip()
+        w.place_arm(Vec2d(*w.scene.base.position), w.scene.base.angle)
+        both = (k, "first") in w.latches and (k, "second") in w.latches
+        return _ok("released" if both else "released (beam not latched at both ends)")
+
+
+# ------------------------------------------------------------------ move
+class Move(_Paced):
+    """Drive the base from side ``side``'s station round the corner to the next."""
+
+    def on_start(self):
+        w, k = self.world, self.params["side"]
+        s = w.settings
+        mv = s.move
+        if w.base_side != k:
+            return _fail(f"base is at side {w.base_side}'s station, not side {k}'s")
+        if w.held is not None:
+            return _fail(f"still holding beam {w.held}")
+        T = self._pace(0.0)
+        nxt = (k + 1) % 4
+        start = Vec2d(*w.scene.base.position)
+        goal = w.station(nxt)
+        corner = w.corner_waypoint(nxt)
+        diag = (corner - w.nominal_corner(nxt)).normalized()
+        if self.operator is None:
+            noise = [Vec2d(*w.rng["move"].normal(0.0, mv.perception_noise, size=2))
+                     for _ in w.scene.clutter]
+        else:
+            noise = [Vec2d(*self.operator.placement_error(10.0)) for _ in w.scene.clutter]
+        seen = [(c.body.position + e, c.size) for c, e in zip(w.scene.clutter, noise,
+                                                              strict=True)]
+        need = lambda size: mv.base_width / 2 + 0.6 * size + mv.clearance  # noqa: E731
+        way = corner
+        for i in range(41):
+            way = corner + diag * (0.05 * i)
+            if all(_seg_dist(p, start, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
+                   for p, sz in seen):
+                break
+        if self.operator is not None and self.slip and seen:
+            near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
+            way = way + (near - way).normalized() * 0.3
+        self.path = [start, way, goal]
+        self.seen = seen
+        self.seg = 0
+        if self.operator is not None:
+            length = (way - start).length + (goal - way).length
+            self.speed = length / max(T, 1e-6)
+        else:
+            self.speed = None
+        self.phase = "drive"
+        return None
+
+    def _speed(self, p: Vec2d) -> float:
+        if self.speed is not None:
+            return self.speed
+        mv = self.world.settings.move
+        near = any((p - c).length < mv.clutter_zone for c, _ in self.seen)
+        return mv.clutter_speed if near else mv.open_speed
+
+    def on_step(self, dt):
+        w = self.world
+        base = w.scene.base
+        p = Vec2d(*base.position)
+        budget = self._speed(p) * dt
+        while budget > 1e-12 and self.seg < len(self.path) - 1:
+            target = self.path[self.seg + 1]
+            to = target - p
+            if to.length <= budget:
+                budget -= to.length
+                p = target
+                self.seg += 1
+            else:
+                p = p + to.normalized() * budget
+                budget = 0.0
+        seg = min(self.seg, len(self.path) - 2)
+        heading = (self.path[seg + 1] - self.path[seg]).angle
+        old, old_angle = Vec2d(*base.position), base.angle
+        w.teleport(base, p, heading)
+        hits = [h for h in w.scene.space.shape_query(w.scene.base_shape) if h.shape is not None]
+        if hits:
+            w.teleport(base, old, old_angle)
+            what = "clutter" if hits[0].shape.collision_type == 5 else "the structure"
+            return _fail(f"collided with {what}")
+        w.place_arm(p, heading)
+        if self.seg >= len(self.path) - 1:
+            w.base_side = (self.params["side"] + 1) % 4
+            return _ok(f"at side {w.base_side}'s station")
+        return None
+
+
+def _seg_dist(p: Vec2d, a: Vec2d, b: Vec2d) -> float:
+    ab = b - a
+    if ab.length < 1e-12:
+        return (p - a).length
+    t = max(0.0, min(1.0, (p - a).dot(ab) / ab.dot(ab)))
+    return (p - (a + ab * t)).length
+
+
+SKILLS = {
+    "manipulator.grasp": Grasp,
+    "eye.acquire": Acquire,
+    "crane.brace": Brace,
+    "crane.release": ReleaseBrace,
+    "manipulator.dock": Dock,
+    "manipulator.release": ReleaseBeam,
+    "manipulator.move": Move,
+}
