@@ -1,24 +1,123 @@
-"""Command-line entry point of the executive.
+"""Command-line entry point of the executive (DESIGN.md's command table).
 
-The commands are fixed by DESIGN.md; each one lands with its issue. Until
-then a command that is not built yet says so and exits 2.
+Each command is a small function from parsed arguments to an exit status.
+Bad input is reported as located messages on stderr with exit 2, never as a
+traceback; Ctrl-C exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 
-COMMANDS = {
-    "run": "run one mission headless and print a summary",
-    "validate": "check mission files; every error as path:line:col: message",
-    "show": "print the compiled tree",
-    "inspect": "decisions table and tree state from a run log",
-    "schema": "JSON Schema of mission files, for editors",
-    "calibrate": "autonomous-only trials that build the system model's data",
-    "sweep": "Monte Carlo comparison of policies on common seeds",
-    "bench": "speed figures as ratios measured in one run",
-}
+from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
+from trees.errors import MissionError
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from trees.plan import load_plan
+
+    status = EXIT_OK
+    for path in args.missions:
+        try:
+            plan = load_plan(path)
+        except MissionError as exc:
+            print(exc, file=sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        print(f"{path}: ok ({len(plan.tasks())} tasks)")
+    return status
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    from trees.jsonschema import mission_schema_text
+
+    print(mission_schema_text())
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from executive.run import run_mission
+
+    result = run_mission(
+        args.mission,
+        seed=args.seed,
+        operator=args.operator,
+        policy=args.policy,
+        log_path=args.log,
+        store_path=args.store,
+    )
+    print(result.summary.text())
+    if result.status == "INTERRUPTED":
+        print("interrupted: the log and the store are intact", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK if result.status == "SUCCESS" else EXIT_FAILED
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    from executive import inspect
+    from executive.log import read_log
+
+    if args.store is not None:
+        return _inspect_learning(args)
+    if args.log is None:
+        raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
+    try:
+        log = read_log(args.log)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    if log.damage:
+        print(f"{log.damage}: read up to here", file=sys.stderr)
+    if args.at is not None:
+        if args.json:
+            print(inspect.state_json(log, args.at))
+        else:
+            print(f"tree at t = {args.at:g} s")
+            print(inspect.tree_text(log, inspect.state_at(log, args.at)))
+    if args.plot:
+        inspect.plot_timeline(log, args.plot)
+        print(f"timeline written to {args.plot}")
+    if args.decisions or (args.at is None and not args.plot):
+        print(inspect.decisions_json(log) if args.json else inspect.decisions_table(log))
+    return EXIT_OK
+
+
+def _inspect_learning(args: argparse.Namespace) -> int:
+    from arbitration.store import ModelStore
+    from executive import inspect
+
+    if not (args.operator and args.plot):
+        raise BadInput("a learning curve needs --store, --operator and --plot FILE.png")
+    agent = args.skill.split(".", 1)[0]
+    try:
+        store = ModelStore(args.store)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    with store:
+        n = inspect.plot_learning(store, args.operator, agent, args.skill, args.plot)
+    print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
+    return EXIT_OK
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from executive.calibrate import calibrate
+
+    counts = calibrate(args.mission, args.runs, args.out, seed=args.seed)
+    outcomes = ", ".join(f"{n} {status}" for status, n in sorted(counts["statuses"].items()))
+    print(
+        f"{counts['runs']} autonomous runs ({outcomes}): {counts['trials']} system trials, "
+        f"{counts['attempts']} attempts written to {args.out}"
+    )
+    return EXIT_OK
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from trees.display import render_plan
+    from trees.plan import load_plan
+
+    print(render_plan(load_plan(args.mission), args.format), end="")
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,8 +126,58 @@ def build_parser() -> argparse.ArgumentParser:
         description="Behaviour-tree mission executive with principled sliding autonomy.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, help_text in COMMANDS.items():
-        sub.add_parser(name, help=help_text, add_help=True).add_argument(
+
+    def command(name: str, handler: Callable, help_text: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(handler=handler)
+        return p
+
+    p = command("validate", cmd_validate, "check mission files; errors as path:line:col: message")
+    p.add_argument("missions", nargs="+", metavar="MISSION")
+    command("schema", cmd_schema, "print the JSON Schema (draft 7) of mission files")
+    p = command("show", cmd_show, "print the compiled tree of a mission")
+    p.add_argument("mission", metavar="MISSION")
+    p.add_argument("--format", choices=("unicode", "ascii", "dot"), default="unicode")
+    p = command("run", cmd_run, "run one mission headless and print a summary")
+    p.add_argument("mission", metavar="MISSION")
+    p.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
+    p.add_argument(
+        "--operator",
+        default="novice",
+        help="operator profile NAME (missions/operators.yaml) or FILE.yaml:NAME",
+    )
+    p.add_argument(
+        "--policy",
+        default=None,
+        help="principled, full, autonomous, operator, threshold:K (default: the mission's)",
+    )
+    p.add_argument("--log", metavar="PATH", help="write the JSON-lines log here")
+    p.add_argument(
+        "--store",
+        metavar="PATH",
+        help="a model store file kept across runs (default: fresh, in memory)",
+    )
+    p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
+    p.add_argument("log", nargs="?", metavar="LOG")
+    p.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
+    p.add_argument("--at", type=float, metavar="T", help="the tree's state at simulated time T")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--plot", metavar="FILE.png", help="a timeline of who did each task when")
+    p.add_argument("--store", metavar="PATH", help="with --operator: plot a learning curve")
+    p.add_argument("--operator", help="the operator whose learning curve to plot")
+    p.add_argument("--skill", default="manipulator.dock", help="skill of the learning curve")
+    p = command(
+        "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
+    )
+    p.add_argument("mission", metavar="MISSION")
+    p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
+    p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
+    p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
+    for name, help_text in {
+        "sweep": "Monte Carlo comparison of policies on common seeds",
+        "bench": "speed figures as ratios measured in one run",
+    }.items():
+        command(name, None, f"{help_text} (not built yet)").add_argument(
             "args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS
         )
     return parser
@@ -36,9 +185,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    ns = parser.parse_args(argv)
-    if ns.command is None:
+    args = parser.parse_args(argv)
+    if args.command is None:
         parser.print_help()
-        return 0
-    print(f"executive {ns.command}: not built yet", file=sys.stderr)
-    return 2
+        return EXIT_OK
+    if args.handler is None:
+        print(f"executive {args.command}: not built yet", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return args.handler(args)
+    except MissionError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BadInput as exc:
+        print(f"executive {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"executive {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -121,8 +121,10 @@ class World:
         self.crane_stuck_since: float | None = None
         self.crane_stuck_target: int | None = None
         self.base_side = 0
+        self.base_way_back: list[Vec2d] = []  # after a collision: back to the station
         self.acquired: dict[tuple[int, str], float] = {}  # (side, end) -> eye distance
         self.dropped_at: float | None = None
+        self.dropped_beam: int | None = None  # to be repaired before its next dock
         self.trials: dict[tuple, Trial] = {}
         self.history: list[tuple[str, dict, ActionOutcome, int]] = []
         self._active: list[ActionRun] = []
@@ -364,6 +366,7 @@ class World:
         self.held = None
 
     def drop_beam(self) -> None:
+        self.dropped_beam = self.held
         self.release_grip()
         self.dropped_at = self.now
 

@@ -101,6 +101,9 @@ class ManipulatorSettings(_Model):
     bias_scale: float = Field(0.008, ge=0, description="per-trial estimation bias sd, m")
     noise_scale: float = Field(0.004, ge=0, description="per-attempt estimation noise sd, m")
     release_time: float = Field(3.0, gt=0)
+    repair_time: float = Field(
+        60.0, ge=0, description="s to recover a dropped beam into the grip (a repair)"
+    )
 
 
 class CraneSettings(_Model):

@@ -69,22 +69,37 @@ class Grasp(_Paced):
     def on_step(self, dt):
         if self.elapsed + 1e-9 < self.T:
             return None
-        w, k, sc = self.world, self.params["side"], self.world.scene
-        arm = w.settings.manipulator
-        beam = sc.beams[k]
-        if not any(key[0] == k for key in w.latches):
-            d, n = side_frame(w.settings, k)
-            reach = w.settings.bodies.node_radius + w.settings.bodies.tip_radius
-            tip = w.nominal_corner(k) + d * (reach + arm.standoff)
-            centre = tip + d * (w.settings.beam_length / 2) + n * w.settings.layout.carry_offset
-            w.teleport(beam, centre, d.angle)
-        if abs(self.offset) > arm.seat_tolerance:
+        w, k = self.world, self.params["side"]
+        if abs(self.offset) > w.settings.manipulator.seat_tolerance:
+            _carry_pose(w, k)
             return _fail(f"beam not seated in the grip ({self.offset * 1000:+.0f} mm)")
-        grip = beam.local_to_world((self.offset, 0))
-        w.teleport(sc.ctrl, grip, beam.angle)
-        w.teleport(sc.ee, grip, beam.angle)
-        w.attach_grip(k, self.offset)
+        seat_beam(w, k, self.offset)
         return _ok(f"beam {k} in the grip")
+
+
+def _carry_pose(w, k: int) -> None:
+    """Put beam k where the arm carries it to dock its first end (unless an
+    end is latched already: then it stays where it is)."""
+    if any(key[0] == k for key in w.latches):
+        return
+    arm, sc = w.settings.manipulator, w.scene
+    d, n = side_frame(w.settings, k)
+    reach = w.settings.bodies.node_radius + w.settings.bodies.tip_radius
+    tip = w.nominal_corner(k) + d * (reach + arm.standoff)
+    centre = tip + d * (w.settings.beam_length / 2) + n * w.settings.layout.carry_offset
+    w.teleport(sc.beams[k], centre, d.angle)
+
+
+def seat_beam(w, k: int, offset: float) -> None:
+    """Beam k in the grip, `offset` along it from its centre."""
+    _carry_pose(w, k)
+    sc = w.scene
+    beam = sc.beams[k]
+    grip = beam.local_to_world((offset, 0))
+    w.teleport(sc.ctrl, grip, beam.angle)
+    w.teleport(sc.ee, grip, beam.angle)
+    w.attach_grip(k, offset)
+    w.dropped_beam = None
 
 
 # -------------------------------------------------------------- acquire
@@ -310,6 +325,12 @@ class Dock(_Paced):
         s = w.settings
         arm, bd = s.manipulator, s.bodies
         sc = w.scene
+        self.repair = 0.0
+        if w.held is None and w.dropped_beam == k:
+            # A catastrophic failure before: the beam is recovered into the
+            # grip (a repair, which takes its time) and docking goes on.
+            seat_beam(w, k, 0.0)
+            self.repair = arm.repair_time
         if w.held != k:
             return _fail(f"not holding beam {k}")
         if (k, end) in w.latches:
@@ -344,7 +365,7 @@ class Dock(_Paced):
                 self.fix = self.operator.true_expected_time("crane.brace")
         sc.ee.moment = pymunk.moment_for_box(sc.ee.mass, (0.2, 0.2))
         self.err = np.asarray(err, dtype=float)
-        self.phase = "fix crane" if self.fix > 0 else "transport"
+        self.phase = "repair" if self.repair > 0 else "fix crane" if self.fix > 0 else "transport"
         self._plan(T)
         return None
 
@@ -447,8 +468,12 @@ class Dock(_Paced):
             self._stop()
             sc.ctrl.position = sc.ee.position  # relax the push
             return _ok("latched")
+        if self.phase == "repair":
+            if self.elapsed + 1e-9 >= self.repair:
+                self.phase = "fix crane" if self.fix > 0 else "transport"
+            return None
         if self.phase == "fix crane":
-            if self.elapsed + 1e-9 >= self.fix:
+            if self.elapsed + 1e-9 >= self.repair + self.fix:
                 w.free_crane()
                 w.clear_brace()
                 w.teleport(sc.hook, w.node_position(self.node))
@@ -535,6 +560,10 @@ class Move(_Paced):
         T = self._pace(0.0)
         nxt = (k + 1) % 4
         start = Vec2d(*w.scene.base.position)
+        # After a collision the base first retraces its way back to the
+        # station, then plans afresh from there.
+        back = list(w.base_way_back)
+        home = back[-1] if back else start
         goal = w.station(nxt)
         corner = w.corner_waypoint(nxt)
         diag = (corner - w.nominal_corner(nxt)).normalized()
@@ -549,17 +578,18 @@ class Move(_Paced):
         way = corner
         for i in range(41):
             way = corner + diag * (0.05 * i)
-            if all(_seg_dist(p, start, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
+            if all(_seg_dist(p, home, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
                    for p, sz in seen):
                 break
         if self.operator is not None and self.slip and seen:
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
             way = way + (near - way).normalized() * 0.3
-        self.path = [start, way, goal]
+        self.path = [start, *back, way, goal]
+        self.home = len(back)  # index of the station in the path
         self.seen = seen
         self.seg = 0
         if self.operator is not None:
-            length = (way - start).length + (goal - way).length
+            length = sum((b - a).length for a, b in zip(self.path, self.path[1:], strict=False))
             self.speed = length / max(T, 1e-6)
         else:
             self.speed = None
@@ -595,13 +625,21 @@ class Move(_Paced):
         hits = [h for h in w.scene.space.shape_query(w.scene.base_shape) if h.shape is not None]
         if hits:
             w.teleport(base, old, old_angle)
+            w.base_way_back = self._way_back()
             what = "clutter" if hits[0].shape.collision_type == 5 else "the structure"
             return _fail(f"collided with {what}")
         w.place_arm(p, heading)
         if self.seg >= len(self.path) - 1:
             w.base_side = (self.params["side"] + 1) % 4
+            w.base_way_back = []
             return _ok(f"at side {w.base_side}'s station")
         return None
+
+    def _way_back(self) -> list[Vec2d]:
+        """The waypoints from where the base stopped back to its station."""
+        if self.seg >= self.home:  # past the station: retrace what it drove
+            return self.path[self.home : self.seg + 1][::-1]
+        return self.path[self.seg + 1 : self.home + 1]  # still on its way back
 
 
 def _seg_dist(p: Vec2d, a: Vec2d, b: Vec2d) -> float:

@@ -1,0 +1,51 @@
+"""Calibration: autonomous-only runs of a mission whose system attempts
+become the system model's data (JSON lines, the store's format).
+
+Every task runs under the `autonomous` policy, so the data are the system's
+own attempts with their failure counts, as Eq 2 needs them. Pre-scripted
+operator tasks (the grasp) stay the operator's, and the operator never takes
+control on their own, so no autonomous attempt is cut short. A run whose
+task gives up (a stuck crane nobody frees) still contributes what it did.
+"""
+
+from __future__ import annotations
+
+import os
+
+from executive.errors import BadInput
+from executive.run import open_store, run_mission
+from trees.plan import load_plan
+
+CALIBRATION_OPERATOR = "expert"
+
+
+def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
+    """Run `mission` `runs` times from `seed` on; write the system's trials
+    to `out`. Returns counts for the caller to print."""
+    if runs < 1:
+        raise BadInput(f"--runs must be at least 1, got {runs}")
+    plan = load_plan(mission, need_calibration=False)
+    directory = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
+        raise BadInput(f"{out}: cannot write there")
+    statuses: dict[str, int] = {}
+    with open_store(None, plan, calibrate=False) as store:
+        for i in range(runs):
+            result = run_mission(
+                mission,
+                seed=seed + i,
+                operator=CALIBRATION_OPERATOR,
+                policy="autonomous",
+                store=store,
+                takeovers=False,
+                need_calibration=False,
+            )
+            statuses[result.status] = statuses.get(result.status, 0) + 1
+        trials = store.export_jsonl(out, operator=None)
+        attempts = sum(len(store.system_attempts(a, s)) for a, s in store.skills())
+    return {
+        "runs": runs,
+        "statuses": statuses,
+        "trials": trials,
+        "attempts": attempts,
+    }

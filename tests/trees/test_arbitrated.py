@@ -1,0 +1,224 @@
+"""`Arbitrated` driven with a scripted world, operator and policy: each kind
+of change, the re-decision after a failure, the take-back, the operator
+queue, and what reaches the store."""
+
+from types import MappingProxyType
+
+import pytest
+from py_trees.common import Status
+
+from arbitration.policies import get_policy
+from arbitration.store import AttemptRecord, ModelStore, TrialRecord
+from tests.trees.fakes import FakeOperator, FakeWorld, ScriptedPolicy
+from trees.compiler import StatusTracker, compile_node
+from trees.events import EventStream, Recorder
+from trees.plan import PlanNode
+from trees.runtime import Runtime, run_tree
+
+DOCK = "manipulator.dock"
+
+
+def task(name, skill=DOCK, mode=None, parent="m"):
+    return PlanNode(
+        f"{parent}/{name}",
+        name,
+        "task",
+        (),
+        skill=skill,
+        params=MappingProxyType({"side": 0, "end": "first"}),
+        mode=mode,
+    )
+
+
+def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, priors=None):
+    world = FakeWorld(script)
+    recorder = Recorder()
+    runtime = Runtime(
+        world=world,
+        store=store or ModelStore(":memory:"),
+        policy=policy,
+        operator=operator or FakeOperator(),
+        events=EventStream([recorder]),
+        run_id="r1",
+        priors=priors or {},
+        max_attempts=max_attempts,
+    )
+    root = compile_node(plan_root, runtime)
+    run_tree(root, runtime, StatusTracker(root, runtime), max_sim_time=10_000)
+    return root, recorder, runtime
+
+
+def sequence(*children):
+    return PlanNode("m", "m", "sequence", (), children=tuple(children))
+
+
+def test_pre_scripted_task_goes_to_the_operator_without_asking():
+    policy = ScriptedPolicy(["autonomous"])
+    grasp = task("grasp", "manipulator.grasp", mode="operator")
+    root, rec, runtime = run(
+        sequence(grasp), {("manipulator.grasp", "alice"): [("success", 5)]}, policy
+    )
+    assert root.status == Status.SUCCESS
+    (decision,) = rec.of("decision")
+    assert decision["initiator"] == "script" and decision["choice"] == "operator"
+    assert policy.situations == []
+    (attempt,) = rec.of("attempt")
+    assert attempt["by"] == "alice" and attempt["outcome"] == "success"
+    assert (attempt["t_start"], attempt["t_end"]) == (0.0, 5.0)
+    history = runtime.store.human_history("alice", "manipulator", "manipulator.grasp")
+    assert history.times == (5.0,)
+
+
+def test_failure_re_decides_with_the_failure_counted():
+    policy = ScriptedPolicy(["autonomous", "autonomous", "operator"])
+    script = {
+        (DOCK, "system"): [("failure", 10), ("failure", 12)],
+        (DOCK, "alice"): [("success", 30)],
+    }
+    root, rec, runtime = run(sequence(task("dock")), script, policy)
+    assert root.status == Status.SUCCESS
+    assert [s.failures for s in policy.situations] == [0, 1, 2]
+    decisions = rec.of("decision")
+    assert [d["choice"] for d in decisions] == ["autonomous", "autonomous", "operator"]
+    assert all(d["initiator"] == "system" for d in decisions)
+    attempts = rec.of("attempt")
+    assert [(a["by"], a["failures_before"], a["outcome"]) for a in attempts] == [
+        ("system", 0, "failure"),
+        ("system", 1, "failure"),
+        ("alice", 0, "success"),
+    ]
+    assert runtime.now == 52.0
+    system = runtime.store.system_attempts("manipulator", DOCK)
+    assert [(a.failures_before, a.success, a.duration) for a in system] == [
+        (0, False, 10.0),
+        (1, False, 12.0),
+    ]
+    assert runtime.store.human_history("alice", "manipulator", DOCK).times == (30.0,)
+
+
+def test_operator_failures_retry_without_a_new_decision():
+    policy = ScriptedPolicy(["operator"])
+    script = {(DOCK, "alice"): [("failure", 20), ("success", 25)]}
+    root, rec, runtime = run(sequence(task("dock")), script, policy)
+    assert root.status == Status.SUCCESS
+    assert len(rec.of("decision")) == 1
+    history = runtime.store.human_history("alice", "manipulator", DOCK)
+    assert history.times == (45.0,)  # one trial: both attempts
+    assert [a.failures_before for a in history.attempts] == [0, 1]
+
+
+def test_human_initiated_takeover_aborts_the_autonomous_attempt():
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("success", 50)], (DOCK, "alice"): [("success", 20)]}
+    root, rec, runtime = run(
+        sequence(task("dock")), script, policy, operator=FakeOperator(takes_over_at=7)
+    )
+    assert root.status == Status.SUCCESS
+    assert [(d["choice"], d["initiator"]) for d in rec.of("decision")] == [
+        ("autonomous", "system"),
+        ("operator", "operator"),
+    ]
+    first, second = rec.of("attempt")
+    assert first["by"] == "system" and first["outcome"] == "aborted" and first["t_end"] == 7.0
+    assert second["by"] == "alice" and second["t_start"] == 7.0 and second["t_end"] == 27.0
+    # The interrupted autonomous attempt says nothing about the system's skill.
+    assert runtime.store.system_attempts("manipulator", DOCK) == []
+
+
+def test_take_back_after_c_times_the_prediction():
+    policy = ScriptedPolicy(["operator"], take_back=2.0)
+    script = {(DOCK, "alice"): [("success", 500)], (DOCK, "system"): [("success", 15)]}
+    # No history: the mission's prior N = 40 s, so the deadline is 80 s.
+    root, rec, runtime = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
+    assert root.status == Status.SUCCESS
+    decisions = rec.of("decision")
+    assert [(d["choice"], d["initiator"]) for d in decisions] == [
+        ("operator", "system"),
+        ("autonomous", "system"),
+    ]
+    assert "take-back" in decisions[1]["reason"] and decisions[1]["t"] == 81.0
+    operator_attempt, system_attempt = rec.of("attempt")
+    assert operator_attempt["outcome"] == "aborted" and operator_attempt["t_end"] == 81.0
+    assert system_attempt["by"] == "system" and system_attempt["outcome"] == "success"
+    history = runtime.store.human_history("alice", "manipulator", DOCK)
+    (trial,) = history.trials
+    assert not trial.completed and trial.prediction == 40.0 and history.times == ()
+
+
+def test_one_operator_serves_two_branches_in_turn():
+    policy = ScriptedPolicy(["operator"])
+    left = task("left", parent="m/both")
+    right = task("right", parent="m/both")
+    both = PlanNode("m/both", "both", "parallel", (), children=(left, right))
+    script = {(DOCK, "alice"): [("success", 10), ("success", 10)]}
+    root, rec, _ = run(sequence(both), script, policy)
+    assert root.status == Status.SUCCESS
+    (request,) = rec.of("request")
+    assert request["node"] == "m/both/right" and request["waiting_for"] == "m/both/left"
+    first, second = rec.of("attempt")
+    assert (first["node"], first["t_start"], first["t_end"]) == ("m/both/left", 0.0, 10.0)
+    assert (second["node"], second["t_start"]) == ("m/both/right", 10.0)
+
+
+def test_too_many_attempts_fail_the_task():
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("failure", 1)] * 3}
+    root, rec, runtime = run(sequence(task("dock")), script, policy, max_attempts=3)
+    assert root.status == Status.FAILURE
+    assert rec.of("give_up")[0]["attempts"] == 3
+    assert len(runtime.store.system_attempts("manipulator", DOCK)) == 3
+
+
+def test_status_events_follow_the_tree():
+    policy = ScriptedPolicy(["autonomous"])
+    _, rec, _ = run(sequence(task("dock")), {(DOCK, "system"): [("success", 3)]}, policy)
+    changes = [(e["node"], e["from"], e["to"], e["t"]) for e in rec.of("status")]
+    assert ("m/dock", "INVALID", "RUNNING", 0.0) in changes
+    assert ("m/dock", "RUNNING", "SUCCESS", 3.0) in changes
+    assert ("m", "RUNNING", "SUCCESS", 3.0) in changes
+    assert ("m/dock/auto", "RUNNING", "SUCCESS", 3.0) in changes
+    assert [c[3] for c in changes] == sorted(c[3] for c in changes)
+
+
+def test_the_tree_is_not_ticked_while_nothing_changes():
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("success", 100)]}
+    _, rec, runtime = run(sequence(task("dock")), script, policy)
+    assert runtime.world.steps == 100
+    ticks = [e for e in rec.of("status") if e["node"] == "m"]
+    assert len(ticks) == 2  # started, finished: no churn in between
+
+
+def test_principled_policy_hands_off_after_a_failure():
+    store = ModelStore(":memory:")
+    system_trials = [  # MODEL.md's worked example, as trials
+        [("success", 30)],
+        [("success", 34)],
+        [("failure", 20), ("success", 40)],
+        [("failure", 20), ("failure", 16)],
+    ]
+    records = []
+    for n, attempts in enumerate(system_trials):
+        recs = tuple(AttemptRecord(i, r, d, 0.0) for i, (r, d) in enumerate(attempts))
+        records.append(
+            TrialRecord(
+                f"cal{n}", "manipulator", DOCK, None, recs, completed=recs[-1].outcome == "success"
+            )
+        )
+    for n, t in enumerate([100, 80, 70, 65, 60]):
+        records.append(
+            TrialRecord(
+                f"past{n}",
+                "manipulator",
+                DOCK,
+                "alice",
+                (AttemptRecord(0, "success", t, 0.0),),
+                completed=True,
+            )
+        )
+    store.record_trials(records)
+    script = {(DOCK, "system"): [("failure", 20)], (DOCK, "alice"): [("success", 50)]}
+    _, rec, _ = run(sequence(task("dock")), script, get_policy("principled"), store=store)
+    first, second = rec.of("decision")
+    assert first["choice"] == "autonomous" and first["e_t_h"] == pytest.approx(54.327, abs=1e-3)
+    assert second["choice"] == "operator" and second["failures"] == 1

@@ -1,0 +1,153 @@
+"""Loading mission files: located errors (all at once), refusals of hostile
+input, the schema for editors, and the shipped missions."""
+
+import json
+import time
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from trees.errors import MissionError
+from trees.jsonschema import mission_schema
+from trees.plan import load_plan
+from trees.source import MAX_BYTES, read_yaml
+
+HERE = Path(__file__).parent
+MISSIONS = sorted((HERE.parent.parent / "missions").glob("*.yaml"))
+MISSIONS = [p for p in MISSIONS if p.name != "operators.yaml"]
+
+
+def errors_of(text, path="m.yaml"):
+    with pytest.raises(MissionError) as info:
+        load_plan(path, text)
+    return [str(e) for e in info.value.errors]
+
+
+def test_five_mistakes_are_all_reported_at_their_lines():
+    path = str(HERE / "data" / "five_mistakes.yaml")
+    with pytest.raises(MissionError) as info:
+        load_plan(path)
+    assert [str(e) for e in info.value.errors] == [
+        f"{path}:6:9: unknown policy 'principal'; valid policies: principled, full, "
+        "autonomous, operator, threshold:K",
+        f"{path}:15:26: undefined variable '$sied' (did you mean '$side'?)",
+        f"{path}:17:18: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: "
+        "grasp, dock, release, move",
+        f"{path}:21:38: parameter 'end' of eye.acquire must be one of 'first', 'second', "
+        "got 'middle'",
+        f"{path}:27:14: unknown subtree 'sidee' (did you mean 'side'?)",
+    ]
+
+
+def test_schema_errors_are_located_and_all_reported():
+    text = """mission: m
+agents: [manipulator]
+skils: {}
+policy: {name: principled, take_back: on}
+tree:
+  sequence: s
+  children:
+    - task: a
+      skil: manipulator.dock
+    - tsk: b
+    - task: c
+      sequence: d
+"""
+    assert errors_of(text) == [
+        "m.yaml:3:1: unknown key 'skils' (did you mean 'skills'?)",
+        "m.yaml:4:39: policy.take_back: Input should be a valid number",
+        "m.yaml:8:7: tree.children[0]: missing key 'skill'",
+        "m.yaml:9:7: tree.children[0]: unknown key 'skil' (did you mean 'skill'?)",
+        "m.yaml:10:7: tree.children[1]: a tree node needs exactly one of the keys sequence, "
+        "selector, parallel, repeat, task, subtree (did you mean 'task'?)",
+        "m.yaml:11:7: tree.children[2]: a tree node has one kind, this one has sequence, task",
+    ]
+
+
+def test_semantic_checks_before_building():
+    text = """mission: m
+agents: [manipulator, crane, eyes]
+tree:
+  sequence: s
+  children:
+    - task: a
+      skill: manipulator.dock
+      params: {side: 7, end: middle, speed: 3}
+    - task: a
+      skill: crane.brace
+      params: {side: "0", end: first}
+    - task: g
+      skill: manipulator.grasp
+      params: {side: 0}
+"""
+    errors = errors_of(text)
+    assert "m.yaml:2:30: unknown agent 'eyes' (did you mean 'eye'?)" in errors
+    assert any(
+        e.startswith("m.yaml:8:22: parameter 'side' of manipulator.dock must be one of")
+        for e in errors
+    )
+    assert any(e.startswith("m.yaml:8:30: parameter 'end'") for e in errors)
+    assert "m.yaml:8:38: manipulator.dock has no parameter 'speed'" in errors
+    assert any(e.startswith("m.yaml:9:7: two children named 'a'") for e in errors)
+    assert "m.yaml:11:22: parameter 'side' of crane.brace must be int, got '0'" in errors
+    assert any("manipulator.grasp cannot run autonomously" in e for e in errors)
+
+
+@pytest.mark.parametrize(
+    "name, text, message",
+    [
+        ("empty", "", "the file is empty"),
+        ("comments only", "# nothing\n", "the file is empty"),
+        ("binary", bytes(range(256)) * 4, "not UTF-8"),
+        ("python tag", "mission: !!python/object/apply:os.system [echo]\n", "is not allowed"),
+        (
+            "alias bomb",
+            "a: &a [x, x, x, x, x, x, x, x, x]\n"
+            + "".join(
+                f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n"
+                for p, c in zip("abcdefgh", "bcdefghi", strict=True)
+            )
+            + "j: [*i, *i, *i, *i, *i, *i, *i, *i, *i]\n",
+            "aliases",
+        ),
+        ("merge key", "base: {a: 1}\nother:\n  <<: {a: 1}\n", "merge keys"),
+        ("duplicate key", "mission: a\nmission: b\n", "duplicate key 'mission'"),
+        ("too large", "#" * (MAX_BYTES + 1), "larger than"),
+        ("not a mapping", "- a\n- b\n", "must be a mapping"),
+        ("bad syntax", "mission: [a\n", "invalid YAML"),
+    ],
+)
+def test_hostile_or_broken_input_is_refused_fast(name, text, message):
+    start = time.perf_counter()
+    errors = errors_of(text)
+    assert time.perf_counter() - start < 1.0
+    assert any(message in e for e in errors), errors
+
+
+def test_unreadable_path_is_a_located_error(tmp_path):
+    errors = errors_of(None, str(tmp_path / "missing.yaml"))
+    assert errors[0].startswith(f"{tmp_path / 'missing.yaml'}:1:1: cannot read")
+
+
+def test_positions_of_every_node():
+    located = read_yaml("x.yaml", "a:\n  - 1\n  - {b: 2}\n")
+    assert located.positions[("a", 1, "b")] == (3, 9)
+    assert located.key_positions[("a", 1, "b")] == (3, 6)
+
+
+@pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.name)
+def test_shipped_missions_load_and_match_the_json_schema(mission):
+    plan = load_plan(str(mission))
+    assert plan.tasks()
+    schema = mission_schema()
+    jsonschema.Draft7Validator.check_schema(schema)
+    jsonschema.Draft7Validator(schema).validate(yaml.safe_load(mission.read_text()))
+
+
+def test_json_schema_rejects_what_the_loader_rejects():
+    validator = jsonschema.Draft7Validator(mission_schema())
+    bad = {"mission": "m", "agents": ["eye"], "tree": {"task": "t", "skil": "eye.acquire"}}
+    assert list(validator.iter_errors(bad))
+    assert json.loads(json.dumps(mission_schema()))["$schema"].endswith("draft-07/schema#")

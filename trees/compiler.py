@@ -1,0 +1,87 @@
+"""From a checked plan to a py_trees tree.
+
+Composites map onto py_trees' own (with memory, so a finished task is never
+run again when its sequence is ticked); every task becomes an `Arbitrated`
+decorator around its `AutonomousTask`. Every behaviour carries the plan's
+stable id as `node_id` (py_trees' own ids are random uuids).
+"""
+
+from __future__ import annotations
+
+import py_trees
+
+from trees.arbitrated import Arbitrated
+from trees.plan import Plan, PlanNode
+from trees.runtime import Runtime
+
+
+def compile_node(node: PlanNode, runtime: Runtime) -> py_trees.behaviour.Behaviour:
+    if node.kind == "task":
+        return Arbitrated(node, runtime)
+    children = [compile_node(child, runtime) for child in node.children]
+    if node.kind == "sequence":
+        behaviour = py_trees.composites.Sequence(node.name, memory=True, children=children)
+    elif node.kind == "selector":
+        behaviour = py_trees.composites.Selector(node.name, memory=True, children=children)
+    elif node.kind == "parallel":
+        policy = (
+            py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True)
+            if node.success == "all"
+            else py_trees.common.ParallelPolicy.SuccessOnOne()
+        )
+        behaviour = py_trees.composites.Parallel(node.name, policy=policy, children=children)
+    else:
+        raise ValueError(f"unknown plan node kind {node.kind!r}")
+    behaviour.node_id = node.id
+    return behaviour
+
+
+def compile_plan(plan: Plan, runtime: Runtime) -> py_trees.behaviour.Behaviour:
+    """The py_trees root of a checked mission."""
+    return compile_node(plan.root, runtime)
+
+
+def walk(root: py_trees.behaviour.Behaviour):
+    """Every behaviour, parents before children, in the order they run."""
+    yield root
+    for child in root.children:
+        yield from walk(child)
+
+
+def describe(root: py_trees.behaviour.Behaviour) -> list[dict]:
+    """Each node's id, parent, kind and name: the log header's tree."""
+    rows = []
+    for behaviour in walk(root):
+        parent = behaviour.parent
+        rows.append(
+            {
+                "id": behaviour.node_id,
+                "parent": getattr(parent, "node_id", None) if parent is not None else None,
+                "kind": type(behaviour).__name__,
+                "name": behaviour.name,
+            }
+        )
+    return rows
+
+
+class StatusTracker:
+    """Emits a `status` event for every node whose status changed since the
+    last look; called after each tick."""
+
+    def __init__(self, root: py_trees.behaviour.Behaviour, runtime: Runtime):
+        self.nodes = list(walk(root))
+        self.runtime = runtime
+        self.last = {b.node_id: b.status for b in self.nodes}
+
+    def emit_changes(self) -> None:
+        now = self.runtime.now
+        for behaviour in self.nodes:
+            status = behaviour.status
+            if status != self.last[behaviour.node_id]:
+                self.runtime.events.emit(
+                    "status",
+                    t=now,
+                    node=behaviour.node_id,
+                    **{"from": self.last[behaviour.node_id].name, "to": status.name},
+                )
+                self.last[behaviour.node_id] = status

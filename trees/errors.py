@@ -1,0 +1,34 @@
+"""Located errors: every problem in a mission file is reported as
+`path:line:col: message`, and all of a file's problems are reported at once
+(BehaviorTree.CPP validates the whole document first; we go further)."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, order=True)
+class SourceError:
+    path: str
+    line: int  # 1-based
+    column: int  # 1-based
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.column}: {self.message}"
+
+
+class MissionError(Exception):
+    """One or more located errors of a mission file, sorted by position."""
+
+    def __init__(self, errors: Iterable[SourceError]):
+        self.errors = sorted(set(errors))
+        super().__init__("\n".join(str(e) for e in self.errors))
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """' (did you mean 'x'?)' for a close match, else ''."""
+    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""

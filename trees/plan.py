@@ -1,0 +1,366 @@
+"""Checking a mission against the world and expanding it into a plan.
+
+Before anything is built, every task's agent must be in the mission and able
+to perform the action, every subtree must exist, every `$variable` must be
+defined, and every parameter must have the type and value the action
+expects. The same walk expands repeats and subtrees into a concrete tree of
+`PlanNode`s with stable ids (`square/side[2]/dock_first`), since checking a
+use of a subtree means knowing its arguments. Every problem is collected and
+located; nothing is built unless there are none.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from arbitration.policies import get_policy
+from trees.errors import MissionError, SourceError, did_you_mean
+from trees.loader import load_mission_source
+from trees.schema import (
+    Mission,
+    ParallelNode,
+    RepeatNode,
+    SelectorNode,
+    SequenceNode,
+    SubtreeNode,
+    TaskNode,
+)
+from trees.source import Located, Path
+from world import ACTIONS
+
+_KINDS = {
+    SequenceNode: "sequence",
+    SelectorNode: "selector",
+    ParallelNode: "parallel",
+    RepeatNode: "repeat",
+    TaskNode: "task",
+}
+PARAM_TYPES = {"int": int, "float": float, "str": str, "bool": bool}
+
+
+@dataclass(frozen=True)
+class PlanNode:
+    """One node of the expanded tree. Composites have children; a task has
+    its skill, concrete params and fixed mode (None: arbitrated)."""
+
+    id: str
+    name: str
+    kind: str  # sequence, selector, parallel, task
+    source: Path  # where it is written in the mission file
+    children: tuple[PlanNode, ...] = ()
+    skill: str | None = None
+    params: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
+    mode: str | None = None
+    success: str = "all"  # parallel: all / one
+
+    @property
+    def agent(self) -> str | None:
+        return self.skill.split(".", 1)[0] if self.skill else None
+
+    def walk(self) -> Iterator[PlanNode]:
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A checked mission, its expanded tree and where it came from."""
+
+    path: str
+    mission: Mission
+    root: PlanNode
+    calibration: str | None  # resolved path of the calibration data
+
+    def tasks(self) -> list[PlanNode]:
+        return [n for n in self.root.walk() if n.kind == "task"]
+
+
+@dataclass(frozen=True)
+class _Typed:
+    """A subtree parameter's value while its definition is checked on its
+    own: only the type is known."""
+
+    kind: type
+
+
+def _type_of(value: object) -> type:
+    return value.kind if isinstance(value, _Typed) else type(value)
+
+
+class _Expander:
+    def __init__(self, mission: Mission, located: Located):
+        self.mission = mission
+        self.located = located
+        self.errors: list[SourceError] = []
+        self.agents = {spec.agent for spec in ACTIONS.values()}
+
+    def fail(self, path: Path, message: str, at_key: bool = False) -> None:
+        self.errors.append(self.located.error(path, message, at_key))
+
+    # -- the parts of a mission other than its tree ---------------------
+    def check_header(self) -> None:
+        m = self.mission
+        seen = set()
+        for i, agent in enumerate(m.agents):
+            if agent not in self.agents:
+                hint = did_you_mean(agent, self.agents)
+                self.fail(("agents", i), f"unknown agent '{agent}'{hint}")
+            if agent in seen:
+                self.fail(("agents", i), f"agent '{agent}' is listed twice")
+            seen.add(agent)
+        for skill, settings in m.skills.items():
+            spec = self.skill_spec(skill, ("skills", skill), at_key=True)
+            if spec and settings.mode == "autonomous" and not spec.autonomous:
+                self.fail(("skills", skill, "mode"), f"{skill} cannot run autonomously")
+        try:
+            get_policy(m.policy.name)
+        except ValueError as exc:
+            self.fail(("policy", "name"), str(exc))
+
+    def skill_spec(self, skill: str, path: Path, at_key: bool = False):
+        agent, action = skill.split(".", 1)
+        if agent not in self.mission.agents:
+            known = self.agents if agent not in self.agents else self.mission.agents
+            hint = did_you_mean(agent, known)
+            where = "unknown agent" if agent not in self.agents else "agent not in this mission:"
+            self.fail(path, f"{where} '{agent}'{hint}", at_key)
+            return None
+        spec = ACTIONS.get(skill)
+        if spec is None:
+            actions = [s.action for s in ACTIONS.values() if s.agent == agent]
+            hint = did_you_mean(action, actions)
+            self.fail(
+                path, f"{agent} cannot '{action}'{hint}; its actions: {', '.join(actions)}", at_key
+            )
+        return spec
+
+    # -- the tree --------------------------------------------------------
+    def expand(
+        self,
+        node,
+        path: Path,
+        scope: dict,
+        parent_id: str,
+        stack: tuple,
+        suffix: str = "",
+        rename: str | None = None,
+    ) -> PlanNode | None:
+        """The plan of `node`, named `rename` (a subtree's use) or its own
+        name, plus `suffix` (`[i]` inside a repeat)."""
+        if isinstance(node, SubtreeNode):
+            return self.subtree(node, path, scope, parent_id, stack, suffix, rename)
+        kind = _KINDS[type(node)]
+        name = (rename or getattr(node, kind)) + suffix
+        if isinstance(node, TaskNode):
+            return self.task(node, path, scope, parent_id, name)
+        if isinstance(node, RepeatNode):
+            node_id = f"{parent_id}/{name}" if parent_id else name
+            children = []
+            for i in range(node.count):
+                inner = dict(scope)
+                if node.var:
+                    inner[node.var] = i
+                child = self.expand(node.child, (*path, "child"), inner, node_id, stack, f"[{i}]")
+                children.append(child)
+            return self.composite("sequence", name, node_id, path, children)
+        node_id = f"{parent_id}/{name}" if parent_id else name
+        children = [
+            self.expand(child, (*path, "children", i), scope, node_id, stack)
+            for i, child in enumerate(node.children)
+        ]
+        self.unique_names(node.children, path)
+        success = node.success if isinstance(node, ParallelNode) else "all"
+        return self.composite(kind, name, node_id, path, children, success)
+
+    @staticmethod
+    def composite(kind, name, node_id, path, children, success="all") -> PlanNode | None:
+        if any(c is None for c in children):
+            return None
+        return PlanNode(node_id, name, kind, path, tuple(children), success=success)
+
+    def name_of(self, node) -> str | None:
+        """The name a child will have, known before expanding it."""
+        if isinstance(node, SubtreeNode):
+            definition = self.mission.subtrees.get(node.subtree)
+            if node.name is not None or definition is None:
+                return node.name
+            node = definition.tree
+        return getattr(node, _KINDS[type(node)])
+
+    def unique_names(self, children: list, path: Path) -> None:
+        seen: set[str] = set()
+        for i, child in enumerate(children):
+            name = self.name_of(child)
+            if name in seen:
+                self.fail(
+                    (*path, "children", i), f"two children named '{name}': node ids must be unique"
+                )
+            seen.add(name)
+
+    def resolve(self, value: object, path: Path, scope: dict) -> tuple[bool, object]:
+        if isinstance(value, str) and value.startswith("$"):
+            name = value[1:]
+            if name not in scope:
+                known = [f"${k}" for k in scope]
+                self.fail(path, f"undefined variable '{value}'{did_you_mean(value, known)}")
+                return False, None
+            return True, scope[name]
+        return True, value
+
+    def check_value(self, spec, key: str, value: object, path: Path) -> bool:
+        """A parameter value against the action's type and allowed values."""
+        kind = spec.params[key]
+        if _type_of(value) is not kind:
+            self.fail(
+                path, f"parameter '{key}' of {spec.skill} must be {kind.__name__}, got {value!r}"
+            )
+            return False
+        allowed = spec.allowed.get(key)
+        if allowed is not None and not isinstance(value, _Typed) and value not in allowed:
+            choices = ", ".join(map(repr, allowed))
+            self.fail(
+                path, f"parameter '{key}' of {spec.skill} must be one of {choices}, got {value!r}"
+            )
+            return False
+        return True
+
+    def task(self, node: TaskNode, path: Path, scope: dict, parent_id: str, name: str):
+        spec = self.skill_spec(node.skill, (*path, "skill"))
+        params, ok = {}, True
+        for key, raw in node.params.items():
+            resolved, value = self.resolve(raw, (*path, "params", key), scope)
+            ok &= resolved
+            params[key] = value
+        if spec is None:
+            return None
+        for key in node.params:
+            if key not in spec.params:
+                hint = did_you_mean(key, spec.params)
+                self.fail(
+                    (*path, "params", key),
+                    f"{spec.skill} has no parameter '{key}'{hint}",
+                    at_key=True,
+                )
+                ok = False
+        for key, kind in spec.params.items():
+            if key not in params:
+                self.fail(
+                    (*path, "params"), f"{spec.skill} needs parameter '{key}' ({kind.__name__})"
+                )
+                ok = False
+            elif params[key] is not None:  # None: an undefined variable, reported
+                ok &= self.check_value(spec, key, params[key], (*path, "params", key))
+        skill_settings = self.mission.skills.get(spec.skill)
+        mode = node.mode or (skill_settings.mode if skill_settings else None)
+        if mode != "operator" and not spec.autonomous:
+            where = (*path, "mode") if node.mode else (*path, "skill")
+            self.fail(
+                where,
+                f"{spec.skill} cannot run autonomously: fix its mode to operator "
+                "(in `skills:` or on the task)",
+            )
+            ok = False
+        if not ok:
+            return None
+        node_id = f"{parent_id}/{name}"
+        return PlanNode(
+            node_id,
+            name,
+            "task",
+            path,
+            skill=spec.skill,
+            params=MappingProxyType(params),
+            mode=mode,
+        )
+
+    def subtree(
+        self,
+        node: SubtreeNode,
+        path: Path,
+        scope: dict,
+        parent_id: str,
+        stack: tuple,
+        suffix: str,
+        rename: str | None,
+    ):
+        definition = self.mission.subtrees.get(node.subtree)
+        if definition is None:
+            hint = did_you_mean(node.subtree, self.mission.subtrees)
+            self.fail((*path, "subtree"), f"unknown subtree '{node.subtree}'{hint}")
+            return None
+        if node.subtree in stack:
+            self.fail((*path, "subtree"), f"subtree '{node.subtree}' uses itself")
+            return None
+        inner, ok = {}, True
+        for key, raw in node.args.items():
+            if key not in definition.params:
+                hint = did_you_mean(key, definition.params)
+                self.fail(
+                    (*path, "args", key),
+                    f"subtree '{node.subtree}' has no parameter '{key}'{hint}",
+                    at_key=True,
+                )
+                ok = False
+                continue
+            resolved, value = self.resolve(raw, (*path, "args", key), scope)
+            kind = PARAM_TYPES[definition.params[key]]
+            if resolved and _type_of(value) is not kind:
+                self.fail(
+                    (*path, "args", key),
+                    f"argument '{key}' of subtree '{node.subtree}' "
+                    f"must be {kind.__name__}, got {value!r}",
+                )
+                ok = False
+            ok &= resolved
+            inner[key] = value
+        for key in definition.params:
+            if key not in node.args:
+                self.fail((*path, "args"), f"subtree '{node.subtree}' needs argument '{key}'")
+                ok = False
+        if not ok:
+            return None
+        return self.expand(
+            definition.tree,
+            ("subtrees", node.subtree, "tree"),
+            inner,
+            parent_id,
+            (*stack, node.subtree),
+            suffix,
+            rename or node.name,
+        )
+
+
+def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
+    """Check a validated mission against the world and expand it.
+    `need_calibration=False` lets the calibration file be missing (for the
+    command that makes it)."""
+    expander = _Expander(mission, located)
+    expander.check_header()
+    calibration = None
+    if mission.calibration is not None:
+        base = os.path.dirname(os.path.abspath(located.path))
+        calibration = os.path.normpath(os.path.join(base, mission.calibration))
+        if need_calibration and not os.path.isfile(calibration):
+            expander.fail(("calibration",), f"calibration file not found: {calibration}")
+    # Each subtree on its own first, so that mistakes inside it are found
+    # even where it is never used, or used wrongly.
+    for name, definition in mission.subtrees.items():
+        scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
+        expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
+    root = expander.expand(mission.tree, ("tree",), {}, "", ())
+    if root is not None and root.kind == "task":
+        expander.fail(("tree",), "the root of a mission must be a composite, not a task")
+    if expander.errors or root is None:
+        raise MissionError(expander.errors)
+    return Plan(located.path, mission, root, calibration)
+
+
+def load_plan(path: str, text: str | bytes | None = None, need_calibration: bool = True) -> Plan:
+    """Read, validate, check and expand a mission file; MissionError holds
+    every problem, located."""
+    mission, located = load_mission_source(path, text)
+    return plan_mission(mission, located, need_calibration)

@@ -1,0 +1,146 @@
+"""The mission format: pydantic models of a mission file.
+
+A mission names its agents, the settings of its skills (operator prior,
+fixed mode for pre-scripted tasks), its policy, reusable subtrees and the
+tree itself. Tree nodes are mappings keyed by their kind, whose value is
+the node's name:
+
+    sequence: side            # children run in order
+    selector: try_both        # children tried in order until one succeeds
+    parallel: look_and_brace  # children run at once
+    repeat: square            # `count` copies of `child`, loop variable `var`
+    task: dock_first          # one task of a skill, e.g. manipulator.dock
+    subtree: side_of_square   # a named subtree, with `args` for its params
+
+Values written `$name` refer to a loop variable or a subtree parameter.
+Models are strict (YAML 1.1's `on`/`no` are not strings) and forbid unknown
+keys, so the JSON Schema (draft 7) they produce helps editors too.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+
+from world import WorldSettings
+
+Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
+SkillName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*$")]
+ParamValue = bool | int | float | str
+Mode = Literal["autonomous", "operator"]
+NODE_KINDS = ("sequence", "selector", "parallel", "repeat", "task", "subtree")
+TAG_PREFIX = "node:"  # union tags in error locations; never a key of the data
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class TaskNode(Strict):
+    task: Name = Field(description="the task's name, unique among its siblings")
+    skill: SkillName = Field(description="agent.action, e.g. manipulator.dock")
+    params: dict[str, ParamValue] = Field(default_factory=dict)
+    mode: Mode | None = Field(None, description="fix the mode: a pre-scripted task")
+
+
+class SequenceNode(Strict):
+    sequence: Name
+    children: list[Node] = Field(min_length=1)
+
+
+class SelectorNode(Strict):
+    selector: Name
+    children: list[Node] = Field(min_length=1)
+
+
+class ParallelNode(Strict):
+    parallel: Name
+    children: list[Node] = Field(min_length=1)
+    success: Literal["all", "one"] = Field("all", description="succeed when all / one succeed")
+
+
+class RepeatNode(Strict):
+    repeat: Name
+    count: int = Field(ge=1, le=1000)
+    var: Name | None = Field(None, description="loop variable, 0..count-1")
+    child: Node
+
+
+class SubtreeNode(Strict):
+    subtree: Name = Field(description="which subtree to use")
+    name: Name | None = Field(None, description="this node's name; the subtree's by default")
+    args: dict[str, ParamValue] = Field(default_factory=dict)
+
+
+def _node_kind(value: object) -> str | None:
+    if isinstance(value, dict):
+        kinds = [k for k in NODE_KINDS if k in value]
+        if len(kinds) == 1:
+            return TAG_PREFIX + kinds[0]
+    elif isinstance(value, BaseModel):
+        return TAG_PREFIX + next(k for k in NODE_KINDS if k in type(value).model_fields)
+    return None
+
+
+Node = Annotated[
+    Annotated[SequenceNode, Tag(TAG_PREFIX + "sequence")]
+    | Annotated[SelectorNode, Tag(TAG_PREFIX + "selector")]
+    | Annotated[ParallelNode, Tag(TAG_PREFIX + "parallel")]
+    | Annotated[RepeatNode, Tag(TAG_PREFIX + "repeat")]
+    | Annotated[TaskNode, Tag(TAG_PREFIX + "task")]
+    | Annotated[SubtreeNode, Tag(TAG_PREFIX + "subtree")],
+    Discriminator(
+        _node_kind,
+        custom_error_type="node_kind",
+        custom_error_message=f"a tree node needs exactly one of the keys {', '.join(NODE_KINDS)}",
+    ),
+]
+
+
+class SkillSettings(Strict):
+    operator_prior: float | None = Field(
+        None, gt=0, description="expected seconds of an operator's first trial"
+    )
+    mode: Mode | None = Field(None, description="fix the mode of every task of this skill")
+
+
+class Prices(Strict):
+    """Eq 1's prices per second (repair: per repair)."""
+
+    operator: float = Field(1.0, ge=0)
+    teleoperated: float = Field(0.0, ge=0)
+    autonomous: float = Field(1.0, ge=0)
+    repair: float = Field(0.0, ge=0)
+
+
+class PolicySettings(Strict):
+    name: str = Field("principled", description="principled, full, autonomous, operator, ...")
+    prices: Prices = Field(default_factory=Prices)
+    take_back: float | None = Field(
+        None, gt=1, description="take-back constant c; leave out for infinity (never)"
+    )
+
+
+class SubtreeDef(Strict):
+    description: str = ""
+    params: dict[Name, Literal["int", "float", "str", "bool"]] = Field(default_factory=dict)
+    tree: Node
+
+
+class Mission(Strict):
+    mission: Name = Field(description="the mission's name; the root of node ids")
+    description: str = ""
+    world: WorldSettings = Field(default_factory=WorldSettings)
+    agents: list[Name] = Field(min_length=1)
+    skills: dict[SkillName, SkillSettings] = Field(default_factory=dict)
+    policy: PolicySettings = Field(default_factory=PolicySettings)
+    calibration: str | None = Field(
+        None, description="JSON-lines attempts for the system model, relative to this file"
+    )
+    subtrees: dict[Name, SubtreeDef] = Field(default_factory=dict)
+    tree: Node
+
+
+for _model in (SequenceNode, SelectorNode, ParallelNode, RepeatNode, SubtreeDef, Mission):
+    _model.model_rebuild()

@@ -1,0 +1,173 @@
+"""Reading YAML with the position of every node.
+
+PyYAML's C safe loader composes the document into nodes that remember where
+they stand; we build plain data from those nodes ourselves, so every value
+keeps its line and column, duplicate keys are caught, and nothing outside
+plain YAML data (Python tags, aliases, merge keys) is ever constructed or
+expanded. Refusals are fast: a size limit before parsing, a node budget
+while walking.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import yaml
+
+from trees.errors import MissionError, SourceError
+
+MAX_BYTES = 1 << 20  # a mission file larger than 1 MiB is refused unread
+MAX_NODES = 100_000
+
+Path = tuple[str | int, ...]
+
+_PLAIN_TAGS = {
+    "tag:yaml.org,2002:str",
+    "tag:yaml.org,2002:int",
+    "tag:yaml.org,2002:float",
+    "tag:yaml.org,2002:bool",
+    "tag:yaml.org,2002:null",
+}
+_MAP_TAG = "tag:yaml.org,2002:map"
+_SEQ_TAG = "tag:yaml.org,2002:seq"
+
+
+@dataclass
+class Located:
+    """Plain data from a YAML file and where each part of it stands.
+
+    `positions[path]` is the (line, column) of the value at `path`;
+    `key_positions[path]` that of the mapping key naming it."""
+
+    path: str
+    data: object
+    positions: dict[Path, tuple[int, int]] = field(default_factory=dict)
+    key_positions: dict[Path, tuple[int, int]] = field(default_factory=dict)
+
+    def error(self, path: Path, message: str, at_key: bool = False) -> SourceError:
+        """A located error for the value at `path` (or its key), falling back
+        to the nearest enclosing node that has a position."""
+        where = path
+        while where:
+            table = self.key_positions if at_key else self.positions
+            if where in table:
+                line, column = table[where]
+                return SourceError(self.path, line, column, message)
+            where, at_key = where[:-1], False
+        line, column = self.positions.get((), (1, 1))
+        return SourceError(self.path, line, column, message)
+
+
+def _mark(node: yaml.Node) -> tuple[int, int]:
+    return node.start_mark.line + 1, node.start_mark.column + 1
+
+
+class _Builder:
+    def __init__(self, loader: yaml.CSafeLoader, located: Located):
+        self.loader = loader
+        self.located = located
+        self.errors: list[SourceError] = []
+        self.seen: set[int] = set()
+
+    def fail(self, node: yaml.Node, message: str) -> None:
+        line, column = _mark(node)
+        self.errors.append(SourceError(self.located.path, line, column, message))
+
+    def build(self, node: yaml.Node, path: Path) -> object:
+        if len(self.seen) >= MAX_NODES:
+            raise _TooLarge(node)
+        if id(node) in self.seen:
+            # The composer shares one node for an anchor and its aliases.
+            self.fail(node, "anchors and aliases (&name, *name) are not allowed in mission files")
+            return None
+        self.seen.add(id(node))
+        self.located.positions[path] = _mark(node)
+        if isinstance(node, yaml.MappingNode):
+            return self._mapping(node, path)
+        if isinstance(node, yaml.SequenceNode):
+            if node.tag != _SEQ_TAG:
+                self.fail(node, f"tag {node.tag} is not allowed: only plain YAML data")
+                return None
+            return [self.build(item, (*path, i)) for i, item in enumerate(node.value)]
+        if node.tag not in _PLAIN_TAGS:
+            self.fail(node, f"tag {node.tag} is not allowed: only plain YAML data")
+            return None
+        try:
+            return self.loader.construct_object(node)
+        except yaml.YAMLError as exc:
+            self.fail(node, f"cannot read value: {exc}")
+            return None
+
+    def _mapping(self, node: yaml.MappingNode, path: Path) -> dict | None:
+        if node.tag != _MAP_TAG:
+            self.fail(node, f"tag {node.tag} is not allowed: only plain YAML data")
+            return None
+        result: dict[str, object] = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                self.fail(key_node, "merge keys (<<) are not allowed in mission files")
+                continue
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != "tag:yaml.org,2002:str":
+                self.fail(key_node, "mapping keys must be plain strings")
+                continue
+            key = key_node.value
+            if key in result:
+                line, column = self.located.key_positions[(*path, key)]
+                self.fail(
+                    key_node, f"duplicate key '{key}' (first at line {line}, column {column})"
+                )
+                continue
+            self.located.key_positions[(*path, key)] = _mark(key_node)
+            result[key] = self.build(value_node, (*path, key))
+        return result
+
+
+class _TooLarge(Exception):
+    def __init__(self, node: yaml.Node):
+        self.node = node
+
+
+def read_yaml(path: str, text: bytes | str | None = None) -> Located:
+    """Read one YAML document as Located data; raise MissionError with every
+    problem found. `text` overrides reading `path` (which then only names
+    the source in messages)."""
+    if text is None:
+        try:
+            with open(path, "rb") as handle:
+                raw = handle.read(MAX_BYTES + 1)
+        except OSError as exc:
+            raise MissionError([SourceError(path, 1, 1, f"cannot read: {exc.strerror}")]) from None
+    else:
+        raw = text.encode() if isinstance(text, str) else text
+    if len(raw) > MAX_BYTES:
+        raise MissionError([SourceError(path, 1, 1, f"file is larger than {MAX_BYTES} bytes")])
+    try:
+        decoded = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise MissionError([SourceError(path, line, column, "not UTF-8 text")]) from None
+    located = Located(path, None)
+    loader = yaml.CSafeLoader(decoded)
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            raise MissionError([SourceError(path, 1, 1, "the file is empty: no mission in it")])
+        builder = _Builder(loader, located)
+        located.data = builder.build(root, ())
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, column = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = exc.problem or str(exc)
+        raise MissionError([SourceError(path, line, column, f"invalid YAML: {problem}")]) from None
+    except yaml.YAMLError as exc:
+        raise MissionError([SourceError(path, 1, 1, f"invalid YAML: {exc}")]) from None
+    except _TooLarge as exc:
+        line, column = _mark(exc.node)
+        message = f"more than {MAX_NODES} YAML nodes: refused"
+        raise MissionError([SourceError(path, line, column, message)]) from None
+    finally:
+        loader.dispose()
+    if builder.errors:
+        raise MissionError(builder.errors)
+    return located
