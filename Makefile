@@ -30,3 +30,16 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build *.egg-info
+
+# -- evaluation (issue 6): EVALUATION.md from a sweep, the study and the bench --
+# `make evaluate` is the full scale (100 campaigns of 4 missions, ~45 min on
+# 2 cores); `make evaluate SEEDS=20` is a quick one. --resume extends what
+# evaluation/square already holds instead of starting again.
+SEEDS ?= 100
+.PHONY: evaluate
+evaluate: $(STAMP)
+	$(BIN)/executive sweep missions/square.yaml --runs $(SEEDS) --campaign 4 --seed 0 \
+		--out evaluation/square --resume --quiet
+	$(BIN)/executive study --operators 200 --trials 20 --out evaluation/study > /dev/null
+	$(BIN)/executive bench missions/square.yaml --json > evaluation/bench.json
+	$(BIN)/python -m executive.evaluation evaluation EVALUATION.md

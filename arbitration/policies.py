@@ -4,8 +4,11 @@ A policy looks at a `Situation` (the system's failures so far in this trial,
 the system model, the operator's history and prior) and returns a
 `Decision`. `principled` is the paper's implemented model; `full` is Eq 1
 with prices, the take-back constant and operator failures; the rest are the
-baselines it is measured against. Every policy fills in the same estimates,
-so logs of different policies can be compared line by line.
+baselines it is measured against. `oracle` decides like `principled` on the
+simulator's ground truth (`GroundTruth`, which the executive fills in only
+for a policy whose `needs_truth` is True): a bound, not a policy a robot
+could have. Every policy fills in the same estimates, so logs of different
+policies can be compared line by line.
 """
 
 from __future__ import annotations
@@ -29,13 +32,29 @@ from arbitration.system import SystemModel
 
 
 @dataclass(frozen=True)
+class GroundTruth:
+    """What only the simulator knows: the operator's true expected time for
+    their next trial of the skill, and the system model built from the
+    world's true per-failure statistics (None: no autonomous data)."""
+
+    human_time: float
+    system: SystemModel | None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "human_time", checks.duration(self.human_time, "human_time"))
+        if self.system is not None and not isinstance(self.system, SystemModel):
+            raise ValueError(f"truth.system must be a SystemModel or None, got {self.system!r}")
+
+
+@dataclass(frozen=True)
 class Situation:
-    """What a decision point knows."""
+    """What a decision point knows (and, for the oracle only, the truth)."""
 
     failures: int
     system: SystemModel | None
     human: HumanHistory
     prior: float | None = None
+    truth: GroundTruth | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failures", checks.count(self.failures, "failures"))
@@ -45,6 +64,8 @@ class Situation:
             raise ValueError(f"human must be a HumanHistory, got {self.human!r}")
         if self.prior is not None:
             object.__setattr__(self, "prior", checks.duration(self.prior, "prior"))
+        if self.truth is not None and not isinstance(self.truth, GroundTruth):
+            raise ValueError(f"truth must be a GroundTruth or None, got {self.truth!r}")
 
 
 class Policy(ABC):
@@ -52,6 +73,9 @@ class Policy(ABC):
     # c: the executive takes control back from an operator who has worked
     # longer than c*N. Only `full` sets it; the implemented model has c = inf.
     take_back: float = math.inf
+    # Only the oracle reads Situation.truth; the executive computes it (at a
+    # price in simulation) only for a policy that says it needs it.
+    needs_truth: bool = False
 
     @abstractmethod
     def decide(self, situation: Situation) -> Decision: ...
@@ -161,7 +185,60 @@ class FixedPolicy(Policy):
         return replace(informed, choice=AUTONOMOUS, reason=rule)
 
 
-POLICY_NAMES = ("principled", "full", "autonomous", "operator", "threshold:K")
+class OraclePolicy(Policy):
+    """The implemented model's rule on the truth: E(t_r) from the system's
+    true statistics (Eq 2-6, handing off at the operator's true time)
+    against the operator's true expected trial time; operator when that is
+    smaller (ties to the system). A bound for the sweeps: it knows what no
+    robot knows, but it is still myopic (it does not value practice), so a
+    policy can beat it on a mission."""
+
+    name = "oracle"
+    needs_truth = True
+
+    def decide(self, situation: Situation) -> Decision:
+        truth = situation.truth
+        if truth is None:
+            raise ValueError("the oracle policy needs ground truth (Situation.truth)")
+        f = situation.failures
+        human_time = truth.human_time
+        blank = Decision(
+            policy=self.name,
+            choice=AUTONOMOUS,
+            reason="",
+            failures=f,
+            trials=situation.human.j,
+            e_t_r=None,
+            handoff_at=None,
+            e_t_h=human_time,
+            predictor="truth",
+            cost=None,
+            benefit=None,
+        )
+        if truth.system is None:
+            return replace(blank, choice=OPERATOR, reason="truth: the system cannot do it")
+        estimate = truth.system.expected_time(f, human_time)
+        decision = replace(
+            blank,
+            e_t_r=estimate.time,
+            handoff_at=estimate.handoff_at,
+            system_repair=estimate.repair,
+            human_repair=0.0,
+            cost=human_time,
+            benefit=estimate.time,
+        )
+        if ask_operator(human_time, estimate.time):
+            return replace(
+                decision,
+                choice=OPERATOR,
+                reason=f"truth: E(t_r) {estimate.time:.2f} > operator {human_time:.2f}",
+            )
+        return replace(
+            decision, reason=f"truth: E(t_r) {estimate.time:.2f} <= operator {human_time:.2f}"
+        )
+
+
+POLICY_NAMES = ("principled", "full", "autonomous", "operator", "threshold:K", "oracle")
 
 
 def get_policy(name: str, prices: Prices | None = None, take_back: float = math.inf) -> Policy:
@@ -178,6 +255,8 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
         return FixedPolicy("autonomous", None)
     if name == "operator":
         return FixedPolicy("operator", 0)
+    if name == "oracle":
+        return OraclePolicy()
     if name.startswith("threshold:"):
         k = name.removeprefix("threshold:")
         if not k.isdigit():

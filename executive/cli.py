@@ -47,6 +47,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         policy=args.policy,
         log_path=args.log,
         store_path=args.store,
+        progress=sys.stderr.isatty(),
     )
     print(result.summary.text())
     if result.status == "INTERRUPTED":
@@ -149,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policy",
         default=None,
-        help="principled, full, autonomous, operator, threshold:K (default: the mission's)",
+        help="principled, full, autonomous, operator, threshold:K, oracle (default: the mission's)",
     )
     p.add_argument("--log", metavar="PATH", help="write the JSON-lines log here")
     p.add_argument(
@@ -173,13 +174,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
     p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
     p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
-    for name, help_text in {
-        "sweep": "Monte Carlo comparison of policies on common seeds",
-        "bench": "speed figures as ratios measured in one run",
-    }.items():
-        command(name, None, f"{help_text} (not built yet)").add_argument(
-            "args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS
-        )
+    from executive import commands
+
+    commands.add_sweep_arguments(
+        command("sweep", commands.cmd_sweep, "Monte Carlo comparison of policies on common seeds")
+    )
+    commands.add_study_arguments(
+        command("study", commands.cmd_study, "one-step-ahead error of learning-curve predictors")
+    )
+    commands.add_bench_arguments(
+        command("bench", commands.cmd_bench, "speed figures as ratios measured in one run")
+    )
     return parser
 
 

@@ -24,6 +24,7 @@ from arbitration.policies import Policy, get_policy
 from arbitration.store import ModelStore
 from executive.errors import BadInput
 from executive.log import JsonlLog
+from executive.progress import ProgressDisplay
 from executive.summary import Summary
 from trees.compiler import StatusTracker, compile_plan, describe
 from trees.events import EventStream, Observer
@@ -150,6 +151,7 @@ def run_mission(
     store: ModelStore | None = None,
     takeovers: bool = True,
     need_calibration: bool = True,
+    progress: bool = False,
 ) -> RunResult:
     """Run `mission` once. Every input is checked before the mission starts;
     a BadInput or MissionError means nothing ran. An open `store` may be
@@ -173,9 +175,11 @@ def run_mission(
             if done:
                 human.set_trials_done(skill, done)
         world = World(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
-        run_id = f"{plan.mission.mission}#{len(store.runs()) + 1}"
+        missions_before = [r for r in store.runs() if not r.startswith(CALIBRATION_PREFIX)]
+        run_id = f"{plan.mission.mission}#{len(missions_before) + 1}"
         summary = Summary(chosen_prices(plan))
-        events = EventStream([o for o in (summary, log, *observers) if o is not None])
+        display = ProgressDisplay(len(plan.tasks())) if progress else None
+        events = EventStream([o for o in (summary, log, display, *observers) if o is not None])
         priors = {
             skill: s.operator_prior
             for skill, s in plan.mission.skills.items()
@@ -192,6 +196,10 @@ def run_mission(
             takeovers=takeovers,
         )
         root = compile_plan(plan, runtime)
+        for observer in observers:  # test recorders may look at the live tree
+            attach = getattr(observer, "attach", None)
+            if attach is not None:
+                attach(root)
         events.emit(
             "header",
             mission=plan.mission.mission,
@@ -201,7 +209,7 @@ def run_mission(
             operator=human.name,
             run_id=run_id,
             versions=versions(),
-            solver="BASELINE",
+            solver=world.scene.space.solver_mode.name,
             control_dt=world.dt,
             started_at=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             tree=describe(root),

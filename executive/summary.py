@@ -41,7 +41,7 @@ class Summary:
                 self.takeovers += 1
             elif event["initiator"] == "system" and "take-back" in event.get("reason", ""):
                 self.take_backs += 1
-        elif kind == "request":
+        elif kind == "queued":
             self.waits += 1
         elif kind == "attempt":
             self.attempts += 1

@@ -82,6 +82,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         self.operator_time = 0.0  # the operator's time on this trial so far
         self.prediction: float | None = None  # N(j) before the operator's trial
         self.requested_at: float | None = None
+        self.queued_at: float | None = None  # waiting for the operator since
         self.takeover = False
 
     # -- py_trees lifecycle ------------------------------------------------
@@ -175,16 +176,18 @@ class Arbitrated(py_trees.decorators.Decorator):
                 self.requested_at = runtime.now
                 self.prediction = self._prediction()
             if not runtime.claim_operator(self.node_id):
-                runtime.events.emit(
-                    "request",
-                    t=runtime.now,
-                    node=self.node_id,
-                    agent=self.plan.agent,
-                    skill=self.plan.skill,
-                    waiting_for=runtime.operator_owner,
-                    queue_position=runtime.queue_position(self.node_id),
-                )
+                if self.queued_at is None:  # one operator: wait in line
+                    self.queued_at = runtime.now
+                    self._emit(
+                        "queued",
+                        t=runtime.now,
+                        waiting_for=runtime.operator_owner,
+                        queue_position=runtime.queue_position(self.node_id),
+                    )
                 return Status.RUNNING
+            if self.queued_at is not None:
+                self._emit("granted", t=runtime.now, waited=runtime.now - self.queued_at)
+                self.queued_at = None
             self.operator_run = runtime.world.start(
                 self.plan.skill, dict(self.plan.params), operator=runtime.operator
             )
@@ -233,11 +236,15 @@ class Arbitrated(py_trees.decorators.Decorator):
     # -- decisions ----------------------------------------------------------
     def _situation(self) -> Situation:
         agent, skill = self.plan.agent, self.plan.skill
+        truth = None
+        if getattr(self.runtime.policy, "needs_truth", False):
+            truth = self.runtime.ground_truth(skill, dict(self.plan.params))
         return Situation(
             failures=len(self.records[SYSTEM]),
-            system=self.runtime.store.system_model(agent, skill),
+            system=self.runtime.system_model(agent, skill),
             human=self.runtime.human_history(agent, skill),
             prior=self.runtime.prior(agent, skill),
+            truth=truth,
         )
 
     def _prediction(self) -> float | None:
@@ -260,9 +267,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         return len(self.records[SYSTEM]) + len(self.records[OPERATOR])
 
     def _give_up(self) -> Status:
-        self.runtime.events.emit(
-            "give_up", t=self.runtime.now, node=self.node_id, attempts=self._attempts()
-        )
+        self._emit("give_up", t=self.runtime.now, attempts=self._attempts())
         self._save(completed_by=None)
         return Status.FAILURE
 
@@ -303,16 +308,25 @@ class Arbitrated(py_trees.decorators.Decorator):
                 )
             )
         if trials:
-            self.runtime.store.record_trials(trials)
+            self.runtime.record_trials(trials)
 
-    def _log_attempt(self, performer: str, outcome, result: str) -> None:
+    def _emit(self, event: str, **fields: object) -> None:
+        """An event about this task: its times first, then which task."""
+        times = {k: fields.pop(k) for k in ("t", "t_start", "t_end") if k in fields}
         self.runtime.events.emit(
-            "attempt",
-            t_start=outcome.t_start,
-            t_end=outcome.t_end,
+            event,
+            **times,
             node=self.node_id,
             agent=self.plan.agent,
             skill=self.plan.skill,
+            **fields,
+        )
+
+    def _log_attempt(self, performer: str, outcome, result: str) -> None:
+        self._emit(
+            "attempt",
+            t_start=outcome.t_start,
+            t_end=outcome.t_end,
             by=SYSTEM if performer == SYSTEM else self.runtime.operator.name,
             failures_before=len(self.records[performer]),
             outcome=result,
@@ -336,11 +350,4 @@ class Arbitrated(py_trees.decorators.Decorator):
             }
         )
         fields.update(choice=choice, initiator=initiator.value, reason=reason)
-        self.runtime.events.emit(
-            "decision",
-            t=self.runtime.now,
-            node=self.node_id,
-            agent=self.plan.agent,
-            skill=self.plan.skill,
-            **fields,
-        )
+        self._emit("decision", t=self.runtime.now, **fields)

@@ -6,10 +6,10 @@ from __future__ import annotations
 import types
 from typing import Annotated, Union, get_args, get_origin
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from trees.errors import MissionError, SourceError, did_you_mean
-from trees.schema import NODE_KINDS, TAG_PREFIX, Mission
+from trees.schema import NODE_KINDS, TAG_PREFIX, Mission, SkillSettings, SubtreeDef
 from trees.source import Located, Path, read_yaml
 
 
@@ -123,6 +123,52 @@ def _node_kind_message(error: dict) -> str:
     return f"a tree node needs exactly one of the keys {', '.join(NODE_KINDS)}{hints}"
 
 
+class SchemaErrors(MissionError):
+    """The file does not fit the schema. `salvaged` is a Mission built from
+    the parts that do (its `tree` None if the tree does not), and `broken`
+    names the subtrees that do not, so that the later checks can still
+    report their own errors in the same go."""
+
+    def __init__(self, errors, located: Located, salvaged: Mission | None, broken: frozenset[str]):
+        super().__init__(errors)
+        self.located = located
+        self.salvaged = salvaged
+        self.broken = broken
+
+
+def _salvage(data: dict) -> tuple[Mission | None, frozenset[str]]:
+    values: dict[str, object] = {}
+    broken: set[str] = set()
+    for name, field in Mission.model_fields.items():
+        if name not in data:
+            if field.is_required():
+                return None, frozenset()
+            continue
+        try:
+            values[name] = TypeAdapter(Annotated[field.annotation, field]).validate_python(
+                data[name]
+            )
+        except ValidationError:
+            if name in ("subtrees", "skills") and isinstance(data[name], dict):
+                # Keep the entries that fit; a broken subtree is remembered so
+                # that its uses are not reported as unknown.
+                entry = SubtreeDef if name == "subtrees" else SkillSettings
+                values[name] = {}
+                for key, body in data[name].items():
+                    try:
+                        values[name][key] = entry.model_validate(body)
+                    except ValidationError:
+                        if name == "subtrees":
+                            broken.add(str(key))
+            elif name == "tree":
+                values[name] = None
+            elif not field.is_required():
+                continue  # a default stands in; its own error is reported
+            else:
+                return None, frozenset()  # without agents, nothing else can be checked
+    return Mission.model_construct(**values), frozenset(broken)
+
+
 def parse_mission(located: Located) -> Mission:
     """Validate Located data against the schema, or raise every error."""
     if not isinstance(located.data, dict):
@@ -130,7 +176,8 @@ def parse_mission(located: Located) -> Mission:
     try:
         return Mission.model_validate(located.data)
     except ValidationError as exc:
-        raise MissionError(_located_errors(located, exc)) from None
+        salvaged, broken = _salvage(located.data)
+        raise SchemaErrors(_located_errors(located, exc), located, salvaged, broken) from None
 
 
 def load_mission_source(path: str, text: str | bytes | None = None) -> tuple[Mission, Located]:
@@ -140,4 +187,4 @@ def load_mission_source(path: str, text: str | bytes | None = None) -> tuple[Mis
     return parse_mission(located), located
 
 
-__all__ = ["MissionError", "dotted", "load_mission_source", "parse_mission"]
+__all__ = ["MissionError", "SchemaErrors", "dotted", "load_mission_source", "parse_mission"]

@@ -18,7 +18,7 @@ from types import MappingProxyType
 
 from arbitration.policies import get_policy
 from trees.errors import MissionError, SourceError, did_you_mean
-from trees.loader import load_mission_source
+from trees.loader import SchemaErrors, load_mission_source
 from trees.schema import (
     Mission,
     ParallelNode,
@@ -92,9 +92,10 @@ def _type_of(value: object) -> type:
 
 
 class _Expander:
-    def __init__(self, mission: Mission, located: Located):
+    def __init__(self, mission: Mission, located: Located, broken: frozenset[str] = frozenset()):
         self.mission = mission
         self.located = located
+        self.broken = broken  # subtrees that did not fit the schema
         self.errors: list[SourceError] = []
         self.agents = {spec.agent for spec in ACTIONS.values()}
 
@@ -211,49 +212,60 @@ class _Expander:
             return True, scope[name]
         return True, value
 
-    def check_value(self, spec, key: str, value: object, path: Path) -> bool:
-        """A parameter value against the action's type and allowed values."""
-        kind = spec.params[key]
-        if _type_of(value) is not kind:
-            self.fail(
-                path, f"parameter '{key}' of {spec.skill} must be {kind.__name__}, got {value!r}"
+    def bind(
+        self,
+        given: Mapping,
+        expected: Mapping,
+        allowed: Mapping,
+        owner: str,
+        path: Path,
+        scope: dict,
+    ) -> dict | None:
+        """Resolve the values of a task's `params` or a subtree's `args` (at
+        `path`) in `scope` and check them against what `owner` expects:
+        no unknown names, none missing, the right types and allowed values.
+        The bound values, or None after reporting every problem."""
+        bound, ok = {}, True
+        for key, raw in given.items():
+            where = (*path, key)
+            if key not in expected:
+                hint = did_you_mean(key, expected)
+                self.fail(where, f"{owner} has no parameter '{key}'{hint}", at_key=True)
+                ok = False
+                continue
+            resolved, value = self.resolve(raw, where, scope)
+            ok &= resolved and self.check_value(
+                owner, key, value, expected[key], allowed.get(key), where
             )
+            bound[key] = value
+        for key, kind in expected.items():
+            if key not in given:
+                self.fail(path, f"{owner} needs parameter '{key}' ({kind.__name__})")
+                ok = False
+        return bound if ok else None
+
+    def check_value(
+        self, owner: str, key: str, value: object, kind: type, allowed: tuple | None, path: Path
+    ) -> bool:
+        if _type_of(value) is not kind:
+            self.fail(path, f"parameter '{key}' of {owner} must be {kind.__name__}, got {value!r}")
             return False
-        allowed = spec.allowed.get(key)
         if allowed is not None and not isinstance(value, _Typed) and value not in allowed:
             choices = ", ".join(map(repr, allowed))
-            self.fail(
-                path, f"parameter '{key}' of {spec.skill} must be one of {choices}, got {value!r}"
-            )
+            self.fail(path, f"parameter '{key}' of {owner} must be one of {choices}, got {value!r}")
             return False
         return True
 
     def task(self, node: TaskNode, path: Path, scope: dict, parent_id: str, name: str):
         spec = self.skill_spec(node.skill, (*path, "skill"))
-        params, ok = {}, True
-        for key, raw in node.params.items():
-            resolved, value = self.resolve(raw, (*path, "params", key), scope)
-            ok &= resolved
-            params[key] = value
         if spec is None:
+            for key, raw in node.params.items():  # still report undefined variables
+                self.resolve(raw, (*path, "params", key), scope)
             return None
-        for key in node.params:
-            if key not in spec.params:
-                hint = did_you_mean(key, spec.params)
-                self.fail(
-                    (*path, "params", key),
-                    f"{spec.skill} has no parameter '{key}'{hint}",
-                    at_key=True,
-                )
-                ok = False
-        for key, kind in spec.params.items():
-            if key not in params:
-                self.fail(
-                    (*path, "params"), f"{spec.skill} needs parameter '{key}' ({kind.__name__})"
-                )
-                ok = False
-            elif params[key] is not None:  # None: an undefined variable, reported
-                ok &= self.check_value(spec, key, params[key], (*path, "params", key))
+        params = self.bind(
+            node.params, spec.params, spec.allowed, spec.skill, (*path, "params"), scope
+        )
+        ok = params is not None
         skill_settings = self.mission.skills.get(spec.skill)
         mode = node.mode or (skill_settings.mode if skill_settings else None)
         if mode != "operator" and not spec.autonomous:
@@ -288,6 +300,8 @@ class _Expander:
         rename: str | None,
     ):
         definition = self.mission.subtrees.get(node.subtree)
+        if definition is None and node.subtree in self.broken:
+            return None  # its errors are reported already
         if definition is None:
             hint = did_you_mean(node.subtree, self.mission.subtrees)
             self.fail((*path, "subtree"), f"unknown subtree '{node.subtree}'{hint}")
@@ -295,33 +309,11 @@ class _Expander:
         if node.subtree in stack:
             self.fail((*path, "subtree"), f"subtree '{node.subtree}' uses itself")
             return None
-        inner, ok = {}, True
-        for key, raw in node.args.items():
-            if key not in definition.params:
-                hint = did_you_mean(key, definition.params)
-                self.fail(
-                    (*path, "args", key),
-                    f"subtree '{node.subtree}' has no parameter '{key}'{hint}",
-                    at_key=True,
-                )
-                ok = False
-                continue
-            resolved, value = self.resolve(raw, (*path, "args", key), scope)
-            kind = PARAM_TYPES[definition.params[key]]
-            if resolved and _type_of(value) is not kind:
-                self.fail(
-                    (*path, "args", key),
-                    f"argument '{key}' of subtree '{node.subtree}' "
-                    f"must be {kind.__name__}, got {value!r}",
-                )
-                ok = False
-            ok &= resolved
-            inner[key] = value
-        for key in definition.params:
-            if key not in node.args:
-                self.fail((*path, "args"), f"subtree '{node.subtree}' needs argument '{key}'")
-                ok = False
-        if not ok:
+        expected = {key: PARAM_TYPES[kind] for key, kind in definition.params.items()}
+        inner = self.bind(
+            node.args, expected, {}, f"subtree '{node.subtree}'", (*path, "args"), scope
+        )
+        if inner is None:
             return None
         return self.expand(
             definition.tree,
@@ -334,11 +326,11 @@ class _Expander:
         )
 
 
-def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
-    """Check a validated mission against the world and expand it.
-    `need_calibration=False` lets the calibration file be missing (for the
-    command that makes it)."""
-    expander = _Expander(mission, located)
+def _check(
+    mission: Mission, located: Located, need_calibration: bool, broken: frozenset[str] = frozenset()
+) -> tuple[list[SourceError], Plan | None]:
+    """Every problem of a mission past the schema, and its plan if none."""
+    expander = _Expander(mission, located, broken)
     expander.check_header()
     calibration = None
     if mission.calibration is not None:
@@ -351,16 +343,35 @@ def plan_mission(mission: Mission, located: Located, need_calibration: bool = Tr
     for name, definition in mission.subtrees.items():
         scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
+    if mission.tree is None:  # it did not fit the schema: reported already
+        return expander.errors, None
     root = expander.expand(mission.tree, ("tree",), {}, "", ())
     if root is not None and root.kind == "task":
         expander.fail(("tree",), "the root of a mission must be a composite, not a task")
     if expander.errors or root is None:
-        raise MissionError(expander.errors)
-    return Plan(located.path, mission, root, calibration)
+        return expander.errors, None
+    return [], Plan(located.path, mission, root, calibration)
+
+
+def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
+    """Check a validated mission against the world and expand it.
+    `need_calibration=False` lets the calibration file be missing (for the
+    command that makes it)."""
+    errors, plan = _check(mission, located, need_calibration)
+    if plan is None:
+        raise MissionError(errors)
+    return plan
 
 
 def load_plan(path: str, text: str | bytes | None = None, need_calibration: bool = True) -> Plan:
     """Read, validate, check and expand a mission file; MissionError holds
-    every problem, located."""
-    mission, located = load_mission_source(path, text)
+    every problem, located: those against the schema and, for the parts that
+    fit it, those of the checks after it."""
+    try:
+        mission, located = load_mission_source(path, text)
+    except SchemaErrors as exc:
+        if exc.salvaged is None:
+            raise
+        later, _ = _check(exc.salvaged, exc.located, need_calibration, exc.broken)
+        raise MissionError([*exc.errors, *later]) from None
     return plan_mission(mission, located, need_calibration)

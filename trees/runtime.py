@@ -11,6 +11,7 @@ never ticked, so the physics, not the tree, sets a run's cost.
 from __future__ import annotations
 
 import math
+import zlib
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -18,8 +19,9 @@ from typing import Any, Protocol
 from py_trees.common import Status
 
 from arbitration.human import HumanHistory
-from arbitration.policies import Policy
+from arbitration.policies import GroundTruth, Policy
 from arbitration.store import ModelStore
+from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
 
 
@@ -44,6 +46,9 @@ class Runtime:
     _queue: deque = field(default_factory=deque)
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
+    _system_models: dict = field(default_factory=dict)
+    truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
+    _truths: dict = field(default_factory=dict)
 
     @property
     def now(self) -> float:
@@ -104,6 +109,51 @@ class Runtime:
         return any(task.needs_tick() for task in self._watched.values())
 
     # -- model inputs ----------------------------------------------------
+    def system_model(self, agent: str, skill: str):
+        """The system model of (agent, skill), rebuilt only when its data can
+        have changed: a trial of it recorded here, or any write by another
+        process (SQLite's data_version)."""
+        external = self.store.revision()[1]
+        cached = self._system_models.get((agent, skill))
+        if cached is not None and cached[0] == external:
+            return cached[1]
+        model = self.store.system_model(agent, skill)
+        self._system_models[(agent, skill)] = (external, model)
+        return model
+
+    def record_trials(self, trials: list) -> None:
+        self.store.record_trials(trials)
+        for trial in trials:
+            self._system_models.pop((trial.agent, trial.skill), None)
+
+    def ground_truth(self, skill: str, params: dict) -> GroundTruth:
+        """For the oracle: the operator's true expected time for their next
+        trial of `skill` (retries after slips included) and the system model
+        of the world's true statistics for (skill, params), simulated on
+        copies from the world's state at the first decision of the task and
+        cached for the run (the live world and its generators are untouched)."""
+        key = (skill, tuple(sorted(params.items())))
+        if key not in self._truths:
+            seed = zlib.crc32(repr((getattr(self.world, "seed", 0), key)).encode())
+            try:
+                stats = self.world.true_system_stats(
+                    skill, params, trials=self.truth_trials, seed=seed
+                )
+            except ValueError:  # a skill the system cannot do
+                self._truths[key] = None
+            else:
+                attempts = [
+                    Attempt(
+                        r.failures_before,
+                        r.result == "success",
+                        r.duration,
+                        r.result == "catastrophic",
+                    )
+                    for r in stats.attempts
+                ]
+                self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None
+        return GroundTruth(self.operator.true_expected_trial_time(skill), self._truths[key])
+
     def human_history(self, agent: str, skill: str) -> HumanHistory:
         return self.store.human_history(self.operator.name, agent, skill)
 

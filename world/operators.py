@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class LogCurve(_Model):

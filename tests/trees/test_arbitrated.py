@@ -153,8 +153,10 @@ def test_one_operator_serves_two_branches_in_turn():
     script = {(DOCK, "alice"): [("success", 10), ("success", 10)]}
     root, rec, _ = run(sequence(both), script, policy)
     assert root.status == Status.SUCCESS
-    (request,) = rec.of("request")
-    assert request["node"] == "m/both/right" and request["waiting_for"] == "m/both/left"
+    (queued,) = rec.of("queued")
+    assert queued["node"] == "m/both/right" and queued["waiting_for"] == "m/both/left"
+    (granted,) = rec.of("granted")
+    assert granted["node"] == "m/both/right" and granted["waited"] == 10.0
     first, second = rec.of("attempt")
     assert (first["node"], first["t_start"], first["t_end"]) == ("m/both/left", 0.0, 10.0)
     assert (second["node"], second["t_start"]) == ("m/both/right", 10.0)

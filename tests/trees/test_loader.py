@@ -26,19 +26,40 @@ def errors_of(text, path="m.yaml"):
 
 
 def test_five_mistakes_are_all_reported_at_their_lines():
+    # One against the schema, four found by the checks after it: all in one go.
     path = str(HERE / "data" / "five_mistakes.yaml")
     with pytest.raises(MissionError) as info:
         load_plan(path)
     assert [str(e) for e in info.value.errors] == [
-        f"{path}:6:9: unknown policy 'principal'; valid policies: principled, full, "
-        "autonomous, operator, threshold:K",
-        f"{path}:15:26: undefined variable '$sied' (did you mean '$side'?)",
-        f"{path}:17:18: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: "
+        f"{path}:4:30: world.crane.stuck_probability: Input should be less than or equal to 1",
+        f"{path}:8:9: unknown policy 'principal'; valid policies: principled, full, "
+        "autonomous, operator, threshold:K, oracle",
+        f"{path}:17:26: undefined variable '$sied' (did you mean '$side'?)",
+        f"{path}:19:18: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: "
         "grasp, dock, release, move",
-        f"{path}:21:38: parameter 'end' of eye.acquire must be one of 'first', 'second', "
-        "got 'middle'",
-        f"{path}:27:14: unknown subtree 'sidee' (did you mean 'side'?)",
+        f"{path}:29:14: unknown subtree 'sidee' (did you mean 'side'?)",
     ]
+
+
+def test_a_subtree_that_breaks_the_schema_is_not_also_unknown():
+    text = """mission: m
+agents: [eye]
+subtrees:
+  look:
+    tree: {task: a, skil: eye.acquire}
+tree:
+  sequence: s
+  children:
+    - {subtree: look}
+    - {task: b, skill: eye.acquire, params: {side: 9, end: first}}
+"""
+    errors = errors_of(text)
+    assert errors[:2] == [
+        "m.yaml:5:11: subtrees.look.tree: missing key 'skill'",
+        "m.yaml:5:21: subtrees.look.tree: unknown key 'skil' (did you mean 'skill'?)",
+    ]
+    assert errors[2].startswith("m.yaml:10:52: parameter 'side' of eye.acquire must be one of")
+    assert len(errors) == 3  # and no "unknown subtree 'look'"
 
 
 def test_schema_errors_are_located_and_all_reported():
@@ -151,3 +172,43 @@ def test_json_schema_rejects_what_the_loader_rejects():
     bad = {"mission": "m", "agents": ["eye"], "tree": {"task": "t", "skil": "eye.acquire"}}
     assert list(validator.iter_errors(bad))
     assert json.loads(json.dumps(mission_schema()))["$schema"].endswith("draft-07/schema#")
+
+
+def test_world_settings_are_strict_and_located():
+    text = """mission: m
+agents: [eye]
+world:
+  crane: {stuck_probability: yes}
+  physics: {substeps: "6", substep: 2}
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:4:30: world.crane.stuck_probability: Input should be a valid number",
+        "m.yaml:5:23: world.physics.substeps: Input should be a valid integer",
+        "m.yaml:5:28: world.physics: unknown key 'substep' (did you mean 'substeps'?)",
+    ]
+
+
+def test_subtree_arguments_are_checked_like_parameters():
+    text = """mission: m
+agents: [eye]
+subtrees:
+  look:
+    params: {side: int}
+    tree: {task: a, skill: eye.acquire, params: {side: $side, end: first}}
+tree:
+  sequence: s
+  children:
+    - {subtree: look, name: one, args: {side: "0"}}
+    - {subtree: look, name: two, args: {sid: 1}}
+    - {subtree: look, name: three, args: {side: $nope}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:10:47: parameter 'side' of subtree 'look' must be int, got '0'",
+        "m.yaml:11:40: subtree 'look' needs parameter 'side' (int)",
+        "m.yaml:11:41: subtree 'look' has no parameter 'sid' (did you mean 'side'?)",
+        "m.yaml:12:49: undefined variable '$nope'",
+    ]

@@ -1,5 +1,7 @@
 mission: five_mistakes
 agents: [manipulator, crane, eye]
+world:
+  crane: {stuck_probability: 1.5}
 skills:
   manipulator.grasp: {mode: operator}
 policy:
@@ -18,7 +20,7 @@ subtrees:
           params: {side: $side, end: first}
         - task: look
           skill: eye.acquire
-          params: {side: $side, end: middle}
+          params: {side: $side, end: first}
 tree:
   repeat: square
   count: 4

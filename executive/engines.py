@@ -1,0 +1,140 @@
+"""Where a sweep's work runs: a local process pool (the default) or a Dask
+distributed cluster. Both take chunks of work units and yield each chunk's
+result as it finishes, in completion order, keeping only a bounded number
+of chunks in flight so the driver's memory does not grow with the sweep.
+
+An engine never decides what a result is: the worker function is a plain
+module-level function of its chunk, so the same chunk gives the same result
+on either engine and with any number of workers.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
+
+from executive.errors import BadInput
+
+ENGINES = ("local", "dask")
+
+
+def default_workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
+
+
+class LocalEngine:
+    """A process pool on this machine."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or default_workers()
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context("fork")
+        )
+
+    def map_unordered(self, fn: Callable, chunks: Iterable[Any]) -> Iterator[Any]:
+        chunks = iter(chunks)
+        in_flight: set = set()
+        limit = 2 * self.workers
+        while True:
+            while len(in_flight) < limit:
+                chunk = next(chunks, None)
+                if chunk is None:
+                    break
+                in_flight.add(self._pool.submit(fn, chunk))
+            if not in_flight:
+                return
+            done, in_flight = concurrent.futures.wait(
+                in_flight, return_when=concurrent.futures.FIRST_COMPLETED
+            )
+            for future in done:
+                yield future.result()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def abort(self) -> None:
+        """Stop now (Ctrl-C): work already handed to the workers is not
+        waited for; its results would not be written anyway."""
+        for process in list(getattr(self._pool, "_processes", {}).values()):
+            process.terminate()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+class DaskEngine:
+    """A Dask distributed cluster: the scheduler at `address`, or a local
+    cluster of `workers` single-threaded worker processes when none is given."""
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, workers: int | None = None):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise BadInput(
+                "--engine dask needs dask.distributed: pip install 'sliding-autonomy[dask]'"
+            ) from None
+        self._cluster = None
+        try:
+            if address:
+                self._client = Client(address, timeout="10s")
+            else:
+                self._cluster = LocalCluster(
+                    n_workers=workers or default_workers(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                )
+                self._client = Client(self._cluster)
+        except (OSError, TimeoutError) as exc:
+            if self._cluster is not None:
+                self._cluster.close()
+            raise BadInput(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
+        self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    def map_unordered(self, fn: Callable, chunks: Iterable[Any]) -> Iterator[Any]:
+        from dask.distributed import as_completed
+
+        chunks = iter(chunks)
+        limit = 2 * self.workers
+        first = [self._client.submit(fn, c, pure=False) for c in _take(chunks, limit)]
+        if not first:
+            return
+        pending = as_completed(first)
+        for future in pending:
+            result = future.result()
+            future.release()
+            for chunk in _take(chunks, 1):
+                pending.add(self._client.submit(fn, chunk, pure=False))
+            yield result
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    abort = close
+
+
+def _take(iterator: Iterator, n: int) -> list:
+    out = []
+    for _ in range(n):
+        item = next(iterator, None)
+        if item is None:
+            break
+        out.append(item)
+    return out
+
+
+def make_engine(name: str, workers: int | None = None, scheduler: str | None = None):
+    if name == "local":
+        if scheduler:
+            raise BadInput("--scheduler goes with --engine dask")
+        return LocalEngine(workers)
+    if name == "dask":
+        return DaskEngine(scheduler, workers)
+    raise BadInput(f"unknown engine {name!r} (engines: {', '.join(ENGINES)})")

@@ -1,0 +1,40 @@
+"""A live progress display for a person at a terminal (rich): tasks done,
+simulated time, who is working. An observer like the log; the executive
+uses it only when its output is a terminal."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+
+class ProgressDisplay:
+    def __init__(self, total_tasks: int, console: Console | None = None):
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("sim {task.fields[t]:7.1f} s  {task.fields[doing]}"),
+            console=console or Console(stderr=True),
+            transient=True,
+        )
+        self.task = self.progress.add_task("mission", total=total_tasks, t=0.0, doing="")
+        self.progress.start()
+
+    def callback(self, event: dict) -> None:
+        kind = event["event"]
+        if kind == "header":
+            self.progress.update(self.task, description=event["mission"])
+        elif kind == "attempt":
+            done = 1 if event["outcome"] == "success" else 0
+            self.progress.update(
+                self.task,
+                advance=done,
+                t=event["t_end"],
+                doing=f"{event['by']}: {event['skill']} {event['outcome']}",
+            )
+        elif kind == "end":
+            self.progress.stop()
+
+    def flush(self) -> None:
+        self.progress.refresh()

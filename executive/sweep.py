@@ -1,0 +1,261 @@
+"""Monte Carlo sweeps: policies x operator profiles on common random numbers.
+
+A sweep is a set of work units, one per (campaign, policy, operator). A
+campaign is K missions in a row sharing one fresh in-memory model store
+(seeded with the mission's calibration data), so the operator's practice
+carries from one mission to the next. The seed of mission m of campaign c
+depends only on the sweep seed, c and m, never on the policy or the
+operator: every policy meets the same worlds and the same operator noise
+(common random numbers), which is what makes paired differences and regret
+against the oracle meaningful.
+
+Units go to an engine (executive/engines.py) in chunks; each finished
+chunk's rows are appended to `DIR/runs.jsonl` at once and flushed to disk,
+so a killed sweep keeps every unit it finished. `resume` reads that file,
+drops a unit cut short by the kill, and runs only the units that are
+missing. The aggregation (executive/report.py) reads the file back.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from executive.errors import BadInput
+
+RUNS_FILE = "runs.jsonl"
+SPEC_FILE = "sweep.json"
+# The keys that must agree for --resume to extend an existing sweep.
+PINNED = ("mission", "seed", "campaign")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    mission: str  # absolute path, so workers anywhere find it
+    runs: int  # campaigns per (policy, operator)
+    policies: tuple[str, ...]
+    operators: tuple[str, ...]
+    seed: int = 0
+    campaign: int = 1  # missions per campaign (K)
+
+    def units(self) -> list[tuple[int, str, str]]:
+        """Every (campaign, policy, operator), campaigns outermost so that a
+        partial sweep has whole campaigns of every policy."""
+        return [
+            (c, policy, operator)
+            for c in range(self.runs)
+            for operator in self.operators
+            for policy in self.policies
+        ]
+
+    def to_json(self) -> dict:
+        return {**asdict(self), "policies": list(self.policies), "operators": list(self.operators)}
+
+
+def mission_seed(sweep_seed: int, campaign: int, index: int) -> int:
+    """The seed of mission `index` of `campaign`: the same for every policy
+    and operator (common random numbers)."""
+    state = np.random.SeedSequence([sweep_seed, campaign, index]).generate_state(1)
+    return int(state[0])
+
+
+def unit_key(row: dict) -> tuple[int, str, str]:
+    return (int(row["campaign"]), row["policy"], row["operator"])
+
+
+def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list[dict]:
+    """The K missions of one campaign under one policy and operator."""
+    from executive.run import open_store, run_mission
+    from trees.plan import load_plan
+
+    rows = []
+    with open_store(None, load_plan(spec.mission)) as store:
+        for m in range(spec.campaign):
+            seed = mission_seed(spec.seed, campaign, m)
+            wall = time.perf_counter()
+            result = run_mission(
+                spec.mission, seed=seed, operator=operator, policy=policy, store=store
+            )
+            if result.status == "INTERRUPTED":
+                raise KeyboardInterrupt
+            s = result.summary
+            rows.append(
+                {
+                    "campaign": campaign,
+                    "mission": m,
+                    "seed": seed,
+                    "policy": policy,
+                    "operator": operator,
+                    "status": result.status,
+                    "sim_time": result.sim_time,
+                    "operator_time": s.operator_time,
+                    "system_time": s.system_time,
+                    "requests": s.requests,
+                    "takeovers": s.takeovers,
+                    "take_backs": s.take_backs,
+                    "attempts": s.attempts,
+                    "catastrophic": s.catastrophic,
+                    "cost": s.cost(),
+                    "wall_seconds": time.perf_counter() - wall,
+                }
+            )
+    return rows
+
+
+def run_chunk(job: tuple[dict, list[tuple[int, str, str]]]) -> list[dict]:
+    """Worker entry point (module level, so every engine can ship it)."""
+    spec_json, units = job
+    spec = SweepSpec(
+        **{
+            **spec_json,
+            "policies": tuple(spec_json["policies"]),
+            "operators": tuple(spec_json["operators"]),
+        }
+    )
+    rows: list[dict] = []
+    for campaign, policy, operator in units:
+        rows.extend(run_unit(spec, campaign, policy, operator))
+    return rows
+
+
+def check_spec(spec: SweepSpec) -> None:
+    """Refuse bad input before anything runs (exit 2, a clear message)."""
+    from executive.run import load_operator, policy_for
+    from trees.plan import load_plan
+
+    if spec.runs < 1:
+        raise BadInput(f"--runs must be at least 1, got {spec.runs}")
+    if spec.campaign < 1:
+        raise BadInput(f"--campaign must be at least 1, got {spec.campaign}")
+    if not spec.policies:
+        raise BadInput("--policies needs at least one policy")
+    if not spec.operators:
+        raise BadInput("--operators needs at least one operator")
+    for what, names in (("policy", spec.policies), ("operator", spec.operators)):
+        if len(set(names)) != len(names):
+            raise BadInput(f"a {what} is named twice in {','.join(names)}")
+    plan = load_plan(spec.mission)  # MissionError: located messages
+    for name in spec.policies:
+        policy_for(plan, name)
+    for name in spec.operators:
+        load_operator(name, np.random.SeedSequence(0))
+
+
+# -- the results file -------------------------------------------------------
+
+
+def read_rows(path: str) -> Iterator[dict]:
+    """The rows of a results file; a last line cut short by a kill is skipped."""
+    if not os.path.exists(path):
+        return
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if not line.endswith("\n"):
+                return  # the write in progress when the sweep was killed
+            yield json.loads(line)
+
+
+def _repair(path: str, spec: SweepSpec) -> set[tuple[int, str, str]]:
+    """Make the file hold whole units only, each run once (a kill can cut a
+    chunk's write short); return the whole units."""
+    with open(path, encoding="utf-8") as f:
+        lines = f.readlines()
+    rows = [json.loads(line) for line in lines if line.endswith("\n")]
+    missions: dict[tuple, set[int]] = {}
+    for row in rows:
+        missions.setdefault(unit_key(row), set()).add(int(row["mission"]))
+    whole = {key for key, ms in missions.items() if ms == set(range(spec.campaign))}
+    kept, seen = [], set()
+    for row in rows:
+        key = (*unit_key(row), int(row["mission"]))
+        if key[:3] in whole and key not in seen:
+            seen.add(key)
+            kept.append(row)
+    if len(kept) != len(lines):
+        temporary = path + ".repair"
+        with open(temporary, "w", encoding="utf-8") as out:
+            out.write("".join(json.dumps(row) + "\n" for row in kept))
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(temporary, path)
+    return whole
+
+
+def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str]]:
+    """Create or check `out`; return the units still to run."""
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"{out}: cannot create the output folder: {exc.strerror}") from None
+    if not os.access(out, os.W_OK):
+        raise BadInput(f"{out}: cannot write there")
+    runs_path, spec_path = os.path.join(out, RUNS_FILE), os.path.join(out, SPEC_FILE)
+    existing = os.path.exists(runs_path) and os.path.getsize(runs_path) > 0
+    if existing and not resume:
+        raise BadInput(f"{out} already holds a sweep: add --resume, or choose another --out")
+    done: set = set()
+    if resume and os.path.exists(spec_path):
+        with open(spec_path, encoding="utf-8") as f:
+            before = json.load(f)
+        for key in PINNED:
+            if before.get(key) != getattr(spec, key):
+                raise BadInput(
+                    f"{out}: --resume with a different {key} "
+                    f"({before.get(key)!r} there, {getattr(spec, key)!r} now)"
+                )
+    if existing:
+        done = _repair(runs_path, spec)
+    with open(spec_path, "w", encoding="utf-8") as f:
+        json.dump(spec.to_json(), f, indent=1)
+    return [u for u in spec.units() if u not in done]
+
+
+def chunked(units: list, size: int) -> Iterator[list]:
+    for i in range(0, len(units), size):
+        yield units[i : i + size]
+
+
+def default_chunk(n_units: int, workers: int) -> int:
+    """Big enough that shipping work costs little against running it, small
+    enough that every worker stays busy to the end and a kill loses little."""
+    return max(1, min(4, math.ceil(n_units / (4 * workers))))
+
+
+def execute(
+    spec: SweepSpec,
+    out: str,
+    engine,
+    *,
+    resume: bool = False,
+    chunk: int | None = None,
+    progress=None,
+) -> dict:
+    """Run the missing units of `spec` on `engine`, appending rows to
+    `out/runs.jsonl` as each chunk finishes. Returns counts."""
+    todo = prepare(spec, out, resume)
+    size = chunk or default_chunk(len(todo), engine.workers)
+    spec_json = spec.to_json()
+    jobs = ((spec_json, units) for units in chunked(todo, size))
+    runs_path = os.path.join(out, RUNS_FILE)
+    finished = 0
+    start = time.perf_counter()
+    with open(runs_path, "a", encoding="utf-8") as f:
+        for rows in engine.map_unordered(run_chunk, jobs):
+            f.write("".join(json.dumps(row) + "\n" for row in rows))
+            f.flush()
+            os.fsync(f.fileno())
+            finished += len(rows) // spec.campaign
+            if progress is not None:
+                progress(finished, len(todo), time.perf_counter() - start)
+    return {
+        "units": len(spec.units()),
+        "ran": len(todo),
+        "skipped": len(spec.units()) - len(todo),
+        "wall_seconds": time.perf_counter() - start,
+    }

@@ -1,0 +1,204 @@
+"""End to end: the `executive` command run as a user runs it, in a
+subprocess, Ctrl-C included."""
+
+import json
+import os
+import pty
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+SQUARE = str(ROOT / "missions" / "square.yaml")
+FIVE_MISTAKES = str(ROOT / "tests" / "trees" / "data" / "five_mistakes.yaml")
+
+
+def executive(*args, **kwargs):
+    return subprocess.run(
+        [sys.executable, "-m", "executive", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+        **kwargs,
+    )
+
+
+def test_run_prints_a_summary_and_writes_a_log(tmp_path):
+    log = tmp_path / "run.jsonl"
+    done = executive("run", SQUARE, "--seed", 1, "--log", log)
+    assert done.returncode == 0, done.stderr
+    assert "status SUCCESS" in done.stdout and "manipulator.dock" in done.stdout
+    assert done.stderr == ""  # not a terminal: no progress display
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert events[0]["event"] == "header" and events[-1]["event"] == "end"
+
+
+def test_failed_mission_exits_1(tmp_path):
+    # Docking with no beam in the grip cannot succeed, by anyone.
+    mission = tmp_path / "hopeless.yaml"
+    mission.write_text(
+        "mission: hopeless\nagents: [manipulator]\ntree:\n  sequence: s\n  children:\n"
+        "    - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}\n"
+    )
+    done = executive("run", mission, "--log", tmp_path / "run.jsonl")
+    assert done.returncode == 1, done.stderr
+    assert "status FAILURE" in done.stdout
+    last = json.loads((tmp_path / "run.jsonl").read_text().splitlines()[-1])
+    assert last["status"] == "FAILURE"
+
+
+def test_validate_reports_every_error_with_exit_2():
+    done = executive("validate", FIVE_MISTAKES, SQUARE)
+    assert done.returncode == 2
+    errors = done.stderr.strip().splitlines()
+    assert len(errors) == 5 and all(e.startswith(f"{FIVE_MISTAKES}:") for e in errors)
+    assert f"{SQUARE}: ok (36 tasks)" in done.stdout
+    assert "Traceback" not in done.stderr
+
+
+def test_bad_input_never_shows_a_traceback(tmp_path):
+    for args in (
+        ("run", tmp_path / "missing.yaml"),
+        ("run", SQUARE, "--policy", "nope"),
+        ("run", SQUARE, "--log", tmp_path / "no" / "log.jsonl"),
+        ("inspect", tmp_path / "missing.jsonl"),
+        ("show", FIVE_MISTAKES),
+    ):
+        done = executive(*args)
+        assert done.returncode == 2, args
+        assert "Traceback" not in done.stderr and done.stderr.strip(), args
+
+
+def test_show_and_schema():
+    shown = executive("show", SQUARE)
+    assert shown.returncode == 0 and shown.stdout.count("dock_first") == 4
+    assert shown.stdout.count("manipulator.dock side=") == 8  # each task's autonomous child
+    assert "digraph" in executive("show", SQUARE, "--format", "dot").stdout
+    schema = json.loads(executive("schema").stdout)
+    assert schema["$schema"] == "http://json-schema.org/draft-07/schema#"
+    assert "tree" in schema["required"]
+
+
+def test_inspect_table_state_json_and_plot(tmp_path):
+    log = tmp_path / "run.jsonl"
+    assert executive("run", SQUARE, "--seed", 2, "--log", log).returncode == 0
+    table = executive("inspect", log)
+    assert table.returncode == 0
+    header = table.stdout.splitlines()[0].split()
+    assert header[:4] == ["t", "node", "agent", "skill"] and "initiator" in header
+    assert "square/side[0]/grasp" in table.stdout and "script" in table.stdout
+    at = executive("inspect", log, "--at", 100)
+    assert at.stdout.startswith("tree at t = 100 s\nsquare [*]")
+    state = json.loads(executive("inspect", log, "--at", 1e9, "--json").stdout)
+    assert state["status"]["square"] == "SUCCESS"
+    decisions = json.loads(executive("inspect", log, "--json").stdout)
+    assert decisions and all(d["event"] == "decision" for d in decisions)
+    png = tmp_path / "timeline.png"
+    assert executive("inspect", log, "--plot", png).returncode == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_learning_curve_plot_from_a_store(tmp_path):
+    store = tmp_path / "models.sqlite"
+    for seed in (1, 2):
+        assert executive("run", SQUARE, "--seed", seed, "--store", store).returncode == 0
+    png = tmp_path / "curve.png"
+    done = executive("inspect", "--store", store, "--operator", "novice", "--plot", png)
+    assert done.returncode == 0 and "trials" in done.stdout
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def slow_profiles(tmp_path):
+    """An operator so slow that a mission takes hours of simulated time."""
+    skills = {
+        "manipulator": ["grasp", "dock", "release", "move"],
+        "eye": ["acquire"],
+        "crane": ["brace", "release"],
+    }
+    lines = ["never_notices:", "  notice_delay: null", "  failure_rate: 0.0", "  skills:"]
+    for agent, actions in skills.items():
+        lines.append(f"    {agent}:")
+        lines += [
+            f"      {a}: {{curve: {{family: log, a: 0.0, b: 4000.0, floor: 1.0}}}}" for a in actions
+        ]
+    path = tmp_path / "slow.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.slow
+def test_ctrl_c_leaves_a_valid_log_and_an_intact_store(tmp_path):
+    log, store = tmp_path / "run.jsonl", tmp_path / "models.sqlite"
+    operator = f"{slow_profiles(tmp_path)}:never_notices"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "executive",
+            "run",
+            SQUARE,
+            "--policy",
+            "operator",
+            "--operator",
+            operator,
+            "--log",
+            str(log),
+            "--store",
+            str(store),
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # wait until the operator has finished a task
+        if log.exists() and '"outcome":"success"' in log.read_text():
+            break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert events[0]["event"] == "header"
+    assert events[-1]["event"] == "end" and events[-1]["status"] == "INTERRUPTED"
+    raw = sqlite3.connect(store)
+    assert raw.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    operator_trials = raw.execute(
+        "SELECT COUNT(*) FROM trials WHERE operator = 'never_notices'"
+    ).fetchone()[0]
+    successes = sum(1 for e in events if e["event"] == "attempt" and e["outcome"] == "success")
+    assert operator_trials == successes >= 1  # every finished trial saved, no partial one
+    raw.close()
+
+
+def test_a_terminal_gets_a_progress_display(tmp_path):
+    controller, terminal = pty.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "executive", "run", SQUARE],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=terminal,
+        env={**os.environ, "COLUMNS": "100"},
+    )
+    os.close(terminal)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(controller, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        shown += chunk
+    process.wait(timeout=60)
+    os.close(controller)
+    assert process.returncode == 0
+    assert b"square" in shown and b"sim" in shown

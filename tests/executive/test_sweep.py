@@ -1,0 +1,259 @@
+"""Sweeps: common random numbers, determinism across worker counts, resume
+after a kill, the aggregation and the command's bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from executive import report
+from executive.cli import main
+from executive.engines import LocalEngine
+from executive.sweep import RUNS_FILE, SweepSpec, execute, mission_seed, read_rows
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = str(ROOT / "missions" / "square.yaml")
+# Cheap to run: the autonomous and operator baselines, the expert (fast).
+SMALL = SweepSpec(
+    mission=SQUARE,
+    runs=2,
+    policies=("autonomous", "operator"),
+    operators=("expert",),
+    seed=5,
+    campaign=2,
+)
+
+
+def strip(rows):
+    """Rows without wall-clock values, in a fixed order."""
+    out = [{k: v for k, v in r.items() if not k.startswith("wall_")} for r in rows]
+    return sorted(out, key=lambda r: (r["operator"], r["policy"], r["campaign"], r["mission"]))
+
+
+def rows_in(out) -> list[dict]:
+    return list(read_rows(os.path.join(out, RUNS_FILE)))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """SMALL, run once with one worker."""
+    out = str(tmp_path_factory.mktemp("reference"))
+    engine = LocalEngine(1)
+    try:
+        execute(SMALL, out, engine)
+    finally:
+        engine.close()
+    return out
+
+
+def test_mission_seeds_are_common_and_distinct():
+    seeds = {(c, m): mission_seed(5, c, m) for c in range(3) for m in range(4)}
+    assert len(set(seeds.values())) == len(seeds)
+    assert mission_seed(5, 1, 2) == seeds[(1, 2)]  # depends on nothing else
+    assert mission_seed(6, 1, 2) != seeds[(1, 2)]
+
+
+def test_every_policy_meets_the_same_seeds(reference):
+    rows = rows_in(reference)
+    assert len(rows) == SMALL.runs * SMALL.campaign * len(SMALL.policies)
+    by_policy = {}
+    for r in rows:
+        by_policy.setdefault(r["policy"], set()).add((r["campaign"], r["mission"], r["seed"]))
+    assert by_policy["autonomous"] == by_policy["operator"]
+
+
+def test_operators_learn_across_a_campaign(reference):
+    rows = [r for r in rows_in(reference) if r["policy"] == "operator"]
+    first = np.mean([r["operator_time"] for r in rows if r["mission"] == 0])
+    second = np.mean([r["operator_time"] for r in rows if r["mission"] == 1])
+    assert second < first  # the same operator, with a mission of practice
+
+
+def test_two_workers_give_the_same_rows_as_one(reference, tmp_path):
+    engine = LocalEngine(2)
+    try:
+        execute(SMALL, str(tmp_path), engine, chunk=1)
+    finally:
+        engine.close()
+    assert strip(rows_in(tmp_path)) == strip(rows_in(reference))
+
+
+def test_resume_completes_a_damaged_sweep_with_no_run_missing_or_repeated(reference, tmp_path):
+    lines = Path(reference, RUNS_FILE).read_text().splitlines(keepends=True)
+    # keep the first unit whole, then half of the next unit, then a line cut short
+    damaged = lines[:2] + lines[2:3] + [lines[3][:25]]
+    Path(tmp_path, RUNS_FILE).write_text("".join(damaged))
+    engine = LocalEngine(1)
+    try:
+        counts = execute(SMALL, str(tmp_path), engine, resume=True)
+    finally:
+        engine.close()
+    assert counts["skipped"] == 1 and counts["ran"] == 3
+    assert strip(rows_in(tmp_path)) == strip(rows_in(reference))
+
+
+def test_a_finished_sweep_resumes_to_nothing(reference, tmp_path):
+    Path(tmp_path, RUNS_FILE).write_text(Path(reference, RUNS_FILE).read_text())
+    engine = LocalEngine(1)
+    try:
+        counts = execute(SMALL, str(tmp_path), engine, resume=True)
+    finally:
+        engine.close()
+    assert counts["ran"] == 0
+    assert strip(rows_in(tmp_path)) == strip(rows_in(reference))
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_subprocess_resumes_correctly(reference, tmp_path):
+    out = str(tmp_path / "killed")
+    command = [
+        sys.executable, "-m", "executive", "sweep", SQUARE, "--runs", "2", "--campaign", "2",
+        "--policies", "autonomous,operator", "--operators", "expert", "--seed", "5",
+        "--out", out, "--workers", "1", "--chunk", "1", "--no-plots", "--quiet",
+    ]  # fmt: skip
+    process = subprocess.Popen(command, cwd=ROOT, start_new_session=True,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    runs = Path(out, RUNS_FILE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and process.poll() is None:
+        if runs.exists() and runs.read_text().count("\n") >= 2:
+            break
+        time.sleep(0.05)
+    assert process.poll() is None, "the sweep ended before it could be killed"
+    os.killpg(process.pid, signal.SIGKILL)  # the driver and its worker, mid-sweep
+    process.wait()
+    before = len(rows_in(out))
+    assert 0 < before < 8
+    finished = subprocess.run([*command, "--resume"], cwd=ROOT, capture_output=True, text=True)
+    assert finished.returncode == 0, finished.stderr
+    assert strip(rows_in(out)) == strip(rows_in(reference))
+    summary = json.loads(Path(out, "summary.json").read_text())
+    assert sum(r["n"] for r in summary["rows"]) == 8
+
+
+# -- aggregation, on made-up rows --------------------------------------------
+
+
+def made_up_rows():
+    spec = SweepSpec(
+        mission=SQUARE,
+        runs=3,
+        policies=("principled", "autonomous", "oracle"),
+        operators=("novice",),
+        campaign=2,
+    )
+    base = {"principled": 100.0, "autonomous": 130.0, "oracle": 90.0}
+    op_time = {"principled": 60.0, "autonomous": 0.0, "oracle": 80.0}
+    rows = []
+    for c in range(3):
+        for m in range(2):
+            for policy, t in base.items():
+                rows.append(
+                    {
+                        "campaign": c, "mission": m, "seed": mission_seed(0, c, m),
+                        "policy": policy, "operator": "novice", "status": "SUCCESS",
+                        "sim_time": t + 10 * c - 5 * m, "operator_time": op_time[policy],
+                        "requests": 2, "takeovers": 0, "catastrophic": int(policy == "oracle"),
+                        "cost": t, "attempts": 30,
+                    }
+                )  # fmt: skip
+    return spec, rows
+
+
+def test_summary_statistics():
+    spec, rows = made_up_rows()
+    summary = report.summarize(spec, rows)
+    by = {r["policy"]: r for r in summary["rows"]}
+    p = by["principled"]
+    assert p["n"] == 6 and p["campaigns"] == 3
+    assert p["mean_time"] == pytest.approx(100 + 10 - 2.5)
+    assert p["ci_low"] <= p["mean_time"] <= p["ci_high"]
+    assert p["ci_low"] < p["ci_high"]
+    assert p["regret"] == pytest.approx(10.0)
+    assert by["oracle"]["regret"] == pytest.approx(0.0)
+    assert by["autonomous"]["vs_principled"] == pytest.approx(30.0)
+    # (130 - 100) s saved per (60 / 60) operator minute
+    assert p["time_saved_per_operator_minute"] == pytest.approx(30.0)
+    assert by["autonomous"]["time_saved_per_operator_minute"] is None  # no operator time
+    assert by["oracle"]["catastrophic"] == 6
+    positions = {(r["policy"], r["position"]): r["regret"] for r in summary["regret_by_position"]}
+    assert positions[("principled", 1)] == pytest.approx(10.0)
+    assert positions[("autonomous", 2)] == pytest.approx(40.0)
+
+
+def test_summary_is_deterministic():
+    spec, rows = made_up_rows()
+    assert report.summarize(spec, rows) == report.summarize(spec, list(reversed(rows)))
+
+
+def test_bootstrap_interval_covers_the_mean():
+    rng = np.random.default_rng(0)
+    values = rng.normal(50, 10, size=40)
+    low, high = report.bootstrap_ci(values, np.random.default_rng(1))
+    assert low < values.mean() < high
+    assert high - low == pytest.approx(2 * 1.96 * values.std(ddof=1) / np.sqrt(40), rel=0.25)
+
+
+# -- the command -------------------------------------------------------------
+
+
+def test_sweep_command_writes_its_outputs(reference, tmp_path, capsys):
+    out = tmp_path / "cli"
+    out.mkdir()
+    Path(out, RUNS_FILE).write_text(Path(reference, RUNS_FILE).read_text())
+    status = main(["sweep", SQUARE, "--runs", "2", "--campaign", "2", "--seed", "5",
+                   "--policies", "autonomous,operator", "--operators", "expert",
+                   "--out", str(out), "--resume", "--quiet"])  # fmt: skip
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "autonomous" in printed and "0 units run, 4 already done" in printed
+    summary = json.loads(Path(out, "summary.json").read_text())
+    for row in summary["rows"]:
+        assert {"policy", "operator", "n", "mean_time", "ci_low", "ci_high"} <= set(row)
+    assert Path(out, "runs.csv").read_text().count("\n") == 9
+    assert Path(out, "mission_time.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--runs", "0"], "--runs must be at least 1"),
+        (["--runs", "1", "--policies", "principled,bogus"], "unknown policy 'bogus'"),
+        (["--runs", "1", "--operators", "nobody"], "no operator profile 'nobody'"),
+        (["--runs", "1", "--campaign", "0"], "--campaign must be at least 1"),
+        (["--runs", "1", "--workers", "0"], "--workers must be at least 1"),
+        (["--runs", "1", "--scheduler", "tcp://x:1"], "--scheduler goes with --engine dask"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message(extra, message, tmp_path, capsys):
+    status = main(["sweep", SQUARE, "--out", str(tmp_path / "o"), *extra])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_an_existing_sweep_needs_resume_and_the_same_seed(reference, tmp_path, capsys):
+    out = tmp_path / "again"
+    out.mkdir()
+    Path(out, RUNS_FILE).write_text(Path(reference, RUNS_FILE).read_text())
+    Path(out, "sweep.json").write_text(Path(reference, "sweep.json").read_text())
+    args = ["sweep", SQUARE, "--runs", "2", "--policies", "autonomous", "--operators", "expert",
+            "--campaign", "2", "--out", str(out), "--quiet"]  # fmt: skip
+    assert main(args) == 2
+    assert "already holds a sweep" in capsys.readouterr().err
+    assert main([*args, "--resume", "--seed", "6"]) == 2
+    assert "different seed" in capsys.readouterr().err
+
+
+def test_a_bad_mission_is_located(tmp_path, capsys):
+    bad = ROOT / "tests" / "trees" / "data" / "five_mistakes.yaml"
+    assert main(["sweep", str(bad), "--runs", "1", "--out", str(tmp_path)]) == 2
+    assert "five_mistakes.yaml:" in capsys.readouterr().err

@@ -1,0 +1,83 @@
+"""The oracle inside the executive: ground truth reaches it, and only it,
+without disturbing the live world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from arbitration.policies import get_policy
+from arbitration.store import ModelStore
+from executive.log import read_log
+from executive.run import run_mission
+from trees.events import EventStream
+from trees.runtime import Runtime
+from world import World, make_operator
+
+SQUARE = str(Path(__file__).resolve().parents[2] / "missions" / "square.yaml")
+
+
+def runtime_for(world, policy="oracle"):
+    return Runtime(
+        world=world,
+        store=ModelStore(":memory:"),
+        policy=get_policy(policy),
+        operator=make_operator("expert", 0),
+        events=EventStream([]),
+        run_id="t#1",
+    )
+
+
+def test_ground_truth_leaves_the_live_world_alone_and_is_cached():
+    world = World(seed=3)
+    states = {name: rng.bit_generator.state for name, rng in world.rng.items()}
+    digest, now = world.digest(), world.now
+    calls = []
+    real = world.true_system_stats
+
+    def counted(*args, **kwargs):
+        calls.append(args)
+        return real(*args, **kwargs)
+
+    world.true_system_stats = counted
+    runtime = runtime_for(world)
+    truth = runtime.ground_truth("crane.brace", {"side": 0, "end": "first"})
+    again = runtime.ground_truth("crane.brace", {"side": 0, "end": "first"})
+    assert len(calls) == 1 and again.system is truth.system
+    assert truth.system.groups[0].p > 0  # a fresh world's brace can succeed
+    assert truth.human_time == pytest.approx(
+        runtime.operator.true_expected_trial_time("crane.brace")
+    )
+    assert world.digest() == digest and world.now == now
+    assert {name: rng.bit_generator.state for name, rng in world.rng.items()} == states
+
+
+def test_a_skill_the_system_cannot_do_has_no_true_system_model():
+    runtime = runtime_for(World(seed=3))
+    assert runtime.ground_truth("manipulator.grasp", {"side": 0}).system is None
+
+
+def test_other_policies_never_pay_for_the_truth(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("ground truth computed for a policy that does not need it")
+
+    monkeypatch.setattr(Runtime, "ground_truth", refuse)
+    result = run_mission(SQUARE, seed=2, operator="expert", policy="principled")
+    assert result.status in ("SUCCESS", "FAILURE")
+
+
+@pytest.mark.slow
+def test_an_oracle_mission_decides_on_the_truth(tmp_path):
+    log_path = tmp_path / "oracle.jsonl"
+    result = run_mission(SQUARE, seed=2, operator="expert", policy="oracle", log_path=str(log_path))
+    assert result.status == "SUCCESS"
+    decisions = [
+        e for e in read_log(str(log_path)).events
+        if e["event"] == "decision" and e["initiator"] == "system"
+    ]  # fmt: skip
+    assert decisions and all(d["predictor"] == "truth" for d in decisions)
+    assert all(d["policy"] == "oracle" for d in decisions)
+    # the same seed reproduces the same run, truth simulations and all
+    again = run_mission(SQUARE, seed=2, operator="expert", policy="oracle")
+    assert again.sim_time == result.sim_time

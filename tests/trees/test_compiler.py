@@ -1,0 +1,59 @@
+"""The square compiles: four sides of nine tasks, each inside the
+arbitration decorator, with stable ids."""
+
+from pathlib import Path
+
+from trees.arbitrated import Arbitrated, AutonomousTask
+from trees.compiler import walk
+from trees.display import render, structure
+from trees.plan import load_plan
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+STEPS = [
+    "grasp",
+    "acquire_first",
+    "brace_first",
+    "dock_first",
+    "acquire_second",
+    "brace_second",
+    "dock_second",
+    "release_beam",
+    "move_on",
+]
+
+
+def test_the_square_is_four_sides_of_nine_decorated_tasks():
+    root = structure(load_plan(str(ROOT / "missions" / "square.yaml")))
+    assert root.node_id == "square"
+    assert [side.node_id for side in root.children] == [f"square/side[{k}]" for k in range(4)]
+    for k, side in enumerate(root.children):
+        assert [task.name for task in side.children] == STEPS
+        for task in side.children:
+            assert isinstance(task, Arbitrated)
+            assert task.node_id == f"square/side[{k}]/{task.name}"
+            (child,) = task.children
+            assert isinstance(child, AutonomousTask) and child.plan.params["side"] == k
+    ids = [b.node_id for b in walk(root)]
+    assert len(ids) == len(set(ids)) == 1 + 4 + 4 * 9 * 2
+
+
+def test_unicode_rendering_shows_every_task_inside_its_decorator():
+    root = structure(load_plan(str(ROOT / "missions" / "square.yaml")))
+    text = render(root, "unicode")
+    lines = text.splitlines()
+    assert lines[0].endswith("square")
+    assert sum(line.strip().endswith("dock_first") for line in lines) == 4
+    for k in range(4):
+        i = next(n for n, line in enumerate(lines) if line.strip().endswith(f"side[{k}]"))
+        decorators = [line for line in lines[i + 1 : i + 1 + 18] if line.strip().startswith("-^-")]
+        assert [d.split()[-1] for d in decorators] == STEPS  # -^- is py_trees' decorator
+    assert "manipulator.dock side=2 end=second" in text
+    assert "digraph" in render(root, "dot")
+    assert "square" in render(root, "ascii")
+
+
+def test_the_parallel_variant_shares_the_operator_between_two_agents():
+    plan = load_plan(str(ROOT / "missions" / "square_parallel.yaml"))
+    parallels = [n for n in plan.root.walk() if n.kind == "parallel"]
+    assert len(parallels) == 4
+    assert {c.agent for c in parallels[0].children} == {"eye", "crane"}
