@@ -26,7 +26,9 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 
 bench: $(STAMP)
+	$(BIN)/executive bench missions/square.yaml
 	$(BIN)/python benchmarks/decision_latency.py
+	$(BIN)/python benchmarks/world_speed.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -68,6 +68,26 @@ class Situation:
             raise ValueError(f"truth must be a GroundTruth or None, got {self.truth!r}")
 
 
+def _undecided(
+    policy: str, situation: Situation, human_time: float | None, predictor: str
+) -> Decision:
+    """A decision with its human estimate and nothing else yet: the system
+    acts unless the policy finds otherwise."""
+    return Decision(
+        policy=policy,
+        choice=AUTONOMOUS,
+        reason="",
+        failures=situation.failures,
+        trials=situation.human.j,
+        e_t_r=None,
+        handoff_at=None,
+        e_t_h=human_time,
+        predictor=predictor,
+        cost=None,
+        benefit=None,
+    )
+
+
 class Policy(ABC):
     name: str
     # c: the executive takes control back from an operator who has worked
@@ -103,19 +123,7 @@ class ModelPolicy(Policy):
             situation.human, situation.prior, self.take_back if self.full else math.inf
         )
         prediction = model.prediction
-        blank = Decision(
-            policy=self.name,
-            choice=AUTONOMOUS,
-            reason="",
-            failures=f,
-            trials=situation.human.j,
-            e_t_r=None,
-            handoff_at=None,
-            e_t_h=prediction.value,
-            predictor=prediction.label,
-            cost=None,
-            benefit=None,
-        )
+        blank = _undecided(self.name, situation, prediction.value, prediction.label)
         system = situation.system
         if system is None:
             return replace(blank, reason="no system data: its own attempts calibrate it")
@@ -202,19 +210,7 @@ class OraclePolicy(Policy):
             raise ValueError("the oracle policy needs ground truth (Situation.truth)")
         f = situation.failures
         human_time = truth.human_time
-        blank = Decision(
-            policy=self.name,
-            choice=AUTONOMOUS,
-            reason="",
-            failures=f,
-            trials=situation.human.j,
-            e_t_r=None,
-            handoff_at=None,
-            e_t_h=human_time,
-            predictor="truth",
-            cost=None,
-            benefit=None,
-        )
+        blank = _undecided(self.name, situation, human_time, "truth")
         if truth.system is None:
             return replace(blank, choice=OPERATOR, reason="truth: the system cannot do it")
         estimate = truth.system.expected_time(f, human_time)

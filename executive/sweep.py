@@ -18,6 +18,7 @@ missing. The aggregation (executive/report.py) reads the file back.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -31,8 +32,9 @@ from executive.errors import BadInput
 
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
-# The keys that must agree for --resume to extend an existing sweep.
-PINNED = ("mission", "seed", "campaign")
+# What must agree for --resume to extend an existing sweep. The mission is
+# pinned by its content, not its path, so a sweep resumes in another checkout.
+PINNED = ("mission_sha256", "seed", "campaign")
 
 
 @dataclass(frozen=True)
@@ -204,16 +206,23 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
         with open(spec_path, encoding="utf-8") as f:
             before = json.load(f)
         for key in PINNED:
-            if before.get(key) != getattr(spec, key):
+            now = _sha256(spec.mission) if key == "mission_sha256" else getattr(spec, key)
+            if before.get(key) != now:
+                what = "mission file" if key == "mission_sha256" else key
                 raise BadInput(
-                    f"{out}: --resume with a different {key} "
-                    f"({before.get(key)!r} there, {getattr(spec, key)!r} now)"
+                    f"{out}: --resume with a different {what} "
+                    f"({before.get(key)!r} there, {now!r} now)"
                 )
     if existing:
         done = _repair(runs_path, spec)
     with open(spec_path, "w", encoding="utf-8") as f:
-        json.dump(spec.to_json(), f, indent=1)
+        json.dump({**spec.to_json(), "mission_sha256": _sha256(spec.mission)}, f, indent=1)
     return [u for u in spec.units() if u not in done]
+
+
+def _sha256(path: str) -> str:
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
 
 
 def chunked(units: list, size: int) -> Iterator[list]:
