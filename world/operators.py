@@ -48,36 +48,35 @@ class LogCurve(_Model):
         return max(self.floor, self.a * math.log(k) + self.b)
 
 
-class PowerCurve(_Model):
+class _AsymptoticCurve(_Model):
+    """A curve that falls from `first` at trial 1 towards `asymptote`."""
+
+    first: float = Field(gt=0)
+    asymptote: float = Field(gt=0)
+    rate: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.asymptote > self.first:
+            raise ValueError("asymptote must not exceed first")
+        return self
+
+    def __call__(self, k: int) -> float:
+        return self.asymptote + (self.first - self.asymptote) * self._decay(k)
+
+
+class PowerCurve(_AsymptoticCurve):
     family: Literal["power"]
-    first: float = Field(gt=0)
-    asymptote: float = Field(gt=0)
-    rate: float = Field(gt=0)
 
-    @model_validator(mode="after")
-    def _order(self) -> PowerCurve:
-        if self.asymptote > self.first:
-            raise ValueError("asymptote must not exceed first")
-        return self
-
-    def __call__(self, k: int) -> float:
-        return self.asymptote + (self.first - self.asymptote) * k ** (-self.rate)
+    def _decay(self, k: int) -> float:
+        return k ** (-self.rate)
 
 
-class ExponentialCurve(_Model):
+class ExponentialCurve(_AsymptoticCurve):
     family: Literal["exponential"]
-    first: float = Field(gt=0)
-    asymptote: float = Field(gt=0)
-    rate: float = Field(gt=0)
 
-    @model_validator(mode="after")
-    def _order(self) -> ExponentialCurve:
-        if self.asymptote > self.first:
-            raise ValueError("asymptote must not exceed first")
-        return self
-
-    def __call__(self, k: int) -> float:
-        return self.asymptote + (self.first - self.asymptote) * math.exp(-self.rate * (k - 1))
+    def _decay(self, k: int) -> float:
+        return math.exp(-self.rate * (k - 1))
 
 
 Curve = Annotated[LogCurve | PowerCurve | ExponentialCurve, Field(discriminator="family")]
