@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import random
+import signal
 import sys
 import time
 from pathlib import Path
@@ -194,4 +195,7 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
+    # A worker started from a background job inherits SIGINT ignored; the
+    # interrupt test needs Python's own handler whatever started it.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     main(sys.argv[1:])
