@@ -4,13 +4,11 @@ input of a decision so that the log can show why it went the way it did."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
+from enum import StrEnum
 
 from arbitration import checks
-
-AUTONOMOUS = "autonomous"
-OPERATOR = "operator"
-CHOICES = (AUTONOMOUS, OPERATOR)
+from arbitration.performer import Performer
 
 
 @dataclass(frozen=True)
@@ -26,6 +24,14 @@ class Prices:
         for name in ("operator", "teleoperated", "autonomous", "repair"):
             object.__setattr__(self, name, checks.duration(getattr(self, name), f"price {name}"))
 
+    def of_operator(self, time: float, repairs: float) -> float:
+        """What `time` seconds of teleoperation and `repairs` repairs cost."""
+        return _times(self.operator + self.teleoperated, time) + _times(self.repair, repairs)
+
+    def of_system(self, time: float, repairs: float) -> float:
+        """What `time` seconds of autonomy and `repairs` repairs cost."""
+        return _times(self.autonomous, time) + _times(self.repair, repairs)
+
 
 UNIT_PRICES = Prices()  # the implemented model: h = r_a = 1, r_t = rep = 0
 
@@ -40,11 +46,9 @@ def cost_benefit(
 ) -> tuple[float, float]:
     """Eq 1: the cost of asking the operator and its benefit (what the
     system's own attempt would have cost)."""
-    cost = _times(prices.operator + prices.teleoperated, human_time) + _times(
-        prices.repair, human_repair
+    return prices.of_operator(human_time, human_repair), prices.of_system(
+        system_time, system_repair
     )
-    benefit = _times(prices.autonomous, system_time) + _times(prices.repair, system_repair)
-    return cost, benefit
 
 
 def ask_operator(cost: float, benefit: float) -> bool:
@@ -54,33 +58,63 @@ def ask_operator(cost: float, benefit: float) -> bool:
     return not math.isnan(difference) and difference > 0
 
 
+class DecisionKind(StrEnum):
+    """What made a decision (MODEL.md, "When decisions are made")."""
+
+    POLICY = "policy"  # the policy at a decision point
+    SCRIPT = "script"  # a pre-scripted task's fixed mode
+    TAKEOVER = "takeover"  # the operator took control on their own
+    TAKE_BACK = "take_back"  # the system took control back after c*N
+
+    @property
+    def initiator(self) -> str:
+        """Who initiated the change, in the log's words: `script`, `system`
+        (the models' choice or a take-back) or `operator`."""
+        return _INITIATORS[self]
+
+
+_INITIATORS = {
+    DecisionKind.POLICY: "system",
+    DecisionKind.SCRIPT: "script",
+    DecisionKind.TAKEOVER: "operator",
+    DecisionKind.TAKE_BACK: "system",
+}
+
+
 @dataclass(frozen=True)
 class Decision:
     """One decision with all its inputs (MODEL.md, "Every decision is logged
-    with its inputs"). Estimates are None where there was none to make."""
+    with its inputs"). Estimates are None where there was none to make.
+
+    `prediction` is N(j), the learning curve's prediction for the operator's
+    next trial, whenever the decision hands the task to the operator: the
+    hand-off keeps it (the take-back deadline c*N, the trial's record). It is
+    not logged: for a policy it is `e_t_h` of the implemented model, and for a
+    pre-scripted task or a takeover it was no input of the choice.
+    """
 
     policy: str
-    choice: str
+    kind: DecisionKind
+    choice: Performer
     reason: str
     failures: int  # f = F_r, the system's failures so far in this trial
-    trials: int  # j = R_h, the operator's completed trials of this skill
+    trials: int | None  # j = R_h, the operator's completed trials of this skill
     e_t_r: float | None
     handoff_at: int | None
     e_t_h: float | None
-    predictor: str  # which branch of the learning-curve predictor made N
+    predictor: str | None  # which branch of the learning-curve predictor made E(t_h)
     cost: float | None
     benefit: float | None
     system_repair: float | None = None
     human_repair: float | None = None
+    prediction: float | None = field(default=None, metadata={"logged": False})
 
     def __post_init__(self) -> None:
-        if self.choice not in CHOICES:
-            raise ValueError(f"choice must be one of {', '.join(CHOICES)}, got {self.choice!r}")
+        if not isinstance(self.choice, Performer):
+            raise ValueError(f"choice must be a Performer, got {self.choice!r}")
+        if not isinstance(self.kind, DecisionKind):
+            raise ValueError(f"kind must be a DecisionKind, got {self.kind!r}")
 
     @property
-    def to_operator(self) -> bool:
-        return self.choice == OPERATOR
-
-    def fields(self) -> dict[str, object]:
-        """The decision's fields, as the log writes them."""
-        return asdict(self)
+    def initiator(self) -> str:
+        return self.kind.initiator

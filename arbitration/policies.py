@@ -6,9 +6,10 @@ the system model, the operator's history and prior) and returns a
 with prices, the take-back constant and operator failures; the rest are the
 baselines it is measured against. `oracle` decides like `principled` on the
 simulator's ground truth (`GroundTruth`, which the executive fills in only
-for a policy whose `needs_truth` is True): a bound, not a policy a robot
+for a policy whose `needs_truth` is True): a reference, not a policy a robot
 could have. Every policy fills in the same estimates, so logs of different
-policies can be compared line by line.
+policies can be compared line by line. `unarbitrated` makes the decisions no
+policy makes (a fixed mode, a takeover, a take-back), with the same fields.
 """
 
 from __future__ import annotations
@@ -19,16 +20,19 @@ from dataclasses import dataclass, replace
 
 from arbitration import checks
 from arbitration.cost import (
-    AUTONOMOUS,
-    OPERATOR,
     UNIT_PRICES,
     Decision,
+    DecisionKind,
     Prices,
     ask_operator,
     cost_benefit,
 )
 from arbitration.human import HumanHistory, HumanModel
+from arbitration.learning import Prediction, predict
+from arbitration.performer import Performer
 from arbitration.system import SystemModel
+
+SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
 
 @dataclass(frozen=True)
@@ -67,15 +71,24 @@ class Situation:
         if self.truth is not None and not isinstance(self.truth, GroundTruth):
             raise ValueError(f"truth must be a GroundTruth or None, got {self.truth!r}")
 
+    def prediction(self) -> Prediction:
+        """N(j) of the operator's next trial (Eq 7), with its branch."""
+        return predict(self.human.times, self.prior)
+
 
 def _undecided(
-    policy: str, situation: Situation, human_time: float | None, predictor: str
+    policy: str,
+    situation: Situation,
+    human_time: float | None,
+    predictor: str,
+    prediction: float | None,
 ) -> Decision:
     """A decision with its human estimate and nothing else yet: the system
     acts unless the policy finds otherwise."""
     return Decision(
         policy=policy,
-        choice=AUTONOMOUS,
+        kind=DecisionKind.POLICY,
+        choice=SYSTEM,
         reason="",
         failures=situation.failures,
         trials=situation.human.j,
@@ -85,6 +98,44 @@ def _undecided(
         predictor=predictor,
         cost=None,
         benefit=None,
+        prediction=prediction,
+    )
+
+
+def unarbitrated(
+    kind: DecisionKind,
+    choice: Performer,
+    *,
+    policy: str,
+    failures: int,
+    reason: str,
+    situation: Situation | None = None,
+) -> Decision:
+    """A decision no policy made: a pre-scripted task's fixed mode, an
+    operator's takeover or a take-back. It logs no estimates (none decided
+    it), but a hand-off to the operator carries N(j) from `situation`, as a
+    policy's decision does."""
+    if kind is DecisionKind.POLICY:
+        raise ValueError("a policy's decision comes from Policy.decide")
+    prediction = None
+    if choice is OPERATOR:
+        if situation is None:
+            raise ValueError("a hand-off to the operator needs the situation for N(j)")
+        prediction = situation.prediction().value
+    return Decision(
+        policy=policy,
+        kind=kind,
+        choice=choice,
+        reason=reason,
+        failures=checks.count(failures, "failures"),
+        trials=None,
+        e_t_r=None,
+        handoff_at=None,
+        e_t_h=None,
+        predictor=None,
+        cost=None,
+        benefit=None,
+        prediction=prediction,
     )
 
 
@@ -123,7 +174,9 @@ class ModelPolicy(Policy):
             situation.human, situation.prior, self.take_back if self.full else math.inf
         )
         prediction = model.prediction
-        blank = _undecided(self.name, situation, prediction.value, prediction.label)
+        blank = _undecided(
+            self.name, situation, prediction.value, prediction.label, prediction.value
+        )
         system = situation.system
         if system is None:
             return replace(blank, reason="no system data: its own attempts calibrate it")
@@ -190,16 +243,16 @@ class FixedPolicy(Policy):
             rule = "rule: always the operator" if k == 0 else f"rule: operator after {k} failures"
             return replace(informed, choice=OPERATOR, reason=rule)
         rule = "rule: always autonomous" if k is None else f"rule: autonomous below {k} failures"
-        return replace(informed, choice=AUTONOMOUS, reason=rule)
+        return replace(informed, choice=SYSTEM, reason=rule)
 
 
 class OraclePolicy(Policy):
     """The implemented model's rule on the truth: E(t_r) from the system's
     true statistics (Eq 2-6, handing off at the operator's true time)
     against the operator's true expected trial time; operator when that is
-    smaller (ties to the system). A bound for the sweeps: it knows what no
-    robot knows, but it is still myopic (it does not value practice), so a
-    policy can beat it on a mission."""
+    smaller (ties to the system). A reference for the sweeps, not a bound: it
+    knows what no robot knows, but it is myopic (it does not value practice)
+    and its truth is sampled, so a policy can beat it on a mission."""
 
     name = "oracle"
     needs_truth = True
@@ -210,7 +263,9 @@ class OraclePolicy(Policy):
             raise ValueError("the oracle policy needs ground truth (Situation.truth)")
         f = situation.failures
         human_time = truth.human_time
-        blank = _undecided(self.name, situation, human_time, "truth")
+        blank = _undecided(
+            self.name, situation, human_time, "truth", situation.prediction().value
+        )
         if truth.system is None:
             return replace(blank, choice=OPERATOR, reason="truth: the system cannot do it")
         estimate = truth.system.expected_time(f, human_time)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 
 from executive.errors import BadInput
-from executive.run import open_store, run_mission
+from executive.run import RunSpec, open_store, run_once
 from trees.plan import load_plan
 
 CALIBRATION_OPERATOR = "expert"
@@ -31,15 +31,15 @@ def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
     statuses: dict[str, int] = {}
     with open_store(None, plan, calibrate=False) as store:
         for i in range(runs):
-            result = run_mission(
+            spec = RunSpec(
                 mission,
                 seed=seed + i,
                 operator=CALIBRATION_OPERATOR,
                 policy="autonomous",
-                store=store,
                 takeovers=False,
                 need_calibration=False,
             )
+            result = run_once(spec, store=store)
             statuses[result.status] = statuses.get(result.status, 0) + 1
         trials = store.export_jsonl(out, operator=None)
         attempts = sum(len(store.system_attempts(a, s)) for a, s in store.skills())

@@ -1,13 +1,16 @@
 """Command-line entry point of the executive (DESIGN.md's command table).
 
-Each command is a small function from parsed arguments to an exit status.
-Bad input is reported as located messages on stderr with exit 2, never as a
-traceback; Ctrl-C exits 130.
+Each product command is a small function from parsed arguments to an exit
+status; the lab's commands (sweep, study, bench) keep their arguments and
+handlers beside their code in executive/lab/, and are imported only when
+named. Bad input is reported as located messages on stderr with exit 2,
+never as a traceback; Ctrl-C exits 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Callable
 
@@ -38,17 +41,10 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from executive.run import run_mission
+    from executive.run import RunSpec, run_once
 
-    result = run_mission(
-        args.mission,
-        seed=args.seed,
-        operator=args.operator,
-        policy=args.policy,
-        log_path=args.log,
-        store_path=args.store,
-        progress=sys.stderr.isatty(),
-    )
+    spec = RunSpec(args.mission, seed=args.seed, operator=args.operator, policy=args.policy)
+    result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
     print(result.summary.text())
     if result.status == "INTERRUPTED":
         print("interrupted: the log and the store are intact", file=sys.stderr)
@@ -57,7 +53,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    from executive import inspect
+    from executive import inspection
     from executive.log import read_log
 
     if args.store is not None:
@@ -72,21 +68,21 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         print(f"{log.damage}: read up to here", file=sys.stderr)
     if args.at is not None:
         if args.json:
-            print(inspect.state_json(log, args.at))
+            print(inspection.state_json(log, args.at))
         else:
             print(f"tree at t = {args.at:g} s")
-            print(inspect.tree_text(log, inspect.state_at(log, args.at)))
+            print(inspection.tree_text(log, inspection.state_at(log, args.at)))
     if args.plot:
-        inspect.plot_timeline(log, args.plot)
+        inspection.plot_timeline(log, args.plot)
         print(f"timeline written to {args.plot}")
     if args.decisions or (args.at is None and not args.plot):
-        print(inspect.decisions_json(log) if args.json else inspect.decisions_table(log))
+        print(inspection.decisions_json(log) if args.json else inspection.decisions_table(log))
     return EXIT_OK
 
 
 def _inspect_learning(args: argparse.Namespace) -> int:
     from arbitration.store import ModelStore
-    from executive import inspect
+    from executive import inspection
 
     if not (args.operator and args.plot):
         raise BadInput("a learning curve needs --store, --operator and --plot FILE.png")
@@ -96,7 +92,7 @@ def _inspect_learning(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     with store:
-        n = inspect.plot_learning(store, args.operator, agent, args.skill, args.plot)
+        n = inspection.plot_learning(store, args.operator, agent, args.skill, args.plot)
     print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
     return EXIT_OK
 
@@ -121,7 +117,16 @@ def cmd_show(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def build_parser() -> argparse.ArgumentParser:
+LAB_COMMANDS = {  # executive/lab/NAME.py has add_arguments(parser) and command(args)
+    "sweep": "Monte Carlo comparison of policies on common seeds",
+    "study": "one-step-ahead error of learning-curve predictors",
+    "bench": "speed figures as ratios measured in one run",
+}
+
+
+def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; a lab command gets its arguments only
+    when it is the `selected` one."""
     parser = argparse.ArgumentParser(
         prog="executive",
         description="Behaviour-tree mission executive with principled sliding autonomy.",
@@ -174,29 +179,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
     p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
     p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
-    from executive import commands
-
-    commands.add_sweep_arguments(
-        command("sweep", commands.cmd_sweep, "Monte Carlo comparison of policies on common seeds")
-    )
-    commands.add_study_arguments(
-        command("study", commands.cmd_study, "one-step-ahead error of learning-curve predictors")
-    )
-    commands.add_bench_arguments(
-        command("bench", commands.cmd_bench, "speed figures as ratios measured in one run")
-    )
+    for name, help_text in LAB_COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == selected:  # only the named lab command is imported
+            module = importlib.import_module(f"executive.lab.{name}")
+            module.add_arguments(p)
+            p.set_defaults(handler=module.command)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(selected=argv[0] if argv else None)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return EXIT_OK
-    if args.handler is None:
-        print(f"executive {args.command}: not built yet", file=sys.stderr)
-        return EXIT_BAD_INPUT
     try:
         return args.handler(args)
     except MissionError as exc:

@@ -1,31 +1,22 @@
-"""The JSON-lines run log: one event a line, flushed as it happens, so a
-crash or Ctrl-C leaves a valid prefix; and a reader that stops at damage
-with a message naming the line.
-
-JSON has no infinity, so non-finite numbers are written as the strings
-"inf", "-inf" and "nan".
-"""
+"""The JSON-lines run log: one event a line (its `to_json()`), flushed as
+it happens, so a crash or Ctrl-C leaves a valid prefix; and a reader that
+gives the typed events back and stops at damage with a message naming the
+line."""
 
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
+from typing import TypeVar
+
+from trees.events import Event, HeaderEvent, from_json
+
+E = TypeVar("E", bound=Event)
 
 
-def _plain(value: object) -> object:
-    if isinstance(value, float) and not math.isfinite(value):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
-
-
-def encode(event: dict) -> str:
-    return json.dumps(_plain(event), separators=(",", ":"), allow_nan=False)
+def encode(event: Event) -> str:
+    return json.dumps(event.to_json(), separators=(",", ":"), allow_nan=False)
 
 
 class JsonlLog:
@@ -38,7 +29,7 @@ class JsonlLog:
         except OSError as exc:
             raise ValueError(f"{path}: cannot write the log: {exc.strerror}") from None
 
-    def callback(self, event: dict) -> None:
+    def callback(self, event: Event) -> None:
         self._file.write(encode(event) + "\n")
         self._file.flush()
 
@@ -55,15 +46,16 @@ class JsonlLog:
 @dataclass
 class LogContents:
     path: str
-    events: list[dict] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
     damage: str | None = None  # "path:N: what is wrong", where reading stopped
 
     @property
-    def header(self) -> dict | None:
-        return self.events[0] if self.events and self.events[0].get("event") == "header" else None
+    def header(self) -> HeaderEvent | None:
+        first = self.events[0] if self.events else None
+        return first if isinstance(first, HeaderEvent) else None
 
-    def of(self, kind: str) -> list[dict]:
-        return [e for e in self.events if e.get("event") == kind]
+    def of(self, kind: type[E]) -> list[E]:
+        return [e for e in self.events if isinstance(e, kind)]
 
 
 def read_log(path: str) -> LogContents:
@@ -81,14 +73,15 @@ def read_log(path: str) -> LogContents:
                     contents.damage = f"{path}:{number}: the last line is cut off"
                     break
                 try:
-                    event = json.loads(line)
+                    obj = json.loads(line)
                 except json.JSONDecodeError as exc:
                     contents.damage = f"{path}:{number}: damaged line ({exc.msg})"
                     break
-                if not isinstance(event, dict) or "event" not in event:
-                    contents.damage = f"{path}:{number}: not an event"
+                try:
+                    contents.events.append(from_json(obj))
+                except ValueError as exc:
+                    contents.damage = f"{path}:{number}: {exc}"
                     break
-                contents.events.append(event)
         except UnicodeDecodeError:
             contents.damage = f"{path}:{len(contents.events) + 1}: not UTF-8 text"
     if contents.header is None:

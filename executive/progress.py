@@ -7,6 +7,8 @@ from __future__ import annotations
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+from trees.events import AttemptEvent, EndEvent, Event, HeaderEvent
+
 
 class ProgressDisplay:
     def __init__(self, total_tasks: int, console: Console | None = None):
@@ -21,19 +23,17 @@ class ProgressDisplay:
         self.task = self.progress.add_task("mission", total=total_tasks, t=0.0, doing="")
         self.progress.start()
 
-    def callback(self, event: dict) -> None:
-        kind = event["event"]
-        if kind == "header":
-            self.progress.update(self.task, description=event["mission"])
-        elif kind == "attempt":
-            done = 1 if event["outcome"] == "success" else 0
+    def callback(self, event: Event) -> None:
+        if isinstance(event, AttemptEvent):
             self.progress.update(
                 self.task,
-                advance=done,
-                t=event["t_end"],
-                doing=f"{event['by']}: {event['skill']} {event['outcome']}",
+                advance=1 if event.outcome == "success" else 0,
+                t=event.t_end,
+                doing=f"{event.by}: {event.task.skill} {event.outcome}",
             )
-        elif kind == "end":
+        elif isinstance(event, HeaderEvent):
+            self.progress.update(self.task, description=event.mission)
+        elif isinstance(event, EndEvent):
             self.progress.stop()
 
     def flush(self) -> None:

@@ -1,6 +1,13 @@
-"""Running one mission headless: build the world, the store, the operator
-and the tree; tick in simulated time until the root finishes; log every
-event; leave a valid log and an intact store whatever happens."""
+"""Running one mission headless, as a `MissionSession`: `prepare` checks
+every input and builds the plan, the policy, the operator, the model store,
+the world and the tree (a BadInput or MissionError there means nothing ran);
+`run` ticks the tree in simulated time until the root finishes, every event
+going to the observers (the log, the summary, the progress display, any
+given), and leaves a valid log and an intact store whatever happens.
+
+The world factory, the tree runner and the observers are the session's
+seams: a benchmark or a test injects its own without patching anything.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +20,9 @@ import platform
 import signal
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pymunk
@@ -27,9 +36,9 @@ from executive.log import JsonlLog
 from executive.progress import ProgressDisplay
 from executive.summary import Summary
 from trees.compiler import StatusTracker, compile_plan, describe
-from trees.events import EventStream, Observer
+from trees.events import EndEvent, EventStream, HeaderEvent, Observer, StalledEvent
 from trees.plan import Plan, load_plan
-from trees.runtime import Runtime, Stalled, run_tree
+from trees.runtime import Runtime, Stalled, TreeRunner
 from world import DEFAULT_PROFILES, SimulatedOperator, World, load_operator_profiles
 
 CALIBRATION_PREFIX = "calibration:"
@@ -112,6 +121,7 @@ def chosen_prices(plan: Plan) -> Prices:
 
 
 def policy_for(plan: Plan, name: str | None) -> Policy:
+    """The policy `name` (the mission's own by default) with its settings."""
     settings = plan.mission.policy
     prices = chosen_prices(plan)
     take_back = settings.take_back if settings.take_back is not None else math.inf
@@ -138,109 +148,163 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
     return store
 
 
-def run_mission(
-    mission: str,
-    *,
-    seed: int = 0,
-    operator: str = "novice",
-    policy: str | None = None,
-    log_path: str | None = None,
-    store_path: str | None = None,
-    observers: tuple[Observer, ...] = (),
-    max_sim_time: float = MAX_SIM_TIME,
-    store: ModelStore | None = None,
-    takeovers: bool = True,
-    need_calibration: bool = True,
-    progress: bool = False,
-) -> RunResult:
-    """Run `mission` once. Every input is checked before the mission starts;
-    a BadInput or MissionError means nothing ran. An open `store` may be
-    given instead of `store_path` (the caller keeps it open)."""
-    plan = load_plan(mission, need_calibration=need_calibration)
-    chosen = policy_for(plan, policy)
-    world_seed, operator_seed = np.random.SeedSequence(seed).spawn(2)
-    human = load_operator(operator, operator_seed)
-    own_store = store is None
-    if own_store:
-        store = open_store(store_path, plan)
-    log = None
-    try:
-        if log_path is not None:
-            try:
-                log = JsonlLog(log_path)
-            except ValueError as exc:
-                raise BadInput(str(exc)) from None
-        for agent, skill in store.skills():
-            done = sum(t.completed for t in store.human_history(human.name, agent, skill).trials)
-            if done:
-                human.set_trials_done(skill, done)
-        world = World(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
-        missions_before = [r for r in store.runs() if not r.startswith(CALIBRATION_PREFIX)]
-        run_id = f"{plan.mission.mission}#{len(missions_before) + 1}"
-        summary = Summary(chosen_prices(plan))
-        display = ProgressDisplay(len(plan.tasks())) if progress else None
-        events = EventStream([o for o in (summary, log, display, *observers) if o is not None])
-        priors = {
-            skill: s.operator_prior
-            for skill, s in plan.mission.skills.items()
-            if s.operator_prior is not None
-        }
-        runtime = Runtime(
-            world=world,
-            store=store,
-            policy=chosen,
-            operator=human,
-            events=events,
-            run_id=run_id,
-            priors=priors,
-            takeovers=takeovers,
-        )
-        root = compile_plan(plan, runtime)
-        for observer in observers:  # test recorders may look at the live tree
-            attach = getattr(observer, "attach", None)
-            if attach is not None:
-                attach(root)
-        events.emit(
-            "header",
-            mission=plan.mission.mission,
-            mission_file=os.path.relpath(plan.path),
-            seed=seed,
-            policy=chosen.name,
-            operator=human.name,
-            run_id=run_id,
+@dataclass(frozen=True)
+class RunSpec:
+    """What to run: the inputs that, with a fresh store, fix the log."""
+
+    mission: str
+    seed: int = 0
+    operator: str = "novice"
+    policy: str | None = None  # None: the mission's own
+    takeovers: bool = True  # may the operator take control on their own?
+    need_calibration: bool = True  # refuse a mission without calibration data
+    max_sim_time: float = MAX_SIM_TIME
+
+
+WorldFactory = Callable[..., World]  # (settings, seed=...) -> a World
+
+
+class MissionSession:
+    """One mission run: `prepare(...)`, then `run()`, then `close()` (or use
+    it as a context manager). Between the two steps the prepared parts
+    (`plan`, `runtime`, `root`, `world`, `summary`) may be looked at."""
+
+    def __init__(self) -> None:  # use MissionSession.prepare
+        self._owned: list[Any] = []  # what close() closes: the log, an own store
+
+    @classmethod
+    def prepare(
+        cls,
+        spec: RunSpec,
+        *,
+        store: ModelStore | str | None = None,
+        log_path: str | None = None,
+        observers: Sequence[Observer] = (),
+        world_factory: WorldFactory = World,
+        tree_runner: TreeRunner | None = None,
+        progress: bool = False,
+    ) -> MissionSession:
+        """Check every input and build everything; nothing runs yet.
+        `store` is an open ModelStore (the caller keeps it open), a path to
+        a store file, or None for a fresh in-memory store."""
+        self = cls()
+        self.spec = spec
+        self.plan = plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
+        policy = policy_for(plan, spec.policy)
+        world_seed, operator_seed = np.random.SeedSequence(spec.seed).spawn(2)
+        operator = load_operator(spec.operator, operator_seed)
+        if isinstance(store, ModelStore):
+            model_store = store
+        else:
+            model_store = open_store(store, plan)
+            self._owned.append(model_store)
+        try:
+            if log_path is not None:
+                try:
+                    self._owned.append(JsonlLog(log_path))
+                except ValueError as exc:
+                    raise BadInput(str(exc)) from None
+            for agent, skill in model_store.skills():
+                history = model_store.human_history(operator.name, agent, skill)
+                done = sum(t.completed for t in history.trials)
+                if done:
+                    operator.set_trials_done(skill, done)
+            self.world = world_factory(
+                plan.mission.world, seed=int(world_seed.generate_state(1)[0])
+            )
+            missions_before = [
+                r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
+            ]
+            run_id = f"{plan.mission.mission}#{len(missions_before) + 1}"
+            self.summary = Summary(chosen_prices(plan))
+            sinks: list[Observer] = [self.summary]
+            sinks += [o for o in self._owned if isinstance(o, JsonlLog)]
+            if progress:
+                sinks.append(ProgressDisplay(len(plan.tasks())))
+            events = EventStream([*sinks, *observers])
+            self.runtime = Runtime(
+                world=self.world,
+                store=model_store,
+                policy=policy,
+                operator=operator,
+                events=events,
+                run_id=run_id,
+                priors={
+                    skill: s.operator_prior
+                    for skill, s in plan.mission.skills.items()
+                    if s.operator_prior is not None
+                },
+                takeovers=spec.takeovers,
+            )
+            self.root = compile_plan(plan, self.runtime)
+            self.tree_runner = tree_runner or TreeRunner()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def header(self) -> HeaderEvent:
+        return HeaderEvent(
+            mission=self.plan.mission.mission,
+            mission_file=os.path.relpath(self.plan.path),
+            seed=self.spec.seed,
+            policy=self.runtime.policy.name,
+            operator=self.runtime.operator.name,
+            run_id=self.runtime.run_id,
             versions=versions(),
-            solver=world.scene.space.solver_mode.name,
-            control_dt=world.dt,
+            solver=self.world.scene.space.solver_mode.name,
+            control_dt=self.world.dt,
             started_at=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            tree=describe(root),
+            tree=describe(self.root),
         )
+
+    def run(self) -> RunResult:
+        """Tick the tree to its end (or Ctrl-C, or a stall); every event is
+        delivered, the last one `end`, and the observers flushed."""
+        events, world, root = self.runtime.events, self.world, self.root
+        events.emit(self.header())
         wall_start = time.perf_counter()
         status = "INTERRUPTED"
         try:
             with interrupt_between_steps() as check:
-                tracker = StatusTracker(root, runtime)
-                run_tree(root, runtime, tracker, max_sim_time=max_sim_time, on_step=check)
+                tracker = StatusTracker(root, self.runtime)
+                self.tree_runner.run(
+                    root, self.runtime, tracker, self.spec.max_sim_time, on_step=check
+                )
             status = root.status.name
         except Stalled as exc:
             root.stop(Status.INVALID)
             status = "FAILURE"
-            events.emit("stalled", t=world.now, reason=str(exc))
+            events.emit(StalledEvent(world.now, str(exc)))
         except (Interrupted, KeyboardInterrupt):
             root.stop(Status.INVALID)  # aborts the runs; unfinished trials are not saved
         finally:
+            summary = self.summary
             events.emit(
-                "end",
-                status=status,
-                sim_time=world.now,
-                operator_time=summary.operator_time,
-                requests=summary.requests,
-                attempts=summary.attempts,
-                wall_seconds=time.perf_counter() - wall_start,
+                EndEvent(
+                    status=status,
+                    sim_time=world.now,
+                    operator_time=summary.operator_time,
+                    requests=summary.requests,
+                    attempts=summary.attempts,
+                    wall_seconds=time.perf_counter() - wall_start,
+                )
             )
             events.flush()
-        return RunResult(status, world.now, run_id, summary)
-    finally:
-        if log is not None:
-            log.close()
-        if own_store:
-            store.close()
+        return RunResult(status, world.now, self.runtime.run_id, self.summary)
+
+    def close(self) -> None:
+        while self._owned:
+            self._owned.pop().close()
+
+    def __enter__(self) -> MissionSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_once(spec: RunSpec, **seams: Any) -> RunResult:
+    """Prepare, run and close one session (`seams` as `prepare` takes them)."""
+    with MissionSession.prepare(spec, **seams) as session:
+        return session.run()

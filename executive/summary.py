@@ -6,10 +6,14 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass, field
 
+from arbitration.cost import DecisionKind, Prices
+from arbitration.performer import Performer
+from trees.events import AttemptEvent, DecisionEvent, EndEvent, Event, HeaderEvent
+
 
 @dataclass
 class SkillCounts:
-    trials_by: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    completed_by: dict[Performer, int] = field(default_factory=lambda: defaultdict(int))
     failures: int = 0
     catastrophic: int = 0
 
@@ -17,72 +21,76 @@ class SkillCounts:
 class Summary:
     """Counts decisions, attempts and who completed each task."""
 
-    def __init__(self, prices=None):
+    def __init__(self, prices: Prices | None = None):
         self.prices = prices
         self.skills: dict[str, SkillCounts] = defaultdict(SkillCounts)
         self.requests = 0  # the system asked the operator
         self.takeovers = 0  # the operator took control
-        self.take_backs = 0
+        self.take_backs = 0  # the system took control back after c*N
         self.attempts = 0
-        self.operator_time = 0.0
-        self.system_time = 0.0
-        self.waits = 0
-        self.end: dict | None = None
-        self.header: dict | None = None
+        self.time: dict[Performer, float] = {p: 0.0 for p in Performer}
+        self.repairs: dict[Performer, int] = {p: 0 for p in Performer}
+        self.end: EndEvent | None = None
+        self.header: HeaderEvent | None = None
 
-    def callback(self, event: dict) -> None:
-        kind = event["event"]
-        if kind == "header":
-            self.header = event
-        elif kind == "decision":
-            if event["initiator"] == "system" and event["choice"] == "operator":
+    def callback(self, event: Event) -> None:
+        if isinstance(event, AttemptEvent):
+            self._attempt(event)
+        elif isinstance(event, DecisionEvent):
+            decision = event.decision
+            if decision.kind is DecisionKind.POLICY and decision.choice is Performer.OPERATOR:
                 self.requests += 1
-            elif event["initiator"] == "operator":
+            elif decision.kind is DecisionKind.TAKEOVER:
                 self.takeovers += 1
-            elif event["initiator"] == "system" and "take-back" in event.get("reason", ""):
+            elif decision.kind is DecisionKind.TAKE_BACK:
                 self.take_backs += 1
-        elif kind == "queued":
-            self.waits += 1
-        elif kind == "attempt":
-            self.attempts += 1
-            counts = self.skills[event["skill"]]
-            duration = event["t_end"] - event["t_start"]
-            if event["by"] == "system":
-                self.system_time += duration
-            else:
-                self.operator_time += duration
-            if event["outcome"] == "success":
-                counts.trials_by[event["by"]] += 1
-            else:
-                counts.failures += 1
-                counts.catastrophic += event["outcome"] == "catastrophic"
-        elif kind == "end":
+        elif isinstance(event, HeaderEvent):
+            self.header = event
+        elif isinstance(event, EndEvent):
             self.end = event
+
+    def _attempt(self, event: AttemptEvent) -> None:
+        self.attempts += 1
+        counts = self.skills[event.task.skill]
+        self.time[event.performer] += event.duration
+        if event.outcome == "success":
+            counts.completed_by[event.performer] += 1
+        else:
+            counts.failures += 1
+            if event.outcome == "catastrophic":
+                counts.catastrophic += 1
+                self.repairs[event.performer] += 1
 
     def flush(self) -> None:
         pass
 
     @property
+    def operator_time(self) -> float:
+        return self.time[Performer.OPERATOR]
+
+    @property
+    def system_time(self) -> float:
+        return self.time[Performer.SYSTEM]
+
+    @property
     def catastrophic(self) -> int:
-        return sum(c.catastrophic for c in self.skills.values())
+        return sum(self.repairs.values())
 
     def cost(self) -> float | None:
         """Eq 1's prices applied to what the run spent."""
         if self.prices is None:
             return None
-        p = self.prices
-        return (
-            (p.operator + p.teleoperated) * self.operator_time
-            + p.autonomous * self.system_time
-            + p.repair * self.catastrophic
-        )
+        operator, system = Performer.OPERATOR, Performer.SYSTEM
+        return self.prices.of_operator(
+            self.time[operator], self.repairs[operator]
+        ) + self.prices.of_system(self.time[system], self.repairs[system])
 
     def text(self) -> str:
-        h, e = self.header or {}, self.end or {}
+        h, e = self.header, self.end
         lines = [
-            f"mission {h.get('mission')}  seed {h.get('seed')}  policy {h.get('policy')}  "
-            f"operator {h.get('operator')}",
-            f"status {e.get('status')}  sim time {e.get('sim_time', 0):.1f} s  "
+            f"mission {h and h.mission}  seed {h and h.seed}  policy {h and h.policy}  "
+            f"operator {h and h.operator}",
+            f"status {e and e.status}  sim time {e.sim_time if e else 0:.1f} s  "
             f"operator time {self.operator_time:.1f} s",
             f"requests {self.requests}  operator takeovers {self.takeovers}  "
             f"take-backs {self.take_backs}  attempts {self.attempts}",
@@ -92,10 +100,9 @@ class Summary:
         ]
         for skill in sorted(self.skills):
             c = self.skills[skill]
-            by_system = c.trials_by.get("system", 0)
-            by_operator = sum(n for who, n in c.trials_by.items() if who != "system")
             lines.append(
-                f"{skill:22s} {by_system:9d} {by_operator:11d} {c.failures:8d} {c.catastrophic:12d}"
+                f"{skill:22s} {c.completed_by[Performer.SYSTEM]:9d} "
+                f"{c.completed_by[Performer.OPERATOR]:11d} {c.failures:8d} {c.catastrophic:12d}"
             )
         cost = self.cost()
         if cost is not None:

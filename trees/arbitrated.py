@@ -18,25 +18,28 @@ end of the trial its attempts go to the model store in one transaction.
 from __future__ import annotations
 
 import math
-from enum import StrEnum
+from collections.abc import Iterator
+from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
-from arbitration.cost import AUTONOMOUS, OPERATOR
-from arbitration.learning import predict
-from arbitration.policies import Situation
+from arbitration.cost import Decision, DecisionKind
+from arbitration.performer import Performer
+from arbitration.policies import Situation, unarbitrated
 from arbitration.store import AttemptRecord, TrialRecord
+from trees.events import (
+    AttemptEvent,
+    DecisionEvent,
+    GiveUpEvent,
+    GrantedEvent,
+    QueuedEvent,
+    TaskRef,
+)
 from trees.plan import PlanNode
 from trees.runtime import Runtime
 
-SYSTEM = "system"
-
-
-class Initiator(StrEnum):
-    SCRIPT = "script"
-    SYSTEM = "system"
-    OPERATOR = "operator"
+SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
 
 class AutonomousTask(py_trees.behaviour.Behaviour):
@@ -48,7 +51,7 @@ class AutonomousTask(py_trees.behaviour.Behaviour):
         self.node_id = plan.id + "/auto"
         self.plan = plan
         self.runtime = runtime
-        self.run = None
+        self.run: Any = None
 
     def initialise(self) -> None:
         self.run = self.runtime.world.start(self.plan.skill, dict(self.plan.params))
@@ -70,35 +73,33 @@ class Arbitrated(py_trees.decorators.Decorator):
         super().__init__(name=plan.name, child=AutonomousTask(plan, runtime))
         self.node_id = plan.id
         self.plan = plan
+        self.task = TaskRef(plan.id, plan.agent, plan.skill)
         self.runtime = runtime
+        self.fixed = Performer.from_mode(plan.mode) if plan.mode is not None else None
         self._reset()
 
     def _reset(self) -> None:
-        self.performer: str | None = None
+        self.performer: Performer | None = None
         # Attempts of this trial, by performer. Each recorded attempt but a
         # final success is a failure, so len() is that performer's F.
-        self.records: dict[str, list[AttemptRecord]] = {SYSTEM: [], OPERATOR: []}
-        self.operator_run = None
+        self.records: dict[Performer, list[AttemptRecord]] = {SYSTEM: [], OPERATOR: []}
+        self.operator_run: Any = None
         self.operator_time = 0.0  # the operator's time on this trial so far
-        self.prediction: float | None = None  # N(j) before the operator's trial
-        self.requested_at: float | None = None
+        self.prediction: float | None = None  # N(j) of the hand-off to the operator
         self.queued_at: float | None = None  # waiting for the operator since
         self.takeover = False
 
     # -- py_trees lifecycle ------------------------------------------------
     def initialise(self) -> None:
         self._reset()
-        new_trial = getattr(self.runtime.world, "new_trial", None)
-        if new_trial is not None:
-            new_trial(self.plan.skill, dict(self.plan.params))
+        self.runtime.world.new_trial(self.plan.skill, dict(self.plan.params))
         self.runtime.watch(self)
-        if self.plan.mode is not None:
-            self._log_decision(self.plan.mode, Initiator.SCRIPT, None, "pre-scripted mode")
-            self.performer = SYSTEM if self.plan.mode == AUTONOMOUS else OPERATOR
+        if self.fixed is not None:
+            self._hand_to(self._unarbitrated(DecisionKind.SCRIPT, self.fixed, "pre-scripted mode"))
         else:
-            self._decide(Initiator.SYSTEM)
+            self._decide()
 
-    def tick(self):
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         if self.status != Status.RUNNING:
             self.initialise()
         while True:
@@ -164,29 +165,31 @@ class Arbitrated(py_trees.decorators.Decorator):
         run = self.decorated.run
         self.decorated.stop(Status.INVALID)  # aborts the autonomous attempt
         self._log_attempt(SYSTEM, run.outcome, "aborted")
-        self._log_decision(OPERATOR, Initiator.OPERATOR, None, "the operator took control")
-        self.performer = OPERATOR
+        self._hand_to(
+            self._unarbitrated(DecisionKind.TAKEOVER, OPERATOR, "the operator took control")
+        )
         return None
 
     # -- the operator's attempts ------------------------------------------
     def _operator_step(self) -> Status | None:
         runtime = self.runtime
         if self.operator_run is None:
-            if self.requested_at is None:
-                self.requested_at = runtime.now
-                self.prediction = self._prediction()
             if not runtime.claim_operator(self.node_id):
                 if self.queued_at is None:  # one operator: wait in line
                     self.queued_at = runtime.now
-                    self._emit(
-                        "queued",
-                        t=runtime.now,
-                        waiting_for=runtime.operator_owner,
-                        queue_position=runtime.queue_position(self.node_id),
+                    runtime.events.emit(
+                        QueuedEvent(
+                            runtime.now,
+                            self.task,
+                            runtime.operator_owner,
+                            runtime.queue_position(self.node_id),
+                        )
                     )
                 return Status.RUNNING
             if self.queued_at is not None:
-                self._emit("granted", t=runtime.now, waited=runtime.now - self.queued_at)
+                runtime.events.emit(
+                    GrantedEvent(runtime.now, self.task, runtime.now - self.queued_at)
+                )
                 self.queued_at = None
             self.operator_run = runtime.world.start(
                 self.plan.skill, dict(self.plan.params), operator=runtime.operator
@@ -203,14 +206,8 @@ class Arbitrated(py_trees.decorators.Decorator):
             self.operator_time += run.outcome.duration
             self._record(OPERATOR, run.outcome, aborted=True)
             runtime.release_operator(self.node_id)
-            self.requested_at = None
-            self._log_decision(
-                AUTONOMOUS,
-                Initiator.SYSTEM,
-                None,
-                f"take-back: operator over c*N = {self._deadline():.1f} s",
-            )
-            self.performer = SYSTEM
+            reason = f"take-back: operator over c*N = {self._deadline():.1f} s"
+            self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
             return None
         self.operator_run = None
         self.operator_time += run.outcome.duration
@@ -223,7 +220,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         return None  # the operator tries again
 
     def _deadline(self) -> float:
-        c = self.runtime.take_back
+        c = self.runtime.policy.take_back
         if math.isinf(c) or self.prediction is None:
             return math.inf
         return c * self.prediction
@@ -234,49 +231,51 @@ class Arbitrated(py_trees.decorators.Decorator):
         return self.operator_time + self.operator_run.elapsed > self._deadline()
 
     # -- decisions ----------------------------------------------------------
-    def _situation(self) -> Situation:
-        agent, skill = self.plan.agent, self.plan.skill
-        truth = None
-        if getattr(self.runtime.policy, "needs_truth", False):
-            truth = self.runtime.ground_truth(skill, dict(self.plan.params))
-        return Situation(
+    def _situation(self, with_truth: bool = True) -> Situation:
+        return self.runtime.situation(self.plan, len(self.records[SYSTEM]), with_truth)
+
+    def _unarbitrated(self, kind: DecisionKind, choice: Performer, reason: str) -> Decision:
+        return unarbitrated(
+            kind,
+            choice,
+            policy=self.runtime.policy.name,
             failures=len(self.records[SYSTEM]),
-            system=self.runtime.system_model(agent, skill),
-            human=self.runtime.human_history(agent, skill),
-            prior=self.runtime.prior(agent, skill),
-            truth=truth,
+            reason=reason,
+            situation=self._situation(with_truth=False) if choice is OPERATOR else None,
         )
 
-    def _prediction(self) -> float | None:
-        situation = self._situation()
-        return predict(situation.human.times, situation.prior).value
+    def _decide(self) -> None:
+        self._hand_to(self.runtime.policy.decide(self._situation()))
 
-    def _decide(self, initiator: Initiator) -> None:
-        decision = self.runtime.policy.decide(self._situation())
-        self._log_decision(decision.choice, initiator, decision, decision.reason)
-        self.performer = SYSTEM if decision.choice == AUTONOMOUS else OPERATOR
+    def _hand_to(self, decision: Decision) -> None:
+        """Log `decision` and give the next attempt to its choice; a hand-off
+        to the operator keeps the decision's N(j) for the trial."""
+        self.runtime.events.emit(DecisionEvent(self.runtime.now, self.task, decision))
+        self.performer = decision.choice
+        if decision.choice is OPERATOR:
+            self.prediction = decision.prediction
 
     def _after_failure(self) -> Status | None:
         if self._attempts() >= self.runtime.max_attempts:
             return self._give_up()
-        if self.plan.mode is None:
-            self._decide(Initiator.SYSTEM)
+        if self.fixed is None:
+            self._decide()
         return None
 
     def _attempts(self) -> int:
         return len(self.records[SYSTEM]) + len(self.records[OPERATOR])
 
     def _give_up(self) -> Status:
-        self._emit("give_up", t=self.runtime.now, attempts=self._attempts())
+        self.runtime.events.emit(GiveUpEvent(self.runtime.now, self.task, self._attempts()))
         self._save(completed_by=None)
         return Status.FAILURE
 
-    def _complete(self, performer: str) -> Status:
+    def _complete(self, performer: Performer) -> Status:
         self._save(completed_by=performer)
         return Status.SUCCESS
 
     # -- records -----------------------------------------------------------
-    def _record(self, performer: str, outcome, aborted: bool = False) -> None:
+    def _record(self, performer: Performer, outcome: Any, aborted: bool = False) -> None:
         """Log an attempt and keep it for the store. A take-back counts as
         the operator's failure (Eq 8: taking too long is how it shows)."""
         self._log_attempt(performer, outcome, "aborted" if aborted else outcome.result)
@@ -289,65 +288,37 @@ class Arbitrated(py_trees.decorators.Decorator):
             )
         )
 
-    def _save(self, completed_by: str | None) -> None:
+    def _save(self, completed_by: Performer | None) -> None:
         trials = []
         for performer, attempts in self.records.items():
             if not attempts:
                 continue
-            operator = None if performer == SYSTEM else self.runtime.operator.name
+            by_operator = performer is OPERATOR
             trials.append(
                 TrialRecord(
                     run_id=self.runtime.run_id,
                     agent=self.plan.agent,
                     skill=self.plan.skill,
-                    operator=operator,
+                    operator=self.runtime.operator.name if by_operator else None,
                     attempts=tuple(attempts),
                     completed=completed_by == performer,
-                    prediction=self.prediction if operator else None,
+                    prediction=self.prediction if by_operator else None,
                     node=self.node_id,
                 )
             )
         if trials:
             self.runtime.record_trials(trials)
 
-    def _emit(self, event: str, **fields: object) -> None:
-        """An event about this task: its times first, then which task."""
-        times = {k: fields.pop(k) for k in ("t", "t_start", "t_end") if k in fields}
+    def _log_attempt(self, performer: Performer, outcome: Any, result: str) -> None:
         self.runtime.events.emit(
-            event,
-            **times,
-            node=self.node_id,
-            agent=self.plan.agent,
-            skill=self.plan.skill,
-            **fields,
+            AttemptEvent(
+                t_start=outcome.t_start,
+                t_end=outcome.t_end,
+                task=self.task,
+                performer=performer,
+                operator=self.runtime.operator.name if performer is OPERATOR else None,
+                failures_before=len(self.records[performer]),
+                outcome=result,
+                detail=outcome.detail,
+            )
         )
-
-    def _log_attempt(self, performer: str, outcome, result: str) -> None:
-        self._emit(
-            "attempt",
-            t_start=outcome.t_start,
-            t_end=outcome.t_end,
-            by=SYSTEM if performer == SYSTEM else self.runtime.operator.name,
-            failures_before=len(self.records[performer]),
-            outcome=result,
-            detail=outcome.detail,
-        )
-
-    def _log_decision(self, choice: str, initiator: Initiator, decision, reason: str) -> None:
-        fields = (
-            decision.fields()
-            if decision is not None
-            else {
-                "policy": self.runtime.policy.name,
-                "failures": len(self.records[SYSTEM]),
-                "trials": None,
-                "e_t_r": None,
-                "handoff_at": None,
-                "e_t_h": None,
-                "predictor": None,
-                "cost": None,
-                "benefit": None,
-            }
-        )
-        fields.update(choice=choice, initiator=initiator.value, reason=reason)
-        self._emit("decision", t=self.runtime.now, **fields)

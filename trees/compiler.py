@@ -11,6 +11,7 @@ from __future__ import annotations
 import py_trees
 
 from trees.arbitrated import Arbitrated
+from trees.events import StatusEvent
 from trees.plan import Plan, PlanNode
 from trees.runtime import Runtime
 
@@ -79,9 +80,8 @@ class StatusTracker:
             status = behaviour.status
             if status != self.last[behaviour.node_id]:
                 self.runtime.events.emit(
-                    "status",
-                    t=now,
-                    node=behaviour.node_id,
-                    **{"from": self.last[behaviour.node_id].name, "to": status.name},
+                    StatusEvent(
+                        now, behaviour.node_id, self.last[behaviour.node_id].name, status.name
+                    )
                 )
                 self.last[behaviour.node_id] = status

@@ -1,52 +1,335 @@
-"""One event stream, many observers (after BehaviorTree.CPP's loggers).
+"""One typed event stream, many observers (after BehaviorTree.CPP's loggers).
 
-Everything that happens in a run — status changes, decisions, attempts,
-operator requests — is an event: a flat dict with an `event` key and the
-fields DESIGN.md lists. Sinks (the JSON-lines log, the summary, test
-recorders) are observers of the one stream; none of them is special.
+Everything that happens in a run is an event: a frozen dataclass per kind
+(header, status, decision, attempt, queued, granted, give_up, stalled, end)
+whose `to_json()` is its log line, with the keys of DESIGN.md in order, and
+whose `from_json()` reads that line back. Sinks (the JSON-lines log, the
+summary, the progress display, test recorders) are observers of the one
+stream; none of them is special, and none matches on strings: they dispatch
+on the event's type.
+
+JSON has no infinity, so `plain()` writes non-finite numbers as the strings
+"inf", "-inf" and "nan", here and everywhere the house writes JSON.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+import dataclasses
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any, ClassVar, Protocol, TypeVar
+
+from arbitration.cost import Decision, DecisionKind
+from arbitration.performer import Performer
+
+
+def plain(value: object) -> object:
+    """`value` as JSON can hold it: enums by their value, non-finite numbers
+    as strings, tuples as lists, mapping keys as strings."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, Mapping):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    return value
+
+
+def number(value: object) -> float:
+    """A logged number back as a float ("inf" and friends included)."""
+    if isinstance(value, str) and value in ("inf", "-inf", "nan"):
+        return float(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"expected a number, got {value!r}")
+    return float(value)
+
+
+def _optional_number(value: object) -> float | None:
+    return None if value is None else number(value)
+
+
+@dataclass(frozen=True)
+class TaskRef:
+    """Which task an event is about: its stable node id, agent and skill."""
+
+    node: str
+    agent: str
+    skill: str
+
+
+@dataclass(frozen=True)
+class Event:
+    """An event of a run. Subclasses name their log kind in `EVENT`; their
+    fields, in order, are the log line's keys (a `TaskRef` field stands for
+    its three keys, a field's `key` metadata renames it)."""
+
+    EVENT: ClassVar[str]
+
+    def log_fields(self) -> Iterator[tuple[str, object]]:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, TaskRef):
+                yield from dataclasses.asdict(value).items()
+            else:
+                yield f.metadata.get("key", f.name), value
+
+    def to_json(self) -> dict[str, object]:
+        """The log line's object."""
+        return {"event": self.EVENT, **{k: plain(v) for k, v in self.log_fields()}}
+
+    @classmethod
+    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
+        """The event of a log line's object (the inverse of `log_fields`)."""
+        values: dict[str, object] = {}
+        for f in dataclasses.fields(cls):
+            if f.type in ("TaskRef", TaskRef):
+                values[f.name] = TaskRef(obj["node"], obj["agent"], obj["skill"])
+            else:
+                values[f.name] = obj[f.metadata.get("key", f.name)]
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class HeaderEvent(Event):
+    EVENT = "header"
+    mission: str
+    mission_file: str
+    seed: int
+    policy: str
+    operator: str
+    run_id: str
+    versions: dict[str, str]
+    solver: str
+    control_dt: float
+    started_at: str
+    tree: list[dict[str, Any]]  # each node's id, parent, kind, name
+
+
+@dataclass(frozen=True)
+class StatusEvent(Event):
+    EVENT = "status"
+    t: float
+    node: str
+    from_: str = dataclasses.field(metadata={"key": "from"})
+    to: str
+
+
+@dataclass(frozen=True)
+class DecisionEvent(Event):
+    """A decision about a task, logged with every input of the `Decision`.
+    `choice` is written in the mission format's words (`autonomous` or
+    `operator`) and `initiator` follows from `kind` (DESIGN.md's log)."""
+
+    EVENT = "decision"
+    t: float
+    task: TaskRef
+    decision: Decision
+
+    def log_fields(self) -> Iterator[tuple[str, object]]:
+        yield "t", self.t
+        yield from dataclasses.asdict(self.task).items()
+        for f in dataclasses.fields(self.decision):
+            if f.metadata.get("logged", True):
+                value = getattr(self.decision, f.name)
+                yield f.name, value.mode if isinstance(value, Performer) else value
+        yield "initiator", self.decision.initiator
+
+    @classmethod
+    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
+        values = {
+            f.name: obj[f.name]
+            for f in dataclasses.fields(Decision)
+            if f.metadata.get("logged", True)
+        }
+        values.update(
+            kind=DecisionKind(obj["kind"]),
+            choice=Performer.from_mode(obj["choice"]),
+            **{k: _optional_number(obj[k]) for k in _DECISION_NUMBERS},
+        )
+        return cls(
+            t=obj["t"],
+            task=TaskRef(obj["node"], obj["agent"], obj["skill"]),
+            decision=Decision(**values),
+        )
+
+
+_DECISION_NUMBERS = ("e_t_r", "e_t_h", "cost", "benefit", "system_repair", "human_repair")
+
+
+@dataclass(frozen=True)
+class AttemptEvent(Event):
+    """One attempt, ended. The log's `by` is `system` or the operator's name."""
+
+    EVENT = "attempt"
+    t_start: float
+    t_end: float
+    task: TaskRef
+    performer: Performer
+    operator: str | None  # who teleoperated: the operator's name, None for the system
+    failures_before: int
+    outcome: str  # success, failure, catastrophic or aborted
+    detail: str
+
+    def __post_init__(self) -> None:
+        if (self.operator is None) != (self.performer is Performer.SYSTEM):
+            raise ValueError("an operator's attempt names the operator; the system's does not")
+
+    @property
+    def by(self) -> str:
+        return self.operator or Performer.SYSTEM.value
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+    def log_fields(self) -> Iterator[tuple[str, object]]:
+        yield "t_start", self.t_start
+        yield "t_end", self.t_end
+        yield from dataclasses.asdict(self.task).items()
+        yield "by", self.by
+        yield "failures_before", self.failures_before
+        yield "outcome", self.outcome
+        yield "detail", self.detail
+
+    @classmethod
+    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
+        by = obj["by"]
+        system = by == Performer.SYSTEM.value
+        return cls(
+            t_start=obj["t_start"],
+            t_end=obj["t_end"],
+            task=TaskRef(obj["node"], obj["agent"], obj["skill"]),
+            performer=Performer.SYSTEM if system else Performer.OPERATOR,
+            operator=None if system else by,
+            failures_before=obj["failures_before"],
+            outcome=obj["outcome"],
+            detail=obj["detail"],
+        )
+
+
+@dataclass(frozen=True)
+class QueuedEvent(Event):
+    """A task waits for the one operator."""
+
+    EVENT = "queued"
+    t: float
+    task: TaskRef
+    waiting_for: str | None
+    queue_position: int
+
+
+@dataclass(frozen=True)
+class GrantedEvent(Event):
+    """A waiting task got the operator after `waited` seconds."""
+
+    EVENT = "granted"
+    t: float
+    task: TaskRef
+    waited: float
+
+
+@dataclass(frozen=True)
+class GiveUpEvent(Event):
+    """A trial reached the attempt limit: its task fails."""
+
+    EVENT = "give_up"
+    t: float
+    task: TaskRef
+    attempts: int
+
+
+@dataclass(frozen=True)
+class StalledEvent(Event):
+    """The tree still runs but nothing can change any more."""
+
+    EVENT = "stalled"
+    t: float
+    reason: str
+
+
+@dataclass(frozen=True)
+class EndEvent(Event):
+    EVENT = "end"
+    status: str  # SUCCESS, FAILURE or INTERRUPTED
+    sim_time: float
+    operator_time: float
+    requests: int
+    attempts: int
+    wall_seconds: float
+
+
+EVENT_TYPES: dict[str, type[Event]] = {
+    cls.EVENT: cls
+    for cls in (
+        HeaderEvent,
+        StatusEvent,
+        DecisionEvent,
+        AttemptEvent,
+        QueuedEvent,
+        GrantedEvent,
+        GiveUpEvent,
+        StalledEvent,
+        EndEvent,
+    )
+}
+
+
+def from_json(obj: object) -> Event:
+    """The typed event of one log line's object. Raises ValueError saying
+    what is wrong with it."""
+    if not isinstance(obj, dict) or "event" not in obj:
+        raise ValueError("not an event")
+    kind = obj["event"]
+    cls = EVENT_TYPES.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise ValueError(f"unknown event {kind!r}")
+    try:
+        return cls.from_fields(obj)
+    except KeyError as exc:
+        raise ValueError(f"{kind} event without {exc.args[0]!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"bad {kind} event: {exc}") from None
 
 
 class Observer(Protocol):
-    def callback(self, event: dict) -> None: ...
+    def callback(self, event: Event) -> None: ...
 
     def flush(self) -> None: ...
 
 
 class EventStream:
-    """Delivers each event to every observer, in the order they subscribed."""
+    """Delivers each event to every observer, in the order they were given."""
 
     def __init__(self, observers: list[Observer] | None = None):
         self.observers: list[Observer] = list(observers or [])
 
-    def subscribe(self, observer: Observer) -> None:
-        self.observers.append(observer)
-
-    def emit(self, event: str, **fields: object) -> None:
-        record = {"event": event, **fields}
+    def emit(self, event: Event) -> None:
         for observer in self.observers:
-            observer.callback(record)
+            observer.callback(event)
 
     def flush(self) -> None:
         for observer in self.observers:
             observer.flush()
 
 
+E = TypeVar("E", bound=Event)
+
+
 class Recorder:
-    """An observer that keeps every event (tests, and the summary)."""
+    """An observer that keeps every event (tests, and tools)."""
 
     def __init__(self) -> None:
-        self.events: list[dict] = []
+        self.events: list[Event] = []
 
-    def callback(self, event: dict) -> None:
+    def callback(self, event: Event) -> None:
         self.events.append(event)
 
     def flush(self) -> None:
         pass
 
-    def of(self, kind: str) -> list[dict]:
-        return [e for e in self.events if e["event"] == kind]
+    def of(self, kind: type[E]) -> list[E]:
+        return [e for e in self.events if isinstance(e, kind)]

@@ -13,16 +13,22 @@ from __future__ import annotations
 import math
 import zlib
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
+import py_trees
 from py_trees.common import Status
 
 from arbitration.human import HumanHistory
-from arbitration.policies import GroundTruth, Policy
+from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.store import ModelStore
 from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
+from trees.plan import PlanNode
+
+if TYPE_CHECKING:
+    from trees.compiler import StatusTracker
 
 
 class Watched(Protocol):
@@ -53,10 +59,6 @@ class Runtime:
     @property
     def now(self) -> float:
         return self.world.now
-
-    @property
-    def take_back(self) -> float:
-        return getattr(self.policy, "take_back", math.inf)
 
     # -- the one operator ------------------------------------------------
     def operator_free_for(self, node_id: str) -> bool:
@@ -154,6 +156,21 @@ class Runtime:
                 self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None
         return GroundTruth(self.operator.true_expected_trial_time(skill), self._truths[key])
 
+    def situation(self, task: PlanNode, failures: int, with_truth: bool = True) -> Situation:
+        """What a decision about `task` knows after the system's `failures`
+        in this trial (the truth only for a policy that needs it)."""
+        agent, skill = task.agent, task.skill
+        truth = None
+        if with_truth and self.policy.needs_truth:
+            truth = self.ground_truth(skill, dict(task.params))
+        return Situation(
+            failures=failures,
+            system=self.system_model(agent, skill),
+            human=self.human_history(agent, skill),
+            prior=self.prior(agent, skill),
+            truth=truth,
+        )
+
     def human_history(self, agent: str, skill: str) -> HumanHistory:
         return self.store.human_history(self.operator.name, agent, skill)
 
@@ -167,19 +184,36 @@ class Stalled(RuntimeError):
     """The tree is still running but nothing can change any more."""
 
 
-def run_tree(root, runtime: Runtime, tracker, max_sim_time: float = math.inf, on_step=None) -> None:
-    """Tick `root` until it finishes, stepping the world in between and
-    ticking only when some task needs it. `tracker.emit_changes()` follows
-    each tick; `on_step()` (if given) follows each world step."""
-    runtime.wake()
-    while True:
-        if runtime.needs_tick():
-            root.tick_once()
-            tracker.emit_changes()
-        if root.status != Status.RUNNING:
-            return
-        if runtime.now >= max_sim_time:
-            raise Stalled(f"the mission ran past {max_sim_time:.0f} simulated seconds")
-        runtime.world.step()
-        if on_step is not None:
-            on_step()
+class TreeRunner:
+    """Ticks a root until it finishes, stepping the world in between and
+    ticking only when some task needs it. A subclass may override `tick`
+    (a benchmark times it) or `step`."""
+
+    def tick(self, root: py_trees.behaviour.Behaviour) -> None:
+        root.tick_once()
+
+    def step(self, world: Any) -> None:
+        world.step()
+
+    def run(
+        self,
+        root: py_trees.behaviour.Behaviour,
+        runtime: Runtime,
+        tracker: StatusTracker,
+        max_sim_time: float = math.inf,
+        on_step: Callable[[], None] | None = None,
+    ) -> None:
+        """`tracker.emit_changes()` follows each tick; `on_step()` (if
+        given) follows each world step."""
+        runtime.wake()
+        while True:
+            if runtime.needs_tick():
+                self.tick(root)
+                tracker.emit_changes()
+            if root.status != Status.RUNNING:
+                return
+            if runtime.now >= max_sim_time:
+                raise Stalled(f"the mission ran past {max_sim_time:.0f} simulated seconds")
+            self.step(runtime.world)
+            if on_step is not None:
+                on_step()

@@ -50,7 +50,7 @@ def test_truth_must_be_ground_truth():
 
 def test_oracle_keeps_the_system_when_the_truth_favours_it():
     decision = get_policy("oracle").decide(situation(GroundTruth(60.0, WORKED)))
-    assert decision.choice == "autonomous"
+    assert decision.choice == "system"
     assert decision.e_t_r == pytest.approx(47.0)
     assert decision.handoff_at == 3
     assert decision.e_t_h == 60.0
@@ -69,7 +69,7 @@ def test_oracle_follows_the_truth_not_the_estimates():
     # history says 40 s: principled keeps the system. The truth says the
     # system is the worked example and the operator takes 10 s.
     s = situation(GroundTruth(10.0, WORKED), system=EASY, times=(50.0, 40.0))
-    assert get_policy("principled").decide(s).choice == "autonomous"
+    assert get_policy("principled").decide(s).choice == "system"
     assert get_policy("oracle").decide(s).choice == "operator"
 
 

@@ -1,6 +1,7 @@
 """Policies: the implemented rule N < E(t_r), Eq 1 with prices, baselines,
 fallbacks, and names."""
 
+import dataclasses
 import math
 
 import pytest
@@ -29,19 +30,20 @@ def situation(times, failures=0, system=SYSTEM, prior=None, attempts=()):
 def test_principled_asks_when_the_operator_is_faster():
     # E(t_r | f=0, H) with H = N: the operator at 54.3 s loses to the system's 47-ish.
     slow = get_policy("principled").decide(situation([100, 80, 70, 65, 60]))
-    assert slow.choice == "autonomous"
+    assert slow.choice == "system"
     assert slow.e_t_h == pytest.approx(predict_next([100, 80, 70, 65, 60]))
     assert slow.e_t_r == pytest.approx(SYSTEM.expected_time(0, slow.e_t_h).time)
     assert slow.predictor == "log_fit" and slow.trials == 5
     fast = get_policy("principled").decide(situation([20, 22]))
     assert fast.choice == "operator" and fast.e_t_h == 21.0 and fast.predictor == "mean"
-    assert set(fast.fields()) >= LOG_FIELDS
+    assert {f.name for f in dataclasses.fields(fast)} >= LOG_FIELDS
+    assert fast.prediction == fast.e_t_h  # the hand-off keeps the N(j) it was decided on
 
 
 def test_principled_re_decides_after_failures():
     # N = 54.33: at f = 0 the system is better, at f = 1 the operator is (55.16).
     policy = get_policy("principled")
-    assert policy.decide(situation([100, 80, 70, 65, 60], failures=0)).choice == "autonomous"
+    assert policy.decide(situation([100, 80, 70, 65, 60], failures=0)).choice == "system"
     after = policy.decide(situation([100, 80, 70, 65, 60], failures=1))
     assert after.choice == "operator" and after.handoff_at == 2
 
@@ -49,10 +51,10 @@ def test_principled_re_decides_after_failures():
 def test_fallbacks():
     policy = get_policy("principled")
     no_system = policy.decide(situation([10], system=None))
-    assert no_system.choice == "autonomous" and no_system.e_t_r is None
+    assert no_system.choice == "system" and no_system.e_t_r is None
     assert "calibrate" in no_system.reason
     no_human = policy.decide(situation([]))
-    assert no_human.choice == "autonomous" and no_human.e_t_h is None
+    assert no_human.choice == "system" and no_human.e_t_h is None
     assert no_human.predictor == "none"
     assert policy.decide(situation([], prior=5.0)).choice == "operator"
     exhausted = policy.decide(situation([500.0], failures=3))
@@ -63,7 +65,7 @@ def test_fallbacks():
 def test_full_prices_change_the_choice():
     fast_operator = situation([20, 22])
     expensive = get_policy("full", prices=Prices(operator=5.0)).decide(fast_operator)
-    assert expensive.choice == "autonomous"
+    assert expensive.choice == "system"
     assert expensive.cost == pytest.approx(5 * 21.0)
     risky = SystemModel.from_attempts([Attempt(0, True, 10), Attempt(0, False, 10, True)])
     careful = get_policy("full", prices=Prices(repair=1000.0)).decide(
@@ -81,10 +83,10 @@ def test_full_take_back_makes_a_slow_system_worse_for_the_operator():
 
 def test_baselines():
     s = situation([20, 22], failures=1)
-    assert get_policy("autonomous").decide(s).choice == "autonomous"
+    assert get_policy("autonomous").decide(s).choice == "system"
     assert get_policy("operator").decide(situation([500.0])).choice == "operator"
     assert get_policy("threshold:1").decide(s).choice == "operator"
-    assert get_policy("threshold:2").decide(s).choice == "autonomous"
+    assert get_policy("threshold:2").decide(s).choice == "system"
     assert get_policy("threshold:2").decide(s).e_t_r is not None  # estimates still logged
 
 

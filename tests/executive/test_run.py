@@ -1,6 +1,6 @@
-"""Running missions in-process: reproducible logs, the three kinds of
-change, operators who learn across missions, and `inspect --at` against the
-live tree."""
+"""Running missions in-process through `MissionSession`: reproducible logs,
+the three kinds of change, operators who learn across missions, `inspect
+--at` against the live tree, and the session's seams."""
 
 import json
 from pathlib import Path
@@ -8,13 +8,21 @@ from pathlib import Path
 import pytest
 
 from arbitration.store import ModelStore
-from executive import inspect
+from executive import inspection
 from executive.errors import BadInput
 from executive.log import read_log
-from executive.run import run_mission
+from executive.run import MissionSession, RunSpec, run_once
+from trees.events import DecisionEvent, StatusEvent
+from trees.runtime import TreeRunner
+from world import World
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 SQUARE = str(ROOT / "missions" / "square.yaml")
+
+
+def run_mission(mission, *, seed=0, operator="novice", policy=None, **seams):
+    spec = RunSpec(mission, seed=seed, operator=operator, policy=policy)
+    return run_once(spec, **seams)
 
 
 def without_wall_clock(path):
@@ -40,14 +48,25 @@ def test_header_and_end_of_the_log(tmp_path):
     log_path = tmp_path / "run.jsonl"
     result = run_mission(SQUARE, seed=0, log_path=str(log_path))
     log = read_log(str(log_path))
-    header, end = log.events[0], log.events[-1]
+    header, end = log.events[0].to_json(), log.events[-1].to_json()
     assert header["event"] == "header" and end["event"] == "end"
     assert header["versions"]["pymunk"].startswith("7.4") and header["solver"] == "BASELINE"
     ids = [node["id"] for node in header["tree"]]
     assert "square/side[2]/dock_first" in ids and len(ids) == len(set(ids))
     assert end["status"] == result.status == "SUCCESS"
-    assert end["attempts"] == len(log.of("attempt"))
+    assert end["attempts"] == sum(1 for e in log.events if e.EVENT == "attempt")
     assert end["sim_time"] == pytest.approx(result.sim_time)
+
+
+def test_every_decision_line_has_the_same_keys_whatever_made_it(tmp_path):
+    path = tmp_path / "run.jsonl"
+    run_mission(SQUARE, seed=0, log_path=str(path))
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    decisions = [d for d in lines if d["event"] == "decision"]
+    assert {d["kind"] for d in decisions} == {"script", "policy", "takeover"}
+    assert len({tuple(d) for d in decisions}) == 1  # one key set, one order
+    initiator = {"script": "script", "policy": "system", "takeover": "operator"}
+    assert all(d["initiator"] == initiator[d["kind"]] for d in decisions)
 
 
 def test_all_three_kinds_of_change_appear_across_seeds(tmp_path):
@@ -55,15 +74,17 @@ def test_all_three_kinds_of_change_appear_across_seeds(tmp_path):
     for seed in range(5):
         path = tmp_path / f"{seed}.jsonl"
         run_mission(SQUARE, seed=seed, operator="novice", log_path=str(path))
-        initiators |= {d["initiator"] for d in read_log(str(path)).of("decision")}
+        initiators |= {d.decision.initiator for d in read_log(str(path)).of(DecisionEvent)}
     assert initiators == {"script", "system", "operator"}
 
 
 def first_dock_predictions(log):
     return [
-        d["e_t_h"]
-        for d in log.of("decision")
-        if d["skill"] == "manipulator.dock" and d["initiator"] == "system" and d["failures"] == 0
+        d.decision.e_t_h
+        for d in log.of(DecisionEvent)
+        if d.task.skill == "manipulator.dock"
+        and d.decision.initiator == "system"
+        and d.decision.failures == 0
     ]
 
 
@@ -72,11 +93,11 @@ def test_an_operator_learns_across_missions_sharing_a_store(tmp_path):
     predictions, shares = [], []
     for i in range(5):
         path = tmp_path / f"{i}.jsonl"
-        run_mission(SQUARE, seed=10 + i, operator="novice", store_path=store, log_path=str(path))
+        run_mission(SQUARE, seed=10 + i, operator="novice", store=store, log_path=str(path))
         log = read_log(str(path))
         predictions.append(first_dock_predictions(log))
-        docks = [d for d in log.of("decision") if d["skill"] == "manipulator.dock"]
-        shares.append(sum(d["choice"] == "operator" for d in docks) / len(docks))
+        docks = [d.decision for d in log.of(DecisionEvent) if d.task.skill == "manipulator.dock"]
+        shares.append(sum(d.choice == "operator" for d in docks) / len(docks))
     assert predictions[0][0] == 60.0  # the mission's prior: no trial yet
     early = sum(predictions[0] + predictions[1]) / len(predictions[0] + predictions[1])
     late = sum(predictions[3] + predictions[4]) / len(predictions[3] + predictions[4])
@@ -95,12 +116,9 @@ class LiveSnapshots:
         self.root = None
         self.snapshots = {}
 
-    def attach(self, root):
-        self.root = root
-
     def callback(self, event):
-        if event["event"] == "status":
-            self.snapshots[event["t"]] = {b.node_id: b.status.name for b in self.root.iterate()}
+        if isinstance(event, StatusEvent):
+            self.snapshots[event.t] = {b.node_id: b.status.name for b in self.root.iterate()}
 
     def flush(self):
         pass
@@ -109,22 +127,60 @@ class LiveSnapshots:
 def test_inspect_at_matches_the_live_tree(tmp_path):
     live = LiveSnapshots()
     path = tmp_path / "run.jsonl"
-    run_mission(SQUARE, seed=2, log_path=str(path), observers=(live,))
+    spec = RunSpec(SQUARE, seed=2)
+    with MissionSession.prepare(spec, log_path=str(path), observers=(live,)) as session:
+        live.root = session.root  # prepared: the tree exists, nothing has run
+        session.run()
     log = read_log(str(path))
     times = sorted(live.snapshots)
     assert len(times) > 20
     for t in times:
-        assert inspect.state_at(log, t) == live.snapshots[t], t
+        assert inspection.state_at(log, t) == live.snapshots[t], t
     # between two recorded moments the tree is as it was at the first
     middle = (times[10] + times[11]) / 2
-    assert inspect.state_at(log, middle) == live.snapshots[times[10]]
+    assert inspection.state_at(log, middle) == live.snapshots[times[10]]
+
+
+class CountingWorld(World):
+    steps = 0
+
+    def step(self):
+        self.steps += 1
+        super().step()
+
+
+class CountingRunner(TreeRunner):
+    def __init__(self):
+        self.ticks = 0
+
+    def tick(self, root):
+        self.ticks += 1
+        super().tick(root)
+
+
+def test_the_sessions_seams_see_the_whole_run_and_change_nothing(tmp_path):
+    plain, seamed = tmp_path / "plain.jsonl", tmp_path / "seamed.jsonl"
+    run_mission(SQUARE, seed=5, log_path=str(plain))
+    runner = CountingRunner()
+    with MissionSession.prepare(
+        RunSpec(SQUARE, seed=5),
+        log_path=str(seamed),
+        world_factory=CountingWorld,
+        tree_runner=runner,
+    ) as session:
+        assert session.world.steps == 0 and runner.ticks == 0  # prepared, not run
+        session.run()
+    assert session.world.steps > 1000 and 10 < runner.ticks < session.world.steps
+    statuses = sum(1 for line in seamed.read_text().splitlines() if '"status"' in line[:20])
+    assert runner.ticks <= statuses  # a tick is only made when something can change
+    assert without_wall_clock(plain) == without_wall_clock(seamed)
 
 
 def test_bad_paths_fail_before_the_mission_starts(tmp_path):
     with pytest.raises(BadInput, match="cannot write the log"):
         run_mission(SQUARE, log_path=str(tmp_path / "no" / "such" / "dir" / "log.jsonl"))
     with pytest.raises(BadInput, match="does not exist"):
-        run_mission(SQUARE, store_path=str(tmp_path / "no" / "dir" / "s.sqlite"))
+        run_mission(SQUARE, store=str(tmp_path / "no" / "dir" / "s.sqlite"))
     with pytest.raises(BadInput, match="no operator profile 'nobody'"):
         run_mission(SQUARE, operator="nobody", log_path=str(tmp_path / "x.jsonl"))
     assert not (tmp_path / "x.jsonl").exists()  # nothing was started, nothing written

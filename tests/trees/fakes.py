@@ -6,7 +6,10 @@ import math
 from collections import defaultdict, deque
 from dataclasses import dataclass
 
-from arbitration.cost import Decision
+from arbitration.cost import Decision, DecisionKind
+from arbitration.performer import Performer
+from arbitration.policies import Policy
+from trees.events import Recorder
 
 
 @dataclass(frozen=True)
@@ -92,8 +95,9 @@ class FakeOperator:
         return world.now >= self.takes_over_at
 
 
-class ScriptedPolicy:
-    """Chooses by the system's failure count: choices[f], last one repeating."""
+class ScriptedPolicy(Policy):
+    """Chooses by the system's failure count: choices[f] (a mode word,
+    `autonomous` or `operator`), last one repeating."""
 
     name = "scripted"
 
@@ -108,7 +112,8 @@ class ScriptedPolicy:
         choice = self.choices[min(f, len(self.choices) - 1)]
         return Decision(
             policy=self.name,
-            choice=choice,
+            kind=DecisionKind.POLICY,
+            choice=Performer.from_mode(choice),
             reason=f"script says {choice}",
             failures=f,
             trials=situation.human.j,
@@ -118,4 +123,13 @@ class ScriptedPolicy:
             predictor="none",
             cost=None,
             benefit=None,
+            prediction=situation.prediction().value,
         )
+
+
+class LineRecorder(Recorder):
+    """Keeps every event; `lines(kind)` gives those of one kind as their
+    log lines' objects (what a reader of the log sees)."""
+
+    def lines(self, kind: str) -> list[dict]:
+        return [e.to_json() for e in self.events if kind == e.EVENT]

@@ -9,11 +9,12 @@ from py_trees.common import Status
 
 from arbitration.policies import get_policy
 from arbitration.store import AttemptRecord, ModelStore, TrialRecord
-from tests.trees.fakes import FakeOperator, FakeWorld, ScriptedPolicy
+from executive.summary import Summary
+from tests.trees.fakes import FakeOperator, FakeWorld, LineRecorder, ScriptedPolicy
 from trees.compiler import StatusTracker, compile_node
-from trees.events import EventStream, Recorder
+from trees.events import EventStream
 from trees.plan import PlanNode
-from trees.runtime import Runtime, run_tree
+from trees.runtime import Runtime, TreeRunner
 
 DOCK = "manipulator.dock"
 
@@ -32,7 +33,7 @@ def task(name, skill=DOCK, mode=None, parent="m"):
 
 def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, priors=None):
     world = FakeWorld(script)
-    recorder = Recorder()
+    recorder = LineRecorder()
     runtime = Runtime(
         world=world,
         store=store or ModelStore(":memory:"),
@@ -44,7 +45,7 @@ def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, p
         max_attempts=max_attempts,
     )
     root = compile_node(plan_root, runtime)
-    run_tree(root, runtime, StatusTracker(root, runtime), max_sim_time=10_000)
+    TreeRunner().run(root, runtime, StatusTracker(root, runtime), max_sim_time=10_000)
     return root, recorder, runtime
 
 
@@ -59,10 +60,10 @@ def test_pre_scripted_task_goes_to_the_operator_without_asking():
         sequence(grasp), {("manipulator.grasp", "alice"): [("success", 5)]}, policy
     )
     assert root.status == Status.SUCCESS
-    (decision,) = rec.of("decision")
+    (decision,) = rec.lines("decision")
     assert decision["initiator"] == "script" and decision["choice"] == "operator"
     assert policy.situations == []
-    (attempt,) = rec.of("attempt")
+    (attempt,) = rec.lines("attempt")
     assert attempt["by"] == "alice" and attempt["outcome"] == "success"
     assert (attempt["t_start"], attempt["t_end"]) == (0.0, 5.0)
     history = runtime.store.human_history("alice", "manipulator", "manipulator.grasp")
@@ -78,10 +79,10 @@ def test_failure_re_decides_with_the_failure_counted():
     root, rec, runtime = run(sequence(task("dock")), script, policy)
     assert root.status == Status.SUCCESS
     assert [s.failures for s in policy.situations] == [0, 1, 2]
-    decisions = rec.of("decision")
+    decisions = rec.lines("decision")
     assert [d["choice"] for d in decisions] == ["autonomous", "autonomous", "operator"]
     assert all(d["initiator"] == "system" for d in decisions)
-    attempts = rec.of("attempt")
+    attempts = rec.lines("attempt")
     assert [(a["by"], a["failures_before"], a["outcome"]) for a in attempts] == [
         ("system", 0, "failure"),
         ("system", 1, "failure"),
@@ -101,7 +102,7 @@ def test_operator_failures_retry_without_a_new_decision():
     script = {(DOCK, "alice"): [("failure", 20), ("success", 25)]}
     root, rec, runtime = run(sequence(task("dock")), script, policy)
     assert root.status == Status.SUCCESS
-    assert len(rec.of("decision")) == 1
+    assert len(rec.lines("decision")) == 1
     history = runtime.store.human_history("alice", "manipulator", DOCK)
     assert history.times == (45.0,)  # one trial: both attempts
     assert [a.failures_before for a in history.attempts] == [0, 1]
@@ -114,11 +115,11 @@ def test_human_initiated_takeover_aborts_the_autonomous_attempt():
         sequence(task("dock")), script, policy, operator=FakeOperator(takes_over_at=7)
     )
     assert root.status == Status.SUCCESS
-    assert [(d["choice"], d["initiator"]) for d in rec.of("decision")] == [
+    assert [(d["choice"], d["initiator"]) for d in rec.lines("decision")] == [
         ("autonomous", "system"),
         ("operator", "operator"),
     ]
-    first, second = rec.of("attempt")
+    first, second = rec.lines("attempt")
     assert first["by"] == "system" and first["outcome"] == "aborted" and first["t_end"] == 7.0
     assert second["by"] == "alice" and second["t_start"] == 7.0 and second["t_end"] == 27.0
     # The interrupted autonomous attempt says nothing about the system's skill.
@@ -131,13 +132,18 @@ def test_take_back_after_c_times_the_prediction():
     # No history: the mission's prior N = 40 s, so the deadline is 80 s.
     root, rec, runtime = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
     assert root.status == Status.SUCCESS
-    decisions = rec.of("decision")
+    decisions = rec.lines("decision")
     assert [(d["choice"], d["initiator"]) for d in decisions] == [
         ("operator", "system"),
         ("autonomous", "system"),
     ]
+    assert [d["kind"] for d in decisions] == ["policy", "take_back"]
     assert "take-back" in decisions[1]["reason"] and decisions[1]["t"] == 81.0
-    operator_attempt, system_attempt = rec.of("attempt")
+    summary = Summary()
+    for event in rec.events:
+        summary.callback(event)
+    assert (summary.take_backs, summary.requests, summary.takeovers) == (1, 1, 0)
+    operator_attempt, system_attempt = rec.lines("attempt")
     assert operator_attempt["outcome"] == "aborted" and operator_attempt["t_end"] == 81.0
     assert system_attempt["by"] == "system" and system_attempt["outcome"] == "success"
     history = runtime.store.human_history("alice", "manipulator", DOCK)
@@ -153,11 +159,11 @@ def test_one_operator_serves_two_branches_in_turn():
     script = {(DOCK, "alice"): [("success", 10), ("success", 10)]}
     root, rec, _ = run(sequence(both), script, policy)
     assert root.status == Status.SUCCESS
-    (queued,) = rec.of("queued")
+    (queued,) = rec.lines("queued")
     assert queued["node"] == "m/both/right" and queued["waiting_for"] == "m/both/left"
-    (granted,) = rec.of("granted")
+    (granted,) = rec.lines("granted")
     assert granted["node"] == "m/both/right" and granted["waited"] == 10.0
-    first, second = rec.of("attempt")
+    first, second = rec.lines("attempt")
     assert (first["node"], first["t_start"], first["t_end"]) == ("m/both/left", 0.0, 10.0)
     assert (second["node"], second["t_start"]) == ("m/both/right", 10.0)
 
@@ -167,14 +173,14 @@ def test_too_many_attempts_fail_the_task():
     script = {(DOCK, "system"): [("failure", 1)] * 3}
     root, rec, runtime = run(sequence(task("dock")), script, policy, max_attempts=3)
     assert root.status == Status.FAILURE
-    assert rec.of("give_up")[0]["attempts"] == 3
+    assert rec.lines("give_up")[0]["attempts"] == 3
     assert len(runtime.store.system_attempts("manipulator", DOCK)) == 3
 
 
 def test_status_events_follow_the_tree():
     policy = ScriptedPolicy(["autonomous"])
     _, rec, _ = run(sequence(task("dock")), {(DOCK, "system"): [("success", 3)]}, policy)
-    changes = [(e["node"], e["from"], e["to"], e["t"]) for e in rec.of("status")]
+    changes = [(e["node"], e["from"], e["to"], e["t"]) for e in rec.lines("status")]
     assert ("m/dock", "INVALID", "RUNNING", 0.0) in changes
     assert ("m/dock", "RUNNING", "SUCCESS", 3.0) in changes
     assert ("m", "RUNNING", "SUCCESS", 3.0) in changes
@@ -187,7 +193,7 @@ def test_the_tree_is_not_ticked_while_nothing_changes():
     script = {(DOCK, "system"): [("success", 100)]}
     _, rec, runtime = run(sequence(task("dock")), script, policy)
     assert runtime.world.steps == 100
-    ticks = [e for e in rec.of("status") if e["node"] == "m"]
+    ticks = [e for e in rec.lines("status") if e["node"] == "m"]
     assert len(ticks) == 2  # started, finished: no churn in between
 
 
@@ -221,6 +227,29 @@ def test_principled_policy_hands_off_after_a_failure():
     store.record_trials(records)
     script = {(DOCK, "system"): [("failure", 20)], (DOCK, "alice"): [("success", 50)]}
     _, rec, _ = run(sequence(task("dock")), script, get_policy("principled"), store=store)
-    first, second = rec.of("decision")
+    first, second = rec.lines("decision")
     assert first["choice"] == "autonomous" and first["e_t_h"] == pytest.approx(54.327, abs=1e-3)
     assert second["choice"] == "operator" and second["failures"] == 1
+
+
+def test_the_system_model_follows_another_processs_writes(tmp_path):
+    """The runtime caches system models; a trial recorded through another
+    connection (another process's writes) must not be served stale."""
+    path = str(tmp_path / "shared.sqlite")
+    mine, theirs = ModelStore(path), ModelStore(path)
+    first = TrialRecord("calibration:1", "manipulator", DOCK, None,
+                        (AttemptRecord(0, "success", 30.0, 0.0),), True)  # fmt: skip
+    theirs.record_trials([first])
+    runtime = Runtime(world=FakeWorld({}), store=mine, policy=ScriptedPolicy(["autonomous"]),
+                      operator=FakeOperator(), events=EventStream([]), run_id="r1")  # fmt: skip
+    before = runtime.system_model("manipulator", DOCK)
+    assert before.groups[0].attempts == 1
+    assert runtime.system_model("manipulator", DOCK) is before  # cached while nothing changed
+    second = TrialRecord("other:1", "manipulator", DOCK, None,
+                         (AttemptRecord(0, "failure", 20.0, 0.0),
+                          AttemptRecord(1, "success", 25.0, 20.0)), True)  # fmt: skip
+    theirs.record_trials([second])
+    after = runtime.system_model("manipulator", DOCK)
+    assert after.groups[0].attempts == 2 and after.groups[0].p == 0.5
+    mine.close()
+    theirs.close()

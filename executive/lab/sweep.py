@@ -18,17 +18,19 @@ missing. The aggregation (executive/report.py) reads the file back.
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 import math
 import os
+import sys
 import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from executive.errors import BadInput
+from executive.errors import EXIT_OK, BadInput
 
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
@@ -73,7 +75,7 @@ def unit_key(row: dict) -> tuple[int, str, str]:
 
 def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list[dict]:
     """The K missions of one campaign under one policy and operator."""
-    from executive.run import open_store, run_mission
+    from executive.run import RunSpec, open_store, run_once
     from trees.plan import load_plan
 
     rows = []
@@ -81,8 +83,8 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
         for m in range(spec.campaign):
             seed = mission_seed(spec.seed, campaign, m)
             wall = time.perf_counter()
-            result = run_mission(
-                spec.mission, seed=seed, operator=operator, policy=policy, store=store
+            result = run_once(
+                RunSpec(spec.mission, seed=seed, operator=operator, policy=policy), store=store
             )
             if result.status == "INTERRUPTED":
                 raise KeyboardInterrupt
@@ -268,3 +270,85 @@ def execute(
         "skipped": len(spec.units()) - len(todo),
         "wall_seconds": time.perf_counter() - start,
     }
+
+
+# -- the `executive sweep` command ---------------------------------------------
+
+DEFAULT_POLICIES = "principled,autonomous,operator,threshold:1,threshold:2,threshold:3,oracle"
+DEFAULT_OPERATORS = "novice,intermediate,expert"
+
+
+def _names(text: str, what: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise BadInput(f"--{what} needs at least one name")
+    return names
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("mission", metavar="MISSION")
+    p.add_argument("--runs", type=int, required=True, help="campaigns per policy and operator")
+    p.add_argument("--policies", default=DEFAULT_POLICIES, help=f"default {DEFAULT_POLICIES}")
+    p.add_argument("--operators", default=DEFAULT_OPERATORS, help=f"default {DEFAULT_OPERATORS}")
+    p.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
+    p.add_argument(
+        "--campaign",
+        type=int,
+        default=1,
+        metavar="K",
+        help="missions in a row sharing a store, so operators learn across them (default 1)",
+    )
+    p.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default sweep)")
+    p.add_argument("--engine", choices=("local", "dask"), default="local")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: local cluster)")
+    p.add_argument("--chunk", type=int, default=None, help="work units per task sent to a worker")
+    p.add_argument("--resume", action="store_true", help="run only what DIR does not hold yet")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def command(args: argparse.Namespace) -> int:
+    from executive.lab import report
+    from executive.lab.engines import make_engine
+
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be at least 1, got {args.workers}")
+    if args.chunk is not None and args.chunk < 1:
+        raise BadInput(f"--chunk must be at least 1, got {args.chunk}")
+    spec = SweepSpec(
+        mission=os.path.abspath(args.mission),
+        runs=args.runs,
+        policies=_names(args.policies, "policies"),
+        operators=_names(args.operators, "operators"),
+        seed=args.seed,
+        campaign=args.campaign,
+    )
+    check_spec(spec)
+
+    def progress(done: int, total: int, seconds: float) -> None:
+        if not args.quiet:
+            print(f"\r{done}/{total} units, {seconds:.0f} s", end="", file=sys.stderr, flush=True)
+
+    engine = make_engine(args.engine, args.workers, args.scheduler)
+    try:
+        counts = execute(spec, args.out, engine, resume=args.resume, chunk=args.chunk,
+                         progress=progress)  # fmt: skip
+    except BaseException:
+        engine.abort()
+        if not args.quiet:
+            print(file=sys.stderr)
+        raise
+    engine.close()
+    if not args.quiet:
+        print(file=sys.stderr)
+    summary = report.write_outputs(spec, args.out, plots=not args.no_plots)
+    print(report.table_text(summary))
+    print(
+        f"\n{counts['ran']} units run, {counts['skipped']} already done "
+        f"({spec.campaign} missions each) on {args.engine} with {engine.workers} workers "
+        f"in {counts['wall_seconds']:.1f} s; results in {args.out}/"
+    )
+    return EXIT_OK
+
+

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from executive import bench
 from executive.cli import main
+from executive.lab import bench
 
 SQUARE = str(Path(__file__).resolve().parents[2] / "missions" / "square.yaml")
 

@@ -17,8 +17,9 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   real work (a decision, the store, starting an attempt): `tree_fraction`
   is the share of the mission's wall time spent in ticks.
 - `decision_us_median` (and p90): the policy's `decide` during the mission,
-  situation building excluded; `decision_path_us_median` includes building
-  the situation from the store.
+  situation building excluded; `decision_path_us_median` is the whole path,
+  building each task's situation from the store the mission left, then
+  deciding.
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
   (the local engine). Target: at least 1.7 on two idle cores.
 
@@ -27,102 +28,100 @@ The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`.
 
 from __future__ import annotations
 
-import contextlib
+import argparse
 import copy
+import json
 import os
 import statistics
 import tempfile
 import time
-from unittest import mock
 
 import py_trees
 from py_trees.common import Status
 
-from executive import run as run_module
-from executive.engines import LocalEngine
-from executive.sweep import SweepSpec, check_spec, execute
-from trees.arbitrated import Arbitrated
+from arbitration.cost import Decision
+from arbitration.policies import Policy, Situation
+from executive.errors import EXIT_OK, BadInput
+from executive.lab.engines import LocalEngine
+from executive.lab.sweep import SweepSpec, check_spec, execute
+from executive.run import MissionSession, RunSpec, run_once
 from trees.plan import PlanNode, load_plan
+from trees.runtime import TreeRunner
+from world import World
 
 
-class _TimedPolicy:
-    """A policy's stand-in that times each decision."""
+class _TimedPolicy(Policy):
+    """A policy that times each decision of the policy it wraps."""
 
-    def __init__(self, policy):
+    def __init__(self, policy: Policy):
         self._policy = policy
         self.name = policy.name
         self.take_back = policy.take_back
-        self.needs_truth = getattr(policy, "needs_truth", False)
+        self.needs_truth = policy.needs_truth
         self.samples: list[float] = []
 
-    def decide(self, situation):
+    def decide(self, situation: Situation) -> Decision:
         start = time.perf_counter()
         decision = self._policy.decide(situation)
         self.samples.append(time.perf_counter() - start)
         return decision
 
 
+class _TimedWorld(World):
+    """The world, with the wall time of its own stepping added up."""
+
+    stepping = 0.0
+
+    def step(self) -> None:
+        start = time.perf_counter()
+        super().step()
+        self.stepping += time.perf_counter() - start
+
+
+class _TimedRunner(TreeRunner):
+    """The run loop, with the wall time of each tick kept."""
+
+    def __init__(self) -> None:
+        self.ticks: list[float] = []
+
+    def tick(self, root: py_trees.behaviour.Behaviour) -> None:
+        start = time.perf_counter()
+        root.tick_once()
+        self.ticks.append(time.perf_counter() - start)
+
+
+def _decision_paths(session: MissionSession) -> list[float]:
+    """Wall time of building each task's situation from the store as the
+    mission left it and deciding on it: the whole path of a decision."""
+    runtime, samples = session.runtime, []
+    for task in session.plan.tasks():
+        start = time.perf_counter()
+        runtime.policy.decide(runtime.situation(task, 0))
+        samples.append(time.perf_counter() - start)
+    return samples
+
+
 def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
     """Run the mission once, recording its world, its ticks and decisions."""
-    worlds, ticks, policies, paths = [], [], [], []
-    real_world, real_run_tree = run_module.World, run_module.run_tree
-    real_policy_for = run_module.policy_for
-
-    stepping = [0.0]
-
-    def world(*args, **kwargs):
-        w = real_world(*args, **kwargs)
-        worlds.append(w)
-        step = w.step
-
-        def timed_step():
-            start = time.perf_counter()
-            step()
-            stepping[0] += time.perf_counter() - start
-
-        w.step = timed_step
-        return w
-
-    def policy_for(plan, name):
-        timed = _TimedPolicy(real_policy_for(plan, name))
-        policies.append(timed)
-        return timed
-
-    def run_tree(root, runtime, tracker, **kwargs):
-        tick_once = root.tick_once
-
-        def timed_tick():
-            start = time.perf_counter()
-            tick_once()
-            ticks.append(time.perf_counter() - start)
-
-        root.tick_once = timed_tick
-        return real_run_tree(root, runtime, tracker, **kwargs)
-
-    real_situation = Arbitrated._situation
-
-    def situation(self):
+    runner = _TimedRunner()
+    spec = RunSpec(mission, seed=seed, policy=policy)
+    with MissionSession.prepare(spec, world_factory=_TimedWorld, tree_runner=runner) as session:
+        timed = _TimedPolicy(session.runtime.policy)
+        session.runtime.policy = timed
         start = time.perf_counter()
-        value = real_situation(self)
-        paths.append(time.perf_counter() - start)
-        return value
-
-    with contextlib.ExitStack() as stack:
-        stack.enter_context(mock.patch.object(run_module, "World", world))
-        stack.enter_context(mock.patch.object(run_module, "run_tree", run_tree))
-        stack.enter_context(mock.patch.object(run_module, "policy_for", policy_for))
-        stack.enter_context(mock.patch.object(Arbitrated, "_situation", situation))
-        start = time.perf_counter()
-        result = run_module.run_mission(mission, seed=seed, policy=policy)
+        result = session.run()
         wall = time.perf_counter() - start
+        paths = _decision_paths(session)
+        world = session.world
+    assert isinstance(world, _TimedWorld)
     return {
         "result": result,
         "wall": wall,
-        "world": worlds[0],
-        "stepping": stepping[0],
-        "ticks": ticks,
-        "decisions": policies[0].samples,
-        "situations": paths,
+        "world": world,
+        "stepping": world.stepping,
+        "ticks": runner.ticks,
+        "decisions": timed.samples,
+        "paths": paths,
     }
 
 
@@ -198,7 +197,7 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
                      operators=("novice",))  # fmt: skip
     check_spec(spec)  # a clear message on bad input, before any timing
     plan = load_plan(mission)
-    run_module.run_mission(mission, seed=seed)  # warm-up: imports, caches
+    run_once(RunSpec(mission, seed=seed))  # warm-up: imports, caches
     measured = _instrumented_mission(mission, seed, "principled")
     world = measured["world"]
     stepping = measured["stepping"]
@@ -227,8 +226,7 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
         "decisions": len(decisions),
         "decision_us_median": statistics.median(decisions) * 1e6,
         "decision_us_p90": _percentile(decisions, 0.9) * 1e6,
-        "decision_path_us_median": statistics.median(measured["situations"]) * 1e6
-        + statistics.median(decisions) * 1e6,
+        "decision_path_us_median": statistics.median(measured["paths"]) * 1e6,
         "sweep_runs": sweep_runs,
         "sweep_seconds_1_worker": one,
         "sweep_seconds_2_workers": two,
@@ -261,3 +259,23 @@ def text(figures: dict) -> str:
             f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.7)",
         ]
     )
+
+
+# -- the `executive bench` command ---------------------------------------------
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("mission", metavar="MISSION")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument(
+        "--sweep-runs", type=int, default=8, help="missions in the throughput figure (default 8)"
+    )
+
+
+def command(args: argparse.Namespace) -> int:
+    if args.sweep_runs < 2:
+        raise BadInput(f"--sweep-runs must be at least 2, got {args.sweep_runs}")
+    figures = run_bench(args.mission, seed=args.seed, sweep_runs=args.sweep_runs)
+    print(json.dumps(figures) if args.json else text(figures))
+    return EXIT_OK

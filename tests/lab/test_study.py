@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from executive import study
 from executive.cli import main
+from executive.lab import study
 
 
 @pytest.fixture(scope="module")

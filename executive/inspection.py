@@ -7,7 +7,9 @@ from __future__ import annotations
 import json
 import math
 
+from arbitration.performer import Performer
 from executive.log import LogContents
+from trees.events import AttemptEvent, DecisionEvent, StatusEvent
 
 STATUS_MARK = {"INVALID": "-", "RUNNING": "*", "SUCCESS": "o", "FAILURE": "x"}
 STATUS_UNICODE = {"INVALID": "-", "RUNNING": "*", "SUCCESS": "✓", "FAILURE": "✕"}
@@ -46,10 +48,11 @@ def decisions_table(log: LogContents) -> str:
             for i, (title, _, w) in enumerate(DECISION_COLUMNS)
         )
     ]
-    for event in log.of("decision"):
+    for event in log.of(DecisionEvent):
+        line = event.to_json()
         cells = []
         for i, (_, key, width) in enumerate(DECISION_COLUMNS):
-            text = _number(event.get(key))
+            text = _number(line.get(key))
             cells.append(f"{text:>{width}}" if i in (0, 4, 5, 6, 7, 8) else f"{text:<{width}}")
         rows.append(" ".join(cells).rstrip())
     return "\n".join(rows)
@@ -58,18 +61,18 @@ def decisions_table(log: LogContents) -> str:
 def state_at(log: LogContents, t: float) -> dict[str, str]:
     """Each node's status at simulated time t: the last status event at or
     before t, INVALID before any."""
-    state = {node["id"]: "INVALID" for node in log.header["tree"]}
-    for event in log.of("status"):
-        if event["t"] > t:
+    state = {node["id"]: "INVALID" for node in _header(log).tree}
+    for event in log.of(StatusEvent):
+        if event.t > t:
             break
-        state[event["node"]] = event["to"]
+        state[event.node] = event.to
     return state
 
 
 def tree_text(log: LogContents, state: dict[str, str], unicode: bool = True) -> str:
     marks = STATUS_UNICODE if unicode else STATUS_MARK
     children: dict[str | None, list[dict]] = {}
-    for node in log.header["tree"]:
+    for node in _header(log).tree:
         children.setdefault(node["parent"], []).append(node)
     lines: list[str] = []
 
@@ -83,8 +86,14 @@ def tree_text(log: LogContents, state: dict[str, str], unicode: bool = True) -> 
     return "\n".join(lines)
 
 
+def _header(log: LogContents):
+    if log.header is None:
+        raise ValueError(f"{log.path}: no header")
+    return log.header
+
+
 def decisions_json(log: LogContents) -> str:
-    return json.dumps(log.of("decision"), indent=1)
+    return json.dumps([e.to_json() for e in log.of(DecisionEvent)], indent=1)
 
 
 def state_json(log: LogContents, t: float) -> str:
@@ -98,29 +107,28 @@ def plot_timeline(log: LogContents, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    attempts = log.of("attempt")
-    agents = sorted({a["agent"] for a in attempts})
-    colours = {"system": "tab:blue"}
+    attempts = log.of(AttemptEvent)
+    agents = sorted({a.task.agent for a in attempts})
+    colours = {Performer.SYSTEM: "tab:blue", Performer.OPERATOR: "tab:orange"}
     fig, ax = plt.subplots(figsize=(12, 1 + 0.8 * len(agents)))
     for a in attempts:
-        row = agents.index(a["agent"])
-        colour = colours.get(a["by"], "tab:orange")
-        hatch = None if a["outcome"] == "success" else "xx"
+        row = agents.index(a.task.agent)
+        hatch = None if a.outcome == "success" else "xx"
         ax.barh(
             row,
-            a["t_end"] - a["t_start"],
-            left=a["t_start"],
-            color=colour,
+            a.duration,
+            left=a.t_start,
+            color=colours[a.performer],
             edgecolor="black",
             linewidth=0.3,
             hatch=hatch,
         )
     ax.set_yticks(range(len(agents)), agents)
     ax.set_xlabel("simulated time (s)")
-    header = log.header
+    header = _header(log)
     ax.set_title(
-        f"{header['mission']}: seed {header['seed']}, policy {header['policy']}, "
-        f"operator {header['operator']} (blue system, orange operator, hatched failed)"
+        f"{header.mission}: seed {header.seed}, policy {header.policy}, "
+        f"operator {header.operator} (blue system, orange operator, hatched failed)"
     )
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -32,7 +32,8 @@ from collections import defaultdict
 
 import numpy as np
 
-from executive.sweep import RUNS_FILE, SweepSpec, read_rows, unit_key
+from executive.lab.sweep import RUNS_FILE, SweepSpec, read_rows, unit_key
+from trees.events import plain
 
 BOOTSTRAP = 2000
 CSV_FIELDS = (
@@ -188,22 +189,12 @@ def summarize(spec: SweepSpec, rows: list[dict]) -> dict:
     return {"spec": spec.to_json(), "rows": table, "regret_by_position": regret_by_position}
 
 
-def _plain(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    return value
-
-
 def write_outputs(spec: SweepSpec, out: str, plots: bool = True) -> dict:
     """summary.json, runs.csv and (unless told not to) the plots."""
     rows = load(spec, out)
     summary = summarize(spec, rows)
     with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(_plain(summary), f, indent=1)
+        json.dump(plain(summary), f, indent=1)
         f.write("\n")
     with open(os.path.join(out, "runs.csv"), "w", encoding="utf-8", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")

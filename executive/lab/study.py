@@ -15,9 +15,14 @@ the error of knowing the true curve: what no predictor can beat.
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+
 import numpy as np
 
 from arbitration.learning import FAMILIES, predict
+from executive.errors import EXIT_OK, BadInput
 from world.operators import ExponentialCurve, LogCurve, PowerCurve
 
 START = 3  # every family can fit from here; the overall table scores j >= START
@@ -199,3 +204,30 @@ def plot_by_trial(result: dict, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+# -- the `executive study` command ---------------------------------------------
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--operators", type=int, default=200, help="simulated operators per family")
+    p.add_argument("--trials", type=int, default=20, help="trials per operator")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", metavar="DIR", help="write study.json and learning_error.png here")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def command(args: argparse.Namespace) -> int:
+    if args.operators < 1:
+        raise BadInput(f"--operators must be at least 1, got {args.operators}")
+    if args.trials < START + 2:
+        raise BadInput(f"--trials must be at least {START + 2}, got {args.trials}")
+    result = run_study(args.operators, args.trials, args.seed)
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        with open(os.path.join(args.out, "study.json"), "w", encoding="utf-8") as f:
+            json.dump(result, f, indent=1)
+        plot_by_trial(result, os.path.join(args.out, "learning_error.png"))
+    print(json.dumps(result) if args.json else text(result))
+    return EXIT_OK
+
+

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from executive import report
 from executive.cli import main
-from executive.engines import LocalEngine
-from executive.sweep import RUNS_FILE, SweepSpec, execute, mission_seed, read_rows
+from executive.lab import report
+from executive.lab.engines import LocalEngine
+from executive.lab.sweep import RUNS_FILE, SweepSpec, execute, mission_seed, read_rows
 
 ROOT = Path(__file__).resolve().parents[2]
 SQUARE = str(ROOT / "missions" / "square.yaml")

@@ -17,7 +17,7 @@ import json
 import os
 import sys
 
-from executive import report, study
+from executive.lab import report, study
 
 
 def _verdict(row: dict) -> str:

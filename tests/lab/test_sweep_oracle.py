@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from arbitration.cost import DecisionKind
 from arbitration.policies import get_policy
 from arbitration.store import ModelStore
 from executive.log import read_log
-from executive.run import run_mission
-from trees.events import EventStream
+from executive.run import RunSpec, run_once
+from trees.events import DecisionEvent, EventStream
 from trees.runtime import Runtime
 from world import World, make_operator
 
@@ -63,21 +64,22 @@ def test_other_policies_never_pay_for_the_truth(monkeypatch):
         raise AssertionError("ground truth computed for a policy that does not need it")
 
     monkeypatch.setattr(Runtime, "ground_truth", refuse)
-    result = run_mission(SQUARE, seed=2, operator="expert", policy="principled")
+    result = run_once(RunSpec(SQUARE, seed=2, operator="expert", policy="principled"))
     assert result.status in ("SUCCESS", "FAILURE")
 
 
 @pytest.mark.slow
 def test_an_oracle_mission_decides_on_the_truth(tmp_path):
     log_path = tmp_path / "oracle.jsonl"
-    result = run_mission(SQUARE, seed=2, operator="expert", policy="oracle", log_path=str(log_path))
+    spec = RunSpec(SQUARE, seed=2, operator="expert", policy="oracle")
+    result = run_once(spec, log_path=str(log_path))
     assert result.status == "SUCCESS"
     decisions = [
-        e for e in read_log(str(log_path)).events
-        if e["event"] == "decision" and e["initiator"] == "system"
+        e.decision for e in read_log(str(log_path)).of(DecisionEvent)
+        if e.decision.kind is DecisionKind.POLICY
     ]  # fmt: skip
-    assert decisions and all(d["predictor"] == "truth" for d in decisions)
-    assert all(d["policy"] == "oracle" for d in decisions)
+    assert decisions and all(d.predictor == "truth" for d in decisions)
+    assert all(d.policy == "oracle" for d in decisions)
     # the same seed reproduces the same run, truth simulations and all
-    again = run_mission(SQUARE, seed=2, operator="expert", policy="oracle")
+    again = run_once(spec)
     assert again.sim_time == result.sim_time

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from executive.engines import DaskEngine, LocalEngine
-from executive.sweep import execute
-from tests.executive.test_sweep import SMALL, rows_in, strip
+from executive.lab.engines import DaskEngine, LocalEngine
+from executive.lab.sweep import execute
+from tests.lab.test_sweep import SMALL, rows_in, strip
 
 pytest.importorskip("dask.distributed")
 

@@ -1,0 +1,57 @@
+"""The summary counts by the events' types: requests, takeovers and
+take-backs each by their decision's kind, time and repairs by performer."""
+
+import pytest
+
+from arbitration.cost import DecisionKind, Prices
+from arbitration.human import HumanHistory
+from arbitration.performer import Performer
+from arbitration.policies import Situation, get_policy, unarbitrated
+from arbitration.system import Attempt, SystemModel
+from executive.summary import Summary
+from trees.events import AttemptEvent, DecisionEvent, TaskRef
+
+DOCK = TaskRef("m/dock", "manipulator", "manipulator.dock")
+SYSTEM_MODEL = SystemModel.from_attempts([Attempt(0, True, 30.0), Attempt(0, False, 20.0)])
+
+
+def decision(kind, choice):
+    if kind is DecisionKind.POLICY:
+        situation = Situation(0, SYSTEM_MODEL, HumanHistory.from_times([5.0]))
+        made = get_policy("principled").decide(situation)
+        assert made.choice is choice  # a fast operator is asked, a slow one is not
+        return made
+    situation = Situation(0, None, HumanHistory(), prior=60.0)
+    return unarbitrated(kind, choice, policy="principled", failures=0, reason=kind.value,
+                        situation=situation)  # fmt: skip
+
+
+def test_each_kind_of_change_is_counted_once_and_only_as_itself():
+    summary = Summary()
+    events = [
+        (DecisionKind.SCRIPT, Performer.OPERATOR),
+        (DecisionKind.POLICY, Performer.OPERATOR),
+        (DecisionKind.TAKEOVER, Performer.OPERATOR),
+        (DecisionKind.TAKE_BACK, Performer.SYSTEM),
+        (DecisionKind.TAKE_BACK, Performer.SYSTEM),
+    ]
+    for kind, choice in events:
+        summary.callback(DecisionEvent(1.0, DOCK, decision(kind, choice)))
+    assert (summary.requests, summary.takeovers, summary.take_backs) == (1, 1, 2)
+
+
+def test_time_repairs_and_cost_by_performer():
+    summary = Summary(Prices(operator=2.0, teleoperated=0.5, autonomous=1.0, repair=100.0))
+    attempts = [
+        AttemptEvent(0.0, 10.0, DOCK, Performer.SYSTEM, None, 0, "catastrophic", ""),
+        AttemptEvent(10.0, 14.0, DOCK, Performer.SYSTEM, None, 1, "failure", ""),
+        AttemptEvent(14.0, 20.0, DOCK, Performer.OPERATOR, "ann", 0, "success", ""),
+    ]
+    for attempt in attempts:
+        summary.callback(attempt)
+    assert summary.system_time == 14.0 and summary.operator_time == 6.0
+    assert summary.catastrophic == 1 and summary.attempts == 3
+    counts = summary.skills["manipulator.dock"]
+    assert counts.completed_by[Performer.OPERATOR] == 1 and counts.failures == 2
+    assert summary.cost() == pytest.approx(2.5 * 6.0 + 1.0 * 14.0 + 100.0)
+    assert Summary().cost() is None
