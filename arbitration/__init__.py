@@ -1,6 +1,14 @@
-"""The paper's models, as pure math: learning curves, the system model, the
-human model, the cost-benefit decision, policies, and the model store.
+"""The paper's models and the store of what they learn from.
 
-Nothing here knows about behaviour trees or physics (DESIGN.md), so every
-function can be checked by hand against MODEL.md.
+The models and policies are math: learning curves (`learning`), the system
+model (`system`), the human model (`human`), the cost-benefit decision
+(`cost`) and the policies (`policies`), plain functions and values that can
+be checked by hand against MODEL.md. The rest persists the attempts they
+need: the records of each trial (`records`), the JSON-lines calibration
+format (`calibration`) and the SQLite model store (`store`). `performer`
+names who acts (the system or the operator); `checks` holds the input checks
+every boundary shares.
+
+Nothing here knows about behaviour trees or physics (DESIGN.md); the package
+imports only numpy, scipy and the standard library.
 """

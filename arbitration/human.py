@@ -89,9 +89,14 @@ def take_back_probability(history: HumanHistory, take_back: float) -> float:
     c = checks.positive_or_inf(take_back, "take-back constant c")
     if math.isinf(c):
         return 0.0
-    judged = [t for t in history.trials if t.prediction is not None]
-    exceeded = sum(1 for t in judged if not t.completed or t.time > c * t.prediction)
-    return (exceeded + 1) / (len(judged) + 2)
+    judged = exceeded = 0
+    for t in history.trials:
+        if t.prediction is None:
+            continue
+        judged += 1
+        if not t.completed or t.time > c * t.prediction:
+            exceeded += 1
+    return (exceeded + 1) / (judged + 2)
 
 
 class HumanModel:

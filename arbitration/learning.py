@@ -47,7 +47,7 @@ def fit_log_curve(times: Sequence[float]) -> tuple[float, float]:
     return _log_fit(ts)
 
 
-def _log_fit(ts: Sequence[float]) -> tuple[float, float]:
+def _log_fit(ts: Sequence[float] | np.ndarray) -> tuple[float, float]:
     x = np.log(np.arange(1, len(ts) + 1, dtype=float))
     y = np.asarray(ts, dtype=float)
     xc = x - x.mean()
@@ -205,6 +205,14 @@ class FamilyScore:
         return math.sqrt(sum(e * e for e in self.errors) / len(self.errors))
 
 
+def _paper_next(times: Sequence[float]) -> float:
+    """The paper's N(j) as a family's `predict_next` (at least one time)."""
+    value = predict(times).value
+    if value is None:
+        raise ValueError("the paper's predictor needs at least one trial time")
+    return value
+
+
 def score_families(times: Sequence[float], start: int = 3) -> dict[str, FamilyScore]:
     """Score every family, and the paper's piecewise predictor (`paper`), by
     one-step-ahead error: fit trials 1..j, predict j+1, for j = start..n-1."""
@@ -219,7 +227,7 @@ def score_families(times: Sequence[float], start: int = 3) -> dict[str, FamilySc
     predictors: dict[str, Callable[[Sequence[float]], float]] = {
         name: family.predict_next for name, family in FAMILIES.items()
     }
-    predictors["paper"] = lambda seen: predict(seen).value
+    predictors["paper"] = _paper_next
     return {
         name: FamilyScore(name, tuple(p(ts[:j]) - ts[j] for j in range(start, len(ts))))
         for name, p in predictors.items()

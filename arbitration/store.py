@@ -1,12 +1,11 @@
 """The model store: every recorded attempt and trial, on SQLite.
 
 The store is where the models' data lives between missions (MODEL.md,
-"Updating the models"). It records each performer's part of each trial of a
-task (a `TrialRecord`: agent, skill, operator or none for the autonomous
-system, the attempts with their failures before, outcome, duration and sim
-time, the run it belongs to) and hands back what the models are built from:
-the system's attempts of an (agent, skill), an operator's history of an
-(agent, skill), and the first-trial prior of the other operators.
+"Updating the models"). It keeps each performer's part of each trial of a
+task (a `TrialRecord` of `arbitration.records`) and hands back what the
+models are built from: the system's attempts of an (agent, skill), an
+operator's history of an (agent, skill), and the first-trial prior of the
+other operators. `revision()` says when any of it changed.
 
 Guarantees:
 
@@ -21,51 +20,34 @@ Guarantees:
   with a `ValueError` at open, as is a path that cannot be written.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
 
-Calibration data is exchanged as JSON lines, one trial per line with sorted
-keys (`export_jsonl` / `import_jsonl`); an import checks every line first and
-imports nothing if any line is bad, listing each as `path:line: problem`.
+`import_jsonl` / `export_jsonl` exchange calibration data in the JSON-lines
+format of `arbitration.calibration`; an import is one transaction, and
+imports nothing if any line is bad.
 """
 
 from __future__ import annotations
 
 import enum
-import io
-import json
 import math
 import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, suppress
-from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TypeVar
 
-from arbitration import checks
+from arbitration import calibration, checks
 from arbitration.human import HumanHistory, HumanTrial
+from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
 
 SCHEMA_VERSION = 1
-OUTCOMES = ("success", "failure", "catastrophic")
 APPLICATION_ID = 0x534C4154  # "SLAT": marks an SQLite file as a model store
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock
 
-TRIAL_KEYS = frozenset(
-    {
-        "agent",
-        "attempts",
-        "completed",
-        "duration",
-        "node",
-        "operator",
-        "prediction",
-        "run_id",
-        "skill",
-    }
-)
-TRIAL_REQUIRED = frozenset({"agent", "attempts", "completed", "run_id", "skill"})
-ATTEMPT_KEYS = frozenset({"duration", "failures_before", "outcome", "t_start"})
+_T = TypeVar("_T")
 
 
 class _Everyone(enum.Enum):
@@ -77,220 +59,6 @@ class _Everyone(enum.Enum):
 
 ALL = _Everyone.ALL
 """`operator=ALL` selects the system's trials and every operator's."""
-
-
-def _name(value: object, what: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise ValueError(f"{what} must be a non-empty string, got {value!r}")
-    return value
-
-
-@dataclass(frozen=True)
-class AttemptRecord:
-    """One attempt, as the executive saw it: failures of this performer
-    earlier in this trial, the outcome (one of `OUTCOMES`), the duration in
-    sim seconds and the sim time the attempt began."""
-
-    failures_before: int
-    outcome: str
-    duration: float
-    t_start: float
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "failures_before", checks.count(self.failures_before, "failures_before"))
-        if not isinstance(self.outcome, str) or self.outcome not in OUTCOMES:
-            raise ValueError(f"outcome must be one of {', '.join(OUTCOMES)}, got {self.outcome!r}")
-        set_(self, "duration", checks.duration(self.duration, "duration"))
-        set_(self, "t_start", checks.duration(self.t_start, "t_start"))
-
-    @property
-    def success(self) -> bool:
-        return self.outcome == "success"
-
-    def to_attempt(self) -> Attempt:
-        """The models' view of this attempt."""
-        return Attempt(
-            failures_before=self.failures_before,
-            success=self.outcome == "success",
-            duration=self.duration,
-            catastrophic=self.outcome == "catastrophic",
-        )
-
-
-@dataclass(frozen=True)
-class TrialRecord:
-    """One performer's part of one execution of a task.
-
-    `operator` is None for the autonomous system. `attempts` (at least one)
-    are in the order they were made: attempt n has `failures_before == n`,
-    since only a success ends the performer's part, and only the last one may
-    succeed. `completed` says this performer finished the task (its last
-    attempt succeeded); False means control passed on (hand-off, take-back,
-    takeover). `prediction` is the N(j) made before an operator's trial (for
-    P_to); a system trial has none. `duration` defaults to the sum of the
-    attempts' durations. `node` is the tree node id, for information.
-    """
-
-    run_id: str
-    agent: str
-    skill: str
-    operator: str | None
-    attempts: tuple[AttemptRecord, ...]
-    completed: bool
-    prediction: float | None = None
-    duration: float | None = None
-    node: str | None = None
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        _name(self.run_id, "run_id")
-        _name(self.agent, "agent")
-        if "." in self.agent:
-            raise ValueError(f"agent must not contain '.', got {self.agent!r}")
-        _name(self.skill, "skill")
-        agent, dot, action = self.skill.partition(".")
-        if not dot or not action or agent != self.agent:
-            raise ValueError(
-                f"skill must be named 'agent.action' with agent {self.agent!r} "
-                f"(e.g. {self.agent + '.dock'!r}), got {self.skill!r}"
-            )
-        if self.operator is not None:
-            _name(self.operator, "operator")
-        if self.node is not None:
-            _name(self.node, "node")
-        checks.flag(self.completed, "completed")
-        set_(self, "attempts", _checked_attempts(self.attempts, self.completed))
-        if self.prediction is not None:
-            if self.operator is None:
-                raise ValueError(
-                    "prediction is the N(j) made before an operator's trial; "
-                    "a system trial (operator None) has none"
-                )
-            set_(self, "prediction", checks.duration(self.prediction, "prediction"))
-        if self.duration is None:
-            set_(self, "duration", math.fsum(a.duration for a in self.attempts))
-        else:
-            set_(self, "duration", checks.duration(self.duration, "duration"))
-
-    @property
-    def t_start(self) -> float:
-        """Sim time the trial (its first attempt) began."""
-        return self.attempts[0].t_start
-
-    def to_attempts(self) -> list[Attempt]:
-        return [a.to_attempt() for a in self.attempts]
-
-    def to_json(self) -> dict[str, Any]:
-        """The calibration-data form: plain JSON values, every key present."""
-        return {
-            "agent": self.agent,
-            "attempts": [
-                {
-                    "duration": a.duration,
-                    "failures_before": a.failures_before,
-                    "outcome": a.outcome,
-                    "t_start": a.t_start,
-                }
-                for a in self.attempts
-            ],
-            "completed": self.completed,
-            "duration": self.duration,
-            "node": self.node,
-            "operator": self.operator,
-            "prediction": self.prediction,
-            "run_id": self.run_id,
-            "skill": self.skill,
-        }
-
-    @classmethod
-    def from_json(cls, obj: object, run_id_prefix: str = "") -> TrialRecord:
-        """A record from one line of calibration data (a decoded JSON object);
-        ValueError says which key is missing, unknown or wrong."""
-        if not isinstance(obj, dict):
-            raise ValueError(f"a trial must be a JSON object, got {type(obj).__name__}")
-        _check_keys(obj, TRIAL_KEYS, TRIAL_REQUIRED, "trial")
-        raw_attempts = obj["attempts"]
-        if not isinstance(raw_attempts, list):
-            raise ValueError(f"attempts must be a list, got {raw_attempts!r}")
-        attempts = []
-        for n, raw in enumerate(raw_attempts):
-            where = f"attempts[{n}]"
-            if not isinstance(raw, dict):
-                raise ValueError(f"{where} must be a JSON object, got {raw!r}")
-            _check_keys(raw, ATTEMPT_KEYS, ATTEMPT_KEYS, where)
-            try:
-                attempts.append(AttemptRecord(**raw))
-            except ValueError as e:
-                raise ValueError(f"{where}.{e}") from None
-        run_id = obj["run_id"]
-        if isinstance(run_id, str) and run_id.strip():
-            run_id = run_id_prefix + run_id
-        return cls(
-            run_id=run_id,
-            agent=obj["agent"],
-            skill=obj["skill"],
-            operator=obj.get("operator"),
-            attempts=tuple(attempts),
-            completed=obj["completed"],
-            prediction=obj.get("prediction"),
-            duration=obj.get("duration"),
-            node=obj.get("node"),
-        )
-
-
-def _checked_attempts(attempts: object, completed: bool) -> tuple[AttemptRecord, ...]:
-    if isinstance(attempts, (str, bytes, dict)):
-        raise ValueError(f"attempts must be a sequence of AttemptRecord, got {attempts!r}")
-    try:
-        items = tuple(attempts)  # type: ignore[arg-type]
-    except TypeError:
-        raise ValueError(
-            f"attempts must be a sequence of AttemptRecord, got {attempts!r}"
-        ) from None
-    if not items:
-        raise ValueError("attempts must hold at least one attempt (a trial with none is no data)")
-    for n, a in enumerate(items):
-        if not isinstance(a, AttemptRecord):
-            raise ValueError(f"attempts[{n}] must be an AttemptRecord, got {a!r}")
-        if a.failures_before != n:
-            raise ValueError(
-                f"attempts[{n}].failures_before must be {n} (the attempts before it in this "
-                f"trial, all of them failures), got {a.failures_before}"
-            )
-        if a.success and n != len(items) - 1:
-            raise ValueError(
-                f"attempts[{n}] succeeded but is not the last attempt: a success ends the trial"
-            )
-        if n and a.t_start < items[n - 1].t_start:
-            raise ValueError(
-                f"attempts[{n}].t_start ({a.t_start}) is before attempts[{n - 1}].t_start "
-                f"({items[n - 1].t_start}): attempts must be in the order they were made"
-            )
-    if completed != items[-1].success:
-        if completed:
-            raise ValueError(
-                f"completed is true but the last attempt's outcome is {items[-1].outcome!r}: "
-                "a performer completes a task by succeeding"
-            )
-        raise ValueError(
-            "completed is false but the last attempt succeeded: a success completes the task"
-        )
-    return items
-
-
-def _check_keys(obj: dict, allowed: frozenset, required: frozenset, what: str) -> None:
-    missing = sorted(required - obj.keys())
-    unknown = sorted(k for k in obj if k not in allowed)
-    problems = []
-    if missing:
-        problems.append("missing key" + ("s " if len(missing) > 1 else " ") + ", ".join(missing))
-    if unknown:
-        problems.append(
-            "unknown key" + ("s " if len(unknown) > 1 else " ") + ", ".join(map(repr, unknown))
-        )
-    if problems:
-        raise ValueError(f"{what}: " + "; ".join(problems))
 
 
 _SCHEMA = (
@@ -442,7 +210,7 @@ class ModelStore:
             )
         return version
 
-    def _retry_busy(self, action):
+    def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting
         # on the busy handler when another process is opening the file too.
         deadline = time.monotonic() + self.timeout
@@ -530,33 +298,7 @@ class ModelStore:
         lines are skipped. `run_id_prefix` is put before every run id.
         Returns the number of trials imported.
         """
-        if not isinstance(run_id_prefix, str):
-            raise ValueError(f"run_id_prefix must be a string, got {run_id_prefix!r}")
-        name, lines = _read_lines(source)
-        records: list[TrialRecord] = []
-        errors: list[str] = []
-        for lineno, line in enumerate(lines, start=1):
-            if not line.strip():
-                continue
-            try:
-                obj = json.loads(line, object_pairs_hook=_no_duplicate_keys)
-            except json.JSONDecodeError as e:
-                errors.append(f"{name}:{lineno}: bad JSON: {e.msg} at column {e.colno}")
-                continue
-            except ValueError as e:
-                errors.append(f"{name}:{lineno}: {e}")
-                continue
-            try:
-                records.append(TrialRecord.from_json(obj, run_id_prefix))
-            except ValueError as e:
-                errors.append(f"{name}:{lineno}: {e}")
-        if errors:
-            count = len(errors)
-            raise ValueError(
-                f"{count} bad line{'s' if count > 1 else ''} in {name}; nothing imported:\n"
-                + "\n".join(errors)
-            )
-        return self.record_trials(records)
+        return self.record_trials(calibration.read_trials(source, run_id_prefix))
 
     def _insert_trial(self, conn: sqlite3.Connection, record: TrialRecord) -> int:
         cursor = conn.execute(
@@ -575,6 +317,7 @@ class ModelStore:
             ),
         )
         trial_id = cursor.lastrowid
+        assert trial_id is not None  # every INSERT into a rowid table sets it
         for seq, attempt in enumerate(record.attempts):
             self._insert_attempt(conn, trial_id, seq, attempt)
         return trial_id
@@ -600,8 +343,8 @@ class ModelStore:
     def system_attempts(self, agent: str, skill: str) -> list[Attempt]:
         """The autonomous system's attempts of (agent, skill), in the order
         they were recorded."""
-        _name(agent, "agent")
-        _name(skill, "skill")
+        checks.name(agent, "agent")
+        checks.name(skill, "skill")
         with self._reading() as conn:
             rows = conn.execute(
                 "SELECT a.failures_before, a.outcome, a.duration FROM attempts AS a"
@@ -610,7 +353,7 @@ class ModelStore:
                 " ORDER BY t.id, a.seq",
                 (agent, skill),
             ).fetchall()
-        return [_attempt(row) for row in rows]
+        return [Attempt.from_outcome(*row) for row in rows]
 
     def system_model(self, agent: str, skill: str) -> SystemModel | None:
         """The system model of (agent, skill); None with no recorded attempts."""
@@ -620,9 +363,9 @@ class ModelStore:
     def human_history(self, operator: str, agent: str, skill: str) -> HumanHistory:
         """One operator's trials of (agent, skill), oldest first, with their
         attempts (failures_before is the operator's own F_h)."""
-        _name(operator, "operator")
-        _name(agent, "agent")
-        _name(skill, "skill")
+        checks.name(operator, "operator")
+        checks.name(agent, "agent")
+        checks.name(skill, "skill")
         with self._reading() as conn:
             trials = conn.execute(
                 "SELECT duration, prediction, completed FROM trials"
@@ -638,7 +381,7 @@ class ModelStore:
             ).fetchall()
         return HumanHistory(
             trials=tuple(HumanTrial(time=d, prediction=p, completed=bool(c)) for d, p, c in trials),
-            attempts=tuple(_attempt(row) for row in attempts),
+            attempts=tuple(Attempt.from_outcome(*row) for row in attempts),
         )
 
     def first_trial_mean(
@@ -647,10 +390,10 @@ class ModelStore:
         """The prior of MODEL.md: the mean, over the operators other than
         `excluding`, of each one's first completed trial time of (agent,
         skill). None when no other operator has completed one."""
-        _name(agent, "agent")
-        _name(skill, "skill")
+        checks.name(agent, "agent")
+        checks.name(skill, "skill")
         if excluding is not None:
-            _name(excluding, "excluding")
+            checks.name(excluding, "excluding")
         with self._reading() as conn:
             rows = conn.execute(
                 "SELECT duration FROM trials WHERE id IN ("
@@ -679,11 +422,11 @@ class ModelStore:
         if operator is None:
             where.append("t.operator IS NULL")
         elif operator is not ALL:
-            params.append(_name(operator, "operator"))
+            params.append(checks.name(operator, "operator"))
             where.append("t.operator = ?")
         for column, value in (("agent", agent), ("skill", skill), ("run_id", run_id)):
             if value is not None:
-                params.append(_name(value, column))
+                params.append(checks.name(value, column))
                 where.append(f"t.{column} = ?")  # column names are ours, values are parameters
         condition = (" WHERE " + " AND ".join(where)) if where else ""
         with self._reading() as conn:
@@ -726,24 +469,7 @@ class ModelStore:
         in insertion order. `operator` as for `trials`. A path is replaced
         whole (written aside, then renamed); a text file is written to at
         its position. Returns the number of trials written."""
-        records = self.trials(operator)
-        lines = [json.dumps(r.to_json(), sort_keys=True, allow_nan=False) + "\n" for r in records]
-        if isinstance(target, (str, os.PathLike)):
-            # Written next to the target and renamed over it: a crash leaves
-            # the old file or the new one, never half of it.
-            final = Path(target)
-            partial = final.with_name(f".{final.name}.{os.getpid()}.partial")
-            try:
-                with open(partial, "w", encoding="utf-8", newline="\n") as f:
-                    f.writelines(lines)
-                os.replace(partial, final)
-            except OSError as e:
-                with suppress(OSError):
-                    partial.unlink()
-                raise ValueError(f"{final}: cannot write: {e.strerror}") from None
-        else:
-            target.writelines(lines)
-        return len(records)
+        return calibration.write_trials(self.trials(operator), target)
 
     def operators(self) -> list[str]:
         """Every operator with a recorded trial, sorted."""
@@ -802,16 +528,6 @@ class ModelStore:
 # --------------------------------------------------------------------- helpers
 
 
-def _attempt(row: tuple) -> Attempt:
-    failures, outcome, duration = row
-    return Attempt(
-        failures_before=failures,
-        success=outcome == "success",
-        duration=duration,
-        catastrophic=outcome == "catastrophic",
-    )
-
-
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     if isinstance(records, TrialRecord):
         raise ValueError("record_trials takes a list of TrialRecord; use record_trial for one")
@@ -846,35 +562,3 @@ def _check_path(path: Path) -> None:
         raise ValueError(f"{path}: the directory {parent} is not writable")
     if path.exists() and not os.access(path, os.R_OK | os.W_OK):
         raise ValueError(f"{path}: the file is not readable and writable")
-
-
-def _read_lines(source: str | os.PathLike[str] | IO[str]) -> tuple[str, list[str]]:
-    if isinstance(source, (str, os.PathLike)):
-        name = os.fspath(source)
-        try:
-            with open(source, encoding="utf-8") as f:
-                return name, f.read().split("\n")
-        except OSError as e:
-            raise ValueError(f"{name}: cannot read: {e.strerror}") from None
-        except UnicodeDecodeError as e:
-            raise ValueError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    name = getattr(source, "name", None)
-    if not isinstance(name, str):
-        name = "<stream>"
-    if isinstance(source, io.TextIOBase) or hasattr(source, "read"):
-        text = source.read()
-        if not isinstance(text, str):
-            raise ValueError(f"{name}: must be opened as text, not bytes")
-        # Only newlines end a line (str.splitlines would also split a JSON
-        # string at U+2028 and the like).
-        return name, text.replace("\r\n", "\n").split("\n")
-    raise ValueError(f"source must be a path or a text file, got {source!r}")
-
-
-def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    obj: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in obj:
-            raise ValueError(f"duplicate key {key!r}")
-        obj[key] = value
-    return obj

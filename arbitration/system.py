@@ -36,6 +36,20 @@ class Attempt:
         if self.success and self.catastrophic:
             raise ValueError("an attempt cannot be both a success and a catastrophic failure")
 
+    @classmethod
+    def from_outcome(cls, failures_before: int, outcome: str, duration: float) -> Attempt:
+        """The attempt a recorded outcome names: `success`, `failure`, or
+        `catastrophic` (a failure that did damage)."""
+        if outcome == "success":
+            return cls(failures_before, True, duration)
+        if outcome == "failure":
+            return cls(failures_before, False, duration)
+        if outcome == "catastrophic":
+            return cls(failures_before, False, duration, catastrophic=True)
+        raise ValueError(
+            f"outcome must be 'success', 'failure' or 'catastrophic', got {outcome!r}"
+        )
+
 
 @dataclass(frozen=True)
 class GroupStats:
@@ -135,10 +149,11 @@ class SystemModel:
         human_repair = checks.non_negative(human_repair, "human_repair")
         if f >= self.d + 2:
             return Estimate(time=math.inf, handoff_at=None, repair=0.0)
-        best_time, best_h = math.inf, None
-        for h in range(f + 1, self.d + 3):
+        best_h = f + 1
+        best_time = self._plan(f, best_h, human)
+        for h in range(f + 2, self.d + 3):
             time = self._plan(f, h, human)
-            if best_h is None or time < best_time:
+            if time < best_time:
                 best_time, best_h = time, h
         repair = self._repair(f, best_h, human_repair)
         return Estimate(time=best_time, handoff_at=best_h, repair=repair)

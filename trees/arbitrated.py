@@ -26,7 +26,7 @@ from py_trees.common import Status
 from arbitration.cost import AUTONOMOUS, OPERATOR
 from arbitration.learning import predict
 from arbitration.policies import Situation
-from arbitration.store import AttemptRecord, TrialRecord
+from arbitration.records import AttemptRecord, TrialRecord
 from trees.plan import PlanNode
 from trees.runtime import Runtime
 

@@ -38,7 +38,8 @@ from pathlib import Path
 if __name__ == "__main__":  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from arbitration.store import AttemptRecord, ModelStore, TrialRecord
+from arbitration.records import AttemptRecord, TrialRecord
+from arbitration.store import ModelStore
 
 VICTIM_RUN = "victim"
 HANG_AFTER_ATTEMPT = 3  # the victim blocks after inserting this attempt (seq) of its 2nd trial

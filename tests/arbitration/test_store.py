@@ -22,14 +22,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from arbitration.human import HumanHistory, HumanTrial
-from arbitration.store import (
-    ALL,
-    OUTCOMES,
-    SCHEMA_VERSION,
-    AttemptRecord,
-    ModelStore,
-    TrialRecord,
-)
+from arbitration.records import OUTCOMES, AttemptRecord, TrialRecord
+from arbitration.store import ALL, SCHEMA_VERSION, ModelStore
 from arbitration.system import Attempt, SystemModel
 from tests.arbitration import store_worker
 

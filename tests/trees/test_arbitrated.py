@@ -8,7 +8,8 @@ import pytest
 from py_trees.common import Status
 
 from arbitration.policies import get_policy
-from arbitration.store import AttemptRecord, ModelStore, TrialRecord
+from arbitration.records import AttemptRecord, TrialRecord
+from arbitration.store import ModelStore
 from tests.trees.fakes import FakeOperator, FakeWorld, ScriptedPolicy
 from trees.compiler import StatusTracker, compile_node
 from trees.events import EventStream, Recorder
