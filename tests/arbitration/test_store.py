@@ -1,15 +1,14 @@
-"""The model store (arbitration/store.py): round trips, JSON lines, bad input,
-and real processes on a real file (concurrent writers, a writer killed or
-interrupted in the middle of a transaction)."""
+"""The model store (arbitration/store.py): round trips, calibration data in
+and out, bad input, and real processes on a real file (concurrent writers, a
+writer's commit seen by another, a writer killed or interrupted in the
+middle of a transaction)."""
 
 from __future__ import annotations
 
 import io
 import itertools
 import json
-import math
 import os
-import re
 import signal
 import sqlite3
 import subprocess
@@ -22,29 +21,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from arbitration.human import HumanHistory, HumanTrial
-from arbitration.records import OUTCOMES, AttemptRecord, TrialRecord
+from arbitration.performer import Performer
+from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.store import ALL, SCHEMA_VERSION, ModelStore
 from arbitration.system import Attempt, SystemModel
 from tests.arbitration import store_worker
+from tests.arbitration.builders import mixed_records, trial
 
 ROOT = Path(__file__).resolve().parents[2]
 WORKER = Path(store_worker.__file__).resolve()
 DOCK = ("manipulator", "manipulator.dock")
-
-
-def trial(
-    outcomes, durations=None, operator=None, run_id="run-1", skill="manipulator.dock", t0=0.0, **kw
-) -> TrialRecord:
-    """A well-formed trial from its outcomes; completed follows the last one."""
-    durations = durations or [10.0 + i for i in range(len(outcomes))]
-    attempts, t = [], t0
-    for i, (outcome, d) in enumerate(zip(outcomes, durations, strict=True)):
-        attempts.append(AttemptRecord(i, outcome, d, t))
-        t += d
-    agent = skill.split(".")[0]
-    return TrialRecord(
-        run_id, agent, skill, operator, tuple(attempts), completed=outcomes[-1] == "success", **kw
-    )
 
 
 @pytest.fixture(params=["memory", "file"])
@@ -284,6 +270,23 @@ def test_revision_changes_on_every_commit_by_anyone(tmp_path):
         assert s.revision() != second
 
 
+def test_another_connection_s_commit_changes_revision_and_the_models(tmp_path):
+    # The runtime keeps models until revision() changes: a write by another
+    # store object must change data_version and be read by the next query.
+    path = tmp_path / "s.db"
+    with ModelStore(path) as reader, ModelStore(path) as writer:
+        writer.record_trials([trial(["failure", "success"], [5.0, 7.0])])
+        before = reader.revision()
+        assert reader.system_model(*DOCK).groups[0].attempts == 1
+        assert reader.revision() == before
+        writer.record_trials([trial(["success"], [3.0], run_id="run-2")])
+        after = reader.revision()
+        assert after[0] == before[0]  # the reader wrote nothing itself
+        assert after[1] != before[1]
+        group = reader.system_model(*DOCK).groups[0]
+        assert (group.attempts, group.p, group.s, group.f) == (2, 0.5, 3.0, 5.0)
+
+
 def test_a_closed_store_says_so(tmp_path):
     s = ModelStore(tmp_path / "s.db")
     s.close()
@@ -294,25 +297,7 @@ def test_a_closed_store_says_so(tmp_path):
         s.record_trials([trial(["success"])])
 
 
-# ------------------------------------------------------------- JSON lines
-
-
-def mixed_records():
-    return [
-        trial(
-            ["failure", "catastrophic", "success"],
-            [20.1, 3.3, 27.9],
-            run_id="calib-0001",
-            node="square/side[0]/dock_first",
-        ),
-        trial(["failure"], [0.1 + 0.2], run_id="calib-0002", t0=12.5),
-        trial(
-            ["success"], [41.0], operator="alice", prediction=1 / 3, run_id="m-1", duration=44.25
-        ),
-        trial(
-            ["failure", "success"], [1e-9, 1e9], operator="bob", run_id="m-1", skill="crane.lift"
-        ),
-    ]
+# ------------------------------------------------------- calibration data
 
 
 def test_export_import_round_trips_exactly(tmp_path):
@@ -328,34 +313,6 @@ def test_export_import_round_trips_exactly(tmp_path):
         assert b.export_jsonl(again) == 4
     assert again.getvalue() == first
     assert sorted(p.name for p in tmp_path.iterdir() if "jsonl" in p.name) == ["calib.jsonl"]
-
-
-def test_export_replaces_a_file_whole_and_refuses_a_missing_directory(tmp_path):
-    path = tmp_path / "out.jsonl"
-    path.write_text("old content that is longer than the new one\n" * 100)
-    with ModelStore() as s:
-        s.record_trials(mixed_records()[:2])
-        assert s.export_jsonl(path, operator=None) == 2
-        assert len(path.read_text().splitlines()) == 2
-        assert [p.name for p in tmp_path.iterdir()] == ["out.jsonl"]  # no partial file left
-        with pytest.raises(ValueError, match=r"nowhere/out\.jsonl: cannot write"):
-            s.export_jsonl(tmp_path / "nowhere" / "out.jsonl")
-
-
-def test_export_writes_one_trial_per_line_with_sorted_keys():
-    out = io.StringIO()
-    with ModelStore() as s:
-        s.record_trials(mixed_records()[:1])
-        s.export_jsonl(out)
-    (line,) = out.getvalue().splitlines()
-    assert line == (
-        '{"agent": "manipulator", "attempts": [{"duration": 20.1, "failures_before": 0, '
-        '"outcome": "failure", "t_start": 0.0}, {"duration": 3.3, "failures_before": 1, '
-        '"outcome": "catastrophic", "t_start": 20.1}, {"duration": 27.9, "failures_before": 2, '
-        '"outcome": "success", "t_start": 23.400000000000002}], "completed": true, '
-        '"duration": 51.3, "node": "square/side[0]/dock_first", "operator": null, '
-        '"prediction": null, "run_id": "calib-0001", "skill": "manipulator.dock"}'
-    )
 
 
 def test_export_selects_by_operator():
@@ -391,102 +348,19 @@ def test_import_prefixes_run_ids_and_takes_minimal_lines():
     assert rec.duration == 5.0 and rec.prediction is None and rec.node is None
 
 
-def good_line(**changes) -> dict:
-    line = {
-        "agent": "manipulator",
-        "skill": "manipulator.dock",
-        "run_id": "calib-1",
-        "operator": None,
-        "completed": True,
-        "duration": 30.0,
-        "node": None,
-        "prediction": None,
-        "attempts": [
-            {"duration": 10.0, "failures_before": 0, "outcome": "failure", "t_start": 0.0},
-            {"duration": 20.0, "failures_before": 1, "outcome": "success", "t_start": 10.0},
-        ],
-    }
-    line.update(changes)
-    return line
-
-
-def bad_attempt(n, **changes) -> list:
-    attempts = good_line()["attempts"]
-    attempts[n] = {**attempts[n], **changes}
-    return attempts
-
-
-BAD_LINES = [  # (line text, what the message must say)
-    ('{"agent": "manipulator", ', "bad JSON"),
-    (json.dumps(good_line(skill=None)), "skill must be a non-empty string"),
-    (json.dumps({k: v for k, v in good_line().items() if k != "run_id"}), "missing key run_id"),
-    (json.dumps(good_line(colour="red")), "unknown key 'colour'"),
-    (json.dumps(good_line(completed="yes")), "completed must be true or false"),
-    (
-        json.dumps(good_line(attempts=bad_attempt(0, duration=-1.5))),
-        r"attempts\[0\].duration must not be negative",
-    ),
-    (
-        '{"agent": "manipulator", "skill": "manipulator.dock", "run_id": "x", "completed": true,'
-        ' "attempts": [{"duration": NaN, "failures_before": 0, "outcome": "success",'
-        ' "t_start": 0}]}',
-        r"attempts\[0\].duration must be finite",
-    ),
-    (
-        json.dumps(good_line(attempts=bad_attempt(1, outcome="win"))),
-        r"attempts\[1\].outcome must be one of success, failure, catastrophic",
-    ),
-    (
-        json.dumps(good_line(attempts=bad_attempt(1, failures_before=0))),
-        r"attempts\[1\].failures_before must be 1",
-    ),
-    (
-        json.dumps(good_line(attempts=bad_attempt(0, failures_before=1.0))),
-        r"attempts\[0\].failures_before must be a whole number",
-    ),
-    (
-        json.dumps(good_line(attempts=[{"dur": 1, "failures_before": 0, "outcome": "success"}])),
-        r"attempts\[0\]: missing keys duration, t_start; unknown key 'dur'",
-    ),
-    (json.dumps(good_line(attempts=[])), "at least one attempt"),
-    (json.dumps(good_line(completed=False)), "completed is false but the last attempt succeeded"),
-    (json.dumps([1, 2]), "must be a JSON object"),
-    ('{"agent": "a", "agent": "b"}', "duplicate key 'agent'"),
-]
-
-
-def test_import_reports_every_bad_line_and_imports_nothing(tmp_path):
+def test_a_bad_line_imports_nothing(tmp_path):
     path = tmp_path / "calib.jsonl"
-    good = json.dumps(good_line())
-    lines = [good]
-    for text, _ in BAD_LINES:
-        lines += [text, good]
-    path.write_text("\n".join(lines) + "\n")
+    good = json.dumps(mixed_records()[0].to_json())
+    path.write_text(good + "\n" + good.replace('"completed": true', '"completed": 1') + "\n")
     with ModelStore() as s:
         s.record_trials([trial(["success"], run_id="already")])
         with pytest.raises(ValueError) as raised:
             s.import_jsonl(path)
-        assert s.counts() == {"trials": 1, "attempts": 1}  # nothing imported
-    message = str(raised.value)
-    reported = [x for x in message.splitlines() if x.startswith(f"{path}:")]
-    assert len(reported) == len(BAD_LINES), message
-    assert message.startswith(f"{len(BAD_LINES)} bad lines in {path}; nothing imported")
-    for k, (_, expected) in enumerate(BAD_LINES):
-        lineno = 2 + 2 * k
-        prefix = f"{path}:{lineno}: "
-        assert reported[k].startswith(prefix), reported[k]
-        assert re.search(expected, reported[k]), (expected, reported[k])
-
-
-def test_import_of_a_missing_file_or_bytes_is_a_value_error(tmp_path):
-    with ModelStore() as s:
+        assert str(raised.value).startswith(f"1 bad line in {path}; nothing imported:\n{path}:2: ")
+        assert s.counts() == {"trials": 1, "attempts": 1}
         with pytest.raises(ValueError, match=r"nope\.jsonl: cannot read"):
             s.import_jsonl(tmp_path / "nope.jsonl")
-        (tmp_path / "bin.jsonl").write_bytes(b"\xff\xfe\x00")
-        with pytest.raises(ValueError, match="not UTF-8"):
-            s.import_jsonl(tmp_path / "bin.jsonl")
-        with pytest.raises(ValueError, match="as text"):
-            s.import_jsonl(io.BytesIO(b"{}"))
+        assert s.import_jsonl(io.StringIO(good)) == 1
 
 
 outcome = st.sampled_from(("failure", "catastrophic"))
@@ -531,93 +405,12 @@ def test_any_valid_trials_round_trip_through_store_and_jsonl(records):
             assert a.system_attempts(*agent_skill) == [
                 x.to_attempt()
                 for r in records
-                if r.operator is None and (r.agent, r.skill) == agent_skill
+                if r.performer is Performer.SYSTEM and (r.agent, r.skill) == agent_skill
                 for x in r.attempts
             ]
 
 
 # ------------------------------------------------------------- bad input
-
-
-def A(n=0, outcome="success", duration=1.0, t_start=0.0):
-    return AttemptRecord(n, outcome, duration, t_start)
-
-
-@pytest.mark.parametrize(
-    ("make", "message"),
-    [
-        (lambda: A(duration=-1.0), "duration must not be negative"),
-        (lambda: A(duration=math.nan), "duration must be finite"),
-        (lambda: A(duration=math.inf), "duration must be finite"),
-        (lambda: A(duration="5"), "duration must be a number of seconds"),
-        (lambda: A(t_start=-0.5), "t_start must not be negative"),
-        (lambda: A(n=-1), "failures_before must not be negative"),
-        (lambda: A(n=True), "failures_before must be a whole number"),
-        (lambda: A(outcome="ok"), "outcome must be one of success, failure, catastrophic"),
-        (lambda: TrialRecord("", "m", "m.dock", None, (A(),), True), "run_id must be a non-empty"),
-        (lambda: TrialRecord("r", " ", "m.dock", None, (A(),), True), "agent must be a non-empty"),
-        (
-            lambda: TrialRecord("r", "m", "dock", None, (A(),), True),
-            "skill must be named 'agent.action'",
-        ),
-        (lambda: TrialRecord("r", "m", "crane.dock", None, (A(),), True), "with agent 'm'"),
-        (lambda: TrialRecord("r", "m", "m.", None, (A(),), True), "skill must be named"),
-        (lambda: TrialRecord("r", "m.x", "m.x.dock", None, (A(),), True), "agent must not contain"),
-        (lambda: TrialRecord("r", "m", "m.dock", "", (A(),), True), "operator must be a non-empty"),
-        (lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, node=""), "node must be"),
-        (lambda: TrialRecord("r", "m", "m.dock", None, (), True), "at least one attempt"),
-        (lambda: TrialRecord("r", "m", "m.dock", None, A(), True), "sequence of AttemptRecord"),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (Attempt(0, True, 1.0),), True),
-            r"attempts\[0\] must be an AttemptRecord",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(1),), True),
-            r"attempts\[0\].failures_before must be 0",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(0, "failure"), A(2)), True),
-            r"attempts\[1\].failures_before must be 1",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(0), A(1)), True),
-            r"attempts\[0\] succeeded but is not the last",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(0, "failure"),), True),
-            "completed is true but the last attempt's outcome is 'failure'",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(0),), False),
-            "completed is false but the last attempt succeeded",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(0),), 1),
-            "completed must be true or false",
-        ),
-        (
-            lambda: TrialRecord(
-                "r", "m", "m.dock", None, (A(0, "failure", 1, 5.0), A(1, t_start=4.0)), True
-            ),
-            r"attempts\[1\].t_start \(4.0\) is before",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, prediction=3.0),
-            "a system trial .* has none",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", "al", (A(),), True, prediction=-3.0),
-            "prediction must not be negative",
-        ),
-        (
-            lambda: TrialRecord("r", "m", "m.dock", "al", (A(),), True, duration=math.nan),
-            "duration must be finite",
-        ),
-    ],
-)
-def test_bad_records_raise_value_errors_that_say_what_is_wrong(make, message):
-    with pytest.raises(ValueError, match=message):
-        make()
 
 
 def test_bad_store_arguments_raise_value_errors():
@@ -688,15 +481,6 @@ def test_an_empty_file_becomes_a_store(tmp_path):
     with ModelStore(path) as s:
         s.record_trials([trial(["success"])])
         assert s.counts() == {"trials": 1, "attempts": 1}
-
-
-def test_outcomes_constant():
-    assert OUTCOMES == ("success", "failure", "catastrophic")
-    assert [A(0, o).to_attempt() for o in OUTCOMES] == [
-        Attempt(0, True, 1.0, False),
-        Attempt(0, False, 1.0, False),
-        Attempt(0, False, 1.0, True),
-    ]
 
 
 # ------------------------------------------------------------- real processes
@@ -771,8 +555,8 @@ def test_two_processes_writing_at_once_lose_no_row(tmp_path, pause):
             assert [r for r in stored if r.run_id.startswith(f"w{w}-")] == expected[w]
         # each task's segments are adjacent: a transaction is never split
         for a, b in itertools.pairwise(stored):
-            if a.operator is None and not a.completed:
-                assert b.run_id == a.run_id and b.operator is not None
+            if a.performer is Performer.SYSTEM and not a.completed:
+                assert b.run_id == a.run_id and b.performer is Performer.OPERATOR
     writers = [r.run_id[:2] for r in stored]
     switches = sum(a != b for a, b in itertools.pairwise(writers))
     assert switches >= (10 if pause else 1)
@@ -791,6 +575,37 @@ def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
         with ModelStore(path) as s:
             assert s.trials() == task * 6
             assert s.integrity_check() == "ok"
+
+
+def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
+    path = tmp_path / "shared.db"
+    go = tmp_path / "go"
+    own = [
+        trial(["failure", "success"], [5.0, 7.0], skill="manipulator.grasp"),
+        trial(["success"], [4.0], skill="manipulator.dock"),
+    ]
+    (task,) = store_worker.make_tasks(9, 1)  # what the worker records
+    theirs = [r for r in task if r.performer is Performer.SYSTEM]
+    assert theirs  # the worker writes system attempts, or this proves nothing
+    with ModelStore(path) as reader:
+        reader.record_trials(own)
+        before = reader.revision()
+        models = {r.skill: reader.system_model(r.agent, r.skill) for r in own}
+        proc = _start("open", tmp_path / "ready", go, path)
+        _wait_for(tmp_path / "ready", proc)
+        assert reader.revision() == before  # nothing written yet
+        go.touch()
+        _finish([proc])
+        after = reader.revision()
+        assert after[0] == before[0] and after[1] != before[1]
+        for skill, model in models.items():
+            attempts = [
+                a.to_attempt() for r in own + theirs if r.skill == skill for a in r.attempts
+            ]
+            expected = SystemModel.from_attempts(attempts)
+            assert reader.system_model("manipulator", skill).groups == expected.groups
+            if any(r.skill == skill for r in theirs):
+                assert expected.groups != model.groups
 
 
 def _hang(tmp_path):

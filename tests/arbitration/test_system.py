@@ -80,6 +80,16 @@ def test_a_certain_success_ignores_an_infinite_operator():
     assert model.expected_time(0, math.inf).time == 8
 
 
+def test_an_attempt_from_its_recorded_outcome():
+    assert Attempt.from_outcome(2, "success", 4.5) == Attempt(2, True, 4.5, False)
+    assert Attempt.from_outcome(0, "failure", 1.0) == Attempt(0, False, 1.0, False)
+    assert Attempt.from_outcome(1, "catastrophic", 3.0) == Attempt(1, False, 3.0, True)
+    with pytest.raises(ValueError, match="outcome must be 'success', 'failure' or 'catastrophic'"):
+        Attempt.from_outcome(0, "Success", 1.0)
+    with pytest.raises(ValueError, match="duration must not be negative"):
+        Attempt.from_outcome(0, "failure", -1.0)
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="no recorded attempts"):
         SystemModel.from_attempts([])
