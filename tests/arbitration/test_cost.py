@@ -23,10 +23,14 @@ def test_principled_keeps_the_system_when_n_equals_its_expected_time():
     # costs. One trial of 40 s: N(1) = 40, the mean. So cost == benefit exactly.
     system = SystemModel.from_attempts([Attempt(0, True, 40.0), Attempt(0, True, 40.0)])
     tie = Situation(0, system, HumanHistory.from_times([40.0]))
+    # the two baselines say what the system's and the operator's choice are
+    the_system = get_policy("autonomous").decide(tie).choice
+    the_operator = get_policy("operator").decide(tie).choice
+    assert the_system != the_operator
     decision = get_policy("principled").decide(tie)
     assert (decision.e_t_h, decision.e_t_r) == (40.0, 40.0)
     assert decision.cost == decision.benefit == 40.0
-    assert decision.choice == "autonomous"
+    assert decision.choice == the_system
     # one second faster and the operator is asked: the tie is what decides
     faster = Situation(0, system, HumanHistory.from_times([39.0]))
-    assert get_policy("principled").decide(faster).choice == "operator"
+    assert get_policy("principled").decide(faster).choice == the_operator
