@@ -27,7 +27,7 @@ from py_trees.common import Status
 from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
 from arbitration.policies import Situation, unarbitrated
-from arbitration.store import AttemptRecord, TrialRecord
+from arbitration.records import AttemptRecord, TrialRecord
 from trees.events import (
     AttemptEvent,
     DecisionEvent,

@@ -145,12 +145,7 @@ class Runtime:
                 self._truths[key] = None
             else:
                 attempts = [
-                    Attempt(
-                        r.failures_before,
-                        r.result == "success",
-                        r.duration,
-                        r.result == "catastrophic",
-                    )
+                    Attempt.from_outcome(r.failures_before, r.result, r.duration)
                     for r in stats.attempts
                 ]
                 self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None

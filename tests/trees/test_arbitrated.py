@@ -8,7 +8,8 @@ import pytest
 from py_trees.common import Status
 
 from arbitration.policies import get_policy
-from arbitration.store import AttemptRecord, ModelStore, TrialRecord
+from arbitration.records import AttemptRecord, TrialRecord
+from arbitration.store import ModelStore
 from executive.summary import Summary
 from tests.trees.fakes import FakeOperator, FakeWorld, LineRecorder, ScriptedPolicy
 from trees.compiler import StatusTracker, compile_node
