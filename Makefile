@@ -44,4 +44,4 @@ evaluate: $(STAMP)
 		--out evaluation/square --resume --quiet
 	$(BIN)/executive study --operators 200 --trials 20 --out evaluation/study > /dev/null
 	$(BIN)/executive bench missions/square.yaml --json > evaluation/bench.json
-	$(BIN)/python -m executive.evaluation evaluation EVALUATION.md
+	$(BIN)/python -m executive.lab.evaluation evaluation EVALUATION.md

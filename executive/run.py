@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import py_trees
 import pymunk
 from py_trees.common import Status
 
@@ -35,7 +36,7 @@ from executive.errors import BadInput
 from executive.log import JsonlLog
 from executive.progress import ProgressDisplay
 from executive.summary import Summary
-from trees.compiler import StatusTracker, compile_plan, describe
+from trees.compiler import StatusTracker, compile_plan, describe, setup_tree
 from trees.events import EndEvent, EventStream, HeaderEvent, Observer, StalledEvent
 from trees.plan import Plan, load_plan
 from trees.runtime import Runtime, Stalled, TreeRunner
@@ -164,13 +165,20 @@ class RunSpec:
 WorldFactory = Callable[..., World]  # (settings, seed=...) -> a World
 
 
+@dataclass
 class MissionSession:
     """One mission run: `prepare(...)`, then `run()`, then `close()` (or use
     it as a context manager). Between the two steps the prepared parts
-    (`plan`, `runtime`, `root`, `world`, `summary`) may be looked at."""
+    (`plan`, `world`, `runtime`, `root`, `summary`) may be looked at."""
 
-    def __init__(self) -> None:  # use MissionSession.prepare
-        self._owned: list[Any] = []  # what close() closes: the log, an own store
+    spec: RunSpec
+    plan: Plan
+    world: World
+    runtime: Runtime
+    root: py_trees.behaviour.Behaviour
+    summary: Summary
+    tree_runner: TreeRunner
+    owned: list[Any]  # what close() closes: the log, a store the session opened
 
     @classmethod
     def prepare(
@@ -187,48 +195,44 @@ class MissionSession:
         """Check every input and build everything; nothing runs yet.
         `store` is an open ModelStore (the caller keeps it open), a path to
         a store file, or None for a fresh in-memory store."""
-        self = cls()
-        self.spec = spec
-        self.plan = plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
+        plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
         policy = policy_for(plan, spec.policy)
         world_seed, operator_seed = np.random.SeedSequence(spec.seed).spawn(2)
         operator = load_operator(spec.operator, operator_seed)
-        if isinstance(store, ModelStore):
-            model_store = store
-        else:
-            model_store = open_store(store, plan)
-            self._owned.append(model_store)
+        owned: list[Any] = []
         try:
+            if isinstance(store, ModelStore):
+                model_store = store
+            else:
+                model_store = open_store(store, plan)
+                owned.append(model_store)
+            sinks: list[Observer] = []
             if log_path is not None:
                 try:
-                    self._owned.append(JsonlLog(log_path))
+                    log = JsonlLog(log_path)
                 except ValueError as exc:
                     raise BadInput(str(exc)) from None
+                owned.append(log)
+                sinks.append(log)
             for agent, skill in model_store.skills():
                 history = model_store.human_history(operator.name, agent, skill)
                 done = sum(t.completed for t in history.trials)
                 if done:
                     operator.set_trials_done(skill, done)
-            self.world = world_factory(
-                plan.mission.world, seed=int(world_seed.generate_state(1)[0])
-            )
+            world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
             missions_before = [
                 r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
             ]
-            run_id = f"{plan.mission.mission}#{len(missions_before) + 1}"
-            self.summary = Summary(chosen_prices(plan))
-            sinks: list[Observer] = [self.summary]
-            sinks += [o for o in self._owned if isinstance(o, JsonlLog)]
+            summary = Summary(chosen_prices(plan))
             if progress:
                 sinks.append(ProgressDisplay(len(plan.tasks())))
-            events = EventStream([*sinks, *observers])
-            self.runtime = Runtime(
-                world=self.world,
+            runtime = Runtime(
+                world=world,
                 store=model_store,
                 policy=policy,
                 operator=operator,
-                events=events,
-                run_id=run_id,
+                events=EventStream([summary, *sinks, *observers]),
+                run_id=f"{plan.mission.mission}#{len(missions_before) + 1}",
                 priors={
                     skill: s.operator_prior
                     for skill, s in plan.mission.skills.items()
@@ -236,12 +240,13 @@ class MissionSession:
                 },
                 takeovers=spec.takeovers,
             )
-            self.root = compile_plan(plan, self.runtime)
-            self.tree_runner = tree_runner or TreeRunner()
+            root = compile_plan(plan)
+            setup_tree(root, runtime)
         except BaseException:
-            self.close()
+            for resource in reversed(owned):
+                resource.close()
             raise
-        return self
+        return cls(spec, plan, world, runtime, root, summary, tree_runner or TreeRunner(), owned)
 
     def header(self) -> HeaderEvent:
         return HeaderEvent(
@@ -294,8 +299,8 @@ class MissionSession:
         return RunResult(status, world.now, self.runtime.run_id, self.summary)
 
     def close(self) -> None:
-        while self._owned:
-            self._owned.pop().close()
+        while self.owned:
+            self.owned.pop().close()
 
     def __enter__(self) -> MissionSession:
         return self

@@ -45,13 +45,17 @@ SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 class AutonomousTask(py_trees.behaviour.Behaviour):
     """One autonomous attempt of a task per activation."""
 
-    def __init__(self, plan: PlanNode, runtime: Runtime):
+    runtime: Runtime  # given by setup(runtime=...), as py_trees hands dependencies
+
+    def __init__(self, plan: PlanNode):
         arguments = " ".join(f"{k}={v}" for k, v in plan.params.items())
         super().__init__(name=f"{plan.skill} {arguments}".strip())
         self.node_id = plan.id + "/auto"
         self.plan = plan
-        self.runtime = runtime
         self.run: Any = None
+
+    def setup(self, **kwargs: Any) -> None:
+        self.runtime = kwargs["runtime"]
 
     def initialise(self) -> None:
         self.run = self.runtime.world.start(self.plan.skill, dict(self.plan.params))
@@ -69,12 +73,13 @@ class AutonomousTask(py_trees.behaviour.Behaviour):
 class Arbitrated(py_trees.decorators.Decorator):
     """Decides, for each attempt of its task, who makes it."""
 
-    def __init__(self, plan: PlanNode, runtime: Runtime):
-        super().__init__(name=plan.name, child=AutonomousTask(plan, runtime))
+    runtime: Runtime  # given by setup(runtime=...)
+
+    def __init__(self, plan: PlanNode):
+        super().__init__(name=plan.name, child=AutonomousTask(plan))
         self.node_id = plan.id
         self.plan = plan
         self.task = TaskRef(plan.id, plan.agent, plan.skill)
-        self.runtime = runtime
         self.fixed = Performer.from_mode(plan.mode) if plan.mode is not None else None
         self._reset()
 
@@ -90,6 +95,9 @@ class Arbitrated(py_trees.decorators.Decorator):
         self.takeover = False
 
     # -- py_trees lifecycle ------------------------------------------------
+    def setup(self, **kwargs: Any) -> None:
+        self.runtime = kwargs["runtime"]
+
     def initialise(self) -> None:
         self._reset()
         self.runtime.world.new_trial(self.plan.skill, dict(self.plan.params))

@@ -3,7 +3,9 @@
 Composites map onto py_trees' own (with memory, so a finished task is never
 run again when its sequence is ticked); every task becomes an `Arbitrated`
 decorator around its `AutonomousTask`. Every behaviour carries the plan's
-stable id as `node_id` (py_trees' own ids are random uuids).
+stable id as `node_id` (py_trees' own ids are random uuids). A compiled tree
+needs nothing to be drawn; `setup_tree` hands it the run's `Runtime` through
+py_trees' `setup(**kwargs)` before it is ticked.
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ from trees.plan import Plan, PlanNode
 from trees.runtime import Runtime
 
 
-def compile_node(node: PlanNode, runtime: Runtime) -> py_trees.behaviour.Behaviour:
+def compile_node(node: PlanNode) -> py_trees.behaviour.Behaviour:
     if node.kind == "task":
-        return Arbitrated(node, runtime)
-    children = [compile_node(child, runtime) for child in node.children]
+        return Arbitrated(node)
+    children = [compile_node(child) for child in node.children]
+    behaviour: py_trees.behaviour.Behaviour
     if node.kind == "sequence":
         behaviour = py_trees.composites.Sequence(node.name, memory=True, children=children)
     elif node.kind == "selector":
@@ -33,13 +36,19 @@ def compile_node(node: PlanNode, runtime: Runtime) -> py_trees.behaviour.Behavio
         behaviour = py_trees.composites.Parallel(node.name, policy=policy, children=children)
     else:
         raise ValueError(f"unknown plan node kind {node.kind!r}")
-    behaviour.node_id = node.id
+    behaviour.node_id = node.id  # type: ignore[attr-defined]
     return behaviour
 
 
-def compile_plan(plan: Plan, runtime: Runtime) -> py_trees.behaviour.Behaviour:
+def compile_plan(plan: Plan) -> py_trees.behaviour.Behaviour:
     """The py_trees root of a checked mission."""
-    return compile_node(plan.root, runtime)
+    return compile_node(plan.root)
+
+
+def setup_tree(root: py_trees.behaviour.Behaviour, runtime: Runtime) -> None:
+    """Give every behaviour of `root` what a run needs (py_trees' setup)."""
+    for behaviour in root.iterate():
+        behaviour.setup(runtime=runtime)
 
 
 def walk(root: py_trees.behaviour.Behaviour):

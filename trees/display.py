@@ -4,25 +4,14 @@ from __future__ import annotations
 
 import py_trees
 
-from arbitration.policies import get_policy
 from trees.compiler import compile_plan
-from trees.events import EventStream
 from trees.plan import Plan
-from trees.runtime import Runtime
 
 
 def structure(plan: Plan) -> py_trees.behaviour.Behaviour:
-    """The mission's tree, compiled for looking at, not for running: it has
-    no world, store or operator."""
-    runtime = Runtime(
-        world=None,
-        store=None,
-        policy=get_policy(plan.mission.policy.name),
-        operator=None,
-        events=EventStream(),
-        run_id="show",
-    )
-    return compile_plan(plan, runtime)
+    """The mission's tree, compiled for looking at, not for running (no
+    setup: it has no world, store or operator)."""
+    return compile_plan(plan)
 
 
 def render(

@@ -19,10 +19,12 @@ keys, so the JSON Schema (draft 7) they produce helps editors too.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+import dataclasses
+from typing import TYPE_CHECKING, Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, create_model
 
+from arbitration import cost
 from world import WorldSettings
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
@@ -105,18 +107,22 @@ class SkillSettings(Strict):
     mode: Mode | None = Field(None, description="fix the mode of every task of this skill")
 
 
-class Prices(Strict):
-    """Eq 1's prices per second (repair: per repair)."""
-
-    operator: float = Field(1.0, ge=0)
-    teleoperated: float = Field(0.0, ge=0)
-    autonomous: float = Field(1.0, ge=0)
-    repair: float = Field(0.0, ge=0)
+# The mission's prices are arbitration's `Prices`, field for field: the
+# settings model is made from the dataclass, so the two cannot drift.
+if TYPE_CHECKING:
+    PricesSettings = Strict
+else:
+    PricesSettings = create_model(
+        "Prices",
+        __base__=Strict,
+        __doc__=cost.Prices.__doc__,
+        **{f.name: (float, Field(f.default, ge=0)) for f in dataclasses.fields(cost.Prices)},
+    )
 
 
 class PolicySettings(Strict):
     name: str = Field("principled", description="principled, full, autonomous, operator, ...")
-    prices: Prices = Field(default_factory=Prices)
+    prices: PricesSettings = Field(default_factory=PricesSettings)
     take_back: float | None = Field(
         None, gt=1, description="take-back constant c; leave out for infinity (never)"
     )

@@ -12,7 +12,7 @@ from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.store import ModelStore
 from executive.summary import Summary
 from tests.trees.fakes import FakeOperator, FakeWorld, LineRecorder, ScriptedPolicy
-from trees.compiler import StatusTracker, compile_node
+from trees.compiler import StatusTracker, compile_node, setup_tree
 from trees.events import EventStream
 from trees.plan import PlanNode
 from trees.runtime import Runtime, TreeRunner
@@ -45,7 +45,8 @@ def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, p
         priors=priors or {},
         max_attempts=max_attempts,
     )
-    root = compile_node(plan_root, runtime)
+    root = compile_node(plan_root)
+    setup_tree(root, runtime)
     TreeRunner().run(root, runtime, StatusTracker(root, runtime), max_sim_time=10_000)
     return root, recorder, runtime
 
