@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import pymunk
 
 from world import World, make_operator
-from world.demo import run_square
+from world.demo import run_square, shipped_profiles
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     last = None
     for seed in range(a.squares):
         world = World(seed=seed)
-        op = make_operator(a.operator, seed)
+        op = make_operator(a.operator, seed, shipped_profiles())
         t0 = time.perf_counter()
         outcomes = run_square(world, op)
         wall += time.perf_counter() - t0

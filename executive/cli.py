@@ -16,12 +16,13 @@ from trees.errors import MissionError
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from trees.plan import load_plan
 
     status = EXIT_OK
     for path in args.missions:
         try:
-            plan = load_plan(path)
+            plan = load_plan(resolve_mission(path))
         except MissionError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_BAD_INPUT
@@ -38,10 +39,11 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from executive.run import run_mission
 
     result = run_mission(
-        args.mission,
+        resolve_mission(args.mission),
         seed=args.seed,
         operator=args.operator,
         policy=args.policy,
@@ -114,10 +116,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from trees.display import render_plan
     from trees.plan import load_plan
 
-    print(render_plan(load_plan(args.mission), args.format), end="")
+    print(render_plan(load_plan(resolve_mission(args.mission)), args.format), end="")
     return EXIT_OK
 
 
@@ -145,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--operator",
         default="novice",
-        help="operator profile NAME (missions/operators.yaml) or FILE.yaml:NAME",
+        help="operator profile NAME (the bundled operators.yaml) or FILE.yaml:NAME",
     )
     p.add_argument(
         "--policy",
@@ -174,7 +177,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
     p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
     p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
-    from executive import commands
+    from executive import commands, examples
+
+    examples.add_arguments(
+        command("examples", examples.cmd_examples, "list the bundled example missions; copy them")
+    )
 
     commands.add_sweep_arguments(
         command("sweep", commands.cmd_sweep, "Monte Carlo comparison of policies on common seeds")

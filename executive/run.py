@@ -29,8 +29,9 @@ from executive.summary import Summary
 from trees.compiler import StatusTracker, compile_plan, describe
 from trees.events import EventStream, Observer
 from trees.plan import Plan, load_plan
+from trees.profiles import load_operator_profiles
 from trees.runtime import Runtime, Stalled, run_tree
-from world import DEFAULT_PROFILES, SimulatedOperator, World, load_operator_profiles
+from world import SimulatedOperator, World
 
 CALIBRATION_PREFIX = "calibration:"
 MAX_SIM_TIME = 6 * 3600.0  # a square takes minutes; hours means something is stuck
@@ -93,15 +94,15 @@ def versions() -> dict[str, str]:
 
 
 def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> SimulatedOperator:
-    """`NAME` from missions/operators.yaml, or `FILE.yaml:NAME`."""
+    """`NAME` from the bundled operators.yaml, or `FILE.yaml:NAME`; a
+    MissionError locates every problem of the file."""
+    from executive.examples import default_profiles
+
     if ":" in spec:
         path, name = spec.rsplit(":", 1)
     else:
-        path, name = str(DEFAULT_PROFILES), spec
-    try:
-        profiles = load_operator_profiles(path)
-    except (OSError, ValueError) as exc:
-        raise BadInput(str(exc)) from None
+        path, name = default_profiles(), spec
+    profiles = load_operator_profiles(path)
     if name not in profiles:
         raise BadInput(f"{path}: no operator profile '{name}' (profiles: {', '.join(profiles)})")
     return SimulatedOperator(profiles[name], name, np.random.default_rng(seed_sequence))

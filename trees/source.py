@@ -16,7 +16,7 @@ import yaml
 
 from trees.errors import MissionError, SourceError
 
-MAX_BYTES = 1 << 20  # a mission file larger than 1 MiB is refused unread
+MAX_BYTES = 1 << 20  # a file larger than 1 MiB is refused unread
 MAX_NODES = 100_000
 
 Path = tuple[str | int, ...]
@@ -63,9 +63,10 @@ def _mark(node: yaml.Node) -> tuple[int, int]:
 
 
 class _Builder:
-    def __init__(self, loader: yaml.CSafeLoader, located: Located):
+    def __init__(self, loader: yaml.CSafeLoader, located: Located, what: str):
         self.loader = loader
         self.located = located
+        self.what = what
         self.errors: list[SourceError] = []
         self.seen: set[int] = set()
 
@@ -78,7 +79,8 @@ class _Builder:
             raise _TooLarge(node)
         if id(node) in self.seen:
             # The composer shares one node for an anchor and its aliases.
-            self.fail(node, "anchors and aliases (&name, *name) are not allowed in mission files")
+            message = f"anchors and aliases (&name, *name) are not allowed in {self.what} files"
+            self.fail(node, message)
             return None
         self.seen.add(id(node))
         self.located.positions[path] = _mark(node)
@@ -105,7 +107,7 @@ class _Builder:
         result: dict[str, object] = {}
         for key_node, value_node in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":
-                self.fail(key_node, "merge keys (<<) are not allowed in mission files")
+                self.fail(key_node, f"merge keys (<<) are not allowed in {self.what} files")
                 continue
             if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != "tag:yaml.org,2002:str":
                 self.fail(key_node, "mapping keys must be plain strings")
@@ -127,10 +129,10 @@ class _TooLarge(Exception):
         self.node = node
 
 
-def read_yaml(path: str, text: bytes | str | None = None) -> Located:
+def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission") -> Located:
     """Read one YAML document as Located data; raise MissionError with every
     problem found. `text` overrides reading `path` (which then only names
-    the source in messages)."""
+    the source in messages); `what` the file holds names it in messages."""
     if text is None:
         try:
             with open(path, "rb") as handle:
@@ -152,8 +154,8 @@ def read_yaml(path: str, text: bytes | str | None = None) -> Located:
     try:
         root = loader.get_single_node()
         if root is None:
-            raise MissionError([SourceError(path, 1, 1, "the file is empty: no mission in it")])
-        builder = _Builder(loader, located)
+            raise MissionError([SourceError(path, 1, 1, f"the file is empty: no {what} in it")])
+        builder = _Builder(loader, located, what)
         located.data = builder.build(root, ())
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark

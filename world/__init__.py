@@ -17,11 +17,10 @@ from world.actions import (
 )
 from world.core import Anomaly, AttemptRecord, GroupStats, SystemStats, World
 from world.operators import (
-    DEFAULT_PROFILES,
     OperatorProfile,
     ProfileError,
+    ProfileIssue,
     SimulatedOperator,
-    load_operator_profiles,
     make_operator,
     parse_operator_profiles,
 )
@@ -30,7 +29,6 @@ from world.settings import WorldSettings
 __all__ = [
     "ACTIONS",
     "AGENTS",
-    "DEFAULT_PROFILES",
     "ENDS",
     "SIDES",
     "ActionOutcome",
@@ -41,12 +39,12 @@ __all__ = [
     "GroupStats",
     "OperatorProfile",
     "ProfileError",
+    "ProfileIssue",
     "SimulatedOperator",
     "SystemStats",
     "Verdict",
     "World",
     "WorldSettings",
-    "load_operator_profiles",
     "make_operator",
     "node_of",
     "parse_operator_profiles",

@@ -9,10 +9,28 @@ attempt's outcome. ``run_square`` is what the benchmark times.
 from __future__ import annotations
 
 from collections.abc import Callable
+from importlib import resources
+
+import yaml
 
 from world.actions import ActionOutcome
 from world.core import World
-from world.operators import SimulatedOperator, make_operator
+from world.operators import (
+    OperatorProfile,
+    SimulatedOperator,
+    make_operator,
+    parse_operator_profiles,
+)
+
+
+def shipped_profiles() -> dict[str, OperatorProfile]:
+    """The bundled operator profiles (package data of `missions`), for this
+    plain-script driver. The executive reads profile files strictly, with
+    line and column (`trees.profiles`, which the world may not import); the
+    bundled file is held to that reader by its tests, so a safe load of it
+    serves here."""
+    text = resources.files("missions").joinpath("operators.yaml").read_text(encoding="utf-8")
+    return parse_operator_profiles(yaml.safe_load(text), "missions/operators.yaml")
 
 
 def side_steps(k: int) -> list[tuple[str, dict]]:
@@ -85,7 +103,7 @@ def run_square(
 
 def main(seed: int = 0, sides: int = 1, operator: str = "intermediate") -> int:
     world = World(seed=seed)
-    op = make_operator(operator, seed)
+    op = make_operator(operator, seed, shipped_profiles())
 
     def report(skill, params, out):
         args = ",".join(f"{k}={v}" for k, v in params.items())

@@ -1,7 +1,8 @@
 """Simulated operators: ground-truth learning curves, noise, slips, attention.
 
-A profile (``OperatorProfile``, loaded from ``missions/operators.yaml`` by
-``load_operator_profiles``) gives, per skill, a learning curve from one of
+A profile (``OperatorProfile``; ``parse_operator_profiles`` validates the
+plain data of a profile file, such as the bundled ``missions/operators.yaml``
+that ``trees.profiles`` reads) gives, per skill, a learning curve from one of
 three families, so the paper's log predictor is tested against curves it does
 not share:
 
@@ -20,11 +21,10 @@ world calls ``complete_trial(skill)`` when a teleoperated attempt succeeds.
 from __future__ import annotations
 
 import math
-from pathlib import Path
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from world.actions import ACTIONS
@@ -115,13 +115,28 @@ class OperatorProfile(_Model):
             raise KeyError(f"operator profile has no skill {skill!r}") from None
 
 
-class ProfileError(ValueError):
-    """A profile file that is refused; ``errors`` lists 'path: message' strings."""
+@dataclass(frozen=True)
+class ProfileIssue:
+    """One problem of profile data, where it stands in the data: ``at_key``
+    when the key at ``path`` is what is wrong (an unknown one), not its value."""
 
-    def __init__(self, errors: list[str], source: str = "") -> None:
-        self.errors = errors
+    path: tuple[str | int, ...]
+    message: str
+    at_key: bool = False
+
+    def __str__(self) -> str:
+        return f"{'.'.join(map(str, self.path)) or '(top level)'}: {self.message}"
+
+
+class ProfileError(ValueError):
+    """Profile data that is refused: every ``issues``, and ``errors`` the same
+    as 'dotted.path: message' strings."""
+
+    def __init__(self, issues: list[ProfileIssue], source: str = "") -> None:
+        self.issues = issues
+        self.errors = [str(issue) for issue in issues]
         head = f"{source}: " if source else ""
-        super().__init__(head + "; ".join(errors))
+        super().__init__(head + "; ".join(self.errors))
 
 
 _MESSAGES = {
@@ -134,10 +149,10 @@ _MESSAGES = {
 }
 
 
-def _format_errors(prefix: str, exc: ValidationError) -> list[str]:
+def _issues(prefix: str, exc: ValidationError) -> list[ProfileIssue]:
     out = []
     for err in exc.errors():
-        loc = [str(p) for p in err["loc"]]
+        loc = list(err["loc"])
         # drop the discriminator tag pydantic inserts into a union's location
         if "curve" in loc:
             i = loc.index("curve")
@@ -155,53 +170,39 @@ def _format_errors(prefix: str, exc: ValidationError) -> list[str]:
             msg = err["msg"]
             if msg.startswith("Value error, "):
                 msg = msg[len("Value error, ") :]
-        path = ".".join([prefix, *loc]) if loc else prefix
-        out.append(f"{path}: {msg}")
+        out.append(ProfileIssue((prefix, *loc), msg, at_key=err["type"] == "extra_forbidden"))
     return out
 
 
 def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorProfile]:
     """Validate already-parsed YAML data: a mapping name -> profile."""
     if not isinstance(data, dict) or not data:
-        raise ProfileError(["(top level): must be a mapping of operator name -> profile"], source)
-    errors: list[str] = []
+        raise ProfileError([ProfileIssue((), "must be a mapping of operator name -> profile")],
+                           source)
+    issues: list[ProfileIssue] = []
     profiles: dict[str, OperatorProfile] = {}
     for name, raw in data.items():
         if not isinstance(name, str):
-            errors.append(f"{name!r}: operator names must be strings")
+            issues.append(ProfileIssue((name,), "operator names must be strings", at_key=True))
             continue
         if isinstance(raw, dict) and isinstance(raw.get("skills"), dict):
             for agent, actions in raw["skills"].items():
                 if not isinstance(actions, dict):
-                    errors.append(f"{name}.skills.{agent}: must be a mapping of action -> skill")
+                    message = "must be a mapping of action -> skill"
+                    issues.append(ProfileIssue((name, "skills", agent), message))
                     continue
                 for action in actions:
                     if f"{agent}.{action}" not in ACTIONS:
-                        errors.append(
-                            f"{name}.skills.{agent}.{action}: unknown skill "
-                            f"(known: {', '.join(ACTIONS)})"
-                        )
+                        message = f"unknown skill (known: {', '.join(ACTIONS)})"
+                        where = (name, "skills", agent, action)
+                        issues.append(ProfileIssue(where, message, at_key=True))
         try:
             profiles[name] = OperatorProfile.model_validate(raw)
         except ValidationError as exc:
-            errors.extend(_format_errors(name, exc))
-    if errors:
-        raise ProfileError(errors, source)
+            issues.extend(_issues(name, exc))
+    if issues:
+        raise ProfileError(issues, source)
     return profiles
-
-
-def load_operator_profiles(path: str | Path) -> dict[str, OperatorProfile]:
-    """Read and validate an operator profile file; raises ProfileError naming every field."""
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    try:
-        data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    except yaml.YAMLError as exc:
-        raise ProfileError([f"not valid YAML: {exc}"], str(path)) from None
-    return parse_operator_profiles(data, str(path))
-
-
-DEFAULT_PROFILES = Path(__file__).resolve().parent.parent / "missions" / "operators.yaml"
 
 
 class SimulatedOperator:
@@ -305,11 +306,8 @@ class SimulatedOperator:
         return world.now >= self._whim_at[run.run_id]
 
 
-def make_operator(
-    name: str, seed: int, profiles: dict[str, OperatorProfile] | None = None
-) -> SimulatedOperator:
-    """Convenience: the named profile (default file) with a generator seeded by ``seed``."""
-    profiles = load_operator_profiles(DEFAULT_PROFILES) if profiles is None else profiles
+def make_operator(name: str, seed: int, profiles: dict[str, OperatorProfile]) -> SimulatedOperator:
+    """Convenience: the named profile with a generator seeded by ``seed``."""
     if name not in profiles:
         raise KeyError(f"no operator profile {name!r} (have: {', '.join(profiles)})")
     return SimulatedOperator(profiles[name], name, np.random.default_rng(seed))

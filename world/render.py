@@ -94,11 +94,11 @@ def render(world: World, path: str | Path, title: str | None = None) -> Path:
 
 def render_at(seed: int, at: float, out: str | Path, operator: str = "intermediate") -> Path:
     """Run the demo square on ``seed`` until simulated time ``at`` and render it."""
-    from world.demo import run_square
+    from world.demo import run_square, shipped_profiles
     from world.operators import make_operator
 
     world = World(seed=seed)
-    op = make_operator(operator, seed)
+    op = make_operator(operator, seed, shipped_profiles())
 
     class _Stop(Exception):
         pass

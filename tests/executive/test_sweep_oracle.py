@@ -9,9 +9,11 @@ import pytest
 
 from arbitration.policies import get_policy
 from arbitration.store import ModelStore
+from executive.examples import default_profiles
 from executive.log import read_log
 from executive.run import run_mission
 from trees.events import EventStream
+from trees.profiles import load_operator_profiles
 from trees.runtime import Runtime
 from world import World, make_operator
 
@@ -23,7 +25,7 @@ def runtime_for(world, policy="oracle"):
         world=world,
         store=ModelStore(":memory:"),
         policy=get_policy(policy),
-        operator=make_operator("expert", 0),
+        operator=make_operator("expert", 0, load_operator_profiles(default_profiles())),
         events=EventStream([]),
         run_id="t#1",
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from tests.world.conftest import helper_operator, ready_to_dock, settings
 from world import World, make_operator
+from world.demo import shipped_profiles
 
 ACQ = ("eye.acquire", {"side": 0, "end": "first"})
 DOCK = ("manipulator.dock", {"side": 0, "end": "first"})
@@ -76,7 +77,7 @@ def test_watching_operator_notices_the_stuck_crane_and_intervenes():
     s = settings(crane={"stuck_probability": 1.0}, manipulator=PERFECT)
     world = World(s, 0)
     ready_to_dock(world, helper_operator(), brace=False)
-    watcher = make_operator("expert", 0)  # notices after 3 s
+    watcher = make_operator("expert", 0, shipped_profiles())  # notices after 3 s
     run = world.start("crane.brace", {"side": 0, "end": "first"})
     noticed_at = None
     while not run.done:
@@ -135,7 +136,7 @@ def test_move_in_clutter_is_slower_and_less_reliable_autonomously():
             assert out.detail == "collided with clutter"
         auto_clutter.append(total)
         world = World(clutter, seed)
-        op = make_operator("expert", seed)
+        op = make_operator("expert", seed, shipped_profiles())
         op.complete_trial("manipulator.move")
         human_clutter.append(world.run("manipulator.move", {"side": 0}, op).duration)
     mean = lambda xs: sum(xs) / len(xs)  # noqa: E731

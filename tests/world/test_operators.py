@@ -13,14 +13,14 @@ from pydantic import ValidationError
 from tests.world.conftest import helper_operator, settings
 from world import (
     ACTIONS,
-    DEFAULT_PROFILES,
     ProfileError,
     SimulatedOperator,
     World,
     WorldSettings,
-    load_operator_profiles,
     make_operator,
+    parse_operator_profiles,
 )
+from world.demo import shipped_profiles
 
 GOOD = {
     "novice": {
@@ -34,20 +34,14 @@ GOOD = {
 }
 
 
-def _write(tmp_path, data) -> str:
-    path = tmp_path / "ops.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return str(path)
-
-
-def _errors(tmp_path, data) -> list[str]:
+def _errors(data) -> list[str]:
     with pytest.raises(ProfileError) as info:
-        load_operator_profiles(_write(tmp_path, data))
+        parse_operator_profiles(data)
     return info.value.errors
 
 
 def test_shipped_profiles_load_and_cover_every_skill():
-    profiles = load_operator_profiles(DEFAULT_PROFILES)
+    profiles = shipped_profiles()
     assert {"novice", "intermediate", "expert", "noisy"} <= set(profiles)
     families = set()
     for profile in profiles.values():
@@ -57,24 +51,24 @@ def test_shipped_profiles_load_and_cover_every_skill():
     assert profiles["noisy"].noise > profiles["expert"].noise
 
 
-def test_good_profile_loads(tmp_path):
-    profiles = load_operator_profiles(_write(tmp_path, GOOD))
+def test_good_profile_loads():
+    profiles = parse_operator_profiles(GOOD)
     assert profiles["novice"].skill("crane.brace").curve(1) == 40
 
 
-def test_unknown_skill_is_refused_naming_the_field(tmp_path):
+def test_unknown_skill_is_refused_naming_the_field():
     data = yaml.safe_load(yaml.safe_dump(GOOD))
     data["novice"]["skills"]["manipulator"]["dokc"] = data["novice"]["skills"]["manipulator"][
         "dock"
     ]
-    errors = _errors(tmp_path, data)
+    errors = _errors(data)
     assert any(e.startswith("novice.skills.manipulator.dokc: unknown skill") for e in errors)
 
 
-def test_negative_mass_is_refused_naming_the_field(tmp_path):
+def test_negative_mass_is_refused_naming_the_field():
     data = yaml.safe_load(yaml.safe_dump(GOOD))
     data["novice"]["hand_mass"] = -2.0
-    assert _errors(tmp_path, data) == ["novice.hand_mass: must be > 0"]
+    assert _errors(data) == ["novice.hand_mass: must be > 0"]
 
 
 @pytest.mark.parametrize(
@@ -88,19 +82,19 @@ def test_negative_mass_is_refused_naming_the_field(tmp_path):
         ({"family": "log", "a": -1, "b": 90, "floor": 25, "c": 1}, "curve.c: unknown field"),
     ],
 )
-def test_malformed_curve_is_refused_naming_the_field(tmp_path, curve, field):
+def test_malformed_curve_is_refused_naming_the_field(curve, field):
     data = yaml.safe_load(yaml.safe_dump(GOOD))
     data["novice"]["skills"]["crane"]["brace"]["curve"] = curve
-    errors = _errors(tmp_path, data)
+    errors = _errors(data)
     prefix = "novice.skills.crane.brace."
     assert any(e.startswith(prefix + field) for e in errors), errors
 
 
-def test_every_error_is_reported_at_once(tmp_path):
+def test_every_error_is_reported_at_once():
     data = yaml.safe_load(yaml.safe_dump(GOOD))
     data["novice"]["hand_mass"] = 0
     data["novice"]["skills"]["eye"] = {"acquier": GOOD["novice"]["skills"]["crane"]["brace"]}
-    errors = _errors(tmp_path, data)
+    errors = _errors(data)
     assert len(errors) == 2, errors
     assert "novice.skills.eye.acquier" in str(errors) and "novice.hand_mass" in str(errors)
 
@@ -115,7 +109,7 @@ def test_world_settings_name_the_field():
 
 
 def test_curve_families():
-    ops = load_operator_profiles(DEFAULT_PROFILES)
+    ops = shipped_profiles()
     nov = SimulatedOperator(ops["novice"], "novice", np.random.default_rng(0))
     c = ops["novice"].skill("manipulator.dock").curve
     assert c(1) == 95.0 and math.isclose(c(4), -24 * math.log(4) + 95)
@@ -137,7 +131,7 @@ def _brace_trial(world, op):
 
 
 def test_teleoperated_times_follow_the_profile_curve():
-    profiles = load_operator_profiles(DEFAULT_PROFILES)
+    profiles = shipped_profiles()
     n_ops, n_trials = 40, 12
     times = np.zeros((n_ops, n_trials))
     for i in range(n_ops):
@@ -162,7 +156,7 @@ def test_teleoperated_times_follow_the_profile_curve():
 
 
 def test_teleoperated_dock_runs_in_the_physics_at_the_operator_pace():
-    profiles = load_operator_profiles(DEFAULT_PROFILES)
+    profiles = shipped_profiles()
     durations = []
     for seed in range(25):
         world = World(settings(), seed)
@@ -202,7 +196,7 @@ def test_whim_takeover_is_seeded():
 
 
 def test_set_trials_done_restores_practice():
-    op = make_operator("novice", 0)
+    op = make_operator("novice", 0, shipped_profiles())
     op.set_trials_done("eye.acquire", 5)
     assert op.trials_done("eye.acquire") == 5
     assert op.true_expected_time("eye.acquire") == op.curve_time("eye.acquire", 6)

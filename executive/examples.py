@@ -1,0 +1,130 @@
+"""The bundled examples: the mission files, calibration data and operator
+profiles shipped inside the package `missions`, so that an installed
+`executive` runs anywhere.
+
+`resolve_mission` turns a MISSION argument into a file: an existing path as
+it is, else the name of a bundled example (`square`, `square.yaml`).
+`executive examples` lists them; `--copy DIR` writes them out, with their
+calibration data at the same relative place (a mission's `calibration:` is
+read relative to the mission file) and the operator profiles, to be edited.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+from importlib import resources
+from pathlib import Path
+
+from executive.errors import EXIT_OK, BadInput
+from trees.errors import MissionError, SourceError
+from trees.profiles import load_operator_profiles
+from trees.source import read_yaml
+
+PROFILES_NAME = "operators.yaml"
+_DATA_SUFFIXES = (".yaml", ".jsonl", ".md")
+
+
+def bundled_dir() -> Path:
+    """The folder of the bundled files, on disk."""
+    root = resources.files("missions")
+    if not isinstance(root, Path):  # e.g. imported from a zip: no file paths to hand out
+        raise BadInput(f"the bundled examples are not files on disk ({root})")
+    return root
+
+
+def default_profiles() -> str:
+    """The bundled operator profiles, `executive run --operator NAME`'s file."""
+    return str(bundled_dir() / PROFILES_NAME)
+
+
+def example_names() -> list[str]:
+    """The bundled missions' names: their file names without `.yaml`."""
+    return sorted(p.stem for p in bundled_dir().glob("*.yaml") if p.name != PROFILES_NAME)
+
+
+def resolve_mission(argument: str) -> str:
+    """The mission file `argument` means: an existing path as it is given,
+    else the bundled example of that name; MissionError (located at 1:1, as
+    any unreadable file) naming the examples when it is neither."""
+    if os.path.exists(argument):
+        return argument
+    name = argument.removesuffix(".yaml")
+    if os.sep not in argument and "/" not in argument and name in example_names():
+        return str(bundled_dir() / f"{name}.yaml")
+    message = (
+        f"cannot read: no such file, nor a bundled example "
+        f"(bundled: {', '.join(example_names())})"
+    )
+    raise MissionError([SourceError(argument, 1, 1, message)])
+
+
+def bundled_files() -> list[Path]:
+    """Every bundled data file, relative to `bundled_dir()`."""
+    root = bundled_dir()
+    found = [
+        p.relative_to(root)
+        for p in root.rglob("*")
+        if p.is_file() and p.suffix in _DATA_SUFFIXES and "__pycache__" not in p.parts
+    ]
+    return sorted(found)
+
+
+def copy_examples(destination: str) -> list[Path]:
+    """Copy every bundled file into `destination` (created if need be), at
+    the same relative paths; nothing is overwritten: BadInput, and nothing
+    written, if any of them is there already. Returns the paths written."""
+    target = Path(destination)
+    files = bundled_files()
+    present = [str(target / f) for f in files if (target / f).exists()]
+    if present:
+        raise BadInput(f"would overwrite {', '.join(present)}: remove them or copy elsewhere")
+    written = []
+    for relative in files:
+        (target / relative).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(bundled_dir() / relative, target / relative)
+        written.append(target / relative)
+    return written
+
+
+def _summary_of(path: Path) -> str:
+    """The first sentence of a bundled mission's description."""
+    data = read_yaml(str(path)).data
+    text = data.get("description", "") if isinstance(data, dict) else ""
+    first = " ".join(str(text).split()).split(". ")[0]
+    return first.rstrip(".")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--copy",
+        metavar="DIR",
+        help="write the examples, their calibration data and operators.yaml into DIR",
+    )
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    if args.copy is not None:
+        for path in copy_examples(args.copy):
+            print(f"wrote {path}")
+        return EXIT_OK
+    names = example_names()
+    width = max(len(n) for n in names)
+    print(f"bundled examples (in {bundled_dir()}):")
+    for name in names:
+        print(f"  {name:{width}}  {_summary_of(bundled_dir() / f'{name}.yaml')}")
+    profiles = load_operator_profiles(default_profiles())
+    print(f"operator profiles ({PROFILES_NAME}): {', '.join(profiles)}")
+    print("run one with `executive run NAME`; `executive examples --copy DIR` writes them out")
+    return EXIT_OK
+
+
+__all__ = [
+    "bundled_dir",
+    "bundled_files",
+    "copy_examples",
+    "default_profiles",
+    "example_names",
+    "resolve_mission",
+]

@@ -1,0 +1,113 @@
+"""Operator profile files read as strictly as missions: YAML refusals and
+the world's profile errors, each at its line and column, all at once."""
+
+from pathlib import Path
+
+import pytest
+
+from trees.errors import MissionError
+from trees.profiles import load_operator_profiles
+from world import ACTIONS
+
+SHIPPED = Path(__file__).resolve().parents[2] / "missions" / "operators.yaml"
+
+GOOD = """\
+novice:
+  hand_mass: 5.0
+  skills:
+    manipulator:
+      dock: {curve: {family: log, a: -20, b: 90, floor: 25}}
+    crane:
+      brace: {curve: {family: power, first: 40, asymptote: 15, rate: 0.5}}
+"""
+
+
+def errors_of(text: str, path: str = "ops.yaml") -> list[str]:
+    with pytest.raises(MissionError) as info:
+        load_operator_profiles(path, text)
+    return [str(e) for e in info.value.errors]
+
+
+def test_the_shipped_profiles_pass_the_strict_reader():
+    profiles = load_operator_profiles(str(SHIPPED))
+    assert {"novice", "intermediate", "expert", "noisy"} <= set(profiles)
+    for profile in profiles.values():
+        for skill in ACTIONS:
+            profile.skill(skill)  # every skill of the world has a curve
+
+
+def test_a_good_file_gives_its_profiles():
+    profiles = load_operator_profiles("ops.yaml", GOOD)
+    assert list(profiles) == ["novice"]
+    assert profiles["novice"].skill("crane.brace").curve(1) == 40
+    assert profiles["novice"].noise == 0.2  # the model's default
+
+
+def test_a_duplicate_key_is_refused_at_its_line():
+    text = GOOD.replace("  hand_mass: 5.0\n", "  hand_mass: 5.0\n  hand_mass: 6.0\n")
+    assert errors_of(text) == [
+        "ops.yaml:3:3: duplicate key 'hand_mass' (first at line 2, column 3)"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (
+            "a: &p {skills: {}}\nb: *p\n",
+            "ops.yaml:1:4: anchors and aliases (&name, *name) are not allowed in operator "
+            "profile files",
+        ),
+        (
+            "a:\n  <<: {noise: 0.1}\n  skills: {}\n",
+            "ops.yaml:2:3: merge keys (<<) are not allowed in operator profile files",
+        ),
+        (
+            "a: !!python/object/apply:os.system [echo]\n",
+            "ops.yaml:1:4: tag tag:yaml.org,2002:python/object/apply:os.system is not "
+            "allowed: only plain YAML data",
+        ),
+        ("", "ops.yaml:1:1: the file is empty: no operator profile in it"),
+        ("a: [1\n", "ops.yaml:2:1: invalid YAML"),
+    ],
+)
+def test_yaml_beyond_plain_data_is_refused_at_its_line(text, expected):
+    errors = errors_of(text)
+    assert len(errors) == 1 and errors[0].startswith(expected), errors
+
+
+def test_profile_errors_are_located_and_reported_at_once():
+    text = (
+        "novice:\n"  # 1
+        "  hand_mass: -2.0\n"  # 2: a value out of range, at the value
+        "  noize: 0.1\n"  # 3: an unknown field, at the key
+        "  skills:\n"  # 4
+        "    manipulator:\n"  # 5
+        "      dokc: {curve: {family: log, a: -1, b: 3, floor: 1}}\n"  # 6: unknown skill
+        "    crane:\n"  # 7
+        "      brace: {curve: {family: power, first: 40, asymptote: 15}}\n"  # 8: no rate
+        "expert:\n"  # 9
+        "  noise: 0.2\n"  # 10: no skills
+    )
+    errors = errors_of(text)
+    assert errors[0] == "ops.yaml:2:14: novice.hand_mass: must be > 0"
+    assert errors[1] == "ops.yaml:3:3: novice.noize: unknown field"
+    assert errors[2].startswith("ops.yaml:6:7: novice.skills.manipulator.dokc: unknown skill")
+    # a missing key is reported at the mapping that lacks it; the curve's
+    # discriminator tag is no part of the path
+    assert errors[3] == "ops.yaml:8:22: novice.skills.crane.brace.curve.rate: field required"
+    assert errors[4] == "ops.yaml:10:3: expert.skills: field required"
+    assert len(errors) == 5, errors
+
+
+def test_a_file_that_is_not_a_mapping_of_profiles_is_refused():
+    assert errors_of("- novice\n") == [
+        "ops.yaml:1:1: (top level): must be a mapping of operator name -> profile"
+    ]
+
+
+def test_an_unreadable_file_is_a_located_error(tmp_path):
+    path = str(tmp_path / "missing.yaml")
+    with pytest.raises(MissionError) as info:
+        load_operator_profiles(path)
+    assert str(info.value).startswith(f"{path}:1:1: cannot read")

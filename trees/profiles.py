@@ -1,0 +1,31 @@
+"""Reading an operator profile file as strictly as a mission file.
+
+The YAML goes through the same positioned reader (`trees.source`): duplicate
+keys, anchors, aliases, tags and merge keys are refused with line and
+column. The plain data is then validated by the world's own profile model
+(`world.parse_operator_profiles`), and every problem it names by data path is
+mapped back to where that path stands in the file. All errors come at once,
+as one MissionError of `path:line:col: message` lines.
+"""
+
+from __future__ import annotations
+
+from trees.errors import MissionError
+from trees.source import read_yaml
+from world import OperatorProfile, ProfileError, parse_operator_profiles
+
+
+def load_operator_profiles(
+    path: str, text: str | bytes | None = None
+) -> dict[str, OperatorProfile]:
+    """The profiles of the file at `path` (or of `text`, `path` then only
+    naming it), keyed by operator name; MissionError with every problem."""
+    located = read_yaml(path, text, what="operator profile")
+    try:
+        return parse_operator_profiles(located.data)
+    except ProfileError as exc:
+        errors = [located.error(i.path, str(i), at_key=i.at_key) for i in exc.issues]
+        raise MissionError(errors) from None
+
+
+__all__ = ["load_operator_profiles"]
