@@ -23,6 +23,7 @@ from arbitration.cost import Prices
 from arbitration.policies import Policy, get_policy
 from arbitration.store import ModelStore
 from executive.errors import BadInput
+from executive.examples import default_profiles
 from executive.log import JsonlLog
 from executive.progress import ProgressDisplay
 from executive.summary import Summary
@@ -96,8 +97,6 @@ def versions() -> dict[str, str]:
 def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> SimulatedOperator:
     """`NAME` from the bundled operators.yaml, or `FILE.yaml:NAME`; a
     MissionError locates every problem of the file."""
-    from executive.examples import default_profiles
-
     if ":" in spec:
         path, name = spec.rsplit(":", 1)
     else:
