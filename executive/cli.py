@@ -19,12 +19,13 @@ from trees.errors import MissionError
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from trees.plan import load_plan
 
     status = EXIT_OK
     for path in args.missions:
         try:
-            plan = load_plan(path)
+            plan = load_plan(resolve_mission(path))
         except MissionError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_BAD_INPUT
@@ -41,9 +42,12 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from executive.run import RunSpec, run_once
 
-    spec = RunSpec(args.mission, seed=args.seed, operator=args.operator, policy=args.policy)
+    spec = RunSpec(
+        resolve_mission(args.mission), seed=args.seed, operator=args.operator, policy=args.policy
+    )
     result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
     print(result.summary.text())
     if result.status == "INTERRUPTED":
@@ -99,8 +103,9 @@ def _inspect_learning(args: argparse.Namespace) -> int:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from executive.calibrate import calibrate
+    from executive.examples import resolve_mission
 
-    counts = calibrate(args.mission, args.runs, args.out, seed=args.seed)
+    counts = calibrate(resolve_mission(args.mission), args.runs, args.out, seed=args.seed)
     outcomes = ", ".join(f"{n} {status}" for status, n in sorted(counts["statuses"].items()))
     print(
         f"{counts['runs']} autonomous runs ({outcomes}): {counts['trials']} system trials, "
@@ -110,10 +115,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from trees.display import render_plan
     from trees.plan import load_plan
 
-    print(render_plan(load_plan(args.mission), args.format), end="")
+    print(render_plan(load_plan(resolve_mission(args.mission)), args.format), end="")
     return EXIT_OK
 
 
@@ -150,7 +156,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p.add_argument(
         "--operator",
         default="novice",
-        help="operator profile NAME (missions/operators.yaml) or FILE.yaml:NAME",
+        help="operator profile NAME (the bundled operators.yaml) or FILE.yaml:NAME",
     )
     p.add_argument(
         "--policy",
@@ -179,6 +185,11 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
     p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
     p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
+    from executive import examples
+
+    examples.add_arguments(
+        command("examples", examples.cmd_examples, "list the bundled example missions; copy them")
+    )
     for name, help_text in LAB_COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         if name == selected:  # only the named lab command is imported

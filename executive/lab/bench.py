@@ -42,6 +42,7 @@ from py_trees.common import Status
 from arbitration.cost import Decision
 from arbitration.policies import Policy, Situation
 from executive.errors import EXIT_OK, BadInput
+from executive.examples import resolve_mission
 from executive.lab.engines import LocalEngine
 from executive.lab.sweep import SweepSpec, check_spec, execute
 from executive.run import MissionSession, RunSpec, run_once
@@ -276,6 +277,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def command(args: argparse.Namespace) -> int:
     if args.sweep_runs < 2:
         raise BadInput(f"--sweep-runs must be at least 2, got {args.sweep_runs}")
-    figures = run_bench(args.mission, seed=args.seed, sweep_runs=args.sweep_runs)
+    mission = resolve_mission(args.mission)
+    figures = run_bench(mission, seed=args.seed, sweep_runs=args.sweep_runs)
     print(json.dumps(figures) if args.json else text(figures))
     return EXIT_OK

@@ -309,6 +309,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
+    from executive.examples import resolve_mission
     from executive.lab import report
     from executive.lab.engines import make_engine
 
@@ -317,7 +318,7 @@ def command(args: argparse.Namespace) -> int:
     if args.chunk is not None and args.chunk < 1:
         raise BadInput(f"--chunk must be at least 1, got {args.chunk}")
     spec = SweepSpec(
-        mission=os.path.abspath(args.mission),
+        mission=os.path.abspath(resolve_mission(args.mission)),
         runs=args.runs,
         policies=_names(args.policies, "policies"),
         operators=_names(args.operators, "operators"),
