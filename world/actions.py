@@ -16,14 +16,24 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Literal
 
 if TYPE_CHECKING:  # pragma: no cover
-    from world.core import World
+    from world.core import Trial, World
     from world.operators import SimulatedOperator
 
 Result = Literal["success", "failure", "catastrophic"]
-RESULTS: tuple[str, ...] = ("success", "failure", "catastrophic")
 AGENTS: tuple[str, ...] = ("manipulator", "crane", "eye")
 SIDES: tuple[int, ...] = (0, 1, 2, 3)
 ENDS: tuple[str, ...] = ("first", "second")
+
+# Who made an autonomous attempt, in the house's vocabulary (a performer is
+# `system` or `operator`: arbitration.performer, which the world does not import).
+SYSTEM = "system"
+
+# Simulated times are sums of control periods that binary floats do not hold
+# exactly (0.1 s). The clock and durations are rounded to CLOCK_DIGITS decimals
+# (nanoseconds), and a comparison of times allows TIME_EPS, so that a deadline
+# falling on a period boundary is met in that period and not one later.
+CLOCK_DIGITS = 9
+TIME_EPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -144,7 +154,7 @@ class ActionOutcome:
     t_start: float
     t_end: float
     detail: str = ""
-    by: str | None = None  # operator name, None when autonomous
+    by: str = SYSTEM  # "system", or the name of the operator who teleoperated it
 
     @property
     def success(self) -> bool:
@@ -171,7 +181,6 @@ class ActionRun:
     """
 
     needs_physics: bool = False  # subclasses set it while contact dynamics matter
-    trial: Any = None  # the world's Trial this attempt belongs to
 
     def __init__(
         self,
@@ -180,14 +189,15 @@ class ActionRun:
         params: dict[str, Any],
         operator: SimulatedOperator | None,
         run_id: int,
-        failures_before: int,
+        trial: Trial,
     ) -> None:
         self.world = world
         self.spec = spec
         self.params = dict(params)
         self.operator = operator
         self.run_id = run_id
-        self.failures_before = failures_before  # within the current trial, ground truth
+        self.trial = trial  # the trial this attempt belongs to (its estimation bias)
+        self.failures_before = trial.failures  # within the trial so far, ground truth
         self.t_start = world.now
         self.status = "pending"
         self.outcome: ActionOutcome | None = None
@@ -204,8 +214,9 @@ class ActionRun:
         return self.spec.agent
 
     @property
-    def by(self) -> str | None:
-        return None if self.operator is None else self.operator.name
+    def by(self) -> str:
+        """Who makes the attempt: ``"system"`` or the operator's name."""
+        return SYSTEM if self.operator is None else self.operator.name
 
     @property
     def elapsed(self) -> float:
@@ -240,7 +251,7 @@ class ActionRun:
         t_end = self.world.now
         self.outcome = ActionOutcome(
             result=verdict.result,
-            duration=round(t_end - self.t_start, 9),
+            duration=round(t_end - self.t_start, CLOCK_DIGITS),
             t_start=self.t_start,
             t_end=t_end,
             detail=verdict.detail,

@@ -15,7 +15,7 @@ import copy
 import hashlib
 import math
 import struct
-from collections.abc import Iterable
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,10 +23,11 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
-from world.actions import ACTIONS, ActionOutcome, ActionRun, node_of
+from world.actions import ACTIONS, CLOCK_DIGITS, ActionOutcome, ActionRun, node_of
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
+from world.skills import SKILLS
 
 STREAMS = ("layout", "estimate", "faults", "sensing", "move")
 
@@ -41,7 +42,7 @@ class Anomaly:
     detail: str
     nodes: tuple[int, ...] = ()  # nodes it leaves unbraced
 
-    def concerns(self, skill: str, params: dict) -> bool:
+    def concerns(self, skill: str, params: Mapping[str, Any]) -> bool:
         """Does it matter to an attempt of (skill, params)? A stuck crane matters
         to the crane's runs and to docking into a node it should be bracing."""
         agent = skill.partition(".")[0]
@@ -52,19 +53,32 @@ class Anomaly:
         return agent != "manipulator"
 
 
+TrialKey = tuple[Any, ...]  # (skill, *sorted params items)
+
+
 @dataclass
 class Trial:
     """Successive attempts at one task: the per-trial estimation bias persists."""
 
     skill: str
-    key: tuple
+    key: TrialKey
     bias: np.ndarray
     failures: int = 0
     attempts: int = 0
 
 
 @dataclass(frozen=True)
-class AttemptRecord:
+class CraneJam:
+    """A stuck crane: since when, and the node it was on its way to brace."""
+
+    since: float
+    target: int
+
+
+@dataclass(frozen=True)
+class SimulatedAttempt:
+    """One autonomous attempt of a ground-truth trial (``true_system_stats``)."""
+
     failures_before: int
     result: str
     duration: float
@@ -72,30 +86,18 @@ class AttemptRecord:
 
 
 @dataclass(frozen=True)
-class GroupStats:
-    """Autonomous attempts with ``i`` failures before them (MODEL.md's p_i, s_i, f_i, k_i)."""
-
-    attempts: int
-    successes: int
-    catastrophic: int
-    p: float
-    s: float | None
-    f: float | None
-    k: float
-
-
-@dataclass(frozen=True)
 class SystemStats:
+    """Ground truth of the system's attempts at a task, simulated on copies."""
+
     skill: str
-    params: dict
+    params: dict[str, Any]
     trials: int
-    attempts: tuple[AttemptRecord, ...]
-    groups: dict[int, GroupStats]
+    attempts: tuple[SimulatedAttempt, ...]
     mean_trial_time: float  # sum of attempt durations per trial, until success or give-up
     trial_success_rate: float
 
 
-def _key(skill: str, params: dict) -> tuple:
+def _key(skill: str, params: Mapping[str, Any]) -> TrialKey:
     return (skill, *sorted(params.items()))
 
 
@@ -111,22 +113,18 @@ class World:
         self.ticks = 0
         self._place_clutter()
         self.held: int | None = None  # beam in the grip
-        self.grip_joints: list = []
+        self.grip_joints: list[pymunk.Constraint] = []
         self.grip_offset = 0.0
         self.latches: dict[tuple[int, str], tuple[int, pymunk.Constraint]] = {}
         self.brace: tuple[int, pymunk.Constraint] | None = None
         self.crane_belief: int | None = None  # the node the crane thinks it braces
         self.crane_belief_pos: Vec2d | None = None  # where it thinks its hook is
-        self.crane_stuck = False
-        self.crane_stuck_since: float | None = None
-        self.crane_stuck_target: int | None = None
+        self.crane_jam: CraneJam | None = None  # the ground truth of a stuck crane
         self.base_side = 0
         self.base_way_back: list[Vec2d] = []  # after a collision: back to the station
         self.acquired: dict[tuple[int, str], float] = {}  # (side, end) -> eye distance
-        self.dropped_at: float | None = None
         self.dropped_beam: int | None = None  # to be repaired before its next dock
-        self.trials: dict[tuple, Trial] = {}
-        self.history: list[tuple[str, dict, ActionOutcome, int]] = []
+        self.trials: dict[TrialKey, Trial] = {}
         self._active: list[ActionRun] = []
         self._runs = 0
         self._monitors: list[ActionRun] = []
@@ -147,7 +145,7 @@ class World:
         for side in range(4):
             for end in ("first", "second"):
                 draw = float(rng.random())
-                jitter = rng.normal(0.0, 0.03, size=2)
+                jitter = rng.normal(0.0, cl.occluder_jitter, size=2)
                 if (side, end) in clear:
                     continue
                 if (side, end) in forced or draw < cl.occlusion_probability:
@@ -156,7 +154,7 @@ class World:
                     ray = (view - node).normalized()
                     centre = node + ray * cl.occluder_distance + Vec2d(*jitter)
                     add_clutter(self.scene, "occluder", f"side {side} {end}", centre,
-                                ray.angle, cl.occluder_size)
+                                ray.angle, cl.occluder_size, cl.friction)
         for corner in range(4):
             draw = float(rng.random())
             jitter = rng.normal(0.0, cl.clutter_jitter, size=2)
@@ -165,16 +163,17 @@ class World:
             if corner in cl.cluttered_corners or draw < cl.corner_clutter_probability:
                 centre = self.corner_waypoint(corner) + Vec2d(*jitter)
                 add_clutter(self.scene, "obstacle", f"corner {corner}", centre,
-                            math.pi / 4, cl.clutter_size)
+                            math.pi / 4, cl.clutter_size, cl.friction)  # diagonal to it
 
     # ------------------------------------------------------------ geometry
     @property
     def now(self) -> float:
         """Simulated seconds since the world was built."""
-        return round(self.ticks * self.settings.physics.control_dt, 9)
+        return round(self.ticks * self.settings.physics.control_dt, CLOCK_DIGITS)
 
     @property
     def dt(self) -> float:
+        """The control period: what one ``step`` advances the clock by."""
         return self.settings.physics.control_dt
 
     def nominal_corner(self, node: int) -> Vec2d:
@@ -202,6 +201,7 @@ class World:
         return node + v.rotated(math.radians(angle_deg))
 
     def tip_position(self, side: int, end: str) -> Vec2d:
+        """Where beam ``side``'s ``end`` tip is now."""
         return self.scene.tips[side][end].offset.rotated(self.scene.beams[side].angle) + \
             self.scene.beams[side].position
 
@@ -216,8 +216,6 @@ class World:
         operator: SimulatedOperator | None = None,
     ) -> ActionRun:
         """Start one attempt of ``skill``; teleoperated when ``operator`` is given."""
-        from world.skills import SKILLS
-
         if skill not in ACTIONS:
             raise ValueError(f"unknown skill {skill!r} (known: {', '.join(ACTIONS)})")
         spec = ACTIONS[skill]
@@ -229,14 +227,13 @@ class World:
                 raise RuntimeError(f"agent {spec.agent} is busy with {run!r}")
         trial = self._trial(skill, params)
         self._runs += 1
-        run = SKILLS[skill](self, spec, params, operator, self._runs, trial.failures)
-        run.trial = trial
+        run = SKILLS[skill](self, spec, params, operator, self._runs, trial)
         trial.attempts += 1
         self._active.append(run)
         run._begin()
         return run
 
-    def _trial(self, skill: str, params: dict) -> Trial:
+    def _trial(self, skill: str, params: dict[str, Any]) -> Trial:
         key = _key(skill, params)
         trial = self.trials.get(key)
         if trial is None:
@@ -255,6 +252,7 @@ class World:
         self.trials.pop(_key(skill, dict(params or {})), None)
 
     def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
+        """Failed attempts so far in the open trial of (skill, params)."""
         trial = self.trials.get(_key(skill, params))
         return 0 if trial is None else trial.failures
 
@@ -265,7 +263,6 @@ class World:
             self._monitors.remove(run)
         out = run.outcome
         assert out is not None
-        self.history.append((run.skill, dict(run.params), out, run.failures_before))
         trial = run.trial
         if out.result == "success":
             if self.trials.get(trial.key) is trial:
@@ -277,10 +274,12 @@ class World:
 
     @property
     def active(self) -> tuple[ActionRun, ...]:
+        """The runs not finished yet."""
         return tuple(self._active)
 
-    def busy(self, agent: str) -> bool:
-        return any(r.agent == agent for r in self._active)
+    def monitor(self, run: ActionRun) -> None:
+        """Call ``run.on_physics_step`` after every physics step until it finishes."""
+        self._monitors.append(run)
 
     def step(self) -> None:
         """Advance one control period: the physics (only if something physical is
@@ -309,7 +308,7 @@ class World:
         assert run.outcome is not None
         return run.outcome
 
-    def run(self, skill: str, params: dict | None = None,
+    def run(self, skill: str, params: dict[str, Any] | None = None,
             operator: SimulatedOperator | None = None) -> ActionOutcome:
         """Start ``skill`` and step until it ends."""
         return self.run_until_done(self.start(skill, params, operator))
@@ -334,24 +333,44 @@ class World:
                 err, probe.error = probe.error, None
                 raise RuntimeError(f"collision callback failed: {err}")
             if self.held is not None:
-                self._check_grip()
+                self._check_grip(self.held)
             for run in self._monitors:
                 run.on_physics_step(pdt)
 
-    # -------------------------------------------------------- grip, latch
-    def grip_point(self) -> Vec2d:
-        beam = self.scene.beams[self.held]
-        return beam.local_to_world((self.grip_offset, 0))
+    # ------------------------------------------------------------ contact
+    def watch_contact(self, tip: pymunk.Shape, node: pymunk.Shape) -> None:
+        """Measure the contact force between ``tip`` and ``node`` in each physics step."""
+        probe = self.scene.probe
+        probe.tip, probe.node = tip, node
 
-    def _check_grip(self) -> None:
-        if (self.scene.ee.position - self.grip_point()).length > \
-                self.settings.manipulator.drop_distance:
+    def unwatch_contact(self) -> None:
+        probe = self.scene.probe
+        probe.tip = probe.node = None
+
+    @property
+    def contact_force(self) -> float:
+        """The watched pair's contact force in the last physics step, N."""
+        return self.scene.probe.force
+
+    def set_hand_mass(self, mass: float) -> None:
+        """The end effector's mass (the arm's, or the hand's when teleoperated)."""
+        ee, size = self.scene.ee, self.settings.bodies.ee_size
+        ee.mass = mass
+        ee.moment = pymunk.moment_for_box(mass, (size, size))
+
+    # -------------------------------------------------------- grip, latch
+    def _check_grip(self, held: int) -> None:
+        grip = self.scene.beams[held].local_to_world((self.grip_offset, 0))
+        if (self.scene.ee.position - grip).length > self.settings.manipulator.drop_distance:
             self.drop_beam()
 
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
+        """Beam ``beam`` in the grip, ``offset`` along it from its centre (a dropped
+        beam is recovered)."""
         sc, arm = self.scene, self.settings.manipulator
         body = sc.beams[beam]
         self.held, self.grip_offset = beam, offset
+        self.dropped_beam = None
         pivot = pymunk.PivotJoint(sc.ee, body, (0, 0), (offset, 0))
         pivot.max_force, pivot.collide_bodies = arm.grip_force, False
         gear = pymunk.GearJoint(sc.ee, body, body.angle - sc.ee.angle, 1.0)
@@ -368,7 +387,6 @@ class World:
     def drop_beam(self) -> None:
         self.dropped_beam = self.held
         self.release_grip()
-        self.dropped_at = self.now
 
     def latch(self, side: int, end: str, node: int) -> None:
         sc = self.scene
@@ -395,6 +413,23 @@ class World:
     def braced(self, node: int) -> bool:
         return self.brace is not None and self.brace[0] == node
 
+    def crane_believes_braced(self, node: int, hook_at: Vec2d) -> None:
+        """What the crane holds it did: braced ``node`` with its hook at ``hook_at``."""
+        self.crane_belief, self.crane_belief_pos = node, hook_at
+
+    def crane_believes_free(self) -> None:
+        """The crane holds no node now (its hook stays where it thinks it is)."""
+        self.crane_belief = None
+
+    def brace_by_hand(self, node: int) -> None:
+        """An operator's fix: the crane freed, its hook put on ``node``, bracing it."""
+        self.free_crane()
+        self.clear_brace()
+        hook = self.scene.hook
+        self.teleport(hook, self.node_position(node))
+        self.set_brace(node)
+        self.crane_believes_braced(node, Vec2d(*hook.position))
+
     def teleport(self, body: pymunk.Body, position: Vec2d, angle: float | None = None) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
         body.position = position
@@ -415,16 +450,35 @@ class World:
         self.teleport(sc.ctrl, position, angle)
         self.teleport(sc.ee, position, angle)
 
+    # --------------------------------------------------------------- base
+    def base_stopped(self, way_back: list[Vec2d]) -> None:
+        """The base stopped short: its next move first retraces ``way_back`` to its station."""
+        self.base_way_back = way_back
+
+    def base_arrived(self, side: int) -> None:
+        """The base is at side ``side``'s station."""
+        self.base_side = side
+        self.base_way_back = []
+
+    # ---------------------------------------------------------------- eye
+    def clear_acquisitions(self) -> None:
+        """The eye moved: it no longer sees what it had acquired."""
+        self.acquired.clear()
+
+    def record_acquisition(self, side: int, end: str, distance: float) -> None:
+        """The eye acquired beam ``side``'s ``end`` and its node from ``distance`` m."""
+        self.acquired[(side, end)] = distance
+
     # ------------------------------------------------------------ faults
+    @property
+    def crane_stuck(self) -> bool:
+        return self.crane_jam is not None
+
     def stick_crane(self, target: int) -> None:
-        self.crane_stuck = True
-        self.crane_stuck_since = self.now
-        self.crane_stuck_target = target
+        self.crane_jam = CraneJam(self.now, target)
 
     def free_crane(self) -> None:
-        self.crane_stuck = False
-        self.crane_stuck_since = None
-        self.crane_stuck_target = None
+        self.crane_jam = None
 
     def summary(self) -> dict[str, Any]:
         """The assembly's state in plain values (for logs and scripts)."""
@@ -442,16 +496,17 @@ class World:
     def observable_anomalies(self) -> list[Anomaly]:
         """What an operator watching the scene could notice (the system cannot)."""
         out = []
-        if self.crane_stuck:
-            nodes = {self.crane_stuck_target}
+        jam = self.crane_jam
+        if jam is not None:
+            nodes = {jam.target}
             if self.crane_belief is not None and not self.braced(self.crane_belief):
                 nodes.add(self.crane_belief)
             out.append(
                 Anomaly(
                     "crane_stuck",
-                    float(self.crane_stuck_since),
+                    jam.since,
                     ("crane", "manipulator"),
-                    f"crane hook stopped short of node {self.crane_stuck_target}",
+                    f"crane hook stopped short of node {jam.target}",
                     tuple(sorted(nodes)),
                 )
             )
@@ -469,11 +524,7 @@ class World:
         """Hash of every body's position, angle and velocities, and the clock."""
         return hashlib.sha256(self.state_bytes()).hexdigest()[:16]
 
-    def snapshot(self) -> World:
-        """A deep copy (the space, runs, trials and generators included)."""
-        return copy.deepcopy(self)
-
-    def reseed(self, seed: Iterable[int] | int) -> None:
+    def reseed(self, seed: int | Sequence[int]) -> None:
         """Replace every generator (used on copies for ground-truth simulation)."""
         self._seed_streams(np.random.SeedSequence(seed))
 
@@ -485,17 +536,18 @@ class World:
         seed: int = 0,
         max_attempts: int = 6,
     ) -> SystemStats:
-        """Ground truth for the oracle: autonomous attempt statistics of a trial of
-        (skill, params) from the world's current state, simulated on copies; the
-        live world (its generators included) is not touched. Results are as the
-        system observes them (a stuck crane's brace counts as a success)."""
+        """Ground truth for the oracle: the autonomous attempts of ``trials`` trials
+        of (skill, params) from the world's current state (each until a success,
+        a catastrophic failure or ``max_attempts``), simulated on copies; the live
+        world (its generators included) is not touched. Results are as the system
+        observes them (a stuck crane's brace counts as a success)."""
         params = ACTIONS[skill].check(dict(params or {}))
         if not ACTIONS[skill].autonomous:
             raise ValueError(f"{skill} cannot run autonomously")
         base = copy.deepcopy(self)
         for run in list(base._active):
             run.abort()
-        records: list[AttemptRecord] = []
+        records: list[SimulatedAttempt] = []
         trial_times, trial_ok = [], 0
         for i in range(trials):
             w = copy.deepcopy(base)
@@ -504,34 +556,18 @@ class World:
             total = 0.0
             for a in range(max_attempts):
                 out = w.run_until_done(w.start(skill, params))
-                records.append(AttemptRecord(a, out.result, out.duration, out.detail))
+                records.append(SimulatedAttempt(a, out.result, out.duration, out.detail))
                 total += out.duration
                 if out.result == "success":
                     trial_ok += 1
                 if out.result != "failure":
                     break
             trial_times.append(total)
-        groups = {}
-        for i in sorted({r.failures_before for r in records}):
-            rs = [r for r in records if r.failures_before == i]
-            ok = [r.duration for r in rs if r.result == "success"]
-            bad = [r.duration for r in rs if r.result != "success"]
-            cat = sum(r.result == "catastrophic" for r in rs)
-            groups[i] = GroupStats(
-                attempts=len(rs),
-                successes=len(ok),
-                catastrophic=cat,
-                p=len(ok) / len(rs),
-                s=float(np.mean(ok)) if ok else None,
-                f=float(np.mean(bad)) if bad else None,
-                k=cat / len(rs),
-            )
         return SystemStats(
             skill=skill,
             params=params,
             trials=trials,
             attempts=tuple(records),
-            groups=groups,
             mean_trial_time=float(np.mean(trial_times)) if trial_times else 0.0,
             trial_success_rate=trial_ok / trials if trials else 0.0,
         )

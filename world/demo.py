@@ -8,7 +8,7 @@ attempt's outcome. ``run_square`` is what the benchmark times.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 from world.actions import ActionOutcome
 from world.core import World
@@ -56,6 +56,7 @@ def do_task(
                 break
             world.step()
         out = run.outcome
+        assert out is not None  # the run is done
         outcomes.append(out)
         if report:
             report(skill, params, out)
@@ -72,11 +73,12 @@ def do_task(
 def run_square(
     world: World,
     operator: SimulatedOperator,
-    sides=range(4),
+    sides: Iterable[int] = range(4),
     max_auto: int = 3,
     report: Callable[[str, dict, ActionOutcome], None] | None = None,
 ) -> list[ActionOutcome]:
-    outcomes = []
+    """The nine steps of each side in ``sides``, in order; every attempt's outcome."""
+    outcomes: list[ActionOutcome] = []
     for k in sides:
         for skill, params in side_steps(k):
             outcomes += do_task(world, skill, params, operator, max_auto, report)
@@ -87,10 +89,9 @@ def main(seed: int = 0, sides: int = 1, operator: str = "intermediate") -> int:
     world = World(seed=seed)
     op = make_operator(operator, seed)
 
-    def report(skill, params, out):
+    def report(skill: str, params: dict, out: ActionOutcome) -> None:
         args = ",".join(f"{k}={v}" for k, v in params.items())
-        who = out.by or "auto"
-        print(f"t={out.t_end:8.1f}s  {skill:20s} {args:18s} {who:12s} "
+        print(f"t={out.t_end:8.1f}s  {skill:20s} {args:18s} {out.by:12s} "
               f"{out.result:12s} {out.duration:6.1f}s  {out.detail}")
 
     run_square(world, op, range(sides), report=report)

@@ -20,6 +20,7 @@ world calls ``complete_trial(skill)`` when a teleoperated attempt succeeds.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
@@ -27,11 +28,10 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from world.actions import ACTIONS
+from world.actions import ACTIONS, TIME_EPS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from world.actions import ActionRun
-    from world.core import World
+    from world.interface import RunLike, WorldLike
 
 
 class _Model(BaseModel):
@@ -63,6 +63,10 @@ class _AsymptoticCurve(_Model):
 
     def __call__(self, k: int) -> float:
         return self.asymptote + (self.first - self.asymptote) * self._decay(k)
+
+    def _decay(self, k: int) -> float:
+        """The share of (first - asymptote) left at trial ``k``: 1 at k = 1, falling."""
+        raise NotImplementedError
 
 
 class PowerCurve(_AsymptoticCurve):
@@ -275,8 +279,12 @@ class SimulatedOperator:
         return self.rng.normal(0.0, self.profile.precision * scale, size=2)
 
     # -- attention -----------------------------------------------------------
-    def notices(self, world: World, skill: str | None = None, params: dict | None = None
-                ) -> bool:
+    def notices(
+        self,
+        world: WorldLike[Any],
+        skill: str | None = None,
+        params: Mapping[str, Any] | None = None,
+    ) -> bool:
         """Has this operator, watching, noticed an anomaly by now (one that concerns
         an attempt of ``skill`` with ``params``, when given)?"""
         delay = self.profile.notice_delay
@@ -285,11 +293,11 @@ class SimulatedOperator:
         for anomaly in world.observable_anomalies():
             if skill is not None and not anomaly.concerns(skill, params or {}):
                 continue
-            if world.now - anomaly.since >= delay - 1e-9:
+            if world.now - anomaly.since >= delay - TIME_EPS:
                 return True
         return False
 
-    def wants_control(self, run: ActionRun, world: World) -> bool:
+    def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:
         """Human-initiated change: True once the operator watching autonomous ``run``
         has noticed a problem that concerns it (a stuck crane, after the notice
         delay) or on their own whim (a seeded time per run from ``takeover_rate``)."""

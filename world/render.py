@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, Polygon, Wedge
 
+from world.actions import TIME_EPS
 from world.core import World
 
 
@@ -46,9 +47,9 @@ def render(world: World, path: str | Path, title: str | None = None) -> Path:
                                 ec="k", zorder=4))
         ax.text(body.position.x, body.position.y + 0.06, f"beam {k}", fontsize=7,
                 ha="center", zorder=6)
-    for i, (body, shape) in enumerate(zip(sc.nodes, sc.node_shapes, strict=True)):
+    for i, (body, circle) in enumerate(zip(sc.nodes, sc.node_shapes, strict=True)):
         braced = world.braced(i)
-        ax.add_patch(Circle(body.position, shape.radius, fc="#7030a0" if braced else "#b090d0",
+        ax.add_patch(Circle(body.position, circle.radius, fc="#7030a0" if braced else "#b090d0",
                             ec="k", lw=2 if braced else 1, zorder=4))
         ax.text(body.position.x, body.position.y, str(i), color="w", ha="center",
                 va="center", fontsize=9, zorder=6)
@@ -106,7 +107,7 @@ def render_at(seed: int, at: float, out: str | Path, operator: str = "intermedia
     orig = world.step
 
     def step():
-        if world.now + 1e-9 >= at:
+        if world.now + TIME_EPS >= at:
             raise _Stop
         orig()
 

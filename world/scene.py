@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 import pymunk
 from pymunk import Vec2d
 
@@ -23,7 +24,9 @@ PLANE_FILTER = pymunk.ShapeFilter(categories=CAT_PLANE, mask=CAT_PLANE)
 LOS_FILTER = pymunk.ShapeFilter(mask=CAT_PLANE)  # what blocks the camera
 
 
-def box_poly(body: pymunk.Body, w: float, h: float, offset=(0.0, 0.0)) -> pymunk.Poly:
+def box_poly(
+    body: pymunk.Body, w: float, h: float, offset: tuple[float, float] = (0.0, 0.0)
+) -> pymunk.Poly:
     """A box whose vertex order survives copy/pickle (see the prototype's note)."""
     x, y = w / 2, h / 2
     ox, oy = offset
@@ -31,7 +34,9 @@ def box_poly(body: pymunk.Body, w: float, h: float, offset=(0.0, 0.0)) -> pymunk
     return pymunk.Poly(body, pts)
 
 
-def add_floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, torque: float):
+def add_floor_friction(
+    space: pymunk.Space, body: pymunk.Body, force: float, torque: float
+) -> tuple[pymunk.PivotJoint, pymunk.GearJoint]:
     lin = pymunk.PivotJoint(space.static_body, body, (0, 0), (0, 0))
     lin.max_bias = 0
     lin.max_force = force
@@ -77,6 +82,8 @@ class Clutter:
 
 @dataclass
 class Scene:
+    """The bodies and shapes of the square, by role."""
+
     space: pymunk.Space
     nodes: list[pymunk.Body]
     node_shapes: list[pymunk.Circle]
@@ -87,11 +94,10 @@ class Scene:
     base_shape: pymunk.Poly
     ctrl: pymunk.Body
     ee: pymunk.Body
-    arm_joints: list
     hook: pymunk.Body
     eye: pymunk.Body
+    probe: ForceProbe  # the tip/node contact force a dock watches
     clutter: list[Clutter] = field(default_factory=list)
-    probe: ForceProbe | None = None
 
 
 def corners(settings: WorldSettings) -> list[Vec2d]:
@@ -107,7 +113,7 @@ def side_frame(settings: WorldSettings, k: int) -> tuple[Vec2d, Vec2d]:
     return d, Vec2d(d.y, -d.x)
 
 
-def build_scene(settings: WorldSettings, rng) -> Scene:
+def build_scene(settings: WorldSettings, rng: np.random.Generator) -> Scene:
     """Build the space. ``rng`` is the layout generator (node jitter only here)."""
     b, lay, arm = settings.bodies, settings.layout, settings.manipulator
     space = pymunk.Space()
@@ -116,32 +122,35 @@ def build_scene(settings: WorldSettings, rng) -> Scene:
     space.solver_mode = pymunk.SolverMode.BASELINE
 
     nodes, node_shapes = [], []
-    for c in corners(settings):
+    for corner in corners(settings):
         body = pymunk.Body(b.node_mass, pymunk.moment_for_circle(b.node_mass, 0, b.node_radius))
         jx, jy = rng.normal(0.0, lay.node_jitter, size=2) if lay.node_jitter > 0 else (0.0, 0.0)
-        body.position = (c.x + float(jx), c.y + float(jy))
+        body.position = (corner.x + float(jx), corner.y + float(jy))
         sh = pymunk.Circle(body, b.node_radius)
-        sh.collision_type, sh.filter, sh.friction = CT_NODE, PLANE_FILTER, 0.4
+        sh.collision_type, sh.filter, sh.friction = CT_NODE, PLANE_FILTER, b.node_friction
         space.add(body, sh)
         add_floor_friction(space, body, b.node_floor_friction, b.node_floor_torque)
         nodes.append(body)
         node_shapes.append(sh)
 
     beam_len = settings.beam_length
-    beams, beam_shapes, tips = [], [], []
+    beams: list[pymunk.Body] = []
+    beam_shapes: list[pymunk.Poly] = []
+    tips: list[dict[str, pymunk.Circle]] = []
     o = lay.origin
     for i in range(4):
         moment = pymunk.moment_for_box(b.beam_mass, (beam_len, b.beam_width))
         body = pymunk.Body(b.beam_mass, moment)
         # the rack: beams lie side by side below side 0, out of everyone's way
-        body.position = (o.x + 0.2 + 0.3 * i, o.y - lay.station_offset - 1.0)
+        body.position = (o.x + lay.rack_start + lay.rack_spacing * i,
+                         o.y - lay.station_offset - lay.rack_depth)
         body.angle = math.pi / 2
         box = box_poly(body, beam_len, b.beam_width)
-        box.collision_type, box.filter, box.friction = CT_BEAM, PLANE_FILTER, 0.3
+        box.collision_type, box.filter, box.friction = CT_BEAM, PLANE_FILTER, b.beam_friction
         ends = {}
         for end, sx in (("first", -1), ("second", 1)):
             t = pymunk.Circle(body, b.tip_radius, (sx * beam_len / 2, 0))
-            t.collision_type, t.filter, t.friction = CT_TIP, PLANE_FILTER, 0.2
+            t.collision_type, t.filter, t.friction = CT_TIP, PLANE_FILTER, b.tip_friction
             ends[end] = t
         space.add(body, box, ends["first"], ends["second"])
         add_floor_friction(space, body, b.beam_floor_friction, b.beam_floor_torque)
@@ -161,13 +170,13 @@ def build_scene(settings: WorldSettings, rng) -> Scene:
 
     ctrl = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
     ctrl.position = base.position
-    ee = pymunk.Body(b.ee_mass, pymunk.moment_for_box(b.ee_mass, (0.2, 0.2)))
+    ee = pymunk.Body(b.ee_mass, pymunk.moment_for_box(b.ee_mass, (b.ee_size, b.ee_size)))
     ee.position = base.position
     space.add(ctrl, ee)
     spring = pymunk.DampedSpring(ctrl, ee, (0, 0), (0, 0), 0.0, arm.stiffness, arm.damping)
     rot = pymunk.DampedRotarySpring(ctrl, ee, 0.0, arm.rot_stiffness, arm.rot_damping)
     damper = pymunk.PivotJoint(ctrl, ee, (0, 0), (0, 0))  # lateral damping, Coulomb-like
-    damper.max_bias, damper.max_force = 0, 3.0
+    damper.max_bias, damper.max_force = 0, arm.lateral_damping
     for j in (spring, rot, damper):
         j.collide_bodies = False
     space.add(spring, rot, damper)
@@ -175,7 +184,7 @@ def build_scene(settings: WorldSettings, rng) -> Scene:
     hook = pymunk.Body(body_type=pymunk.Body.KINEMATIC)  # overhead: no shape on the plane
     hook.position = (lay.park_crane.x, lay.park_crane.y)
     eye = pymunk.Body(body_type=pymunk.Body.KINEMATIC)  # a camera: no shape
-    eye.position = base.position + n0 * 0.6
+    eye.position = base.position + n0 * lay.eye_start
     eye.angle = (-n0).angle
     space.add(hook, eye)
 
@@ -192,18 +201,26 @@ def build_scene(settings: WorldSettings, rng) -> Scene:
         base_shape=base_shape,
         ctrl=ctrl,
         ee=ee,
-        arm_joints=[spring, rot, damper],
         hook=hook,
         eye=eye,
         probe=probe,
     )
 
 
-def add_clutter(scene: Scene, kind: str, where: str, centre: Vec2d, angle: float, size: float):
+def add_clutter(
+    scene: Scene,
+    kind: str,
+    where: str,
+    centre: Vec2d,
+    angle: float,
+    size: float,
+    friction: float,
+) -> None:
+    """A static box of side ``size`` on the plane: it blocks the eye and the base."""
     body = pymunk.Body(body_type=pymunk.Body.STATIC)
     body.position = centre
     body.angle = angle
     shape = box_poly(body, size, size)
-    shape.collision_type, shape.filter, shape.friction = CT_CLUTTER, PLANE_FILTER, 0.5
+    shape.collision_type, shape.filter, shape.friction = CT_CLUTTER, PLANE_FILTER, friction
     scene.space.add(body, shape)
     scene.clutter.append(Clutter(kind, where, body, shape, size))

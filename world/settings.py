@@ -1,4 +1,5 @@
-"""The world's validated settings: layout, bodies, physics, agents, faults.
+"""The world's validated settings: layout, bodies, physics, agents, faults,
+and how a teleoperated attempt errs.
 
 One pydantic v2 model, ``WorldSettings``, that a mission file fills (every
 section and field has a default giving the paper's scenario). ``extra="forbid"``
@@ -36,40 +37,68 @@ class ViewRef(_Model):
 class LayoutSettings(_Model):
     """Where things are. Node k sits at a corner; beam k spans node k to node k+1."""
 
-    square_side: float = Field(1.3, gt=0.5, le=5.0, description="node centre to centre, m")
+    square_side: float = Field(
+        default=1.3, gt=0.5, le=5.0, description="node centre to centre, m"
+    )
     origin: Vec = Field(default_factory=Vec, description="node 0's nominal position")
-    node_jitter: float = Field(0.004, ge=0, le=0.05, description="seeded placement noise, m")
-    station_offset: float = Field(0.9, gt=0, description="base station distance out of a side")
-    carry_offset: float = Field(0.3, ge=0, description="beam held this far out of its side")
-    view_distance: float = Field(1.4, gt=0.3, description="eye viewpoint distance from its node")
-    view_along: float = Field(0.3, description="eye viewpoint offset along the side, m")
+    node_jitter: float = Field(
+        default=0.004, ge=0, le=0.05, description="seeded placement noise, m"
+    )
+    station_offset: float = Field(
+        default=0.9, gt=0, description="base station distance out of a side"
+    )
+    carry_offset: float = Field(
+        default=0.3, ge=0, description="beam held this far out of its side"
+    )
+    view_distance: float = Field(
+        default=1.4, gt=0.3, description="eye viewpoint distance from its node"
+    )
+    view_along: float = Field(default=0.3, description="eye viewpoint offset along the side, m")
     park_crane: Vec = Field(default_factory=lambda: Vec(x=0.65, y=0.65))
+    rack_start: float = Field(
+        default=0.2, description="the beam rack's first slot, along side 0 from node 0, m"
+    )
+    rack_spacing: float = Field(default=0.3, gt=0, description="between beams on the rack, m")
+    rack_depth: float = Field(
+        default=1.0, ge=0, description="the rack lies this far beyond side 0's station, m"
+    )
+    eye_start: float = Field(
+        default=0.6, ge=0, description="the eye starts this far behind the base, looking in, m"
+    )
 
 
 class BodySettings(_Model):
-    """Masses, sizes and floor friction of the passive bodies."""
+    """Masses, sizes and friction of the bodies."""
 
-    node_mass: float = Field(4.0, gt=0)
-    node_radius: float = Field(0.10, gt=0)
-    node_floor_friction: float = Field(0.5, ge=0, description="N, sliding friction")
-    node_floor_torque: float = Field(0.05, ge=0, description="N m")
-    beam_mass: float = Field(2.0, gt=0)
-    beam_width: float = Field(0.05, gt=0)
-    tip_radius: float = Field(0.025, gt=0)
+    node_mass: float = Field(default=4.0, gt=0)
+    node_radius: float = Field(default=0.10, gt=0)
+    node_floor_friction: float = Field(default=0.5, ge=0, description="N, sliding friction")
+    node_floor_torque: float = Field(default=0.05, ge=0, description="N m")
+    beam_mass: float = Field(default=2.0, gt=0)
+    beam_width: float = Field(default=0.05, gt=0)
+    tip_radius: float = Field(default=0.025, gt=0)
     dock_gap: float = Field(
-        0.08, gt=0, description="beam shorter than the side by this: the second end's gap"
+        default=0.08, gt=0, description="beam shorter than the side by this: the second end's gap"
     )
-    beam_floor_friction: float = Field(1.0, ge=0)
-    beam_floor_torque: float = Field(0.2, ge=0)
-    ee_mass: float = Field(5.0, gt=0, description="end effector (arm wrist) mass, kg")
+    beam_floor_friction: float = Field(default=1.0, ge=0)
+    beam_floor_torque: float = Field(default=0.2, ge=0)
+    ee_mass: float = Field(default=5.0, gt=0, description="end effector (arm wrist) mass, kg")
+    ee_size: float = Field(
+        default=0.2, gt=0, description="side of the end effector's box (its inertia), m"
+    )
+    node_friction: float = Field(default=0.4, ge=0, description="contact friction coefficient")
+    beam_friction: float = Field(default=0.3, ge=0, description="contact friction coefficient")
+    tip_friction: float = Field(default=0.2, ge=0, description="contact friction coefficient")
 
 
 class PhysicsSettings(_Model):
-    control_dt: float = Field(0.1, gt=0, le=1.0, description="control period, s")
-    substeps: int = Field(6, ge=1, le=100, description="physics steps per control period")
-    iterations: int = Field(10, ge=1, le=100)
+    control_dt: float = Field(default=0.1, gt=0, le=1.0, description="control period, s")
+    substeps: int = Field(
+        default=6, ge=1, le=100, description="physics steps per control period"
+    )
+    iterations: int = Field(default=10, ge=1, le=100)
     settle_speed: float = Field(
-        1e-3, gt=0, description="physics keeps stepping while a body moves faster (m/s)"
+        default=1e-3, gt=0, description="physics keeps stepping while a body moves faster (m/s)"
     )
 
     @property
@@ -80,52 +109,88 @@ class PhysicsSettings(_Model):
 class ManipulatorSettings(_Model):
     """Arm impedance, grip, latch, visual servoing and its estimation errors."""
 
-    stiffness: float = Field(1500.0, gt=0, description="arm impedance, N/m")
-    damping: float = Field(150.0, ge=0, description="N s/m")
-    rot_stiffness: float = Field(200.0, gt=0)
-    rot_damping: float = Field(20.0, ge=0)
-    grip_force: float = Field(38.0, gt=0, description="N before the grip slips")
-    grip_torque: float = Field(20.0, gt=0)
-    drop_distance: float = Field(0.01, gt=0, description="grip slip that loses the beam, m")
-    seat_tolerance: float = Field(0.015, gt=0, description="grasp offset that fails a grasp")
-    latch_force: float = Field(15.0, gt=0, description="N sustained to engage the latch")
-    latch_frames: int = Field(6, ge=1, description="physics steps the force must hold")
-    lateral_tolerance: float = Field(0.008, gt=0, description="latch alignment tolerance, m")
-    press_depth: float = Field(0.02, ge=0, description="commanded insertion past contact")
-    standoff: float = Field(0.06, gt=0, description="pre-contact distance, m")
-    transport_speed: float = Field(0.03, gt=0, description="m/s, kinematic approach")
-    insert_speed: float = Field(0.03, gt=0, description="m/s, insertion")
-    servo_time: float = Field(6.0, ge=0, description="visual servo settling per attempt, s")
-    press_timeout: float = Field(2.0, gt=0, description="s pressing without a latch")
-    backoff: float = Field(0.06, ge=0, description="retreat after a failed attempt, m")
-    bias_scale: float = Field(0.008, ge=0, description="per-trial estimation bias sd, m")
-    noise_scale: float = Field(0.004, ge=0, description="per-attempt estimation noise sd, m")
-    release_time: float = Field(3.0, gt=0)
+    stiffness: float = Field(default=1500.0, gt=0, description="arm impedance, N/m")
+    damping: float = Field(default=150.0, ge=0, description="N s/m")
+    rot_stiffness: float = Field(default=200.0, gt=0)
+    rot_damping: float = Field(default=20.0, ge=0)
+    grip_force: float = Field(default=38.0, gt=0, description="N before the grip slips")
+    lateral_damping: float = Field(
+        default=3.0, ge=0, description="N, Coulomb-like lateral damping of the wrist"
+    )
+    grip_torque: float = Field(default=20.0, gt=0)
+    drop_distance: float = Field(
+        default=0.01, gt=0, description="grip slip that loses the beam, m"
+    )
+    seat_tolerance: float = Field(
+        default=0.015, gt=0, description="grasp offset that fails a grasp"
+    )
+    latch_force: float = Field(default=15.0, gt=0, description="N sustained to engage the latch")
+    latch_frames: int = Field(default=6, ge=1, description="physics steps the force must hold")
+    lateral_tolerance: float = Field(
+        default=0.008, gt=0, description="latch alignment tolerance, m"
+    )
+    press_depth: float = Field(default=0.02, ge=0, description="commanded insertion past contact")
+    standoff: float = Field(default=0.06, gt=0, description="pre-contact distance, m")
+    transport_speed: float = Field(default=0.03, gt=0, description="m/s, kinematic approach")
+    insert_speed: float = Field(default=0.03, gt=0, description="m/s, insertion")
+    servo_time: float = Field(
+        default=6.0, ge=0, description="visual servo settling per attempt, s"
+    )
+    press_timeout: float = Field(default=2.0, gt=0, description="s pressing without a latch")
+    backoff: float = Field(default=0.06, ge=0, description="retreat after a failed attempt, m")
+    bias_scale: float = Field(default=0.008, ge=0, description="per-trial estimation bias sd, m")
+    noise_scale: float = Field(
+        default=0.004, ge=0, description="per-attempt estimation noise sd, m"
+    )
+    release_time: float = Field(default=3.0, gt=0)
     repair_time: float = Field(
-        60.0, ge=0, description="s to recover a dropped beam into the grip (a repair)"
+        default=60.0, ge=0, description="s to recover a dropped beam into the grip (a repair)"
+    )
+    rolled_distance: float = Field(
+        default=0.01, gt=0, description="an unbraced node moved this far has rolled away, m"
     )
 
 
 class CraneSettings(_Model):
-    speed: float = Field(0.15, gt=0, description="hook speed, m/s")
-    grasp_time: float = Field(4.0, ge=0, description="lower and close on the node, s")
-    release_time: float = Field(3.0, ge=0)
-    brace_force: float = Field(150.0, gt=0)
-    brace_bias: float = Field(0.5, ge=0)
-    hook_tolerance: float = Field(0.02, gt=0, description="hook offset that misses a node, m")
-    stuck_probability: float = Field(
-        0.15, ge=0, le=1, description="chance an autonomous brace sticks"
+    speed: float = Field(default=0.15, gt=0, description="hook speed, m/s")
+    grasp_time: float = Field(default=4.0, ge=0, description="lower and close on the node, s")
+    release_time: float = Field(default=3.0, ge=0)
+    brace_force: float = Field(default=150.0, gt=0)
+    brace_bias: float = Field(default=0.5, ge=0)
+    hook_tolerance: float = Field(
+        default=0.02, gt=0, description="hook offset that misses a node, m"
     )
+    goal_noise: float = Field(
+        default=0.002, ge=0, description="sd of the autonomous hook's goal about the node, m"
+    )
+    check_time: float = Field(
+        default=1.0, ge=0, description="s to confirm a brace that is in place already"
+    )
+    stuck_probability: float = Field(
+        default=0.15, ge=0, le=1, description="chance an autonomous brace sticks"
+    )
+    stuck_from: float = Field(
+        default=0.15, ge=0, le=1, description="a stuck brace stops between this fraction ..."
+    )
+    stuck_until: float = Field(
+        default=0.7, ge=0, le=1, description="... and this one of its travel and grasp"
+    )
+
+    @model_validator(mode="after")
+    def _stuck_range(self) -> CraneSettings:
+        if self.stuck_from > self.stuck_until:
+            raise ValueError("crane.stuck_from must not exceed crane.stuck_until")
+        return self
 
 
 class EyeSettings(_Model):
-    speed: float = Field(0.25, gt=0)
-    fov_deg: float = Field(70.0, gt=0, lt=180, description="full field of view")
-    range: float = Field(3.5, gt=0)
-    frames: int = Field(5, ge=1, description="consecutive clear frames to acquire")
-    frame_time: float = Field(0.4, gt=0, description="s per processed frame")
-    timeout: float = Field(4.0, gt=0, description="s of looking before giving up")
-    jitter: float = Field(0.01, ge=0, description="per-frame pose jitter, m")
+    speed: float = Field(default=0.25, gt=0)
+    fov_deg: float = Field(default=70.0, gt=0, lt=180, description="full field of view")
+    range: float = Field(default=3.5, gt=0)
+    frames: int = Field(default=5, ge=1, description="consecutive clear frames to acquire")
+    frame_time: float = Field(default=0.4, gt=0, description="s per processed frame")
+    timeout: float = Field(default=4.0, gt=0, description="s of looking before giving up")
+    jitter: float = Field(default=0.01, ge=0, description="per-frame pose jitter, m")
     retry_angles_deg: list[float] = Field(
         default_factory=lambda: [0.0, 45.0, -45.0, 80.0, -80.0],
         min_length=1,
@@ -137,26 +202,88 @@ class EyeSettings(_Model):
 class ClutterSettings(_Model):
     """Static clutter: occluders of the eye's default views, obstacles for the base."""
 
-    occlusion_probability: float = Field(0.25, ge=0, le=1, description="per view, seeded")
+    occlusion_probability: float = Field(default=0.25, ge=0, le=1, description="per view, seeded")
     occluded_views: list[ViewRef] = Field(default_factory=list, description="always occluded")
     clear_views: list[ViewRef] = Field(default_factory=list, description="never occluded")
-    occluder_size: float = Field(0.25, gt=0)
-    occluder_distance: float = Field(0.55, gt=0, description="from the node along the view")
-    corner_clutter_probability: float = Field(0.5, ge=0, le=1, description="per corner")
+    occluder_size: float = Field(default=0.25, gt=0)
+    occluder_distance: float = Field(
+        default=0.55, gt=0, description="from the node along the view"
+    )
+    occluder_jitter: float = Field(default=0.03, ge=0, description="occluder position sd, m")
+    corner_clutter_probability: float = Field(default=0.5, ge=0, le=1, description="per corner")
     cluttered_corners: list[int] = Field(default_factory=list, description="always cluttered")
     clear_corners: list[int] = Field(default_factory=list)
-    clutter_size: float = Field(0.35, gt=0)
-    clutter_jitter: float = Field(0.08, ge=0)
+    clutter_size: float = Field(default=0.35, gt=0)
+    clutter_jitter: float = Field(default=0.08, ge=0)
+    friction: float = Field(default=0.5, ge=0, description="contact friction coefficient")
 
 
 class MoveSettings(_Model):
-    open_speed: float = Field(0.25, gt=0)
-    clutter_speed: float = Field(0.06, gt=0, description="autonomous speed near clutter")
-    clutter_zone: float = Field(0.8, gt=0, description="distance counted as near clutter")
-    clearance: float = Field(0.04, ge=0, description="planned margin from perceived clutter")
-    perception_noise: float = Field(0.07, ge=0, description="clutter position sd, m")
-    base_length: float = Field(0.5, gt=0)
-    base_width: float = Field(0.4, gt=0)
+    open_speed: float = Field(default=0.25, gt=0)
+    clutter_speed: float = Field(default=0.06, gt=0, description="autonomous speed near clutter")
+    clutter_zone: float = Field(
+        default=0.8, gt=0, description="distance counted as near clutter"
+    )
+    clearance: float = Field(
+        default=0.04, ge=0, description="planned margin from perceived clutter"
+    )
+    clutter_radius: float = Field(
+        default=0.6, gt=0, description="the planner's radius of a clutter box, x its size"
+    )
+    plan_step: float = Field(
+        default=0.05, gt=0, description="between candidate corner waypoints, out along the "
+        "corner's diagonal, m"
+    )
+    plan_steps: int = Field(
+        default=40, ge=0, description="candidate waypoints beyond the corner waypoint"
+    )
+    perception_noise: float = Field(default=0.07, ge=0, description="clutter position sd, m")
+    base_length: float = Field(default=0.5, gt=0)
+    base_width: float = Field(default=0.4, gt=0)
+
+
+class TeleopSettings(_Model):
+    """How a teleoperated attempt errs and paces itself. Placement errors are
+    normal with sd = the operator profile's ``precision`` x a skill's scale; a
+    slip (the profile's ``failure_rate``) adds a gross error of a skill's size."""
+
+    grasp_scale: float = Field(default=1.5, ge=0, description="grip offset error scale")
+    grasp_slip: float = Field(default=0.03, ge=0, description="grip offset of a slip, m")
+    acquire_scale: float = Field(default=20.0, ge=0, description="viewpoint error scale")
+    acquire_slip: float = Field(
+        default=0.4, ge=0, description="a slip's viewpoint this far off the default one, m"
+    )
+    view_limit_deg: int = Field(
+        default=90, ge=0, le=180, description="an operator looks for a clear view within "
+        "this angle of the default one ..."
+    )
+    view_step_deg: int = Field(default=10, ge=1, description="... in steps of this angle")
+    eye_travel_time: float = Field(
+        default=0.2, gt=0, description="shortest time an operator drives the eye, s"
+    )
+    brace_scale: float = Field(default=3.0, ge=0, description="hook placement error scale")
+    brace_slip: float = Field(default=0.05, ge=0, description="hook offset of a slip, m")
+    brace_release_share: float = Field(
+        default=0.2, ge=0, le=1, description="most of a brace's time spent releasing "
+        "another node first"
+    )
+    brace_grasp_share: float = Field(
+        default=0.4, ge=0, le=1, description="most of a brace's time spent grasping the node"
+    )
+    dock_scale: float = Field(default=1.0, ge=0, description="tip placement error scale")
+    dock_slip: float = Field(
+        default=2.5, ge=0, description="lateral error of a slip, in latch lateral tolerances"
+    )
+    dock_press_time: float = Field(
+        default=0.3, ge=0, description="s of a dock's time kept for pressing home"
+    )
+    dock_transport_time: float = Field(
+        default=0.5, gt=0, description="shortest time an operator transports the beam, s"
+    )
+    move_scale: float = Field(default=10.0, ge=0, description="clutter perception error scale")
+    move_slip: float = Field(
+        default=0.3, ge=0, description="a slip's waypoint this far toward the nearest clutter, m"
+    )
 
 
 class WorldSettings(_Model):
@@ -170,6 +297,7 @@ class WorldSettings(_Model):
     eye: EyeSettings = Field(default_factory=EyeSettings)
     clutter: ClutterSettings = Field(default_factory=ClutterSettings)
     move: MoveSettings = Field(default_factory=MoveSettings)
+    teleop: TeleopSettings = Field(default_factory=TeleopSettings)
 
     @model_validator(mode="after")
     def _geometry(self) -> WorldSettings:

@@ -11,13 +11,24 @@ by a draw on the result.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pymunk
 from pymunk import Vec2d
 
-from world.actions import ActionRun, Verdict, node_of
-from world.scene import LOS_FILTER, side_frame
+from world.actions import TIME_EPS, ActionRun, Verdict, node_of
+from world.scene import CT_CLUTTER, LOS_FILTER, side_frame
+
+if TYPE_CHECKING:  # pragma: no cover
+    from world.core import World
+
+# Numerical guards, not settings. A duration or a length below these is taken
+# as zero (they keep divisions and loops finite); a teleoperated eye moves at
+# least this fast, so that it gets to its goal however long the operator takes.
+MIN_DURATION = 1e-6  # s
+MIN_LENGTH = 1e-12  # m
+MIN_EYE_SPEED = 1e-3  # m/s
 
 
 def _ok(detail: str) -> Verdict:
@@ -37,8 +48,15 @@ def _unit(rng: np.random.Generator) -> Vec2d:
     return Vec2d(math.cos(a), math.sin(a))
 
 
+def _sign(rng: np.random.Generator) -> int:
+    """+1 or -1, a fair coin."""
+    return 1 if rng.random() < 0.5 else -1
+
+
 class _Paced(ActionRun):
     """Common start: an operator's target duration and slip for this attempt."""
+
+    slip = False
 
     def _pace(self, autonomous_time: float) -> float:
         if self.operator is None:
@@ -52,22 +70,25 @@ class _Paced(ActionRun):
 class Grasp(_Paced):
     """The operator places beam ``side`` in the grip (pre-scripted step 1)."""
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w, k = self.world, self.params["side"]
+        op = self.operator
+        assert op is not None  # World.start refuses an autonomous grasp
         if w.held is not None:
             return _fail(f"gripper already holds beam {w.held}")
         if w.base_side != k:
             return _fail(f"manipulator is at side {w.base_side}'s station, not side {k}'s")
+        tele = w.settings.teleop
         self.T = self._pace(0.0)
-        err = self.operator.placement_error(1.5)[0]
+        err = op.placement_error(tele.grasp_scale)[0]
         if self.slip:
-            err += 0.03 * (1 if self.operator.rng.random() < 0.5 else -1)
+            err += tele.grasp_slip * _sign(op.rng)
         self.offset = float(err)
         self.phase = "placing"
         return None
 
-    def on_step(self, dt):
-        if self.elapsed + 1e-9 < self.T:
+    def on_step(self, dt: float) -> Verdict | None:
+        if self.elapsed + TIME_EPS < self.T:
             return None
         w, k = self.world, self.params["side"]
         if abs(self.offset) > w.settings.manipulator.seat_tolerance:
@@ -77,7 +98,7 @@ class Grasp(_Paced):
         return _ok(f"beam {k} in the grip")
 
 
-def _carry_pose(w, k: int) -> None:
+def _carry_pose(w: World, k: int) -> None:
     """Put beam k where the arm carries it to dock its first end (unless an
     end is latched already: then it stays where it is)."""
     if any(key[0] == k for key in w.latches):
@@ -90,7 +111,7 @@ def _carry_pose(w, k: int) -> None:
     w.teleport(sc.beams[k], centre, d.angle)
 
 
-def seat_beam(w, k: int, offset: float) -> None:
+def seat_beam(w: World, k: int, offset: float) -> None:
     """Beam k in the grip, `offset` along it from its centre."""
     _carry_pose(w, k)
     sc = w.scene
@@ -99,11 +120,12 @@ def seat_beam(w, k: int, offset: float) -> None:
     w.teleport(sc.ctrl, grip, beam.angle)
     w.teleport(sc.ee, grip, beam.angle)
     w.attach_grip(k, offset)
-    w.dropped_beam = None
 
 
 # -------------------------------------------------------------- acquire
-def line_of_sight(world, eye: Vec2d, heading: float, point: Vec2d, bodies) -> str | None:
+def line_of_sight(
+    world: World, eye: Vec2d, heading: float, point: Vec2d, bodies: set[pymunk.Body]
+) -> str | None:
     """None when ``point`` is seen from ``eye``; otherwise why not."""
     es = world.settings.eye
     to = point - eye
@@ -117,7 +139,7 @@ def line_of_sight(world, eye: Vec2d, heading: float, point: Vec2d, bodies) -> st
     return "line of sight blocked"
 
 
-def targets(world, side: int, end: str):
+def targets(world: World, side: int, end: str) -> tuple[list[Vec2d], set[pymunk.Body]]:
     """The points an acquisition must see (node, beam tip) and the bodies that count."""
     node = node_of(side, end)
     sc = world.scene
@@ -125,7 +147,7 @@ def targets(world, side: int, end: str):
         sc.nodes[node], sc.beams[side]}
 
 
-def targets_blocked(world, side: int, end: str, eye: Vec2d) -> str | None:
+def targets_blocked(world: World, side: int, end: str, eye: Vec2d) -> str | None:
     """None when the eye at ``eye``, looking at them, sees both targets."""
     pts, bodies = targets(world, side, end)
     heading = ((pts[0] + pts[1]) / 2 - eye).angle
@@ -139,16 +161,16 @@ def targets_blocked(world, side: int, end: str, eye: Vec2d) -> str | None:
 class Acquire(_Paced):
     """The roving eye acquires beam ``side``'s ``end`` and the node it docks into."""
 
-    def _targets(self):
+    def _targets(self) -> tuple[list[Vec2d], set[pymunk.Body]]:
         return targets(self.world, self.params["side"], self.params["end"])
 
     def _blocked(self, eye: Vec2d) -> str | None:
         return targets_blocked(self.world, self.params["side"], self.params["end"], eye)
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w, k, end = self.world, self.params["side"], self.params["end"]
         es = w.settings.eye
-        w.acquired.clear()  # the eye servos on what it sees: moving it loses the others
+        w.clear_acquisitions()  # the eye servos on what it sees: moving it loses the others
         if self.operator is None:
             angles = es.retry_angles_deg  # positive: away from the side's middle
             sign = -1.0 if end == "first" else 1.0
@@ -156,20 +178,22 @@ class Acquire(_Paced):
             self.goal = w.viewpoint(k, end, angle)
             self.speed = es.speed
         else:
+            tele = w.settings.teleop
             T = self._pace(0.0)
-            candidates = sorted(range(-90, 91, 10), key=lambda a: (abs(a), a))
+            limit, step = tele.view_limit_deg, tele.view_step_deg
+            candidates = sorted(range(-limit, limit + 1, step), key=lambda a: (abs(a), a))
             goal = w.viewpoint(k, end, 0.0)
             for a in candidates:  # a person sees the clutter and picks a clear view
                 v = w.viewpoint(k, end, float(a))
                 if self._blocked(v) is None:
                     goal = v
                     break
-            goal = goal + Vec2d(*self.operator.placement_error(20.0))
+            goal = goal + Vec2d(*self.operator.placement_error(tele.acquire_scale))
             if self.slip:
-                goal = w.viewpoint(k, end, 0.0) + _unit(self.operator.rng) * 0.4
+                goal = w.viewpoint(k, end, 0.0) + _unit(self.operator.rng) * tele.acquire_slip
             self.goal = goal
-            travel = max(0.2, T - es.frames * es.frame_time)
-            self.speed = max(1e-3, (goal - w.scene.eye.position).length / travel)
+            travel = max(tele.eye_travel_time, T - es.frames * es.frame_time)
+            self.speed = max(MIN_EYE_SPEED, (goal - w.scene.eye.position).length / travel)
         self.phase = "travel"
         self.count = 0
         self.look = 0.0
@@ -177,7 +201,7 @@ class Acquire(_Paced):
         self.why = "line of sight blocked"
         return None
 
-    def on_step(self, dt):
+    def on_step(self, dt: float) -> Verdict | None:
         w = self.world
         es = w.settings.eye
         eye = w.scene.eye
@@ -191,7 +215,7 @@ class Acquire(_Paced):
                 self.phase = "look"
             return None
         self.look += dt
-        if self.look + 1e-9 >= self.next_frame:
+        if self.look + TIME_EPS >= self.next_frame:
             self.next_frame += es.frame_time
             jitter = w.rng["sensing"].normal(0.0, es.jitter, size=2)
             why = self._blocked(eye.position + Vec2d(*jitter))
@@ -201,9 +225,9 @@ class Acquire(_Paced):
                 self.count, self.why = 0, why
             if self.count >= es.frames:
                 k, end = self.params["side"], self.params["end"]
-                w.acquired[(k, end)] = (pts[0] - eye.position).length
+                w.record_acquisition(k, end, (pts[0] - eye.position).length)
                 return _ok("acquired")
-        if self.look + 1e-9 >= es.timeout:
+        if self.look + TIME_EPS >= es.timeout:
             return _fail(self.why)
         return None
 
@@ -214,26 +238,26 @@ class Brace(_Paced):
     grasp on any other node first (the paper's step 6 in one task), moves the
     hook over the node, grasps it from above and holds it."""
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w = self.world
         n = self.node = node_of(self.params["side"], self.params["end"])
-        cr = w.settings.crane
+        cr, tele = w.settings.crane, w.settings.teleop
         hook = w.scene.hook
         self.notes["freed"] = False
         if self.operator is not None and w.crane_stuck:
             w.free_crane()  # the operator's intervention
             self.notes["freed"] = True
+        self.stuck_at: float | None = None
         if w.braced(n) and not w.crane_stuck:
-            self.T, self.rel, self.travel, self.stuck_at = 1.0, 0.0, 0.0, None
+            self.T, self.rel, self.travel = cr.check_time, 0.0, 0.0
             self.phase = "check"
             return None
         other = (w.brace is not None and w.brace[0] != n) or (
             w.crane_belief is not None and w.crane_belief != n)
         node = w.node_position(n)
-        self.stuck_at = None
         if self.operator is None:
             self.rel = cr.release_time if other else 0.0
-            self.goal = node + Vec2d(*w.rng["faults"].normal(0.0, 0.002, size=2))
+            self.goal = node + Vec2d(*w.rng["faults"].normal(0.0, cr.goal_noise, size=2))
             belief = w.crane_belief_pos if w.crane_belief_pos is not None else hook.position
             self.travel = (self.goal - belief).length / cr.speed
             self.T = self.rel + self.travel + cr.grasp_time
@@ -241,59 +265,59 @@ class Brace(_Paced):
             if w.crane_stuck:
                 self.stuck_at = 0.0
             elif w.rng["faults"].random() < cr.stuck_probability:
-                u = float(w.rng["faults"].uniform(0.15, 0.7))
+                u = float(w.rng["faults"].uniform(cr.stuck_from, cr.stuck_until))
                 self.stuck_at = self.rel + u * (self.travel + cr.grasp_time)
         else:
             self.T = self._pace(0.0)
-            err = Vec2d(*self.operator.placement_error(3.0))
+            err = Vec2d(*self.operator.placement_error(tele.brace_scale))
             if self.slip:
-                err += _unit(self.operator.rng) * 0.05
+                err += _unit(self.operator.rng) * tele.brace_slip
             self.goal = node + err
-            self.rel = min(cr.release_time, 0.2 * self.T) if other else 0.0
-            dwell = min(cr.grasp_time, 0.4 * self.T)
+            self.rel = min(cr.release_time, tele.brace_release_share * self.T) if other else 0.0
+            dwell = min(cr.grasp_time, tele.brace_grasp_share * self.T)
             self.travel = self.T - self.rel - dwell
-            self.speed = (self.goal - hook.position).length / max(self.travel, 1e-6)
+            self.speed = (self.goal - hook.position).length / max(self.travel, MIN_DURATION)
         self.phase = "release" if self.rel > 0 else "travel"
         return None
 
-    def on_step(self, dt):
+    def on_step(self, dt: float) -> Verdict | None:
         w, n = self.world, self.node
         t = self.elapsed
-        if self.phase == "release" and t + 1e-9 >= self.rel:
+        if self.phase == "release" and t + TIME_EPS >= self.rel:
             w.clear_brace()  # the gripper opens even when the gantry is stuck
-            w.crane_belief = None
+            w.crane_believes_free()
             self.phase = "travel"
-        if self.stuck_at is not None and t + 1e-9 >= self.stuck_at and not w.crane_stuck:
+        if self.stuck_at is not None and t + TIME_EPS >= self.stuck_at and not w.crane_stuck:
             w.stick_crane(n)
-        if self.phase == "travel" and not w.crane_stuck and t + 1e-9 >= self.rel:
+        if self.phase == "travel" and not w.crane_stuck and t + TIME_EPS >= self.rel:
             hook = w.scene.hook
             to = self.goal - hook.position
             step = self.speed * dt
             w.teleport(hook, self.goal if to.length <= step else
                        hook.position + to.normalized() * step)
-        if t + 1e-9 < self.T:
-            if self.phase == "travel" and t + 1e-9 >= self.rel + self.travel:
+        if t + TIME_EPS < self.T:
+            if self.phase == "travel" and t + TIME_EPS >= self.rel + self.travel:
                 self.phase = "grasp"
             return None
         freed = "freed the stuck crane; " if self.notes["freed"] else ""
         if self.phase == "check":
             return _ok("already braced")
-        w.crane_belief, w.crane_belief_pos = n, Vec2d(*self.goal)
+        w.crane_believes_braced(n, Vec2d(*self.goal))
         if w.crane_stuck:  # the system cannot tell: it reports what it commanded
             return _ok("braced")
         hook = w.scene.hook
         if (hook.position - w.node_position(n)).length > w.settings.crane.hook_tolerance:
-            w.crane_belief = None
+            w.crane_believes_free()
             return _fail(freed + "hook missed the node")
         w.set_brace(n)
-        w.crane_belief_pos = Vec2d(*hook.position)
+        w.crane_believes_braced(n, Vec2d(*hook.position))
         return _ok(freed + "braced")
 
 
 class ReleaseBrace(_Paced):
     """The crane opens its grasp on the node of beam ``side``'s ``end``."""
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w = self.world
         n = self.node = node_of(self.params["side"], self.params["end"])
         self.notes["freed"] = False
@@ -306,13 +330,13 @@ class ReleaseBrace(_Paced):
         self.phase = "release"
         return None
 
-    def on_step(self, dt):
-        if self.elapsed + 1e-9 < self.T:
+    def on_step(self, dt: float) -> Verdict | None:
+        if self.elapsed + TIME_EPS < self.T:
             return None
         w, n = self.world, self.node
         if w.braced(n):
             w.clear_brace()
-        w.crane_belief = None
+        w.crane_believes_free()
         return _ok("freed the stuck crane; released" if self.notes["freed"] else "released")
 
 
@@ -320,11 +344,10 @@ class ReleaseBrace(_Paced):
 class Dock(_Paced):
     """Visual servoing of a beam end into its node; the latch decides."""
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w, k, end = self.world, self.params["side"], self.params["end"]
         s = w.settings
-        arm, bd = s.manipulator, s.bodies
-        sc = w.scene
+        arm, bd, tele = s.manipulator, s.bodies, s.teleop
         self.repair = 0.0
         if w.held is None and w.dropped_beam == k:
             # A catastrophic failure before: the beam is recovered into the
@@ -344,32 +367,35 @@ class Dock(_Paced):
         self.latched = False
         self.peak = 0.0
         self.count = 0
-        self.lateral = None
+        self.lateral: float | None = None
         self.fix = 0.0
+        T: float | None
         if self.operator is None:
+            assert dist is not None  # checked above
             scale = dist / s.layout.view_distance
             err = self.trial.bias * scale + w.rng["estimate"].normal(
                 0.0, arm.noise_scale * scale, size=2
             )
-            sc.ee.mass = bd.ee_mass
+            w.set_hand_mass(bd.ee_mass)
             T = None
         else:
             T = self._pace(0.0)
-            err = self.operator.placement_error(1.0)
+            err = self.operator.placement_error(tele.dock_scale)
             if self.slip:
-                sign = 1 if self.operator.rng.random() < 0.5 else -1
-                err = err + np.array([0.0, sign * 2.5 * arm.lateral_tolerance])
-            sc.ee.mass = self.operator.profile.hand_mass
+                sign = _sign(self.operator.rng)
+                err = err + np.array([0.0, sign * tele.dock_slip * arm.lateral_tolerance])
+            w.set_hand_mass(self.operator.profile.hand_mass)
             noticed = self.operator.notices(w, self.skill, self.params)
             if w.crane_stuck and not w.braced(node) and noticed:
                 self.fix = self.operator.true_expected_time("crane.brace")
-        sc.ee.moment = pymunk.moment_for_box(sc.ee.mass, (0.2, 0.2))
         self.err = np.asarray(err, dtype=float)
         self.phase = "repair" if self.repair > 0 else "fix crane" if self.fix > 0 else "transport"
         self._plan(T)
         return None
 
-    def _plan(self, T):
+    def _plan(self, T: float | None) -> None:
+        """The transport's end pose and duration (``T``: a teleoperated attempt's
+        target duration; None: the autonomous servo's pace)."""
         w, k, end = self.world, self.params["side"], self.params["end"]
         s = w.settings
         arm, bd = s.manipulator, s.bodies
@@ -410,10 +436,12 @@ class Dock(_Paced):
         if T is None:
             self.t_transport = move / arm.transport_speed + arm.servo_time
         else:
-            self.t_transport = max(0.5, T - insert - 0.3 - self.fix)
+            tele = s.teleop
+            self.t_transport = max(tele.dock_transport_time,
+                                   T - insert - tele.dock_press_time - self.fix)
         self.tp = 0.0
 
-    def _pose(self, f: float):
+    def _pose(self, f: float) -> tuple[Vec2d, float]:
         if self.params["end"] == "first":
             pos = self.from_pos + (self.ee0 - self.from_pos) * f
             return pos, self.from_angle + self.dtheta * f
@@ -421,20 +449,19 @@ class Dock(_Paced):
         h = self.world.settings.beam_length / 2
         return self.pivot + Vec2d(h + self.world.grip_offset, 0).rotated(ang), ang
 
-    def _start_insert(self):
+    def _start_insert(self) -> None:
         w, k, end = self.world, self.params["side"], self.params["end"]
-        probe = w.scene.probe
-        probe.tip, probe.node = w.scene.tips[k][end], w.scene.node_shapes[self.node]
+        w.watch_contact(w.scene.tips[k][end], w.scene.node_shapes[self.node])
         self.needs_physics = True
-        w._monitors.append(self)
+        w.monitor(self)
         self.phase = "insert"
         self.t_press = 0.0
 
-    def on_physics_step(self, dt):
+    def on_physics_step(self, dt: float) -> None:
         w, arm = self.world, self.world.settings.manipulator
         if self.latched or w.held != self.params["side"]:
             return
-        f = w.scene.probe.force
+        f = w.contact_force
         self.peak = max(self.peak, f)
         self.count = self.count + 1 if f >= arm.latch_force else 0
         if self.count >= arm.latch_frames:
@@ -448,16 +475,15 @@ class Dock(_Paced):
                 self.latched = True
                 w.scene.ctrl.velocity = (0, 0)
 
-    def _stop(self):
-        sc = self.world.scene
-        sc.ctrl.velocity = (0, 0)
-        sc.probe.tip = sc.probe.node = None
+    def _stop(self) -> None:
+        self.world.scene.ctrl.velocity = (0, 0)
+        self.world.unwatch_contact()
         self.needs_physics = False
 
-    def on_abort(self):
+    def on_abort(self) -> None:
         self._stop()
 
-    def on_step(self, dt):
+    def on_step(self, dt: float) -> Verdict | None:
         w, k = self.world, self.params["side"]
         arm = w.settings.manipulator
         sc = w.scene
@@ -469,16 +495,12 @@ class Dock(_Paced):
             sc.ctrl.position = sc.ee.position  # relax the push
             return _ok("latched")
         if self.phase == "repair":
-            if self.elapsed + 1e-9 >= self.repair:
+            if self.elapsed + TIME_EPS >= self.repair:
                 self.phase = "fix crane" if self.fix > 0 else "transport"
             return None
         if self.phase == "fix crane":
-            if self.elapsed + 1e-9 >= self.repair + self.fix:
-                w.free_crane()
-                w.clear_brace()
-                w.teleport(sc.hook, w.node_position(self.node))
-                w.set_brace(self.node)
-                w.crane_belief, w.crane_belief_pos = self.node, Vec2d(*sc.hook.position)
+            if self.elapsed + TIME_EPS >= self.repair + self.fix:
+                w.brace_by_hand(self.node)
                 self.phase = "transport"
             return None
         if self.phase == "transport":
@@ -500,13 +522,13 @@ class Dock(_Paced):
         if self.phase == "press":
             sc.ctrl.velocity = (0, 0)
             self.t_press += dt
-            if self.t_press + 1e-9 >= arm.press_timeout:
+            if self.t_press + TIME_EPS >= arm.press_timeout:
                 self.phase = "backoff"
                 self.t_back = 0.0
             return None
         # backoff
         self.t_back += dt
-        if self.t_back <= arm.backoff / arm.insert_speed + 1e-9:
+        if self.t_back <= arm.backoff / arm.insert_speed + TIME_EPS:
             sc.ctrl.velocity = -self.u * arm.insert_speed
             return None
         self._stop()
@@ -516,7 +538,7 @@ class Dock(_Paced):
     def _why(self) -> str:
         w, arm = self.world, self.world.settings.manipulator
         moved = (w.node_position(self.node) - self.node_start).length
-        if not w.braced(self.node) and moved > 0.01:
+        if not w.braced(self.node) and moved > arm.rolled_distance:
             return "node rolled away"
         if self.peak < arm.latch_force:
             return "no contact force: stopped short of the node"
@@ -527,7 +549,9 @@ class Dock(_Paced):
 
 # -------------------------------------------------------- release beam
 class ReleaseBeam(_Paced):
-    def on_start(self):
+    """Open the grip on beam ``side`` and bring the arm back to the base."""
+
+    def on_start(self) -> Verdict | None:
         w, k = self.world, self.params["side"]
         if w.held != k:
             return _fail(f"not holding beam {k}")
@@ -535,8 +559,8 @@ class ReleaseBeam(_Paced):
         self.phase = "release"
         return None
 
-    def on_step(self, dt):
-        if self.elapsed + 1e-9 < self.T:
+    def on_step(self, dt: float) -> Verdict | None:
+        if self.elapsed + TIME_EPS < self.T:
             return None
         w, k = self.world, self.params["side"]
         w.release_grip()
@@ -549,10 +573,10 @@ class ReleaseBeam(_Paced):
 class Move(_Paced):
     """Drive the base from side ``side``'s station round the corner to the next."""
 
-    def on_start(self):
+    def on_start(self) -> Verdict | None:
         w, k = self.world, self.params["side"]
         s = w.settings
-        mv = s.move
+        mv, tele = s.move, s.teleop
         if w.base_side != k:
             return _fail(f"base is at side {w.base_side}'s station, not side {k}'s")
         if w.held is not None:
@@ -571,28 +595,30 @@ class Move(_Paced):
             noise = [Vec2d(*w.rng["move"].normal(0.0, mv.perception_noise, size=2))
                      for _ in w.scene.clutter]
         else:
-            noise = [Vec2d(*self.operator.placement_error(10.0)) for _ in w.scene.clutter]
+            noise = [Vec2d(*self.operator.placement_error(tele.move_scale))
+                     for _ in w.scene.clutter]
         seen = [(c.body.position + e, c.size) for c, e in zip(w.scene.clutter, noise,
                                                               strict=True)]
-        need = lambda size: mv.base_width / 2 + 0.6 * size + mv.clearance  # noqa: E731
+        def need(size: float) -> float:  # clearance of the base's centre line from clutter
+            return mv.base_width / 2 + mv.clutter_radius * size + mv.clearance
+
         way = corner
-        for i in range(41):
-            way = corner + diag * (0.05 * i)
+        for i in range(mv.plan_steps + 1):
+            way = corner + diag * (mv.plan_step * i)
             if all(_seg_dist(p, home, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
                    for p, sz in seen):
                 break
         if self.operator is not None and self.slip and seen:
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
-            way = way + (near - way).normalized() * 0.3
+            way = way + (near - way).normalized() * tele.move_slip
         self.path = [start, *back, way, goal]
         self.home = len(back)  # index of the station in the path
         self.seen = seen
         self.seg = 0
+        self.speed: float | None = None  # None: the autonomous speeds of MoveSettings
         if self.operator is not None:
             length = sum((b - a).length for a, b in zip(self.path, self.path[1:], strict=False))
-            self.speed = length / max(T, 1e-6)
-        else:
-            self.speed = None
+            self.speed = length / max(T, MIN_DURATION)
         self.phase = "drive"
         return None
 
@@ -603,12 +629,12 @@ class Move(_Paced):
         near = any((p - c).length < mv.clutter_zone for c, _ in self.seen)
         return mv.clutter_speed if near else mv.open_speed
 
-    def on_step(self, dt):
+    def on_step(self, dt: float) -> Verdict | None:
         w = self.world
         base = w.scene.base
         p = Vec2d(*base.position)
         budget = self._speed(p) * dt
-        while budget > 1e-12 and self.seg < len(self.path) - 1:
+        while budget > MIN_LENGTH and self.seg < len(self.path) - 1:
             target = self.path[self.seg + 1]
             to = target - p
             if to.length <= budget:
@@ -622,16 +648,16 @@ class Move(_Paced):
         heading = (self.path[seg + 1] - self.path[seg]).angle
         old, old_angle = Vec2d(*base.position), base.angle
         w.teleport(base, p, heading)
-        hits = [h for h in w.scene.space.shape_query(w.scene.base_shape) if h.shape is not None]
+        hits = [h.shape for h in w.scene.space.shape_query(w.scene.base_shape)
+                if h.shape is not None]
         if hits:
             w.teleport(base, old, old_angle)
-            w.base_way_back = self._way_back()
-            what = "clutter" if hits[0].shape.collision_type == 5 else "the structure"
+            w.base_stopped(self._way_back())
+            what = "clutter" if hits[0].collision_type == CT_CLUTTER else "the structure"
             return _fail(f"collided with {what}")
         w.place_arm(p, heading)
         if self.seg >= len(self.path) - 1:
-            w.base_side = (self.params["side"] + 1) % 4
-            w.base_way_back = []
+            w.base_arrived((self.params["side"] + 1) % 4)
             return _ok(f"at side {w.base_side}'s station")
         return None
 
@@ -644,7 +670,7 @@ class Move(_Paced):
 
 def _seg_dist(p: Vec2d, a: Vec2d, b: Vec2d) -> float:
     ab = b - a
-    if ab.length < 1e-12:
+    if ab.length < MIN_LENGTH:
         return (p - a).length
     t = max(0.0, min(1.0, (p - a).dot(ab) / ab.dot(ab)))
     return (p - (a + ab * t)).length

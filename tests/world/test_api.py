@@ -71,7 +71,7 @@ def test_start_refuses_bad_requests():
         world.start("manipulator.release", {"side": 0})
     out = run.abort()
     assert isinstance(out, ActionOutcome)
-    assert out.result == "failure" and out.detail == "aborted" and out.by is None
+    assert out.result == "failure" and out.detail == "aborted" and out.by == "system"
     assert run.done and run.abort() is out
 
 

@@ -67,8 +67,11 @@ def test_copies_pickle_and_the_oracle_leaves_the_live_world_alone():
     assert twin.digest() == world.digest() == copy.deepcopy(world).digest()
     stats = world.true_system_stats("manipulator.dock", {"side": 0, "end": "first"},
                                     trials=12, seed=7)
-    assert stats.trials == 12 and 0 in stats.groups
-    assert sum(g.attempts for g in stats.groups.values()) == len(stats.attempts)
+    assert stats.trials == 12
+    firsts = [a for a in stats.attempts if a.failures_before == 0]
+    assert len(firsts) == 12  # one first attempt per trial; retries after failures
+    assert all(a.result == "failure" for a, b in zip(stats.attempts, stats.attempts[1:],
+                                                     strict=False) if b.failures_before > 0)
     again = world.true_system_stats("manipulator.dock", {"side": 0, "end": "first"},
                                     trials=12, seed=7)
     assert again == stats

@@ -86,7 +86,7 @@ def test_watching_operator_notices_the_stuck_crane_and_intervenes():
             break
         world.step()
     assert noticed_at is not None
-    assert noticed_at - world.crane_stuck_since >= 3.0 - 1e-9
+    assert noticed_at - world.crane_jam.since >= 3.0 - 1e-9
     assert run.outcome.detail == "aborted"
     out = world.run("crane.brace", {"side": 0, "end": "first"}, watcher)
     assert out.success and out.by == "expert", out
@@ -99,10 +99,17 @@ def test_operator_who_never_notices_does_not_take_over():
     s = settings(crane={"stuck_probability": 1.0})
     world = World(s, 0)
     blind = helper_operator(notice_delay=None)
+    sighted = helper_operator(notice_delay=0.0)
     run = world.start("crane.brace", {"side": 0, "end": "first"})
+    watched, sighted_wanted = 0, False
     while not run.done:
         assert not blind.wants_control(run, world)
+        sighted_wanted = sighted_wanted or sighted.wants_control(run, world)
+        watched += 1
         world.step()
+    # the blind operator watched the whole brace, and there was something to see
+    assert watched > 10 and world.crane_stuck
+    assert sighted_wanted
 
 
 def test_teleoperated_dock_frees_a_noticed_stuck_crane():
