@@ -91,13 +91,13 @@ class _TimedRunner(TreeRunner):
         self.ticks.append(time.perf_counter() - start)
 
 
-def _decision_paths(session: MissionSession) -> list[float]:
+def _decision_paths(session: MissionSession, policy: Policy) -> list[float]:
     """Wall time of building each task's situation from the store as the
     mission left it and deciding on it: the whole path of a decision."""
     runtime, samples = session.runtime, []
     for task in session.plan.tasks():
         start = time.perf_counter()
-        runtime.policy.decide(runtime.situation(task, 0))
+        policy.decide(runtime.situation(task, 0))
         samples.append(time.perf_counter() - start)
     return samples
 
@@ -107,12 +107,13 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
     runner = _TimedRunner()
     spec = RunSpec(mission, seed=seed, policy=policy)
     with MissionSession.prepare(spec, world_factory=_TimedWorld, tree_runner=runner) as session:
-        timed = _TimedPolicy(session.runtime.policy)
+        policy = session.runtime.policy
+        timed = _TimedPolicy(policy)
         session.runtime.policy = timed
         start = time.perf_counter()
         result = session.run()
         wall = time.perf_counter() - start
-        paths = _decision_paths(session)
+        paths = _decision_paths(session, policy)
         world = session.world
     assert isinstance(world, _TimedWorld)
     return {

@@ -28,11 +28,40 @@ def test_bench_json(capsys):
     assert main(["bench", SQUARE, "--json", "--sweep-runs", "2"]) == 0
     out = capsys.readouterr().out.strip()
     figures = json.loads(out)  # one object, nothing else printed
-    assert figures["physics_ratio"] > 1.0  # the mission includes its world's stepping
-    assert figures["space_step_ratio"] > figures["physics_ratio"]
-    assert 0 < figures["decision_us_median"] < 100_000
-    assert figures["decisions"] > 0 and figures["ticks"] > 0
-    assert figures["sweep_speedup"] > 0
+    # each ratio is the quotient of the two figures it names, measured in one run
+    wall, stepping = figures["mission_wall_seconds"], figures["world_step_seconds"]
+    assert 0 < stepping < wall  # the world's stepping was timed, inside the mission
+    assert figures["physics_ratio"] == pytest.approx(wall / stepping)
+    assert figures["space_step_ratio"] == pytest.approx(wall / figures["bare_space_seconds"])
+    assert figures["physics_steps"] > 0 and figures["bare_space_seconds"] < stepping
+    assert figures["sweep_speedup"] == pytest.approx(
+        figures["sweep_seconds_1_worker"] / figures["sweep_seconds_2_workers"]
+    )
+    # the timed run is the mission's: as many decisions as its log has policy decisions
+    assert figures["decisions"] > 10 and 0 < figures["decision_us_median"] < 100_000
+    assert figures["decision_path_us_median"] > 0
+    assert figures["decisions"] < figures["ticks"] < figures["physics_steps"]
+
+
+def test_the_instrumented_run_is_the_plain_run(tmp_path):
+    """The bench's seams (a timed world, runner and policy) change nothing:
+    its run is the same mission as an uninstrumented one, and every policy
+    decision of it was timed."""
+    from arbitration.cost import DecisionKind
+    from executive.log import read_log
+    from executive.run import RunSpec, run_once
+    from trees.events import DecisionEvent
+
+    measured = bench._instrumented_mission(SQUARE, 1, "principled")
+    log = tmp_path / "plain.jsonl"
+    plain = run_once(RunSpec(SQUARE, seed=1), log_path=str(log))
+    assert measured["result"].sim_time == plain.sim_time
+    assert measured["result"].summary.text() == plain.summary.text()
+    policy_decisions = [
+        e for e in read_log(str(log)).of(DecisionEvent) if e.decision.kind is DecisionKind.POLICY
+    ]
+    assert len(measured["decisions"]) == len(policy_decisions) > 10
+    assert 0 < measured["stepping"] < measured["wall"] and measured["ticks"]
 
 
 def test_bench_bad_input(capsys):
