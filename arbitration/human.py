@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 from arbitration import checks
-from arbitration.learning import Prediction, continue_curve, predict
+from arbitration.learning import Prediction, continue_curve, predict_checked
 from arbitration.system import Attempt, SystemModel
 
 
@@ -63,6 +63,32 @@ class HumanHistory:
     def j(self) -> int:
         """R_h: trials of this skill the operator has completed."""
         return len(self.times)
+
+    @cached_property
+    def fastest(self) -> float | None:
+        """The shortest completed trial time (the predictor's floor is half
+        of it); None before the first."""
+        return min(self.times) if self.times else None
+
+    @cached_property
+    def rates(self) -> tuple[tuple[float, float], ...]:
+        """(P(S_h | F_h = i), catastrophic rate) for i = 0.. from the recorded
+        attempts, borrowed as for the system; no recorded attempt means
+        certain success. Derived once per history: a history is a value."""
+        if not self.attempts:
+            return ((1.0, 0.0),)
+        return tuple((g.p, g.k) for g in SystemModel.from_attempts(self.attempts).groups)
+
+    def prediction(self, prior: float | None = None) -> Prediction:
+        """N(j) of the next trial (Eq 7). The times were checked when the
+        trials were made, so this costs O(1) on a long history."""
+        if prior is not None:
+            prior = checks.duration(prior, "prior")
+        return predict_checked(self.times, prior, self.fastest)
+
+    def appended(self, trial: HumanTrial, attempts: Sequence[Attempt] = ()) -> HumanHistory:
+        """This history with one more trial (and its attempts) at the end."""
+        return HumanHistory((*self.trials, trial), (*self.attempts, *attempts))
 
 
 def _typed(items: Iterable[object], kind: type, what: str) -> tuple:
@@ -118,16 +144,13 @@ class HumanModel:
             raise ValueError(f"history must be a HumanHistory, got {history!r}")
         self.history = history
         self.take_back = checks.positive_or_inf(take_back, "take-back constant c")
-        self.prediction: Prediction = predict(history.times, prior)
+        self.prediction: Prediction = history.prediction(prior)
         self.p_take_back = take_back_probability(history, self.take_back)
         self._curve_cache: list[float] = []
         # Per-failure-count success and catastrophic rates, borrowed as for
         # the system; no recorded attempt means certain success.
-        self._rates = (
-            [(g.p, g.k) for g in SystemModel.from_attempts(history.attempts).groups]
-            if history.attempts
-            else [(1.0, 0.0)]
-        )
+        # Per-failure-count success and catastrophic rates.
+        self._rates = history.rates
 
     @property
     def depth(self) -> int:

@@ -55,7 +55,7 @@ def _log_fit(ts: Sequence[float] | np.ndarray) -> tuple[float, float]:
     return a, float(y.mean() - a * x.mean())
 
 
-def _plateau(ts: tuple[float, ...]) -> float:
+def _plateau(ts: Sequence[float]) -> float:
     last = ts[-3:]
     median = statistics.median(last)
     kept = [t for t in last if abs(t - median) <= OUTLIER_FRACTION * median]
@@ -88,7 +88,15 @@ def continue_curve(times: Sequence[float], steps: int, prior: float | None = Non
     return values
 
 
-def _predict(ts: tuple[float, ...], prior: float | None) -> Prediction:
+def predict_checked(
+    ts: Sequence[float], prior: float | None, fastest: float | None = None
+) -> Prediction:
+    """`predict` on times and a prior already checked (a HumanHistory's);
+    `fastest`, if known, is min(ts), which then costs nothing."""
+    return _predict(ts, prior, fastest)
+
+
+def _predict(ts: Sequence[float], prior: float | None, fastest: float | None = None) -> Prediction:
     j = len(ts)
     if j == 0:
         return Prediction(prior, "prior" if prior is not None else "none", 0)
@@ -99,7 +107,7 @@ def _predict(ts: tuple[float, ...], prior: float | None) -> Prediction:
         value, branch = a * math.log(j + 1) + b, "log_fit"
     else:
         value, branch = _plateau(ts), "plateau"
-    floor = FLOOR_FRACTION * min(ts)
+    floor = FLOOR_FRACTION * (min(ts) if fastest is None else fastest)
     if value < floor:
         return Prediction(floor, branch, j, floored=True)
     return Prediction(value, branch, j)

@@ -28,7 +28,7 @@ from arbitration.cost import (
     cost_benefit,
 )
 from arbitration.human import HumanHistory, HumanModel
-from arbitration.learning import Prediction, predict
+from arbitration.learning import Prediction
 from arbitration.performer import Performer
 from arbitration.system import SystemModel
 
@@ -73,7 +73,7 @@ class Situation:
 
     def prediction(self) -> Prediction:
         """N(j) of the operator's next trial (Eq 7), with its branch."""
-        return predict(self.human.times, self.prior)
+        return self.human.prediction(self.prior)
 
 
 def _undecided(

@@ -36,10 +36,11 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
-from typing import IO, TypeVar
+from typing import IO, Any, TypeVar, cast
 
 from arbitration import calibration, checks
 from arbitration.human import HumanHistory, HumanTrial
+from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
 
@@ -118,6 +119,10 @@ class ModelStore:
         self._lock = threading.RLock()
         self._conn: sqlite3.Connection | None = None
         self._writes = 0
+        # What the models read, kept in memory and appended to by this
+        # store's own writes; dropped whenever another connection commits.
+        self._cache: dict[tuple[str, ...], Any] = {}
+        self._cache_version: int | None = None
         if self.path != ":memory:":
             _check_path(Path(self.path))
         try:
@@ -283,6 +288,7 @@ class ModelStore:
             for record in records:
                 self._insert_trial(conn, record)
         self._writes += 1
+        self._append_to_cache(records)
         return len(records)
 
     def record_trial(self, record: TrialRecord) -> None:
@@ -338,6 +344,53 @@ class ModelStore:
             ),
         )
 
+    def copy_in_memory(self) -> ModelStore:
+        """A new in-memory store holding what this one holds, made with
+        SQLite's backup API: a page copy, far cheaper than recording the
+        same trials again (a fresh run's store starts as a copy of one that
+        holds the calibration data)."""
+        copy = ModelStore(":memory:", timeout=self.timeout)
+        with self._lock:
+            self._connection().backup(copy._connection())
+        return copy
+
+    # ----------------------------------------------------------------- caching
+    #
+    # A decision reads the system's attempts and the operator's history of
+    # one skill; read from SQL every time, that costs O(trials) per decision.
+    # So reads are cached, and this store's own writes append to the cache.
+    # SQLite's data_version changes when another connection (another
+    # process) commits: then every cached read is dropped and read anew.
+
+    def _cached(self, key: tuple[str, ...], load: Callable[[], _T]) -> _T:
+        with self._lock:
+            version = self._connection().execute("PRAGMA data_version").fetchone()[0]
+            if version != self._cache_version:
+                self._cache.clear()
+                self._cache_version = version
+            if key not in self._cache:
+                self._cache[key] = load()
+            return cast(_T, self._cache[key])
+
+    def _append_to_cache(self, records: list[TrialRecord]) -> None:
+        with self._lock:
+            cache = self._cache
+            for r in records:
+                attempts = tuple(a.to_attempt() for a in r.attempts)
+                if r.performer is Performer.SYSTEM:
+                    system: tuple[str, ...] = ("system", r.agent, r.skill)
+                    if system in cache:
+                        cache[system] = cache[system] + attempts
+                    cache.pop(("system_model", r.agent, r.skill), None)
+                    continue
+                assert r.operator is not None and r.duration is not None
+                human: tuple[str, ...] = ("human", r.operator, r.agent, r.skill)
+                if human in cache:
+                    trial = HumanTrial(r.duration, r.prediction, r.completed)
+                    cache[human] = cache[human].appended(trial, attempts)
+                for stale in [k for k in cache if k[:3] == ("first_trial", r.agent, r.skill)]:
+                    del cache[stale]
+
     # ----------------------------------------------------------------- reading
 
     def system_attempts(self, agent: str, skill: str) -> list[Attempt]:
@@ -345,6 +398,9 @@ class ModelStore:
         they were recorded."""
         checks.name(agent, "agent")
         checks.name(skill, "skill")
+        return list(self._cached(("system", agent, skill), lambda: self._system(agent, skill)))
+
+    def _system(self, agent: str, skill: str) -> tuple[Attempt, ...]:
         with self._reading() as conn:
             rows = conn.execute(
                 "SELECT a.failures_before, a.outcome, a.duration FROM attempts AS a"
@@ -353,12 +409,17 @@ class ModelStore:
                 " ORDER BY t.id, a.seq",
                 (agent, skill),
             ).fetchall()
-        return [Attempt.from_outcome(*row) for row in rows]
+        return tuple(Attempt.from_outcome(*row) for row in rows)
 
     def system_model(self, agent: str, skill: str) -> SystemModel | None:
-        """The system model of (agent, skill); None with no recorded attempts."""
-        attempts = self.system_attempts(agent, skill)
-        return SystemModel.from_attempts(attempts) if attempts else None
+        """The system model of (agent, skill); None with no recorded attempts.
+        Built once, and again only after new attempts of it."""
+
+        def build() -> SystemModel | None:
+            attempts = self.system_attempts(agent, skill)
+            return SystemModel.from_attempts(attempts) if attempts else None
+
+        return self._cached(("system_model", agent, skill), build)
 
     def human_history(self, operator: str, agent: str, skill: str) -> HumanHistory:
         """One operator's trials of (agent, skill), oldest first, with their
@@ -366,6 +427,10 @@ class ModelStore:
         checks.name(operator, "operator")
         checks.name(agent, "agent")
         checks.name(skill, "skill")
+        key = ("human", operator, agent, skill)
+        return self._cached(key, lambda: self._human(operator, agent, skill))
+
+    def _human(self, operator: str, agent: str, skill: str) -> HumanHistory:
         with self._reading() as conn:
             trials = conn.execute(
                 "SELECT duration, prediction, completed FROM trials"
@@ -394,6 +459,10 @@ class ModelStore:
         checks.name(skill, "skill")
         if excluding is not None:
             checks.name(excluding, "excluding")
+        key = ("first_trial", agent, skill, excluding or "")
+        return self._cached(key, lambda: self._first_trial_mean(agent, skill, excluding))
+
+    def _first_trial_mean(self, agent: str, skill: str, excluding: str | None) -> float | None:
         with self._reading() as conn:
             rows = conn.execute(
                 "SELECT duration FROM trials WHERE id IN ("

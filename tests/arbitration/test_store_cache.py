@@ -1,0 +1,88 @@
+"""The store's in-memory reads: what a store object serves after its own
+writes (appended to its cache) is exactly what a fresh read of the file
+gives, and another connection's commit is seen at once."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from arbitration.store import ModelStore
+from tests.arbitration.builders import trial
+
+DOCK = ("manipulator", "manipulator.dock")
+OUTCOME_CHAINS = st.lists(
+    st.sampled_from(["failure", "catastrophic"]), max_size=3
+).map(lambda fails: [*fails, "success"]) | st.just(["failure"])
+TRIALS = st.lists(
+    st.tuples(st.sampled_from([None, "ann", "bob"]), OUTCOME_CHAINS, st.floats(0.5, 90.0)),
+    min_size=1,
+    max_size=12,
+)
+
+
+def reads(store: ModelStore) -> tuple:
+    return (
+        store.system_attempts(*DOCK),
+        store.system_model(*DOCK) and store.system_model(*DOCK).groups,
+        store.human_history("ann", *DOCK),
+        store.human_history("bob", *DOCK),
+        store.first_trial_mean(*DOCK, excluding="ann"),
+        store.first_trial_mean(*DOCK),
+    )
+
+
+@settings(max_examples=25, deadline=None)
+@given(TRIALS)
+def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials):
+    path = str(tmp_path_factory.mktemp("cache") / "s.sqlite")
+    with ModelStore(path) as store:
+        reads(store)  # fill the cache before the writes, so they append to it
+        for n, (operator, outcomes, duration) in enumerate(trials):
+            prediction = duration / 2 if operator else None
+            durations = [duration + i for i in range(len(outcomes))]
+            record = trial(
+                outcomes, durations, operator=operator, run_id=f"r{n}", prediction=prediction
+            )
+            store.record_trials([record])
+            if n % 3 == 0:
+                reads(store)
+        cached = reads(store)
+    with ModelStore(path) as fresh:
+        assert reads(fresh) == cached
+
+
+def test_another_connections_commit_is_seen_at_once(tmp_path):
+    path = str(tmp_path / "s.sqlite")
+    rng = random.Random(4)
+    with ModelStore(path) as mine, ModelStore(path) as theirs:
+        mine.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
+        before = reads(mine)
+        durations = [rng.uniform(5, 50) for _ in range(2)]
+        theirs.record_trials([trial(["failure", "success"], durations, operator="ann",
+                                    run_id="b")])  # fmt: skip
+        theirs.record_trials([trial(["success"], [12.0], operator="bob", run_id="c")])
+        after = reads(mine)
+        assert after != before
+        assert after == reads(theirs)
+        assert mine.human_history("ann", *DOCK).times == (30.0, math.fsum(durations))
+        assert mine.first_trial_mean(*DOCK, excluding="ann") == 12.0
+
+
+def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(tmp_path):
+    path = str(tmp_path / "s.sqlite")
+    with ModelStore(path) as original:
+        calibration = trial(["failure", "success"], [3.0, 4.0], run_id="calibration:1")
+        practice = trial(["success"], [20.0], operator="ann", run_id="m#1")
+        original.record_trials([calibration, practice])
+        copy = original.copy_in_memory()
+        assert copy.path == ":memory:" and copy.integrity_check() == "ok"
+        assert copy.trials() == original.trials() and copy.runs() == original.runs()
+        assert reads(copy) == reads(original)
+        copy.record_trials([trial(["success"], [9.0], operator="ann", run_id="m#2")])
+        assert copy.human_history("ann", *DOCK).times == (20.0, 9.0)
+        assert original.human_history("ann", *DOCK).times == (20.0,)
+        copy.close()
