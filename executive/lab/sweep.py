@@ -227,15 +227,20 @@ def _sha256(path: str) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def chunked(units: list, size: int) -> Iterator[list]:
-    for i in range(0, len(units), size):
-        yield units[i : i + size]
+MAX_CHUNK = 4  # units per chunk at most: a kill loses little
 
 
-def default_chunk(n_units: int, workers: int) -> int:
-    """Big enough that shipping work costs little against running it, small
-    enough that every worker stays busy to the end and a kill loses little."""
-    return max(1, min(4, math.ceil(n_units / (4 * workers))))
+def chunked(units: list, size: int | None, workers: int) -> Iterator[list]:
+    """`units` in chunks of `size`, or by default in guided chunks: each a
+    share of what is left (1/(2*workers) of it, at most MAX_CHUNK), so the
+    chunks shrink to single units at the end and every worker stays busy to
+    the last (equal chunks leave one worker idle while another finishes)."""
+    i = 0
+    while i < len(units):
+        left = len(units) - i
+        n = size or max(1, min(MAX_CHUNK, math.ceil(left / (2 * workers))))
+        yield units[i : i + n]
+        i += n
 
 
 def execute(
@@ -250,9 +255,8 @@ def execute(
     """Run the missing units of `spec` on `engine`, appending rows to
     `out/runs.jsonl` as each chunk finishes. Returns counts."""
     todo = prepare(spec, out, resume)
-    size = chunk or default_chunk(len(todo), engine.workers)
     spec_json = spec.to_json()
-    jobs = ((spec_json, units) for units in chunked(todo, size))
+    jobs = ((spec_json, units) for units in chunked(todo, chunk, engine.workers))
     runs_path = os.path.join(out, RUNS_FILE)
     finished = 0
     start = time.perf_counter()
@@ -302,7 +306,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", choices=("local", "dask"), default="local")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: local cluster)")
-    p.add_argument("--chunk", type=int, default=None, help="work units per task sent to a worker")
+    p.add_argument(
+        "--chunk",
+        type=int,
+        default=None,
+        help="work units per task sent to a worker (default: shrinking shares of what is left)",
+    )
     p.add_argument("--resume", action="store_true", help="run only what DIR does not hold yet")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")

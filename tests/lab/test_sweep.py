@@ -17,7 +17,15 @@ import pytest
 from executive.cli import main
 from executive.lab import report
 from executive.lab.engines import LocalEngine
-from executive.lab.sweep import RUNS_FILE, SweepSpec, execute, mission_seed, read_rows
+from executive.lab.sweep import (
+    MAX_CHUNK,
+    RUNS_FILE,
+    SweepSpec,
+    chunked,
+    execute,
+    mission_seed,
+    read_rows,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 SQUARE = str(ROOT / "missions" / "square.yaml")
@@ -52,6 +60,22 @@ def reference(tmp_path_factory):
     finally:
         engine.close()
     return out
+
+
+@pytest.mark.parametrize(("n", "workers"), [(10, 2), (1, 2), (7, 1), (200, 2), (33, 4)])
+def test_guided_chunks_cover_every_unit_once_and_shrink_to_singles(n, workers):
+    units = list(range(n))
+    chunks = list(chunked(units, None, workers))
+    assert [u for c in chunks for u in c] == units
+    sizes = [len(c) for c in chunks]
+    assert sizes == sorted(sizes, reverse=True) and max(sizes) <= MAX_CHUNK
+    assert sizes[-min(workers, len(sizes)):] == [1] * min(workers, len(sizes))
+    if n == 10 and workers == 2:  # the equal split was 5 chunks of 2: 3:2 over two workers
+        assert sizes == [3, 2, 2, 1, 1, 1]
+
+
+def test_a_given_chunk_size_is_kept():
+    assert [len(c) for c in chunked(list(range(7)), 3, 2)] == [3, 3, 1]
 
 
 def test_mission_seeds_are_common_and_distinct():
