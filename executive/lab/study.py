@@ -7,7 +7,7 @@ lognormal trial noise of mean 1, produce series of trial times. On each
 series every predictor makes one-step-ahead predictions: fit trials 1..j,
 predict trial j+1. Predictors: the paper's piecewise predictor (`paper`:
 mean, then the log fit from j = 3, then the plateau rule from j = 15) and
-the fits of arbitration.learning.FAMILIES (logarithmic, linear, quadratic,
+the fits of arbitration.families.FAMILIES (logarithmic, linear, quadratic,
 exponential, power law). Errors are relative (|prediction - actual| /
 actual), so operators of different speeds weigh alike. The `noise floor` is
 the error of knowing the true curve: what no predictor can beat.
@@ -21,7 +21,8 @@ import os
 
 import numpy as np
 
-from arbitration.learning import FAMILIES, predict
+from arbitration.families import FAMILIES
+from arbitration.learning import predict
 from executive.errors import EXIT_OK, BadInput
 from world.operators import ExponentialCurve, LogCurve, PowerCurve
 

@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from arbitration.learning import FAMILIES, fit_log_curve, predict, predict_next, score_families
+from arbitration.families import FAMILIES, score_families
+from arbitration.learning import fit_log_curve, predict, predict_next
 
 trial_time = st.floats(min_value=0.5, max_value=1000.0, allow_nan=False)
 
