@@ -6,10 +6,14 @@ from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING
 
 from arbitration.performer import Performer
 from executive.log import LogContents
-from trees.events import AttemptEvent, DecisionEvent, StatusEvent
+from trees.events import AttemptEvent, DecisionEvent, HeaderEvent, StatusEvent
+
+if TYPE_CHECKING:
+    from arbitration.store import ModelStore
 
 STATUS_MARK = {"INVALID": "-", "RUNNING": "*", "SUCCESS": "o", "FAILURE": "x"}
 STATUS_UNICODE = {"INVALID": "-", "RUNNING": "*", "SUCCESS": "✓", "FAILURE": "✕"}
@@ -86,7 +90,7 @@ def tree_text(log: LogContents, state: dict[str, str], unicode: bool = True) -> 
     return "\n".join(lines)
 
 
-def _header(log: LogContents):
+def _header(log: LogContents) -> HeaderEvent:
     if log.header is None:
         raise ValueError(f"{log.path}: no header")
     return log.header
@@ -135,7 +139,7 @@ def plot_timeline(log: LogContents, path: str) -> None:
     plt.close(fig)
 
 
-def plot_learning(store, operator: str, agent: str, skill: str, path: str) -> int:
+def plot_learning(store: ModelStore, operator: str, agent: str, skill: str, path: str) -> int:
     """Observed trial times, the fitted curve over them, and the prediction
     that was made before each trial. Returns the number of trials."""
     import matplotlib

@@ -20,8 +20,9 @@ import platform
 import signal
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -53,7 +54,7 @@ class Interrupted(Exception):
 
 
 @contextlib.contextmanager
-def interrupt_between_steps():
+def interrupt_between_steps() -> Iterator[Callable[[], None]]:
     """While running, SIGINT only raises a flag; the run loop stops at the
     next step, so no write is ever cut in half."""
     flag = {"raised": False}
@@ -66,7 +67,7 @@ def interrupt_between_steps():
         yield check
         return
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: FrameType | None) -> None:
         flag["raised"] = True
 
     previous = signal.signal(signal.SIGINT, handler)

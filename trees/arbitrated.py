@@ -36,23 +36,31 @@ from trees.events import (
     QueuedEvent,
     TaskRef,
 )
-from trees.plan import PlanNode
+from trees.node_ids import Identified
+from trees.plan import TaskPlan
 from trees.runtime import Runtime
+from world.interface import OutcomeLike, RunLike
 
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
 
-class AutonomousTask(py_trees.behaviour.Behaviour):
+def _ended(run: RunLike | None) -> OutcomeLike:
+    """How `run` ended; asked only of a run that is done."""
+    assert run is not None and run.outcome is not None, "the attempt has not ended"
+    return run.outcome
+
+
+class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
     """One autonomous attempt of a task per activation."""
 
     runtime: Runtime  # given by setup(runtime=...), as py_trees hands dependencies
 
-    def __init__(self, plan: PlanNode):
+    def __init__(self, plan: TaskPlan):
         arguments = " ".join(f"{k}={v}" for k, v in plan.params.items())
         super().__init__(name=f"{plan.skill} {arguments}".strip())
         self.node_id = plan.id + "/auto"
         self.plan = plan
-        self.run: Any = None
+        self.run: RunLike | None = None  # the attempt of this activation
 
     def setup(self, **kwargs: Any) -> None:
         self.runtime = kwargs["runtime"]
@@ -61,22 +69,24 @@ class AutonomousTask(py_trees.behaviour.Behaviour):
         self.run = self.runtime.world.start(self.plan.skill, dict(self.plan.params))
 
     def update(self) -> Status:
+        assert self.run is not None, "initialise starts the attempt"
         if not self.run.done:
             return Status.RUNNING
-        return Status.SUCCESS if self.run.outcome.success else Status.FAILURE
+        return Status.SUCCESS if _ended(self.run).success else Status.FAILURE
 
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.run is not None and not self.run.done:
             self.run.abort()
 
 
-class Arbitrated(py_trees.decorators.Decorator):
+class Arbitrated(Identified, py_trees.decorators.Decorator):
     """Decides, for each attempt of its task, who makes it."""
 
     runtime: Runtime  # given by setup(runtime=...)
 
-    def __init__(self, plan: PlanNode):
-        super().__init__(name=plan.name, child=AutonomousTask(plan))
+    def __init__(self, plan: TaskPlan):
+        self._autonomous = AutonomousTask(plan)
+        super().__init__(name=plan.name, child=self._autonomous)
         self.node_id = plan.id
         self.plan = plan
         self.task = TaskRef(plan.id, plan.agent, plan.skill)
@@ -88,11 +98,16 @@ class Arbitrated(py_trees.decorators.Decorator):
         # Attempts of this trial, by performer. Each recorded attempt but a
         # final success is a failure, so len() is that performer's F.
         self.records: dict[Performer, list[AttemptRecord]] = {SYSTEM: [], OPERATOR: []}
-        self.operator_run: Any = None
+        self.operator_run: RunLike | None = None
         self.operator_time = 0.0  # the operator's time on this trial so far
         self.prediction: float | None = None  # N(j) of the hand-off to the operator
         self.queued_at: float | None = None  # waiting for the operator since
         self.takeover = False
+
+    @property
+    def autonomous(self) -> AutonomousTask:
+        """The child (py_trees' `decorated`), as its own type: the system's attempts."""
+        return self._autonomous
 
     # -- py_trees lifecycle ------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
@@ -115,7 +130,7 @@ class Arbitrated(py_trees.decorators.Decorator):
                 if self.takeover:
                     new_status = self._operator_takes_over()
                 else:
-                    yield from self.decorated.tick()
+                    yield from self.autonomous.tick()
                     new_status = self._after_autonomous()
             else:
                 new_status = self._operator_step()
@@ -131,8 +146,7 @@ class Arbitrated(py_trees.decorators.Decorator):
 
     def terminate(self, new_status: Status) -> None:
         if self.operator_run is not None and not self.operator_run.done:
-            self.operator_run.abort()
-            self._log_attempt(OPERATOR, self.operator_run.outcome, "aborted")
+            self._log_attempt(OPERATOR, self.operator_run.abort(), "aborted")
         # An interrupted trial is not saved: the store keeps whole trials only.
         self.operator_run = None
         self.runtime.release_operator(self.node_id)
@@ -141,7 +155,7 @@ class Arbitrated(py_trees.decorators.Decorator):
     # -- what the run loop asks between ticks -----------------------------
     def needs_tick(self) -> bool:
         if self.performer == SYSTEM:
-            run = self.decorated.run
+            run = self.autonomous.run
             if run is None or run.done:
                 return True
             runtime = self.runtime
@@ -159,10 +173,10 @@ class Arbitrated(py_trees.decorators.Decorator):
 
     # -- the system's attempts --------------------------------------------
     def _after_autonomous(self) -> Status | None:
-        child = self.decorated
+        child = self.autonomous
         if child.status == Status.RUNNING:
             return Status.RUNNING
-        outcome = child.run.outcome
+        outcome = _ended(child.run)
         self._record(SYSTEM, outcome)
         if outcome.success:
             return self._complete(SYSTEM)
@@ -170,9 +184,9 @@ class Arbitrated(py_trees.decorators.Decorator):
 
     def _operator_takes_over(self) -> Status | None:
         self.takeover = False
-        run = self.decorated.run
-        self.decorated.stop(Status.INVALID)  # aborts the autonomous attempt
-        self._log_attempt(SYSTEM, run.outcome, "aborted")
+        run = self.autonomous.run
+        self.autonomous.stop(Status.INVALID)  # aborts the autonomous attempt
+        self._log_attempt(SYSTEM, _ended(run), "aborted")
         self._hand_to(
             self._unarbitrated(DecisionKind.TAKEOVER, OPERATOR, "the operator took control")
         )
@@ -209,18 +223,19 @@ class Arbitrated(py_trees.decorators.Decorator):
         if not run.done:
             if not self._past_take_back():
                 return Status.RUNNING
-            run.abort()
+            outcome = run.abort()
             self.operator_run = None
-            self.operator_time += run.outcome.duration
-            self._record(OPERATOR, run.outcome, aborted=True)
+            self.operator_time += outcome.duration
+            self._record(OPERATOR, outcome, aborted=True)
             runtime.release_operator(self.node_id)
             reason = f"take-back: operator over c*N = {self._deadline():.1f} s"
             self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
             return None
         self.operator_run = None
-        self.operator_time += run.outcome.duration
-        self._record(OPERATOR, run.outcome)
-        if run.outcome.success:
+        outcome = _ended(run)
+        self.operator_time += outcome.duration
+        self._record(OPERATOR, outcome)
+        if outcome.success:
             runtime.release_operator(self.node_id)
             return self._complete(OPERATOR)
         if self._attempts() >= runtime.max_attempts:
@@ -283,7 +298,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         return Status.SUCCESS
 
     # -- records -----------------------------------------------------------
-    def _record(self, performer: Performer, outcome: Any, aborted: bool = False) -> None:
+    def _record(self, performer: Performer, outcome: OutcomeLike, aborted: bool = False) -> None:
         """Log an attempt and keep it for the store. A take-back counts as
         the operator's failure (Eq 8: taking too long is how it shows)."""
         self._log_attempt(performer, outcome, "aborted" if aborted else outcome.result)
@@ -297,7 +312,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         )
 
     def _save(self, completed_by: Performer | None) -> None:
-        trials = []
+        trials: list[TrialRecord] = []
         for performer, attempts in self.records.items():
             if not attempts:
                 continue
@@ -317,7 +332,7 @@ class Arbitrated(py_trees.decorators.Decorator):
         if trials:
             self.runtime.record_trials(trials)
 
-    def _log_attempt(self, performer: Performer, outcome: Any, result: str) -> None:
+    def _log_attempt(self, performer: Performer, outcome: OutcomeLike, result: str) -> None:
         self.runtime.events.emit(
             AttemptEvent(
                 t_start=outcome.t_start,

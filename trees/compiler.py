@@ -3,40 +3,45 @@
 Composites map onto py_trees' own (with memory, so a finished task is never
 run again when its sequence is ticked); every task becomes an `Arbitrated`
 decorator around its `AutonomousTask`. Every behaviour carries the plan's
-stable id as `node_id` (py_trees' own ids are random uuids). A compiled tree
-needs nothing to be drawn; `setup_tree` hands it the run's `Runtime` through
-py_trees' `setup(**kwargs)` before it is ticked.
+stable id as `node_id` (`trees.node_ids`: py_trees' own ids are random
+uuids). A compiled tree needs nothing to be drawn; `setup_tree` hands it the
+run's `Runtime` through py_trees' `setup(**kwargs)` before it is ticked.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from typing import Any
+
 import py_trees
+from py_trees.common import Status
 
 from trees.arbitrated import Arbitrated
 from trees.events import StatusEvent
+from trees.node_ids import Parallel, Selector, Sequence, node_id_of
 from trees.plan import Plan, PlanNode
 from trees.runtime import Runtime
 
 
 def compile_node(node: PlanNode) -> py_trees.behaviour.Behaviour:
     if node.kind == "task":
-        return Arbitrated(node)
+        return Arbitrated(node.as_task())
     children = [compile_node(child) for child in node.children]
-    behaviour: py_trees.behaviour.Behaviour
+    behaviour: Sequence | Selector | Parallel
     if node.kind == "sequence":
-        behaviour = py_trees.composites.Sequence(node.name, memory=True, children=children)
+        behaviour = Sequence(node.name, memory=True, children=children)
     elif node.kind == "selector":
-        behaviour = py_trees.composites.Selector(node.name, memory=True, children=children)
+        behaviour = Selector(node.name, memory=True, children=children)
     elif node.kind == "parallel":
         policy = (
             py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True)
             if node.success == "all"
             else py_trees.common.ParallelPolicy.SuccessOnOne()
         )
-        behaviour = py_trees.composites.Parallel(node.name, policy=policy, children=children)
+        behaviour = Parallel(node.name, policy=policy, children=children)
     else:
         raise ValueError(f"unknown plan node kind {node.kind!r}")
-    behaviour.node_id = node.id  # type: ignore[attr-defined]
+    behaviour.node_id = node.id
     return behaviour
 
 
@@ -51,22 +56,22 @@ def setup_tree(root: py_trees.behaviour.Behaviour, runtime: Runtime) -> None:
         behaviour.setup(runtime=runtime)
 
 
-def walk(root: py_trees.behaviour.Behaviour):
+def walk(root: py_trees.behaviour.Behaviour) -> Iterator[py_trees.behaviour.Behaviour]:
     """Every behaviour, parents before children, in the order they run."""
     yield root
     for child in root.children:
         yield from walk(child)
 
 
-def describe(root: py_trees.behaviour.Behaviour) -> list[dict]:
+def describe(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
     """Each node's id, parent, kind and name: the log header's tree."""
     rows = []
     for behaviour in walk(root):
         parent = behaviour.parent
         rows.append(
             {
-                "id": behaviour.node_id,
-                "parent": getattr(parent, "node_id", None) if parent is not None else None,
+                "id": node_id_of(behaviour),
+                "parent": node_id_of(parent) if parent is not None else None,
                 "kind": type(behaviour).__name__,
                 "name": behaviour.name,
             }
@@ -79,18 +84,18 @@ class StatusTracker:
     last look; called after each tick."""
 
     def __init__(self, root: py_trees.behaviour.Behaviour, runtime: Runtime):
-        self.nodes = list(walk(root))
+        self.nodes: list[tuple[str, py_trees.behaviour.Behaviour]] = [
+            (node_id_of(b), b) for b in walk(root)
+        ]
         self.runtime = runtime
-        self.last = {b.node_id: b.status for b in self.nodes}
+        self.last: dict[str, Status] = {node_id: b.status for node_id, b in self.nodes}
 
     def emit_changes(self) -> None:
         now = self.runtime.now
-        for behaviour in self.nodes:
+        for node_id, behaviour in self.nodes:
             status = behaviour.status
-            if status != self.last[behaviour.node_id]:
+            if status != self.last[node_id]:
                 self.runtime.events.emit(
-                    StatusEvent(
-                        now, behaviour.node_id, self.last[behaviour.node_id].name, status.name
-                    )
+                    StatusEvent(now, node_id, self.last[node_id].name, status.name)
                 )
-                self.last[behaviour.node_id] = status
+                self.last[node_id] = status

@@ -4,9 +4,11 @@ the pydantic schema, every error mapped back to its line and column."""
 from __future__ import annotations
 
 import types
-from typing import Annotated, Union, get_args, get_origin
+from collections.abc import Iterable
+from typing import Annotated, Any, Union, get_args, get_origin
 
 from pydantic import BaseModel, TypeAdapter, ValidationError
+from pydantic_core import ErrorDetails
 
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.schema import NODE_KINDS, TAG_PREFIX, Mission, SkillSettings, SubtreeDef
@@ -20,8 +22,8 @@ def _step(annotation: object, element: str | int) -> object:
     if isinstance(element, str) and element.startswith(TAG_PREFIX):
         kind = element.removeprefix(TAG_PREFIX)
         for option in get_args(annotation):
-            model = _bare(option)
-            if isinstance(model, type) and kind in model.model_fields:
+            model = _model(option)
+            if model is not None and kind in model.model_fields:
                 return model
         return None
     if origin is list:
@@ -29,7 +31,7 @@ def _step(annotation: object, element: str | int) -> object:
     if origin is dict:
         return get_args(annotation)[1]
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        field = annotation.model_fields.get(element)
+        field = annotation.model_fields.get(element) if isinstance(element, str) else None
         return field.annotation if field else None
     return None
 
@@ -48,17 +50,21 @@ def _bare(annotation: object) -> object:
         return annotation
 
 
-def _keys_of(loc: tuple) -> list[str]:
+def _model(annotation: object) -> type[BaseModel] | None:
+    """The pydantic model `annotation` stands for, if it is one."""
+    model = _bare(annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def _keys_of(loc: Path) -> list[str]:
     annotation: object = Mission
     for element in loc:
         annotation = _step(annotation, element)
-    model = _bare(annotation)
-    if isinstance(model, type) and issubclass(model, BaseModel):
-        return list(model.model_fields)
-    return []
+    model = _model(annotation)
+    return list(model.model_fields) if model is not None else []
 
 
-def _data_path(loc: tuple) -> Path:
+def _data_path(loc: Path) -> Path:
     return tuple(e for e in loc if not (isinstance(e, str) and e.startswith(TAG_PREFIX)))
 
 
@@ -73,11 +79,13 @@ def dotted(path: Path) -> str:
 def _exists(data: object, path: Path) -> int:
     """How many leading elements of `path` lead to real data."""
     for depth, element in enumerate(path):
-        in_dict = isinstance(data, dict) and isinstance(element, str) and element in data
-        in_list = isinstance(data, list) and isinstance(element, int) and 0 <= element < len(data)
-        if not (in_dict or in_list):
-            return depth
-        data = data[element]
+        if isinstance(data, dict) and isinstance(element, str) and element in data:
+            data = data[element]
+            continue
+        if isinstance(data, list) and isinstance(element, int) and 0 <= element < len(data):
+            data = data[element]
+            continue
+        return depth
     return len(path)
 
 
@@ -94,7 +102,7 @@ def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]
         kind = error["type"]
         if kind == "extra_forbidden":
             key = path[-1]
-            hint = did_you_mean(key, _keys_of(loc[:-1]))
+            hint = did_you_mean(str(key), _keys_of(loc[:-1]))
             message = f"{_where(path[:-1])}unknown key '{key}'{hint}"
             errors.append(located.error(path, message, at_key=True))
         elif kind == "missing":
@@ -112,7 +120,7 @@ def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]
     return errors
 
 
-def _node_kind_message(error: dict) -> str:
+def _node_kind_message(error: ErrorDetails) -> str:
     value = error.get("input")
     if not isinstance(value, dict):
         return "a tree node must be a mapping, e.g. `task: name`"
@@ -129,34 +137,44 @@ class SchemaErrors(MissionError):
     names the subtrees that do not, so that the later checks can still
     report their own errors in the same go."""
 
-    def __init__(self, errors, located: Located, salvaged: Mission | None, broken: frozenset[str]):
+    def __init__(
+        self,
+        errors: Iterable[SourceError],
+        located: Located,
+        salvaged: Mission | None,
+        broken: frozenset[str],
+    ):
         super().__init__(errors)
         self.located = located
         self.salvaged = salvaged
         self.broken = broken
 
 
-def _salvage(data: dict) -> tuple[Mission | None, frozenset[str]]:
-    values: dict[str, object] = {}
+def _salvage(data: dict[str, object]) -> tuple[Mission | None, frozenset[str]]:
+    values: dict[str, Any] = {}  # each field's validated value, of that field's type
     broken: set[str] = set()
     for name, field in Mission.model_fields.items():
         if name not in data:
             if field.is_required():
                 return None, frozenset()
             continue
+        raw = data[name]
+        # The field's type is known at run time only, hence Any to mypy.
+        field_type: Any = Annotated[field.annotation, field]
         try:
-            values[name] = TypeAdapter(Annotated[field.annotation, field]).validate_python(
-                data[name]
-            )
+            values[name] = TypeAdapter(field_type).validate_python(raw)
         except ValidationError:
-            if name in ("subtrees", "skills") and isinstance(data[name], dict):
+            if name in ("subtrees", "skills") and isinstance(raw, dict):
                 # Keep the entries that fit; a broken subtree is remembered so
                 # that its uses are not reported as unknown.
-                entry = SubtreeDef if name == "subtrees" else SkillSettings
-                values[name] = {}
-                for key, body in data[name].items():
+                entry: type[SubtreeDef | SkillSettings] = (
+                    SubtreeDef if name == "subtrees" else SkillSettings
+                )
+                entries: dict[str, SubtreeDef | SkillSettings] = {}
+                values[name] = entries
+                for key, body in raw.items():
                     try:
-                        values[name][key] = entry.model_validate(body)
+                        entries[key] = entry.model_validate(body)
                     except ValidationError:
                         if name == "subtrees":
                             broken.add(str(key))

@@ -12,7 +12,7 @@ located; nothing is built unless there are none.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
@@ -21,24 +21,27 @@ from trees.errors import MissionError, SourceError, did_you_mean
 from trees.loader import SchemaErrors, load_mission_source
 from trees.schema import (
     Mission,
+    Node,
     ParallelNode,
     RepeatNode,
     SelectorNode,
     SequenceNode,
+    Strict,
     SubtreeNode,
     TaskNode,
 )
 from trees.source import Located, Path
-from world import ACTIONS
+from world import ACTIONS, ActionSpec
 
-_KINDS = {
+_KINDS: dict[type[Strict], str] = {
     SequenceNode: "sequence",
     SelectorNode: "selector",
     ParallelNode: "parallel",
     RepeatNode: "repeat",
     TaskNode: "task",
 }
-PARAM_TYPES = {"int": int, "float": float, "str": str, "bool": bool}
+Scope = dict[str, object]  # the values of loop variables and subtree parameters
+PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,29 @@ class PlanNode:
         for child in self.children:
             yield from child.walk()
 
+    def as_task(self) -> TaskPlan:
+        """This node as a task, whose skill is known (ValueError for a composite)."""
+        if self.kind != "task" or self.skill is None:
+            raise ValueError(f"plan node {self.id!r} is a {self.kind}, not a task")
+        return TaskPlan(self.id, self.name, self.source, self.skill, self.params, self.mode)
+
+
+@dataclass(frozen=True)
+class TaskPlan:
+    """A task node of the plan, as the behaviours and the runtime see it:
+    what a composite lacks is never None here."""
+
+    id: str
+    name: str
+    source: Path
+    skill: str
+    params: Mapping[str, object]
+    mode: str | None  # None: arbitrated
+
+    @property
+    def agent(self) -> str:
+        return self.skill.split(".", 1)[0]
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -75,8 +101,8 @@ class Plan:
     root: PlanNode
     calibration: str | None  # resolved path of the calibration data
 
-    def tasks(self) -> list[PlanNode]:
-        return [n for n in self.root.walk() if n.kind == "task"]
+    def tasks(self) -> list[TaskPlan]:
+        return [n.as_task() for n in self.root.walk() if n.kind == "task"]
 
 
 @dataclass(frozen=True)
@@ -105,7 +131,7 @@ class _Expander:
     # -- the parts of a mission other than its tree ---------------------
     def check_header(self) -> None:
         m = self.mission
-        seen = set()
+        seen: set[str] = set()
         for i, agent in enumerate(m.agents):
             if agent not in self.agents:
                 hint = did_you_mean(agent, self.agents)
@@ -122,7 +148,7 @@ class _Expander:
         except ValueError as exc:
             self.fail(("policy", "name"), str(exc))
 
-    def skill_spec(self, skill: str, path: Path, at_key: bool = False):
+    def skill_spec(self, skill: str, path: Path, at_key: bool = False) -> ActionSpec | None:
         agent, action = skill.split(".", 1)
         if agent not in self.mission.agents:
             known = self.agents if agent not in self.agents else self.mission.agents
@@ -142,11 +168,11 @@ class _Expander:
     # -- the tree --------------------------------------------------------
     def expand(
         self,
-        node,
+        node: Node,
         path: Path,
-        scope: dict,
+        scope: Scope,
         parent_id: str,
-        stack: tuple,
+        stack: tuple[str, ...],
         suffix: str = "",
         rename: str | None = None,
     ) -> PlanNode | None:
@@ -155,12 +181,12 @@ class _Expander:
         if isinstance(node, SubtreeNode):
             return self.subtree(node, path, scope, parent_id, stack, suffix, rename)
         kind = _KINDS[type(node)]
-        name = (rename or getattr(node, kind)) + suffix
+        name: str = (rename or getattr(node, kind)) + suffix
         if isinstance(node, TaskNode):
             return self.task(node, path, scope, parent_id, name)
         if isinstance(node, RepeatNode):
             node_id = f"{parent_id}/{name}" if parent_id else name
-            children = []
+            children: list[PlanNode | None] = []
             for i in range(node.count):
                 inner = dict(scope)
                 if node.var:
@@ -178,22 +204,31 @@ class _Expander:
         return self.composite(kind, name, node_id, path, children, success)
 
     @staticmethod
-    def composite(kind, name, node_id, path, children, success="all") -> PlanNode | None:
-        if any(c is None for c in children):
+    def composite(
+        kind: str,
+        name: str,
+        node_id: str,
+        path: Path,
+        children: Sequence[PlanNode | None],
+        success: str = "all",
+    ) -> PlanNode | None:
+        built = tuple(c for c in children if c is not None)
+        if len(built) < len(children):
             return None
-        return PlanNode(node_id, name, kind, path, tuple(children), success=success)
+        return PlanNode(node_id, name, kind, path, built, success=success)
 
-    def name_of(self, node) -> str | None:
+    def name_of(self, node: Node) -> str | None:
         """The name a child will have, known before expanding it."""
         if isinstance(node, SubtreeNode):
             definition = self.mission.subtrees.get(node.subtree)
             if node.name is not None or definition is None:
                 return node.name
             node = definition.tree
-        return getattr(node, _KINDS[type(node)])
+        name: str = getattr(node, _KINDS[type(node)])
+        return name
 
-    def unique_names(self, children: list, path: Path) -> None:
-        seen: set[str] = set()
+    def unique_names(self, children: Sequence[Node], path: Path) -> None:
+        seen: set[str | None] = set()  # None: an unknown subtree's use, unnamed
         for i, child in enumerate(children):
             name = self.name_of(child)
             if name in seen:
@@ -202,7 +237,7 @@ class _Expander:
                 )
             seen.add(name)
 
-    def resolve(self, value: object, path: Path, scope: dict) -> tuple[bool, object]:
+    def resolve(self, value: object, path: Path, scope: Scope) -> tuple[bool, object]:
         if isinstance(value, str) and value.startswith("$"):
             name = value[1:]
             if name not in scope:
@@ -214,18 +249,19 @@ class _Expander:
 
     def bind(
         self,
-        given: Mapping,
-        expected: Mapping,
-        allowed: Mapping,
+        given: Mapping[str, object],
+        expected: Mapping[str, type],
+        allowed: Mapping[str, tuple[object, ...]],
         owner: str,
         path: Path,
-        scope: dict,
-    ) -> dict | None:
+        scope: Scope,
+    ) -> dict[str, object] | None:
         """Resolve the values of a task's `params` or a subtree's `args` (at
         `path`) in `scope` and check them against what `owner` expects:
         no unknown names, none missing, the right types and allowed values.
         The bound values, or None after reporting every problem."""
-        bound, ok = {}, True
+        bound: dict[str, object] = {}
+        ok = True
         for key, raw in given.items():
             where = (*path, key)
             if key not in expected:
@@ -245,7 +281,13 @@ class _Expander:
         return bound if ok else None
 
     def check_value(
-        self, owner: str, key: str, value: object, kind: type, allowed: tuple | None, path: Path
+        self,
+        owner: str,
+        key: str,
+        value: object,
+        kind: type,
+        allowed: tuple[object, ...] | None,
+        path: Path,
     ) -> bool:
         if _type_of(value) is not kind:
             self.fail(path, f"parameter '{key}' of {owner} must be {kind.__name__}, got {value!r}")
@@ -256,7 +298,9 @@ class _Expander:
             return False
         return True
 
-    def task(self, node: TaskNode, path: Path, scope: dict, parent_id: str, name: str):
+    def task(
+        self, node: TaskNode, path: Path, scope: Scope, parent_id: str, name: str
+    ) -> PlanNode | None:
         spec = self.skill_spec(node.skill, (*path, "skill"))
         if spec is None:
             for key, raw in node.params.items():  # still report undefined variables
@@ -276,7 +320,7 @@ class _Expander:
                 "(in `skills:` or on the task)",
             )
             ok = False
-        if not ok:
+        if params is None or not ok:
             return None
         node_id = f"{parent_id}/{name}"
         return PlanNode(
@@ -293,12 +337,12 @@ class _Expander:
         self,
         node: SubtreeNode,
         path: Path,
-        scope: dict,
+        scope: Scope,
         parent_id: str,
-        stack: tuple,
+        stack: tuple[str, ...],
         suffix: str,
         rename: str | None,
-    ):
+    ) -> PlanNode | None:
         definition = self.mission.subtrees.get(node.subtree)
         if definition is None and node.subtree in self.broken:
             return None  # its errors are reported already
@@ -341,7 +385,7 @@ def _check(
     # Each subtree on its own first, so that mistakes inside it are found
     # even where it is never used, or used wrongly.
     for name, definition in mission.subtrees.items():
-        scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
+        scope: Scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
     if mission.tree is None:  # it did not fit the schema: reported already
         return expander.errors, None

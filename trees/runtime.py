@@ -22,10 +22,12 @@ from py_trees.common import Status
 
 from arbitration.human import HumanHistory
 from arbitration.policies import GroundTruth, Policy, Situation
+from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
 from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
-from trees.plan import PlanNode
+from trees.plan import TaskPlan
+from world.interface import OperatorLike, WorldLike
 
 if TYPE_CHECKING:
     from trees.compiler import StatusTracker
@@ -37,24 +39,30 @@ class Watched(Protocol):
     def needs_tick(self) -> bool: ...
 
 
+TruthKey = tuple[str, tuple[tuple[str, Any], ...]]  # (skill, sorted params items)
+
+
 @dataclass
 class Runtime:
-    world: Any  # world.World, or any object with now/start(...)
+    world: WorldLike[Any]  # it is handed `operator` and nothing else
     store: ModelStore
     policy: Policy
-    operator: Any  # world.SimulatedOperator: name, wants_control(run, world)
+    operator: OperatorLike
     events: EventStream
     run_id: str
     priors: dict[str, float] = field(default_factory=dict)  # skill -> operator prior
     max_attempts: int = 20
     takeovers: bool = True  # may the operator take control on their own?
     _owner: str | None = None  # node id of the task the operator works on
-    _queue: deque = field(default_factory=deque)
+    _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
-    _system_models: dict = field(default_factory=dict)
+    # (agent, skill) -> (the store's external revision it was built at, model)
+    _system_models: dict[tuple[str, str], tuple[int, SystemModel | None]] = field(
+        default_factory=dict
+    )
     truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
-    _truths: dict = field(default_factory=dict)
+    _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
 
     @property
     def now(self) -> float:
@@ -111,7 +119,7 @@ class Runtime:
         return any(task.needs_tick() for task in self._watched.values())
 
     # -- model inputs ----------------------------------------------------
-    def system_model(self, agent: str, skill: str):
+    def system_model(self, agent: str, skill: str) -> SystemModel | None:
         """The system model of (agent, skill), rebuilt only when its data can
         have changed: a trial of it recorded here, or any write by another
         process (SQLite's data_version)."""
@@ -123,20 +131,20 @@ class Runtime:
         self._system_models[(agent, skill)] = (external, model)
         return model
 
-    def record_trials(self, trials: list) -> None:
+    def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
         for trial in trials:
             self._system_models.pop((trial.agent, trial.skill), None)
 
-    def ground_truth(self, skill: str, params: dict) -> GroundTruth:
+    def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
         trial of `skill` (retries after slips included) and the system model
         of the world's true statistics for (skill, params), simulated on
         copies from the world's state at the first decision of the task and
         cached for the run (the live world and its generators are untouched)."""
-        key = (skill, tuple(sorted(params.items())))
+        key: TruthKey = (skill, tuple(sorted(params.items())))
         if key not in self._truths:
-            seed = zlib.crc32(repr((getattr(self.world, "seed", 0), key)).encode())
+            seed = zlib.crc32(repr((self.world.seed, key)).encode())
             try:
                 stats = self.world.true_system_stats(
                     skill, params, trials=self.truth_trials, seed=seed
@@ -151,7 +159,7 @@ class Runtime:
                 self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None
         return GroundTruth(self.operator.true_expected_trial_time(skill), self._truths[key])
 
-    def situation(self, task: PlanNode, failures: int, with_truth: bool = True) -> Situation:
+    def situation(self, task: TaskPlan, failures: int, with_truth: bool = True) -> Situation:
         """What a decision about `task` knows after the system's `failures`
         in this trial (the truth only for a policy that needs it)."""
         agent, skill = task.agent, task.skill
@@ -187,7 +195,7 @@ class TreeRunner:
     def tick(self, root: py_trees.behaviour.Behaviour) -> None:
         root.tick_once()
 
-    def step(self, world: Any) -> None:
+    def step(self, world: WorldLike[Any]) -> None:
         world.step()
 
     def run(

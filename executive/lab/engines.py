@@ -14,11 +14,31 @@ import concurrent.futures
 import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, Protocol, TypeVar
 
 from executive.errors import BadInput
 
 ENGINES = ("local", "dask")
+T = TypeVar("T")
+
+
+class Engine(Protocol):
+    """What a sweep asks of an engine."""
+
+    name: str
+    workers: int
+
+    def map_unordered(self, fn: Callable[[Any], Any], chunks: Iterable[Any]) -> Iterator[Any]:
+        """`fn` of each chunk, yielded as they finish."""
+        ...
+
+    def close(self) -> None:
+        """Let the workers go."""
+        ...
+
+    def abort(self) -> None:
+        """Stop now (Ctrl-C)."""
+        ...
 
 
 def default_workers() -> int:
@@ -36,9 +56,9 @@ class LocalEngine:
             max_workers=self.workers, mp_context=multiprocessing.get_context("fork")
         )
 
-    def map_unordered(self, fn: Callable, chunks: Iterable[Any]) -> Iterator[Any]:
+    def map_unordered(self, fn: Callable[[Any], Any], chunks: Iterable[Any]) -> Iterator[Any]:
         chunks = iter(chunks)
-        in_flight: set = set()
+        in_flight: set[concurrent.futures.Future[Any]] = set()
         limit = 2 * self.workers
         while True:
             while len(in_flight) < limit:
@@ -96,7 +116,7 @@ class DaskEngine:
             raise BadInput(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
-    def map_unordered(self, fn: Callable, chunks: Iterable[Any]) -> Iterator[Any]:
+    def map_unordered(self, fn: Callable[[Any], Any], chunks: Iterable[Any]) -> Iterator[Any]:
         from dask.distributed import as_completed
 
         chunks = iter(chunks)
@@ -120,8 +140,8 @@ class DaskEngine:
     abort = close
 
 
-def _take(iterator: Iterator, n: int) -> list:
-    out = []
+def _take(iterator: Iterator[T], n: int) -> list[T]:
+    out: list[T] = []
     for _ in range(n):
         item = next(iterator, None)
         if item is None:
@@ -130,7 +150,7 @@ def _take(iterator: Iterator, n: int) -> list:
     return out
 
 
-def make_engine(name: str, workers: int | None = None, scheduler: str | None = None):
+def make_engine(name: str, workers: int | None = None, scheduler: str | None = None) -> Engine:
     if name == "local":
         if scheduler:
             raise BadInput("--scheduler goes with --engine dask")

@@ -207,7 +207,7 @@ def write_outputs(spec: SweepSpec, out: str, plots: bool = True) -> dict:
     return summary
 
 
-def _fmt(value, spec: str = ".1f") -> str:
+def _fmt(value: float | None, spec: str = ".1f") -> str:
     return "-" if value is None else format(value, spec)
 
 
@@ -266,7 +266,9 @@ def plot_times(summary: dict, path: str) -> None:
     fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(policies) * len(operators) / 2), 4))
     width = 0.8 / max(1, len(policies))
     for i, policy in enumerate(policies):
-        xs, ys, errs = [], [], [[], []]
+        xs: list[float] = []
+        ys: list[float] = []
+        errs: list[list[float]] = [[], []]  # below and above the mean
         for j, operator in enumerate(operators):
             for r in rows:
                 if r["policy"] == policy and r["operator"] == operator:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -31,8 +32,11 @@ CURVE_FAMILIES = ("log", "power", "exponential")
 PREDICTORS = ("paper", *FAMILIES, "mean so far")
 SETTLED = 0.05  # excess error (over the noise floor) that counts as settled
 
+Curve = LogCurve | PowerCurve | ExponentialCurve
+Predictor = Callable[[Sequence[float]], float]  # the next trial's time from those seen
 
-def draw_curve(family: str, rng: np.random.Generator):
+
+def draw_curve(family: str, rng: np.random.Generator) -> Curve:
     first = float(rng.uniform(25.0, 100.0))
     if family == "log":
         return LogCurve(
@@ -54,8 +58,14 @@ def draw_curve(family: str, rng: np.random.Generator):
     )
 
 
-def _predictors():
-    out = {"paper": lambda seen: predict(seen).value}
+def _paper(seen: Sequence[float]) -> float:
+    value = predict(seen).value
+    assert value is not None, "the paper's N(j) has a value once there is a trial"
+    return value
+
+
+def _predictors() -> tuple[dict[str, Predictor], dict[str, int]]:
+    out: dict[str, Predictor] = {"paper": _paper}
     for name, family in FAMILIES.items():
         out[name] = family.predict_next
     out["mean so far"] = lambda seen: float(np.mean(seen))
@@ -72,8 +82,10 @@ def run_study(operators: int = 100, trials: int = 20, seed: int = 0) -> dict:
     predictors, minimum = _predictors()
     rng = np.random.default_rng([seed, 3])
     # errors[family][predictor][j] -> list of relative errors predicting trial j+1
-    errors = {f: {p: [[] for _ in range(trials)] for p in (*PREDICTORS, "noise floor")}
-              for f in CURVE_FAMILIES}  # fmt: skip
+    errors: dict[str, dict[str, list[list[float]]]] = {
+        f: {p: [[] for _ in range(trials)] for p in (*PREDICTORS, "noise floor")}
+        for f in CURVE_FAMILIES
+    }
     for family in CURVE_FAMILIES:
         for _ in range(operators):
             curve = draw_curve(family, rng)
@@ -81,11 +93,11 @@ def run_study(operators: int = 100, trials: int = 20, seed: int = 0) -> dict:
             noise = np.exp(rng.normal(-0.5 * NOISE**2, NOISE, size=trials))
             times = truth * noise
             for j in range(1, trials):
-                actual = times[j]
+                actual, seen = times[j], times[:j].tolist()
                 errors[family]["noise floor"][j].append(abs(truth[j] - actual) / actual)
                 for name, p in predictors.items():
                     if j >= minimum[name]:
-                        errors[family][name][j].append(abs(p(times[:j]) - actual) / actual)
+                        errors[family][name][j].append(abs(p(seen) - actual) / actual)
     overall, by_trial = [], []
     for family in CURVE_FAMILIES:
         for name in (*PREDICTORS, "noise floor"):
@@ -189,7 +201,7 @@ def plot_by_trial(result: dict, path: str) -> None:
     for ax, curve in zip(axes, CURVE_FAMILIES, strict=True):
         for name in (*PREDICTORS, "noise floor"):
             rows = [r for r in result["by_trial"] if r["curve"] == curve and r["predictor"] == name]
-            style = {"lw": 2.2} if name == "paper" else {"lw": 1.0}
+            style: dict[str, float | str] = {"lw": 2.2} if name == "paper" else {"lw": 1.0}
             if name == "noise floor":
                 style["ls"] = ":"
             ax.plot([r["trials_seen"] for r in rows], [r["mean_relative_error"] for r in rows],

@@ -9,7 +9,7 @@ operator: every policy meets the same worlds and the same operator noise
 (common random numbers), which is what makes paired differences and regret
 against the oracle meaningful.
 
-Units go to an engine (executive/engines.py) in chunks; each finished
+Units go to an engine (executive/lab/engines.py) in chunks; each finished
 chunk's rows are appended to `DIR/runs.jsonl` at once and flushed to disk,
 so a killed sweep keeps every unit it finished. `resume` reads that file,
 drops a unit cut short by the kill, and runs only the units that are
@@ -25,12 +25,16 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from executive.errors import EXIT_OK, BadInput
+
+if TYPE_CHECKING:
+    from executive.lab.engines import Engine
 
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
@@ -241,12 +245,12 @@ def default_chunk(n_units: int, workers: int) -> int:
 def execute(
     spec: SweepSpec,
     out: str,
-    engine,
+    engine: Engine,
     *,
     resume: bool = False,
     chunk: int | None = None,
-    progress=None,
-) -> dict:
+    progress: Callable[[int, int, float], None] | None = None,
+) -> dict[str, Any]:
     """Run the missing units of `spec` on `engine`, appending rows to
     `out/runs.jsonl` as each chunk finishes. Returns counts."""
     todo = prepare(spec, out, resume)

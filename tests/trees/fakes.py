@@ -5,21 +5,26 @@ from __future__ import annotations
 import math
 from collections import defaultdict, deque
 from dataclasses import dataclass
+from enum import Enum
+from typing import TYPE_CHECKING, Any
 
 from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
 from arbitration.policies import Policy
 from trees.events import Recorder
+from world import SYSTEM, Anomaly, OperatorLike, OutcomeLike, RunLike, SystemStats, WorldLike
 
 
 @dataclass(frozen=True)
 class Outcome:
+    """How a fake attempt ended (an `OutcomeLike`)."""
+
     result: str
     duration: float
     t_start: float
     t_end: float
     detail: str = ""
-    by: str | None = None
+    by: str = SYSTEM  # "system", or the name of the operator who teleoperated it
 
     @property
     def success(self) -> bool:
@@ -27,13 +32,26 @@ class Outcome:
 
 
 class FakeRun:
-    def __init__(self, world, skill, operator, result, duration):
-        self.world, self.skill, self.operator = world, skill, operator
+    """One scripted attempt (a `RunLike`): it ends with `result` once the
+    world's clock has advanced `duration` past its start."""
+
+    def __init__(
+        self,
+        world: FakeWorld,
+        skill: str,
+        params: dict[str, Any],
+        operator: FakeOperator | None,
+        result: str,
+        duration: float,
+        run_id: int,
+    ):
+        self.world, self.skill, self.params, self.operator = world, skill, params, operator
+        self.run_id = run_id
         self.agent = skill.split(".")[0]
         self.t_start = world.now
         self.ends_at = world.now + duration
         self.result = result
-        self.outcome = None
+        self.outcome: Outcome | None = None
 
     @property
     def done(self) -> bool:
@@ -43,56 +61,111 @@ class FakeRun:
     def elapsed(self) -> float:
         return self.world.now - self.t_start
 
-    def finish(self, result, detail=""):
-        by = self.operator.name if self.operator else None
+    def finish(self, result: str, detail: str = "") -> None:
+        by = self.operator.name if self.operator else SYSTEM
         self.outcome = Outcome(
             result, self.world.now - self.t_start, self.t_start, self.world.now, detail, by
         )
 
-    def abort(self):
-        if not self.done:
+    def abort(self) -> Outcome:
+        if self.outcome is None:
             self.finish("failure", "aborted")
+        assert self.outcome is not None
         return self.outcome
 
 
-class FakeWorld:
-    """Each (skill, 'system' | operator name) has a queue of (result, seconds)."""
+class FakeSolver(Enum):
+    BASELINE = 0
 
-    def __init__(self, script: dict, dt: float = 1.0):
+
+@dataclass(frozen=True)
+class FakeSpace:
+    solver_mode: FakeSolver = FakeSolver.BASELINE
+
+
+@dataclass(frozen=True)
+class FakeScene:
+    space: FakeSpace = FakeSpace()
+
+
+class FakeWorld:
+    """A `WorldLike` whose attempts are scripted: each (skill, 'system' |
+    operator name) has a queue of (result, seconds). It has no physics, so
+    nothing an operator could notice and no ground truth for the oracle."""
+
+    def __init__(self, script: dict[tuple[str, str], list[tuple[str, float]]], dt: float = 1.0):
         self.script = {key: deque(value) for key, value in script.items()}
         self.dt = dt
         self.now = 0.0
+        self.seed = 0
+        self.scene = FakeScene()
         self.runs: list[FakeRun] = []
         self.trials: list[str] = []
         self.steps = 0
 
-    def new_trial(self, skill, params):
+    def new_trial(self, skill: str, params: dict[str, Any] | None = None) -> None:
         self.trials.append(skill)
 
-    def start(self, skill, params, operator=None):
-        who = operator.name if operator else "system"
+    def start(
+        self,
+        skill: str,
+        params: dict[str, Any] | None = None,
+        operator: FakeOperator | None = None,
+    ) -> FakeRun:
+        who = operator.name if operator else SYSTEM
         result, duration = self.script[(skill, who)].popleft()
-        run = FakeRun(self, skill, operator, result, duration)
+        run = FakeRun(
+            self, skill, dict(params or {}), operator, result, duration, len(self.runs) + 1
+        )
         self.runs.append(run)
         return run
 
-    def step(self):
+    def step(self) -> None:
         self.steps += 1
         self.now = round(self.now + self.dt, 9)
         for run in self.runs:
             if not run.done and self.now >= run.ends_at - 1e-9:
                 run.finish(run.result)
 
+    def true_system_stats(
+        self,
+        skill: str,
+        params: dict[str, Any] | None = None,
+        trials: int = 50,
+        seed: int = 0,
+    ) -> SystemStats:
+        raise NotImplementedError("a fake world has no ground truth: test the oracle on World")
+
+    def observable_anomalies(self) -> list[Anomaly]:
+        return []
+
 
 class FakeOperator:
-    def __init__(self, name="alice", takes_over_at=math.inf):
+    """An `OperatorLike` that takes over every autonomous run from
+    `takes_over_at` (simulated seconds) on, and whose true expected trial
+    times are `true_times` (skill -> seconds)."""
+
+    def __init__(
+        self,
+        name: str = "alice",
+        takes_over_at: float = math.inf,
+        true_times: dict[str, float] | None = None,
+    ):
         self.name = name
         self.takes_over_at = takes_over_at
-        self.asked = defaultdict(int)
+        self.true_times = dict(true_times or {})
+        self.asked: defaultdict[str, int] = defaultdict(int)  # skill -> wants_control calls
+        self.trials_done: dict[str, int] = {}
 
-    def wants_control(self, run, world):
+    def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:
         self.asked[run.skill] += 1
         return world.now >= self.takes_over_at
+
+    def true_expected_trial_time(self, skill: str) -> float:
+        return self.true_times[skill]
+
+    def set_trials_done(self, skill: str, n: int) -> None:
+        self.trials_done[skill] = n
 
 
 class ScriptedPolicy(Policy):
@@ -133,3 +206,16 @@ class LineRecorder(Recorder):
 
     def lines(self, kind: str) -> list[dict]:
         return [e.to_json() for e in self.events if kind == e.EVENT]
+
+
+if TYPE_CHECKING:  # pragma: no cover
+
+    def _the_fakes_conform(
+        world: FakeWorld, operator: FakeOperator, run: FakeRun, outcome: Outcome
+    ) -> None:
+        """Never called: mypy checks that the fakes have the protocols they stand in for."""
+        _world: WorldLike[FakeOperator] = world
+        _any_world: WorldLike[Any] = world
+        _operator: OperatorLike = operator
+        _run: RunLike = run
+        _outcome: OutcomeLike = outcome

@@ -3,9 +3,13 @@ arbitration decorator, with stable ids."""
 
 from pathlib import Path
 
+import py_trees
+import pytest
+
 from trees.arbitrated import Arbitrated, AutonomousTask
-from trees.compiler import walk
+from trees.compiler import describe, walk
 from trees.display import render, structure
+from trees.node_ids import node_id_of
 from trees.plan import load_plan
 
 ROOT = Path(__file__).resolve().parent.parent.parent
@@ -57,3 +61,26 @@ def test_the_parallel_variant_shares_the_operator_between_two_agents():
     parallels = [n for n in plan.root.walk() if n.kind == "parallel"]
     assert len(parallels) == 4
     assert {c.agent for c in parallels[0].children} == {"eye", "crane"}
+
+
+def test_every_compiled_behaviour_has_its_id_and_py_trees_kind():
+    root = structure(load_plan(str(ROOT / "missions" / "square_parallel.yaml")))
+    rows = describe(root)
+    assert [row["id"] for row in rows] == [node_id_of(b) for b in walk(root)]
+    assert {row["kind"] for row in rows} == {"Sequence", "Parallel", "Arbitrated", "AutonomousTask"}
+    assert rows[0]["parent"] is None and rows[1]["parent"] == rows[0]["id"]
+    with pytest.raises(TypeError, match="not part of a compiled tree"):
+        node_id_of(py_trees.behaviours.Success("bare"))
+
+
+def test_a_task_of_the_plan_knows_its_agent_and_a_composite_is_no_task():
+    plan = load_plan(str(ROOT / "missions" / "square.yaml"))
+    tasks = plan.tasks()
+    assert len(tasks) == 4 * 9
+    assert (tasks[0].id, tasks[0].agent, tasks[0].skill) == (
+        "square/side[0]/grasp",
+        "manipulator",
+        "manipulator.grasp",
+    )
+    with pytest.raises(ValueError, match="is a sequence, not a task"):
+        plan.root.as_task()
