@@ -135,7 +135,11 @@ def policy_for(plan: Plan, name: str | None) -> Policy:
 
 def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelStore:
     """The model store, seeded with the mission's calibration data if it has
-    none yet (a fresh in-memory store by default, so runs reproduce)."""
+    none yet (a fresh in-memory store by default, so runs reproduce). A
+    fresh store is a copy of one the calibration was imported into once per
+    process (a sweep's worker makes hundreds of them)."""
+    if path is None and calibrate and plan.calibration:
+        return _calibrated(plan.calibration).copy_in_memory()
     try:
         store = ModelStore(path or ":memory:")
     except ValueError as exc:
@@ -148,6 +152,28 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
             store.close()
             raise BadInput(str(exc)) from None
     return store
+
+
+_CALIBRATED: dict[tuple[str, int, int], ModelStore] = {}
+
+
+def _calibrated(calibration: str) -> ModelStore:
+    """An in-memory store holding `calibration`'s trials, imported once per
+    process and file version (its path, size and modification time)."""
+    try:
+        info = os.stat(calibration)
+    except OSError as exc:
+        raise BadInput(f"{calibration}: cannot read the calibration data: {exc.strerror}") from None
+    key = (os.path.abspath(calibration), info.st_size, info.st_mtime_ns)
+    if key not in _CALIBRATED:
+        store = ModelStore(":memory:")
+        try:
+            store.import_jsonl(calibration, run_id_prefix=CALIBRATION_PREFIX)
+        except ValueError as exc:
+            store.close()
+            raise BadInput(str(exc)) from None
+        _CALIBRATED[key] = store
+    return _CALIBRATED[key]
 
 
 @dataclass(frozen=True)

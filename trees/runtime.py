@@ -58,9 +58,6 @@ class Runtime:
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
     # (agent, skill) -> (the store's external revision it was built at, model)
-    _system_models: dict[tuple[str, str], tuple[int, SystemModel | None]] = field(
-        default_factory=dict
-    )
     truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
 
@@ -120,21 +117,12 @@ class Runtime:
 
     # -- model inputs ----------------------------------------------------
     def system_model(self, agent: str, skill: str) -> SystemModel | None:
-        """The system model of (agent, skill), rebuilt only when its data can
-        have changed: a trial of it recorded here, or any write by another
-        process (SQLite's data_version)."""
-        external = self.store.revision()[1]
-        cached = self._system_models.get((agent, skill))
-        if cached is not None and cached[0] == external:
-            return cached[1]
-        model = self.store.system_model(agent, skill)
-        self._system_models[(agent, skill)] = (external, model)
-        return model
+        """The system model of (agent, skill). The store keeps it in memory
+        until a trial of it is recorded or another process writes."""
+        return self.store.system_model(agent, skill)
 
     def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
-        for trial in trials:
-            self._system_models.pop((trial.agent, trial.skill), None)
 
     def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next

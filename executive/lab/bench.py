@@ -107,13 +107,13 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
     runner = _TimedRunner()
     spec = RunSpec(mission, seed=seed, policy=policy)
     with MissionSession.prepare(spec, world_factory=_TimedWorld, tree_runner=runner) as session:
-        policy = session.runtime.policy
-        timed = _TimedPolicy(policy)
+        chosen = session.runtime.policy
+        timed = _TimedPolicy(chosen)
         session.runtime.policy = timed
         start = time.perf_counter()
         result = session.run()
         wall = time.perf_counter() - start
-        paths = _decision_paths(session, policy)
+        paths = _decision_paths(session, chosen)
         world = session.world
     assert isinstance(world, _TimedWorld)
     return {
@@ -127,7 +127,7 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
     }
 
 
-def bare_space_seconds(world, steps: int) -> float:
+def bare_space_seconds(world: World, steps: int) -> float:
     """`steps` bare `space.step` calls on a copy of the mission's final scene
     (all its bodies, joints, latches in place)."""
     space, dt = copy.deepcopy(world.scene.space), world.settings.physics.dt
