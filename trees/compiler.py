@@ -18,7 +18,7 @@ from py_trees.common import Status
 
 from trees.arbitrated import Arbitrated
 from trees.events import StatusEvent
-from trees.node_ids import Parallel, Selector, Sequence, node_id_of
+from trees.node_ids import Identified, Parallel, Selector, Sequence, node_id_of
 from trees.plan import Plan, PlanNode
 from trees.runtime import Runtime
 
@@ -81,21 +81,32 @@ def describe(root: py_trees.behaviour.Behaviour) -> list[dict[str, Any]]:
 
 class StatusTracker:
     """Emits a `status` event for every node whose status changed since the
-    last look; called after each tick."""
+    last look; called after each tick. It looks only at the nodes whose
+    status was set since (they say so), in the tree's order, so a tick costs
+    what it touched, not the size of the tree."""
 
     def __init__(self, root: py_trees.behaviour.Behaviour, runtime: Runtime):
-        self.nodes: list[tuple[str, py_trees.behaviour.Behaviour]] = [
-            (node_id_of(b), b) for b in walk(root)
-        ]
         self.runtime = runtime
-        self.last: dict[str, Status] = {node_id: b.status for node_id, b in self.nodes}
+        self.order: dict[Identified, int] = {}
+        self.last: dict[Identified, Status] = {}
+        self._touched: set[Identified] = set()
+        for index, behaviour in enumerate(walk(root)):
+            if not isinstance(behaviour, Identified):
+                raise TypeError(f"behaviour {behaviour.name!r} is not part of a compiled tree")
+            self.order[behaviour] = index
+            self.last[behaviour] = behaviour.status
+            behaviour.on_status_change = self._touched.add
 
     def emit_changes(self) -> None:
+        if not self._touched:
+            return
         now = self.runtime.now
-        for node_id, behaviour in self.nodes:
+        touched = sorted(self._touched, key=self.order.__getitem__)
+        self._touched.clear()
+        for behaviour in touched:
             status = behaviour.status
-            if status != self.last[node_id]:
+            if status != self.last[behaviour]:
                 self.runtime.events.emit(
-                    StatusEvent(now, node_id, self.last[node_id].name, status.name)
+                    StatusEvent(now, behaviour.node_id, self.last[behaviour].name, status.name)
                 )
-                self.last[node_id] = status
+                self.last[behaviour] = status

@@ -32,7 +32,16 @@ def task(name, skill=DOCK, mode=None, parent="m"):
     )
 
 
-def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, priors=None):
+class FullWalkTracker(StatusTracker):
+    """The tracker as it was: every node compared on every tick."""
+
+    def emit_changes(self):
+        self._touched.update(self.order)
+        super().emit_changes()
+
+
+def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, priors=None,
+        tracker=StatusTracker):  # fmt: skip
     world = FakeWorld(script)
     recorder = LineRecorder()
     runtime = Runtime(
@@ -47,7 +56,7 @@ def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, p
     )
     root = compile_node(plan_root)
     setup_tree(root, runtime)
-    TreeRunner().run(root, runtime, StatusTracker(root, runtime), max_sim_time=10_000)
+    TreeRunner().run(root, runtime, tracker(root, runtime), max_sim_time=10_000)
     return root, recorder, runtime
 
 
@@ -255,3 +264,29 @@ def test_the_system_model_follows_another_processs_writes(tmp_path):
     assert after.groups[0].attempts == 2 and after.groups[0].p == 0.5
     mine.close()
     theirs.close()
+
+
+def test_the_status_tracker_sees_what_a_full_walk_sees():
+    """Only touched nodes are compared, yet the events are those of walking
+    every node: a selector's fallback, a parallel's stopped branch, a
+    takeover's stopped autonomous child."""
+    first, second = task("first", parent="m/try"), task("second", parent="m/try")
+    fallback = PlanNode("m/try", "try", "selector", (), children=(first, second))
+    left, right = task("left", parent="m/both"), task("right", parent="m/both")
+    both = PlanNode("m/both", "both", "parallel", (), children=(left, right), success="one")
+    script = {
+        (DOCK, "system"): [("failure", 4), ("failure", 5)] + [("success", 30)] * 6,
+        (DOCK, "alice"): [("failure", 3)] + [("success", 9)] * 6,
+    }
+
+    def events(tracker):
+        policy = ScriptedPolicy(["autonomous", "autonomous", "operator"])
+        operator = FakeOperator(takes_over_at=18)
+        root, rec, _ = run(sequence(fallback, both), {k: list(v) for k, v in script.items()},
+                           policy, operator, max_attempts=2, tracker=tracker)  # fmt: skip
+        return root.status, rec.lines("status")
+
+    status, touched = events(StatusTracker)
+    assert (status, touched) == events(FullWalkTracker)
+    assert any(e["to"] == "INVALID" for e in touched)  # a stop that no tick visited
+    assert {e["node"] for e in touched} >= {"m/try/first", "m/try/second", "m/both/right"}
