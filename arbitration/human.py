@@ -86,9 +86,16 @@ class HumanHistory:
             prior = checks.duration(prior, "prior")
         return predict_checked(self.times, prior, self.fastest)
 
-    def appended(self, trial: HumanTrial, attempts: Sequence[Attempt] = ()) -> HumanHistory:
-        """This history with one more trial (and its attempts) at the end."""
-        return HumanHistory((*self.trials, trial), (*self.attempts, *attempts))
+    def appended(
+        self, trials: Sequence[HumanTrial], attempts: Sequence[Attempt] = ()
+    ) -> HumanHistory:
+        """This history with more trials (and their attempts) at the end;
+        only the new ones are checked, so appending costs what it adds."""
+        new = HumanHistory(tuple(trials), tuple(attempts))  # checks the new items
+        longer = HumanHistory.__new__(HumanHistory)
+        object.__setattr__(longer, "trials", self.trials + new.trials)
+        object.__setattr__(longer, "attempts", self.attempts + new.attempts)
+        return longer
 
 
 def _typed(items: Iterable[object], kind: type, what: str) -> tuple:

@@ -373,22 +373,30 @@ class ModelStore:
             return cast(_T, self._cache[key])
 
     def _append_to_cache(self, records: list[TrialRecord]) -> None:
+        system: dict[tuple[str, ...], list[Attempt]] = {}
+        human: dict[tuple[str, ...], tuple[list[HumanTrial], list[Attempt]]] = {}
+        for r in records:
+            attempts = [a.to_attempt() for a in r.attempts]
+            if r.performer is Performer.SYSTEM:
+                system.setdefault(("system", r.agent, r.skill), []).extend(attempts)
+                continue
+            assert r.operator is not None and r.duration is not None
+            trials, attempts_of = human.setdefault(
+                ("human", r.operator, r.agent, r.skill), ([], [])
+            )
+            trials.append(HumanTrial(r.duration, r.prediction, r.completed))
+            attempts_of.extend(attempts)
         with self._lock:
             cache = self._cache
-            for r in records:
-                attempts = tuple(a.to_attempt() for a in r.attempts)
-                if r.performer is Performer.SYSTEM:
-                    system: tuple[str, ...] = ("system", r.agent, r.skill)
-                    if system in cache:
-                        cache[system] = cache[system] + attempts
-                    cache.pop(("system_model", r.agent, r.skill), None)
-                    continue
-                assert r.operator is not None and r.duration is not None
-                human: tuple[str, ...] = ("human", r.operator, r.agent, r.skill)
-                if human in cache:
-                    trial = HumanTrial(r.duration, r.prediction, r.completed)
-                    cache[human] = cache[human].appended(trial, attempts)
-                for stale in [k for k in cache if k[:3] == ("first_trial", r.agent, r.skill)]:
+            for key, attempts in system.items():
+                if key in cache:
+                    cache[key] = cache[key] + tuple(attempts)
+                cache.pop(("system_model", *key[1:]), None)
+            for key, (trials, attempts) in human.items():
+                if key in cache:
+                    cache[key] = cache[key].appended(trials, attempts)
+                agent_skill = key[2:]
+                for stale in [k for k in cache if k[0] == "first_trial" and k[1:3] == agent_skill]:
                     del cache[stale]
 
     # ----------------------------------------------------------------- reading

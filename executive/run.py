@@ -36,7 +36,6 @@ from arbitration.store import ModelStore
 from executive.errors import BadInput
 from executive.examples import default_profiles
 from executive.log import JsonlLog
-from executive.progress import ProgressDisplay
 from executive.summary import Summary
 from trees.compiler import StatusTracker, compile_plan, describe, setup_tree
 from trees.events import EndEvent, EventStream, HeaderEvent, Observer, StalledEvent
@@ -251,7 +250,9 @@ class MissionSession:
                 r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
             ]
             summary = Summary(chosen_prices(plan))
-            if progress:
+            if progress:  # rich is imported only for a person at a terminal
+                from executive.progress import ProgressDisplay
+
                 sinks.append(ProgressDisplay(len(plan.tasks())))
             runtime = Runtime(
                 world=world,

@@ -4,11 +4,11 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
 - `physics_ratio`: wall time of one mission (tree, decisions, store, log,
   summary and the world) / the wall time of that mission's own
   `world.step` calls (physics and the actions' controllers): what the
-  executive costs over stepping the same physics bare. Target: at most 3.
-  `space_step_ratio` is the stricter figure against bare `space.step`
-  calls alone (as many as the mission made, on a copy of its final scene);
-  the world steps Pymunk only while something physical happens, so most of
-  a mission's world time is its controllers, and this ratio is large.
+  executive costs over the world's own stepping. `space_step_ratio` is the
+  stricter figure against bare `space.step` calls alone (as many as the
+  mission made, on a copy of its final scene); the world steps Pymunk only
+  while something physical happens, so most of a mission's world time is
+  its controllers, and this ratio is large.
 - `tree_tick_ratio`: mean wall time of one tick of the mission's tree
   (decisions included) / one tick of a bare py_trees tree of the same shape
   (the same sequences, a pass-through decorator over a leaf that runs for
@@ -16,12 +16,18 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   ticked only when something changed, so its ticks are few and each does
   real work (a decision, the store, starting an attempt): `tree_fraction`
   is the share of the mission's wall time spent in ticks.
+- `floor_ratio`: the mission's CPU time / the sum of its floors, each
+  measured in the same run: bare `space.step` calls (as many as the mission
+  made), bare py_trees ticks of the mission's shape (as many as it made) and
+  the decisions' math. Target: at most 5.
 - `decision_us_median` (and p90): the policy's `decide` during the mission,
   situation building excluded; `decision_path_us_median` is the whole path,
   building each task's situation from the store the mission left, then
-  deciding.
+  deciding; `decision_path_us_10k` the same on a store holding 10,000 trials
+  of every skill by the system and by the operator (target: at most twice
+  `decision_path_us_median`).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
-  (the local engine). Target: at least 1.7 on two idle cores.
+  (the local engine). Target: at least 1.9 on two idle cores.
 
 The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`.
 """
@@ -36,11 +42,13 @@ import statistics
 import tempfile
 import time
 
+import numpy as np
 import py_trees
 from py_trees.common import Status
 
 from arbitration.cost import Decision
 from arbitration.policies import Policy, Situation
+from arbitration.records import AttemptRecord, TrialRecord
 from executive.errors import EXIT_OK, BadInput
 from executive.examples import resolve_mission
 from executive.lab.engines import LocalEngine
@@ -110,15 +118,16 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
         chosen = session.runtime.policy
         timed = _TimedPolicy(chosen)
         session.runtime.policy = timed
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         result = session.run()
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         paths = _decision_paths(session, chosen)
         world = session.world
     assert isinstance(world, _TimedWorld)
     return {
         "result": result,
         "wall": wall,
+        "cpu": cpu,
         "world": world,
         "stepping": world.stepping,
         "ticks": runner.ticks,
@@ -128,13 +137,35 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
 
 
 def bare_space_seconds(world: World, steps: int) -> float:
-    """`steps` bare `space.step` calls on a copy of the mission's final scene
-    (all its bodies, joints, latches in place)."""
+    """CPU time of `steps` bare `space.step` calls on a copy of the
+    mission's final scene (all its bodies, joints, latches in place)."""
     space, dt = copy.deepcopy(world.scene.space), world.settings.physics.dt
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(steps):
         space.step(dt)
-    return time.perf_counter() - start
+    return time.process_time() - start
+
+
+def decision_path_seconds(mission: str, trials: int, seed: int = 0) -> list[float]:
+    """The decision path (building each task's situation from the store,
+    then deciding) of `principled` on a store that holds `trials` recorded
+    trials of every skill of the mission, by the system and by the novice:
+    what a decision costs after a long life of the models."""
+    rng = np.random.default_rng(seed)
+    spec = RunSpec(mission, seed=seed)
+    with MissionSession.prepare(spec) as session:
+        runtime, records = session.runtime, []
+        for skill in sorted({task.skill for task in session.plan.tasks()}):
+            agent = skill.split(".", 1)[0]
+            for n in range(trials):
+                for operator in (None, runtime.operator.name):
+                    outcome = "success" if rng.random() < 0.7 else "failure"
+                    seconds = float(rng.uniform(5.0, 60.0))
+                    attempt = AttemptRecord(0, outcome, seconds, 0.0)
+                    records.append(TrialRecord(f"history#{n}", agent, skill, operator,
+                                               (attempt,), outcome == "success"))  # fmt: skip
+        runtime.store.record_trials(records)
+        return _decision_paths(session, runtime.policy)
 
 
 class _OneTick(py_trees.behaviour.Behaviour):
@@ -162,14 +193,14 @@ def bare_tree(node: PlanNode) -> py_trees.behaviour.Behaviour:
 
 
 def bare_tick_seconds(plan_root: PlanNode, repeats: int = 20) -> float:
-    """Mean wall time of one tick of the bare tree, ticked to completion."""
+    """Mean CPU time of one tick of the bare tree, ticked to completion."""
     total, count = 0.0, 0
     for _ in range(repeats):
         root = bare_tree(plan_root)
         while True:
-            start = time.perf_counter()
+            start = time.process_time()
             root.tick_once()
-            total += time.perf_counter() - start
+            total += time.process_time() - start
             count += 1
             if root.status != Status.RUNNING:
                 break
@@ -187,6 +218,9 @@ def sweep_seconds(mission: str, runs: int, workers: int) -> float:
             return time.perf_counter() - start
     finally:
         engine.close()
+
+
+HISTORY_TRIALS = 10_000  # per skill and performer, for decision_path_us_10k
 
 
 def _percentile(samples: list[float], q: float) -> float:
@@ -209,6 +243,8 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
     one = sweep_seconds(mission, sweep_runs, 1)
     two = sweep_seconds(mission, sweep_runs, 2)
     decisions = measured["decisions"]
+    floors = space + bare_tick * len(measured["ticks"]) + sum(decisions)
+    path_10k = decision_path_seconds(mission, HISTORY_TRIALS)
     return {
         "mission": plan.mission.mission,
         "seed": seed,
@@ -229,6 +265,10 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
         "decision_us_median": statistics.median(decisions) * 1e6,
         "decision_us_p90": _percentile(decisions, 0.9) * 1e6,
         "decision_path_us_median": statistics.median(measured["paths"]) * 1e6,
+        "decision_path_us_10k": statistics.median(path_10k) * 1e6,
+        "mission_cpu_seconds": measured["cpu"],
+        "floor_seconds": floors,
+        "floor_ratio": measured["cpu"] / floors,
         "sweep_runs": sweep_runs,
         "sweep_seconds_1_worker": one,
         "sweep_seconds_2_workers": two,
@@ -244,8 +284,11 @@ def text(figures: dict) -> str:
             f"mission {figures['mission']} seed {figures['seed']}: "
             f"{figures['mission_wall_seconds']:.2f} s wall for {figures['sim_seconds']:.0f} s "
             f"simulated ({figures['real_time_factor']:.0f}x real time)",
+            f"floor ratio        {figures['floor_ratio']:.1f}  (mission CPU "
+            f"{figures['mission_cpu_seconds']:.3f} s / its floors {figures['floor_seconds']:.3f} s:"
+            " bare space.step, bare ticks, decision math; target <= 5)",
             f"physics ratio      {figures['physics_ratio']:.2f}  (mission / its world's own "
-            f"stepping, {figures['world_step_seconds']:.2f} s; target <= 3)",
+            f"stepping, {figures['world_step_seconds']:.2f} s)",
             f"space step ratio   {figures['space_step_ratio']:.1f}  (mission / "
             f"{figures['physics_steps']} bare space.step calls on its final scene, "
             f"{figures['bare_space_seconds']:.3f} s)",
@@ -255,10 +298,11 @@ def text(figures: dict) -> str:
             "of the mission)",
             f"decision latency   {figures['decision_us_median']:.0f} us median, "
             f"{figures['decision_us_p90']:.0f} us p90 ({figures['decisions']} decisions); "
-            f"{figures['decision_path_us_median']:.0f} us with the situation",
+            f"{figures['decision_path_us_median']:.0f} us with the situation, "
+            f"{figures['decision_path_us_10k']:.0f} us with {HISTORY_TRIALS} trials a skill",
             f"sweep speedup      {figures['sweep_speedup']:.2f}  ({figures['sweep_runs']} runs: "
             f"{figures['sweep_seconds_1_worker']:.1f} s on 1 worker, "
-            f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.7)",
+            f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.9)",
         ]
     )
 

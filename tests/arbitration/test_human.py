@@ -103,3 +103,15 @@ def test_take_back_raises_the_estimate_when_the_system_is_slow(times, c, e_r):
     n = HumanModel(history).implemented_time()
     with_c = HumanModel(history, take_back=c).expected_time(0, system_take_back=e_r).time
     assert with_c >= n - 1e-9
+
+
+def test_a_history_appended_to_is_the_history_made_whole():
+    first = HumanHistory.from_times([50.0, 40.0])
+    more = (HumanTrial(35.0, prediction=38.0), HumanTrial(90.0, completed=False))
+    attempts = (Attempt(0, False, 20.0), Attempt(1, True, 15.0))
+    longer = first.appended(more, attempts)
+    assert longer == HumanHistory(first.trials + more, attempts)
+    assert longer.times == (50.0, 40.0, 35.0) and longer.fastest == 35.0 and longer.j == 3
+    assert first.times == (50.0, 40.0)  # a history is a value: the original is unchanged
+    with pytest.raises(ValueError, match="trials"):
+        first.appended([35.0])

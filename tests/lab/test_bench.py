@@ -34,6 +34,11 @@ def test_bench_json(capsys):
     assert figures["physics_ratio"] == pytest.approx(wall / stepping)
     assert figures["space_step_ratio"] == pytest.approx(wall / figures["bare_space_seconds"])
     assert figures["physics_steps"] > 0 and figures["bare_space_seconds"] < stepping
+    assert 0 < figures["floor_seconds"] < figures["mission_cpu_seconds"]
+    assert figures["floor_ratio"] == pytest.approx(
+        figures["mission_cpu_seconds"] / figures["floor_seconds"]
+    )
+    assert figures["decision_path_us_10k"] > 0
     assert figures["sweep_speedup"] == pytest.approx(
         figures["sweep_seconds_1_worker"] / figures["sweep_seconds_2_workers"]
     )
