@@ -391,7 +391,12 @@ class ModelStore:
             for key, attempts in system.items():
                 if key in cache:
                     cache[key] = cache[key] + tuple(attempts)
-                cache.pop(("system_model", *key[1:]), None)
+                model_key = ("system_model", *key[1:])
+                model = cache.get(model_key)
+                if model is not None:  # grown, not rebuilt from every attempt
+                    cache[model_key] = model.with_attempts(attempts)
+                else:
+                    cache.pop(model_key, None)
             for key, (trials, attempts) in human.items():
                 if key in cache:
                     cache[key] = cache[key].appended(trials, attempts)

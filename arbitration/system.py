@@ -46,9 +46,7 @@ class Attempt:
             return cls(failures_before, False, duration)
         if outcome == "catastrophic":
             return cls(failures_before, False, duration, catastrophic=True)
-        raise ValueError(
-            f"outcome must be 'success', 'failure' or 'catastrophic', got {outcome!r}"
-        )
+        raise ValueError(f"outcome must be 'success', 'failure' or 'catastrophic', got {outcome!r}")
 
 
 @dataclass(frozen=True)
@@ -76,18 +74,38 @@ class Estimate:
     repair: float
 
 
-def _group(attempts: list[Attempt], source: int) -> GroupStats:
-    successes = [a.duration for a in attempts if a.success]
-    others = [a.duration for a in attempts if not a.success]
-    n = len(attempts)
-    return GroupStats(
-        p=len(successes) / n,
-        s=sum(successes) / len(successes) if successes else 0.0,
-        f=sum(others) / len(others) if others else 0.0,
-        k=sum(a.catastrophic for a in attempts) / n,
-        attempts=n,
-        source=source,
-    )
+@dataclass(frozen=True)
+class _Tally:
+    """The running sums of one failure count's attempts, from which its
+    GroupStats follow; adding attempts in order gives the same floats as
+    summing them afresh, so a model can grow without being rebuilt."""
+
+    attempts: int = 0
+    successes: int = 0
+    catastrophic: int = 0
+    success_time: float = 0.0
+    other_time: float = 0.0
+
+    def plus(self, attempt: Attempt) -> _Tally:
+        if attempt.success:
+            return _Tally(self.attempts + 1, self.successes + 1, self.catastrophic,
+                          self.success_time + attempt.duration, self.other_time)  # fmt: skip
+        return _Tally(self.attempts + 1, self.successes, self.catastrophic + attempt.catastrophic,
+                      self.success_time, self.other_time + attempt.duration)  # fmt: skip
+
+    def stats(self, source: int) -> GroupStats:
+        n, wins = self.attempts, self.successes
+        return GroupStats(
+            p=wins / n,
+            s=self.success_time / wins if wins else 0.0,
+            f=self.other_time / (n - wins) if n > wins else 0.0,
+            k=self.catastrophic / n,
+            attempts=n,
+            source=source,
+        )
+
+
+_EMPTY = _Tally()
 
 
 class SystemModel:
@@ -97,6 +115,7 @@ class SystemModel:
         if len(groups) < 2:
             raise ValueError("a system model needs at least groups 0 and d+1")
         self.groups = groups
+        self._tallies: dict[int, _Tally] = {}
 
     @property
     def d(self) -> int:
@@ -112,11 +131,22 @@ class SystemModel:
         (possible only with hand-made data): it borrows from the nearest
         higher group.
         """
-        by_failures: dict[int, list[Attempt]] = {}
+        return cls._from_tallies({}, attempts)
+
+    def with_attempts(self, attempts: Iterable[Attempt]) -> SystemModel:
+        """This model with more recorded attempts (as if they had been
+        recorded after this model's): the same as building it from all of
+        them, at the cost of the new ones only."""
+        return self._from_tallies(self._tallies, attempts)
+
+    @classmethod
+    def _from_tallies(cls, tallies: dict[int, _Tally], attempts: Iterable[Attempt]) -> SystemModel:
+        by_failures = dict(tallies)
         for n, attempt in enumerate(attempts):
             if not isinstance(attempt, Attempt):
                 raise ValueError(f"attempts[{n}] must be an Attempt, got {attempt!r}")
-            by_failures.setdefault(attempt.failures_before, []).append(attempt)
+            i = attempt.failures_before
+            by_failures[i] = by_failures.get(i, _EMPTY).plus(attempt)
         if not by_failures:
             raise ValueError("no recorded attempts: the system model needs data")
         d = max(by_failures)
@@ -125,8 +155,10 @@ class SystemModel:
             source = i if i in by_failures else max((g for g in by_failures if g < i), default=None)
             if source is None:
                 source = min(g for g in by_failures if g > i)
-            groups.append(_group(by_failures[source], source))
-        return cls(tuple(groups))
+            groups.append(by_failures[source].stats(source))
+        model = cls(tuple(groups))
+        model._tallies = by_failures
+        return model
 
     def plan_time(self, failures: int, human_time: float, handoff_at: int) -> float:
         """E_h(f) of Eq 2: the system attempts from `failures` on and hands

@@ -178,3 +178,21 @@ def test_never_rises_when_the_operator_gets_faster(attempts, human_time, shrink,
 def test_bounded_by_handing_off_after_one_attempt(attempts, human_time):
     model = SystemModel.from_attempts(attempts)
     assert model.expected_time(0, human_time).time <= model.plan_time(0, human_time, 1) + 1e-9
+
+
+ATTEMPTS = st.lists(
+    st.builds(
+        lambda i, outcome, d: Attempt.from_outcome(i, outcome, d),
+        st.integers(0, 4),
+        st.sampled_from(["success", "failure", "catastrophic"]),
+        st.floats(0.1, 100.0),
+    ),
+    min_size=1,
+    max_size=40,
+)
+
+
+@given(ATTEMPTS, ATTEMPTS)
+def test_a_grown_model_is_the_model_built_from_all_its_attempts(first, more):
+    grown = SystemModel.from_attempts(first).with_attempts(more)
+    assert grown.groups == SystemModel.from_attempts(first + more).groups  # the same floats
