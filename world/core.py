@@ -7,6 +7,11 @@ the base's clutter perception. ``world.now`` is the simulated clock. Runs are
 started by skill name (``world.start``) and advanced together by
 ``world.step``; physics is stepped only while something physical happens (a
 run asks for it, or a body is still moving), everything else is kinematic.
+
+Bodies gain speed only in physics steps (``teleport`` zeroes it), so a scene
+found settled stays settled until the next physics step: the world remembers
+it. Code outside the world that sets a body's velocity calls
+``velocities_changed()``.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
+from world import chipmunk
 from world.actions import ACTIONS, CLOCK_DIGITS, ActionOutcome, ActionRun, node_of
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
@@ -110,7 +116,13 @@ class World:
         self._seed_streams(np.random.SeedSequence(self.seed))
         s = self.settings
         self.scene: Scene = build_scene(s, self.rng["layout"])
-        self.ticks = 0
+        self.ticks = 0  # control periods stepped; only ``step`` advances it
+        self._dt = s.physics.control_dt
+        self._now = 0.0  # round(ticks * dt), kept by ``step``
+        sc = self.scene
+        self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
+        self._settle_speed = s.physics.settle_speed
+        self._settled = False  # found settled since the last physics step
         self._place_clutter()
         self.held: int | None = None  # beam in the grip
         self.grip_joints: list[pymunk.Constraint] = []
@@ -169,12 +181,12 @@ class World:
     @property
     def now(self) -> float:
         """Simulated seconds since the world was built."""
-        return round(self.ticks * self.settings.physics.control_dt, CLOCK_DIGITS)
+        return self._now
 
     @property
     def dt(self) -> float:
         """The control period: what one ``step`` advances the clock by."""
-        return self.settings.physics.control_dt
+        return self._dt
 
     def nominal_corner(self, node: int) -> Vec2d:
         return corners(self.settings)[node]
@@ -285,11 +297,17 @@ class World:
         """Advance one control period: the physics (only if something physical is
         happening), the clock, then every active run's controller, which reads the
         new state and sets the controls for the next period."""
-        dt = self.dt
-        if any(r.needs_physics for r in self._active) or self._moving():
-            self._physics(self.settings.physics.substeps)
-        self.ticks += 1
-        for run in list(self._active):
+        dt, active = self._dt, self._active
+        for run in active:
+            if run.needs_physics:
+                self._physics(self.settings.physics.substeps)
+                break
+        else:
+            if self._moving():
+                self._physics(self.settings.physics.substeps)
+        ticks = self.ticks = self.ticks + 1
+        self._now = round(ticks * dt, CLOCK_DIGITS)
+        for run in list(active):
             run._tick(dt)
 
     def advance(self, seconds: float) -> None:
@@ -314,17 +332,23 @@ class World:
         return self.run_until_done(self.start(skill, params, operator))
 
     def _moving(self) -> bool:
-        eps = self.settings.physics.settle_speed
-        sc = self.scene
-        for body in (*sc.nodes, *sc.beams, sc.ee):
-            v = body.velocity
-            if abs(v.x) > eps or abs(v.y) > eps or abs(body.angular_velocity) > 10 * eps:
-                return True
+        if self._settled:
+            return False
+        eps = self._settle_speed
+        if chipmunk.any_moving(self._settling, eps, 10 * eps):
+            return True
+        self._settled = True
         return False
+
+    def velocities_changed(self) -> None:
+        """Something outside the world set a body's velocity: check the scene
+        for motion again before the next period."""
+        self._settled = False
 
     def _physics(self, n: int) -> None:
         sc, pdt = self.scene, self.settings.physics.dt
         probe = sc.probe
+        self._settled = False
         for _ in range(n):
             probe.force = 0.0
             sc.space.step(pdt)
@@ -432,14 +456,7 @@ class World:
 
     def teleport(self, body: pymunk.Body, position: Vec2d, angle: float | None = None) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
-        body.position = position
-        if angle is not None:
-            body.angle = angle
-        if body.body_type != pymunk.Body.STATIC:
-            body.velocity = (0, 0)
-            body.angular_velocity = 0
-        if body.shapes:
-            self.scene.space.reindex_shapes_for_body(body)
+        chipmunk.place(self.scene.space, body, position, angle)
 
     def place_arm(self, position: Vec2d, angle: float) -> None:
         """Move the arm's control body and end effector together (and the held beam)."""

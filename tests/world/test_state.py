@@ -62,6 +62,7 @@ def test_a_monitor_is_called_each_physics_step_until_its_run_ends():
     assert calls == [physics.dt] * physics.substeps
     run.abort()
     world.scene.nodes[0].velocity = (0.1, 0.0)  # something moves: the physics runs on
+    world.velocities_changed()
     before = world.physics_steps
     world.step()
     assert world.physics_steps == before + physics.substeps

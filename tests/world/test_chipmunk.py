@@ -1,0 +1,68 @@
+"""world.chipmunk makes the same Chipmunk calls as pymunk's own properties."""
+
+import pymunk
+from pymunk import Vec2d
+
+from world import World, chipmunk
+
+
+def _state(body: pymunk.Body) -> tuple:
+    bbs = tuple(tuple(s.bb) for s in sorted(body.shapes, key=id))
+    return (*body.position, body.angle, *body.velocity, body.angular_velocity, bbs)
+
+
+def _pair(body_type: int) -> tuple[pymunk.Space, pymunk.Body, pymunk.Body]:
+    """Two identical spaces' bodies, moving, with an off-centre shape each."""
+    space = pymunk.Space()
+    bodies = []
+    for _ in range(2):
+        body = pymunk.Body(2.0, 3.0, body_type=body_type)
+        body.position, body.angle = (0.3, -0.2), 0.4
+        if body_type != pymunk.Body.STATIC:
+            body.velocity, body.angular_velocity = (1.5, -0.5), 0.7
+        space.add(body, pymunk.Circle(body, 0.1, (0.5, 0.0)))
+        bodies.append(body)
+    return space, bodies[0], bodies[1]
+
+
+def test_place_leaves_a_body_as_pymunks_setters_do():
+    for body_type in (pymunk.Body.DYNAMIC, pymunk.Body.KINEMATIC, pymunk.Body.STATIC):
+        for angle in (None, 1.1):
+            space, ours, theirs = _pair(body_type)
+            chipmunk.place(space, ours, Vec2d(1.25, 0.75), angle)
+            theirs.position = Vec2d(1.25, 0.75)
+            if angle is not None:
+                theirs.angle = angle
+            if theirs.body_type != pymunk.Body.STATIC:
+                theirs.velocity, theirs.angular_velocity = (0, 0), 0
+            space.reindex_shapes_for_body(theirs)
+            assert _state(ours) == _state(theirs), (body_type, angle)
+            assert ours.position == (1.25, 0.75)
+
+
+def test_position_and_the_motion_check_read_what_pymunk_reads():
+    body = pymunk.Body(1.0, 1.0)
+    body.position = (0.1, 0.2)
+    assert chipmunk.position(body) == tuple(body.position)
+    assert not chipmunk.any_moving((body,), 0.01, 0.1)
+    body.velocity = (0.0, -0.02)
+    assert chipmunk.any_moving((body,), 0.01, 0.1)
+    body.velocity, body.angular_velocity = (0.0, 0.0), 0.2
+    assert chipmunk.any_moving((body,), 0.01, 0.1)
+    assert not chipmunk.any_moving((body,), 0.01, 0.3)
+
+
+def test_a_settled_scene_stays_settled_until_something_moves_it():
+    world = World(seed=0)
+    world.step()
+    before = world.physics_steps
+    world.step()
+    assert world.physics_steps == before  # nothing moves: no physics
+    x = world.node_position(1).x
+    world.scene.nodes[1].velocity = (0.1, 0.0)
+    world.step()
+    assert world.physics_steps == before  # the settle check is remembered
+    world.velocities_changed()
+    world.step()
+    assert world.physics_steps > before
+    assert world.node_position(1).x > x

@@ -1,0 +1,63 @@
+"""Chipmunk called directly on the world's hot paths.
+
+pymunk's ``Body`` properties go through Python descriptors and a
+``__setattr__`` mixin: about 0.7 us per read or write, which a mission pays
+tens of thousands of times. These functions make the same Chipmunk calls, in
+the same order and with the same arguments, as the pymunk code they replace,
+so the state they leave is bit for bit the same. They rely on pymunk
+internals (``Body._body``, ``Body._shapes``, ``Space._space``) of the pinned
+pymunk ~= 7.4; tests/world/test_chipmunk.py checks them against pymunk's own
+properties.
+"""
+
+from __future__ import annotations
+
+import pymunk
+from pymunk._chipmunk import lib
+
+_STATIC = pymunk.Body.STATIC
+_set_position = lib.cpBodySetPosition
+_set_angle = lib.cpBodySetAngle
+_set_velocity = lib.cpBodySetVelocity
+_set_angular_velocity = lib.cpBodySetAngularVelocity
+_get_type = lib.cpBodyGetType
+_reindex = lib.cpSpaceReindexShapesForBody
+_get_position = lib.cpBodyGetPosition
+_get_velocity = lib.cpBodyGetVelocity
+_get_angular_velocity = lib.cpBodyGetAngularVelocity
+
+
+def place(
+    space: pymunk.Space,
+    body: pymunk.Body,
+    position: tuple[float, float],
+    angle: float | None = None,
+) -> None:
+    """``body.position = position`` (then ``body.angle = angle``), velocities
+    zeroed unless the body is static, its shapes reindexed in ``space``."""
+    ptr = body._body
+    _set_position(ptr, position)
+    if angle is not None:
+        _set_angle(ptr, angle)
+    if _get_type(ptr) != _STATIC:
+        _set_velocity(ptr, (0, 0))
+        _set_angular_velocity(ptr, 0)
+    if body._shapes:
+        _reindex(space._space, ptr)
+
+
+def position(body: pymunk.Body) -> tuple[float, float]:
+    """``body.position`` as a plain pair."""
+    p = _get_position(body._body)
+    return p.x, p.y
+
+
+def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bool:
+    """Does any of ``bodies`` move faster than ``speed`` along x or y, or turn
+    faster than ``spin``?"""
+    for body in bodies:
+        ptr = body._body
+        v = _get_velocity(ptr)
+        if abs(v.x) > speed or abs(v.y) > speed or abs(_get_angular_velocity(ptr)) > spin:
+            return True
+    return False
