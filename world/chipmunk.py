@@ -23,8 +23,10 @@ _set_angular_velocity = lib.cpBodySetAngularVelocity
 _get_type = lib.cpBodyGetType
 _reindex = lib.cpSpaceReindexShapesForBody
 _get_position = lib.cpBodyGetPosition
+_get_angle = lib.cpBodyGetAngle
 _get_velocity = lib.cpBodyGetVelocity
 _get_angular_velocity = lib.cpBodyGetAngularVelocity
+_local_to_world = lib.cpBodyLocalToWorld
 
 
 def place(
@@ -50,6 +52,27 @@ def position(body: pymunk.Body) -> tuple[float, float]:
     """``body.position`` as a plain pair."""
     p = _get_position(body._body)
     return p.x, p.y
+
+
+def angle(body: pymunk.Body) -> float:
+    """``body.angle``."""
+    return _get_angle(body._body)
+
+
+def local_to_world(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, float]:
+    """``body.local_to_world(local)`` as a plain pair."""
+    p = _local_to_world(body._body, local)
+    return p.x, p.y
+
+
+def set_position(body: pymunk.Body, position: tuple[float, float]) -> None:
+    """``body.position = position`` (shapes not reindexed)."""
+    _set_position(body._body, position)
+
+
+def set_velocity(body: pymunk.Body, velocity: tuple[float, float]) -> None:
+    """``body.velocity = velocity``."""
+    _set_velocity(body._body, velocity)
 
 
 def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bool:

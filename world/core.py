@@ -123,6 +123,9 @@ class World:
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
         self._settled = False  # found settled since the last physics step
+        # the tips' offsets on their beams (shapes never move on their bodies)
+        self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
+                             for tips in sc.tips]
         self._place_clutter()
         self.held: int | None = None  # beam in the grip
         self.grip_joints: list[pymunk.Constraint] = []
@@ -214,8 +217,13 @@ class World:
 
     def tip_position(self, side: int, end: str) -> Vec2d:
         """Where beam ``side``'s ``end`` tip is now."""
-        return self.scene.tips[side][end].offset.rotated(self.scene.beams[side].angle) + \
-            self.scene.beams[side].position
+        # Vec2d's arithmetic of tip.offset.rotated(beam.angle) + beam.position
+        beam = self.scene.beams[side]
+        ox, oy = self._tip_offsets[side][end]
+        a = chipmunk.angle(beam)
+        cos, sin = math.cos(a), math.sin(a)
+        bx, by = chipmunk.position(beam)
+        return Vec2d(ox * cos - oy * sin + bx, ox * sin + oy * cos + by)
 
     def node_position(self, node: int) -> Vec2d:
         return self.scene.nodes[node].position
@@ -347,18 +355,18 @@ class World:
 
     def _physics(self, n: int) -> None:
         sc, pdt = self.scene, self.settings.physics.dt
-        probe = sc.probe
+        probe, space, monitors = sc.probe, sc.space, self._monitors
         self._settled = False
         for _ in range(n):
             probe.force = 0.0
-            sc.space.step(pdt)
+            space.step(pdt)
             self.physics_steps += 1
             if probe.error is not None:
                 err, probe.error = probe.error, None
                 raise RuntimeError(f"collision callback failed: {err}")
             if self.held is not None:
                 self._check_grip(self.held)
-            for run in self._monitors:
+            for run in monitors:
                 run.on_physics_step(pdt)
 
     # ------------------------------------------------------------ contact
@@ -384,8 +392,10 @@ class World:
 
     # -------------------------------------------------------- grip, latch
     def _check_grip(self, held: int) -> None:
-        grip = self.scene.beams[held].local_to_world((self.grip_offset, 0))
-        if (self.scene.ee.position - grip).length > self.settings.manipulator.drop_distance:
+        gx, gy = chipmunk.local_to_world(self.scene.beams[held], (self.grip_offset, 0))
+        ex, ey = chipmunk.position(self.scene.ee)
+        # Vec2d's (ee.position - grip).length
+        if math.sqrt((ex - gx) ** 2 + (ey - gy) ** 2) > self.settings.manipulator.drop_distance:
             self.drop_beam()
 
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
@@ -454,18 +464,24 @@ class World:
         self.set_brace(node)
         self.crane_believes_braced(node, Vec2d(*hook.position))
 
-    def teleport(self, body: pymunk.Body, position: Vec2d, angle: float | None = None) -> None:
+    def teleport(
+        self, body: pymunk.Body, position: tuple[float, float], angle: float | None = None
+    ) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
         chipmunk.place(self.scene.space, body, position, angle)
 
-    def place_arm(self, position: Vec2d, angle: float) -> None:
+    def place_arm(self, position: tuple[float, float], angle: float) -> None:
         """Move the arm's control body and end effector together (and the held beam)."""
         sc = self.scene
+        space = sc.space
         if self.held is not None:
-            beam = sc.beams[self.held]
-            self.teleport(beam, position - Vec2d(self.grip_offset, 0).rotated(angle), angle)
-        self.teleport(sc.ctrl, position, angle)
-        self.teleport(sc.ee, position, angle)
+            # Vec2d's arithmetic of position - Vec2d(grip_offset, 0).rotated(angle)
+            off, (x, y) = self.grip_offset, position
+            cos, sin = math.cos(angle), math.sin(angle)
+            beam_at = (x - (off * cos - 0 * sin), y - (off * sin + 0 * cos))
+            chipmunk.place(space, sc.beams[self.held], beam_at, angle)
+        chipmunk.place(space, sc.ctrl, position, angle)
+        chipmunk.place(space, sc.ee, position, angle)
 
     # --------------------------------------------------------------- base
     def base_stopped(self, way_back: list[Vec2d]) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
+from world import chipmunk
 from world.actions import TIME_EPS, ActionRun, Verdict, node_of
 from world.scene import CT_CLUTTER, LOS_FILTER, side_frame
 
@@ -51,6 +52,21 @@ def _unit(rng: np.random.Generator) -> Vec2d:
 def _sign(rng: np.random.Generator) -> int:
     """+1 or -1, a fair coin."""
     return 1 if rng.random() < 0.5 else -1
+
+
+def _step_toward(
+    p: tuple[float, float], goal: tuple[float, float], step: float
+) -> tuple[tuple[float, float], bool]:
+    """(``goal``, True) when it is within ``step`` of ``p``; otherwise (``step``
+    along the way, False). The controllers' hot paths move on plain pairs: this
+    is Vec2d's arithmetic of ``p + (goal - p).normalized() * step``."""
+    px, py = p
+    gx, gy = goal
+    vx, vy = gx - px, gy - py
+    length = math.sqrt(vx**2 + vy**2)
+    if length <= step:
+        return goal, True
+    return (px + vx / length * step, py + vy / length * step), False
 
 
 class _Paced(ActionRun):
@@ -205,13 +221,14 @@ class Acquire(_Paced):
         w = self.world
         es = w.settings.eye
         eye = w.scene.eye
-        pts, _ = self._targets()
         if self.phase == "travel":
-            to = self.goal - eye.position
-            step = self.speed * dt
-            pos = self.goal if to.length <= step else eye.position + to.normalized() * step
-            w.teleport(eye, pos, ((pts[0] + pts[1]) / 2 - pos).angle)
-            if to.length <= step:
+            k, end = self.params["side"], self.params["end"]
+            nx, ny = chipmunk.position(w.scene.nodes[node_of(k, end)])
+            tx, ty = w.tip_position(k, end)
+            (x, y), there = _step_toward(chipmunk.position(eye), self.goal, self.speed * dt)
+            # looking at the middle of its targets: ((node + tip) / 2 - pos).angle
+            w.teleport(eye, (x, y), math.atan2((ny + ty) / 2 - y, (nx + tx) / 2 - x))
+            if there:
                 self.phase = "look"
             return None
         self.look += dt
@@ -225,7 +242,8 @@ class Acquire(_Paced):
                 self.count, self.why = 0, why
             if self.count >= es.frames:
                 k, end = self.params["side"], self.params["end"]
-                w.record_acquisition(k, end, (pts[0] - eye.position).length)
+                node = w.node_position(node_of(k, end))
+                w.record_acquisition(k, end, (node - eye.position).length)
                 return _ok("acquired")
         if self.look + TIME_EPS >= es.timeout:
             return _fail(self.why)
@@ -291,10 +309,7 @@ class Brace(_Paced):
             w.stick_crane(n)
         if self.phase == "travel" and not w.crane_stuck and t + TIME_EPS >= self.rel:
             hook = w.scene.hook
-            to = self.goal - hook.position
-            step = self.speed * dt
-            w.teleport(hook, self.goal if to.length <= step else
-                       hook.position + to.normalized() * step)
+            w.teleport(hook, _step_toward(chipmunk.position(hook), self.goal, self.speed * dt)[0])
         if t + TIME_EPS < self.T:
             if self.phase == "travel" and t + TIME_EPS >= self.rel + self.travel:
                 self.phase = "grasp"
@@ -429,6 +444,9 @@ class Dock(_Paced):
         self.ee1 = ee0 + (tip1 - tip0)
         self.ee0, self.theta = ee0, theta
         self.from_pos, self.from_angle = Vec2d(*sc.ee.position), sc.ee.angle
+        self.to_ee0 = ee0 - self.from_pos
+        self.swing = h + off  # the second end's grip, from the pivot
+        self.back = -u * arm.insert_speed
         dtheta = _angle_diff(self.from_angle, theta)
         self.dtheta = dtheta
         move = (ee0 - self.from_pos).length + abs(dtheta) * h
@@ -441,13 +459,17 @@ class Dock(_Paced):
                                    T - insert - tele.dock_press_time - self.fix)
         self.tp = 0.0
 
-    def _pose(self, f: float) -> tuple[Vec2d, float]:
+    def _pose(self, f: float) -> tuple[tuple[float, float], float]:
+        """The arm's pose a share ``f`` of the way through the transport."""
         if self.params["end"] == "first":
-            pos = self.from_pos + (self.ee0 - self.from_pos) * f
-            return pos, self.from_angle + self.dtheta * f
+            # Vec2d's from_pos + (ee0 - from_pos) * f
+            (x, y), (dx, dy) = self.from_pos, self.to_ee0
+            return (x + dx * f, y + dy * f), self.from_angle + self.dtheta * f
         ang = self.from_angle + self.dtheta * f
-        h = self.world.settings.beam_length / 2
-        return self.pivot + Vec2d(h + self.world.grip_offset, 0).rotated(ang), ang
+        # Vec2d's pivot + Vec2d(h + grip_offset, 0).rotated(ang)
+        (x, y), r = self.pivot, self.swing
+        cos, sin = math.cos(ang), math.sin(ang)
+        return (x + (r * cos - 0 * sin), y + (r * sin + 0 * cos)), ang
 
     def _start_insert(self) -> None:
         w, k, end = self.world, self.params["side"], self.params["end"]
@@ -476,7 +498,7 @@ class Dock(_Paced):
                 w.scene.ctrl.velocity = (0, 0)
 
     def _stop(self) -> None:
-        self.world.scene.ctrl.velocity = (0, 0)
+        chipmunk.set_velocity(self.world.scene.ctrl, (0, 0))
         self.world.unwatch_contact()
         self.needs_physics = False
 
@@ -492,7 +514,7 @@ class Dock(_Paced):
             return Verdict("catastrophic", "grip overloaded: beam dropped")
         if self.latched:
             self._stop()
-            sc.ctrl.position = sc.ee.position  # relax the push
+            chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))  # relax the push
             return _ok("latched")
         if self.phase == "repair":
             if self.elapsed + TIME_EPS >= self.repair:
@@ -511,16 +533,18 @@ class Dock(_Paced):
                 self._start_insert()
             return None
         if self.phase == "insert":
-            rem = self.ee1 - sc.ctrl.position
-            step = arm.insert_speed * dt
-            if rem.length <= step:
-                sc.ctrl.velocity = rem / dt
+            # Vec2d's rem = ee1 - ctrl.position; rem / dt or rem.normalized() * speed
+            (ex, ey), (cx, cy) = self.ee1, chipmunk.position(sc.ctrl)
+            rx, ry = ex - cx, ey - cy
+            length, speed = math.sqrt(rx**2 + ry**2), arm.insert_speed
+            if length <= speed * dt:
+                chipmunk.set_velocity(sc.ctrl, (rx / dt, ry / dt))
                 self.phase = "press"
             else:
-                sc.ctrl.velocity = rem.normalized() * arm.insert_speed
+                chipmunk.set_velocity(sc.ctrl, (rx / length * speed, ry / length * speed))
             return None
         if self.phase == "press":
-            sc.ctrl.velocity = (0, 0)
+            chipmunk.set_velocity(sc.ctrl, (0, 0))
             self.t_press += dt
             if self.t_press + TIME_EPS >= arm.press_timeout:
                 self.phase = "backoff"
@@ -529,10 +553,10 @@ class Dock(_Paced):
         # backoff
         self.t_back += dt
         if self.t_back <= arm.backoff / arm.insert_speed + TIME_EPS:
-            sc.ctrl.velocity = -self.u * arm.insert_speed
+            chipmunk.set_velocity(sc.ctrl, self.back)
             return None
         self._stop()
-        sc.ctrl.position = sc.ee.position
+        chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))
         return _fail(self._why())
 
     def _why(self) -> str:
@@ -612,6 +636,7 @@ class Move(_Paced):
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
             way = way + (near - way).normalized() * tele.move_slip
         self.path = [start, *back, way, goal]
+        self.headings = [(b - a).angle for a, b in zip(self.path, self.path[1:], strict=False)]
         self.home = len(back)  # index of the station in the path
         self.seen = seen
         self.seg = 0
@@ -622,31 +647,34 @@ class Move(_Paced):
         self.phase = "drive"
         return None
 
-    def _speed(self, p: Vec2d) -> float:
+    def _speed(self, p: tuple[float, float]) -> float:
         if self.speed is not None:
             return self.speed
         mv = self.world.settings.move
-        near = any((p - c).length < mv.clutter_zone for c, _ in self.seen)
+        (x, y), zone = p, mv.clutter_zone
+        near = any(math.sqrt((x - cx) ** 2 + (y - cy) ** 2) < zone for (cx, cy), _ in self.seen)
         return mv.clutter_speed if near else mv.open_speed
 
     def on_step(self, dt: float) -> Verdict | None:
         w = self.world
         base = w.scene.base
-        p = Vec2d(*base.position)
-        budget = self._speed(p) * dt
-        while budget > MIN_LENGTH and self.seg < len(self.path) - 1:
-            target = self.path[self.seg + 1]
-            to = target - p
-            if to.length <= budget:
-                budget -= to.length
-                p = target
+        old, old_angle = chipmunk.position(base), chipmunk.angle(base)
+        # the path is driven on plain pairs, with Vec2d's arithmetic
+        (x, y), path, last = old, self.path, len(self.path) - 1
+        budget = self._speed(old) * dt
+        while budget > MIN_LENGTH and self.seg < last:
+            tx, ty = path[self.seg + 1]
+            vx, vy = tx - x, ty - y
+            length = math.sqrt(vx**2 + vy**2)
+            if length <= budget:
+                budget -= length
+                x, y = tx, ty
                 self.seg += 1
             else:
-                p = p + to.normalized() * budget
+                x, y = x + vx / length * budget, y + vy / length * budget
                 budget = 0.0
-        seg = min(self.seg, len(self.path) - 2)
-        heading = (self.path[seg + 1] - self.path[seg]).angle
-        old, old_angle = Vec2d(*base.position), base.angle
+        heading = self.headings[min(self.seg, last - 1)]
+        p = (x, y)
         w.teleport(base, p, heading)
         hits = [h.shape for h in w.scene.space.shape_query(w.scene.base_shape)
                 if h.shape is not None]
