@@ -178,9 +178,16 @@ class ActionRun:
     reads the state the physics reached by ``world.now`` and sets the controls
     for the next period; a returned ``Verdict`` ends the run at ``world.now``.
     ``abort()`` calls ``on_abort`` and ends it with failure "aborted".
+
+    A controller that only waits for a time may say so (``sleep_until``): its
+    ``on_step`` is then not called before that time, unless the physics steps
+    in between (which wakes every run). It must be a true wait: until then
+    ``on_step`` would have returned None and changed nothing, whatever other
+    runs do.
     """
 
     needs_physics: bool = False  # subclasses set it while contact dynamics matter
+    wake_tick: int = 0  # World.step ticks the run from this tick on (``sleep_until``)
 
     def __init__(
         self,
@@ -239,6 +246,11 @@ class ActionRun:
         verdict = self.on_start()
         if verdict is not None:
             self._finish(verdict)
+
+    def sleep_until(self, deadline: float) -> None:
+        """Nothing to do before ``elapsed + TIME_EPS >= deadline`` (the controllers'
+        test of a deadline), unless the physics steps first."""
+        self.wake_tick = self.world.first_tick(self.t_start, deadline)
 
     def _tick(self, dt: float) -> None:
         if self.status != "running":

@@ -20,6 +20,7 @@ import copy
 import hashlib
 import math
 import struct
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -29,7 +30,7 @@ import pymunk
 from pymunk import Vec2d
 
 from world import chipmunk
-from world.actions import ACTIONS, CLOCK_DIGITS, ActionOutcome, ActionRun, node_of
+from world.actions import ACTIONS, CLOCK_DIGITS, TIME_EPS, ActionOutcome, ActionRun, node_of
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
@@ -316,7 +317,26 @@ class World:
         ticks = self.ticks = self.ticks + 1
         self._now = round(ticks * dt, CLOCK_DIGITS)
         for run in list(active):
-            run._tick(dt)
+            if run.wake_tick <= ticks:
+                run._tick(dt)
+
+    def first_tick(self, since: float, deadline: float) -> int:
+        """The first tick after this one at which ``now - since + TIME_EPS >=
+        deadline`` (``now`` as ``step`` will set it)."""
+        dt = self._dt
+
+        def reached(tick: int) -> bool:
+            return round(tick * dt, CLOCK_DIGITS) - since + TIME_EPS >= deadline
+
+        first = self.ticks + 1
+        if not math.isfinite(deadline):
+            return first if reached(first) else sys.maxsize
+        tick = max(first, math.floor((since + deadline) / dt))  # a guess, then exact
+        while tick > first and reached(tick - 1):
+            tick -= 1
+        while not reached(tick):
+            tick += 1
+        return tick
 
     def advance(self, seconds: float) -> None:
         """Step for ``seconds`` of simulated time (rounded to control periods)."""
@@ -357,6 +377,8 @@ class World:
         sc, pdt = self.scene, self.settings.physics.dt
         probe, space, monitors = sc.probe, sc.space, self._monitors
         self._settled = False
+        for run in self._active:
+            run.wake_tick = 0  # the physics wakes every run
         for _ in range(n):
             probe.force = 0.0
             space.step(pdt)

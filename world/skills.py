@@ -105,6 +105,7 @@ class Grasp(_Paced):
 
     def on_step(self, dt: float) -> Verdict | None:
         if self.elapsed + TIME_EPS < self.T:
+            self.sleep_until(self.T)
             return None
         w, k = self.world, self.params["side"]
         if abs(self.offset) > w.settings.manipulator.seat_tolerance:
@@ -313,6 +314,7 @@ class Brace(_Paced):
         if t + TIME_EPS < self.T:
             if self.phase == "travel" and t + TIME_EPS >= self.rel + self.travel:
                 self.phase = "grasp"
+            self._doze(t)
             return None
         freed = "freed the stuck crane; " if self.notes["freed"] else ""
         if self.phase == "check":
@@ -327,6 +329,20 @@ class Brace(_Paced):
         w.set_brace(n)
         w.crane_believes_braced(n, Vec2d(*hook.position))
         return _ok(freed + "braced")
+
+
+    def _doze(self, t: float) -> None:
+        """Sleep to the next deadline when nothing can happen before it: not while
+        the hook travels, nor once the crane may stick (it sticks again if an
+        operator frees it meanwhile)."""
+        if self.phase == "travel":
+            return
+        deadline = self.rel if self.phase == "release" else self.T
+        if self.stuck_at is not None:
+            if t + TIME_EPS >= self.stuck_at:
+                return
+            deadline = min(deadline, self.stuck_at)
+        self.sleep_until(deadline)
 
 
 class ReleaseBrace(_Paced):
@@ -347,6 +363,7 @@ class ReleaseBrace(_Paced):
 
     def on_step(self, dt: float) -> Verdict | None:
         if self.elapsed + TIME_EPS < self.T:
+            self.sleep_until(self.T)
             return None
         w, n = self.world, self.node
         if w.braced(n):
@@ -516,14 +533,19 @@ class Dock(_Paced):
             self._stop()
             chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))  # relax the push
             return _ok("latched")
+        # The waits read the grip and the latch, which only the physics changes.
         if self.phase == "repair":
             if self.elapsed + TIME_EPS >= self.repair:
                 self.phase = "fix crane" if self.fix > 0 else "transport"
+            else:
+                self.sleep_until(self.repair)
             return None
         if self.phase == "fix crane":
             if self.elapsed + TIME_EPS >= self.repair + self.fix:
                 w.brace_by_hand(self.node)
                 self.phase = "transport"
+            else:
+                self.sleep_until(self.repair + self.fix)
             return None
         if self.phase == "transport":
             self.tp += dt
@@ -585,6 +607,7 @@ class ReleaseBeam(_Paced):
 
     def on_step(self, dt: float) -> Verdict | None:
         if self.elapsed + TIME_EPS < self.T:
+            self.sleep_until(self.T)
             return None
         w, k = self.world, self.params["side"]
         w.release_grip()
