@@ -200,6 +200,7 @@ class ActionRun:
     ) -> None:
         self.world = world
         self.spec = spec
+        self.skill = spec.skill  # read on every period by whoever watches the run
         self.params = dict(params)
         self.operator = operator
         self.run_id = run_id
@@ -212,10 +213,6 @@ class ActionRun:
         self.notes: dict[str, Any] = {}
 
     # -- read-only views -------------------------------------------------
-    @property
-    def skill(self) -> str:
-        return self.spec.skill
-
     @property
     def agent(self) -> str:
         return self.spec.agent

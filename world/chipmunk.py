@@ -13,9 +13,11 @@ properties.
 from __future__ import annotations
 
 import pymunk
-from pymunk._chipmunk import lib
+from pymunk._chipmunk import ffi, lib
 
 _STATIC = pymunk.Body.STATIC
+_ZERO_OWNER = ffi.new("cpVect *")  # (0.0, 0.0): a ready struct converts faster than (0, 0)
+_ZERO = _ZERO_OWNER[0]
 _set_position = lib.cpBodySetPosition
 _set_angle = lib.cpBodySetAngle
 _set_velocity = lib.cpBodySetVelocity
@@ -42,8 +44,8 @@ def place(
     if angle is not None:
         _set_angle(ptr, angle)
     if _get_type(ptr) != _STATIC:
-        _set_velocity(ptr, (0, 0))
-        _set_angular_velocity(ptr, 0)
+        _set_velocity(ptr, _ZERO)
+        _set_angular_velocity(ptr, 0.0)
     if body._shapes:
         _reindex(space._space, ptr)
 

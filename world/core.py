@@ -312,7 +312,7 @@ class World:
                 self._physics(self.settings.physics.substeps)
                 break
         else:
-            if self._moving():
+            if not self._settled and self._moving():
                 self._physics(self.settings.physics.substeps)
         ticks = self.ticks = self.ticks + 1
         self._now = round(ticks * dt, CLOCK_DIGITS)

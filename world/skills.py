@@ -675,8 +675,10 @@ class Move(_Paced):
             return self.speed
         mv = self.world.settings.move
         (x, y), zone = p, mv.clutter_zone
-        near = any(math.sqrt((x - cx) ** 2 + (y - cy) ** 2) < zone for (cx, cy), _ in self.seen)
-        return mv.clutter_speed if near else mv.open_speed
+        for (cx, cy), _ in self.seen:
+            if math.sqrt((x - cx) ** 2 + (y - cy) ** 2) < zone:  # Vec2d's (p - c).length
+                return mv.clutter_speed
+        return mv.open_speed
 
     def on_step(self, dt: float) -> Verdict | None:
         w = self.world
