@@ -12,6 +12,8 @@ properties.
 
 from __future__ import annotations
 
+import math
+
 import pymunk
 from pymunk._chipmunk import ffi, lib
 
@@ -29,6 +31,10 @@ _get_angle = lib.cpBodyGetAngle
 _get_velocity = lib.cpBodyGetVelocity
 _get_angular_velocity = lib.cpBodyGetAngularVelocity
 _local_to_world = lib.cpBodyLocalToWorld
+_arbiter_shapes = lib.cpArbiterGetShapes
+_total_impulse = lib.cpArbiterTotalImpulse
+_SHAPE_A = ffi.new("cpShape *[1]")  # cpArbiterGetShapes' out-parameters
+_SHAPE_B = ffi.new("cpShape *[1]")
 
 
 def place(
@@ -86,3 +92,16 @@ def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bo
         if abs(v.x) > speed or abs(v.y) > speed or abs(_get_angular_velocity(ptr)) > spin:
             return True
     return False
+
+
+def between(arbiter: pymunk.Arbiter, one: pymunk.Shape, other: pymunk.Shape) -> bool:
+    """Is ``arbiter`` the contact of ``one`` and ``other`` (in either order)?"""
+    _arbiter_shapes(arbiter._arbiter, _SHAPE_A, _SHAPE_B)
+    a, b, x, y = _SHAPE_A[0], _SHAPE_B[0], one._shape, other._shape
+    return (a == x and b == y) or (b == x and a == y)
+
+
+def impulse_length(arbiter: pymunk.Arbiter) -> float:
+    """``arbiter.total_impulse.length``."""
+    v = _total_impulse(arbiter._arbiter)
+    return math.sqrt(v.x**2 + v.y**2)

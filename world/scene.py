@@ -16,6 +16,7 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
+from world import chipmunk
 from world.settings import WorldSettings
 
 CT_NODE, CT_BEAM, CT_TIP, CT_BASE, CT_CLUTTER = 1, 2, 3, 4, 5
@@ -60,11 +61,10 @@ class ForceProbe:
 
 def tip_post_solve(arb: pymunk.Arbiter, space: pymunk.Space, probe: ForceProbe) -> None:
     try:
-        a, b = arb.shapes
-        if probe.tip is None or not ((a is probe.tip and b is probe.node)
-                                     or (b is probe.tip and a is probe.node)):
+        tip, node = probe.tip, probe.node
+        if tip is None or node is None or not chipmunk.between(arb, tip, node):
             return
-        f = arb.total_impulse.length / probe.dt
+        f = chipmunk.impulse_length(arb) / probe.dt
         if f > probe.force:
             probe.force = f
     except Exception as exc:  # pymunk swallows callback exceptions: keep it for later

@@ -66,3 +66,30 @@ def test_a_settled_scene_stays_settled_until_something_moves_it():
     world.step()
     assert world.physics_steps > before
     assert world.node_position(1).x > x
+
+
+def test_the_contact_readers_agree_with_pymunks_arbiter():
+    space = pymunk.Space()
+    shapes = []
+    for x, vx in ((0.0, 1.0), (0.15, -1.0)):  # overlapping, closing
+        body = pymunk.Body(1.0, 1.0)
+        body.position, body.velocity = (x, 0.0), (vx, 0.0)
+        shape = pymunk.Circle(body, 0.1)
+        shape.collision_type = 7
+        space.add(body, shape)
+        shapes.append(shape)
+    bystander = pymunk.Circle(space.static_body, 0.1, (5.0, 5.0))
+    space.add(bystander)
+    seen = []
+
+    def post_solve(arb, space, data):
+        seen.append((chipmunk.between(arb, *shapes), chipmunk.between(arb, *shapes[::-1]),
+                     chipmunk.between(arb, shapes[0], bystander),
+                     chipmunk.impulse_length(arb), arb.total_impulse.length))
+
+    space.on_collision(7, 7, post_solve=post_solve)
+    space.step(0.01)
+    assert seen
+    for ours, reversed_, other, length, theirs in seen:
+        assert ours and reversed_ and not other
+        assert length == theirs > 0
