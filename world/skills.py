@@ -330,7 +330,6 @@ class Brace(_Paced):
         w.crane_believes_braced(n, Vec2d(*hook.position))
         return _ok(freed + "braced")
 
-
     def _doze(self, t: float) -> None:
         """Sleep to the next deadline when nothing can happen before it: not while
         the hook travels, nor once the crane may stick (it sticks again if an
