@@ -720,12 +720,18 @@ class Move(_Paced):
         return self.path[self.seg + 1 : self.home + 1]  # still on its way back
 
 
-def _seg_dist(p: Vec2d, a: Vec2d, b: Vec2d) -> float:
-    ab = b - a
-    if ab.length < MIN_LENGTH:
-        return (p - a).length
-    t = max(0.0, min(1.0, (p - a).dot(ab) / ab.dot(ab)))
-    return (p - (a + ab * t)).length
+def _seg_dist(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Distance from ``p`` to the segment ``a``-``b``: on plain pairs, Vec2d's
+    arithmetic of ab = b - a; t = clamp((p - a).dot(ab) / ab.dot(ab));
+    (p - (a + ab * t)).length."""
+    (px, py), (ax, ay), (bx, by) = p, a, b
+    abx, aby = bx - ax, by - ay
+    pax, pay = px - ax, py - ay
+    if math.sqrt(abx**2 + aby**2) < MIN_LENGTH:
+        return math.sqrt(pax**2 + pay**2)
+    t = max(0.0, min(1.0, (pax * abx + pay * aby) / (abx * abx + aby * aby)))
+    cx, cy = ax + abx * t, ay + aby * t
+    return math.sqrt((px - cx) ** 2 + (py - cy) ** 2)
 
 
 SKILLS = {
