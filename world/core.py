@@ -7,6 +7,11 @@ the base's clutter perception. ``world.now`` is the simulated clock. Runs are
 started by skill name (``world.start``) and advanced together by
 ``world.step``; physics is stepped only while something physical happens (a
 run asks for it, or a body is still moving), everything else is kinematic.
+
+Bodies gain speed only in physics steps (``teleport`` zeroes it), so a scene
+found settled stays settled until the next physics step: the world remembers
+it. Code outside the world that sets a body's velocity calls
+``velocities_changed()``.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import copy
 import hashlib
 import math
 import struct
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -23,7 +29,8 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
-from world.actions import ACTIONS, CLOCK_DIGITS, ActionOutcome, ActionRun, node_of
+from world import chipmunk
+from world.actions import ACTIONS, CLOCK_DIGITS, TIME_EPS, ActionOutcome, ActionRun, node_of
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
@@ -110,7 +117,16 @@ class World:
         self._seed_streams(np.random.SeedSequence(self.seed))
         s = self.settings
         self.scene: Scene = build_scene(s, self.rng["layout"])
-        self.ticks = 0
+        self.ticks = 0  # control periods stepped; only ``step`` advances it
+        self._dt = s.physics.control_dt
+        self._now = 0.0  # round(ticks * dt), kept by ``step``
+        sc = self.scene
+        self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
+        self._settle_speed = s.physics.settle_speed
+        self._settled = False  # found settled since the last physics step
+        # the tips' offsets on their beams (shapes never move on their bodies)
+        self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
+                             for tips in sc.tips]
         self._place_clutter()
         self.held: int | None = None  # beam in the grip
         self.grip_joints: list[pymunk.Constraint] = []
@@ -169,12 +185,12 @@ class World:
     @property
     def now(self) -> float:
         """Simulated seconds since the world was built."""
-        return round(self.ticks * self.settings.physics.control_dt, CLOCK_DIGITS)
+        return self._now
 
     @property
     def dt(self) -> float:
         """The control period: what one ``step`` advances the clock by."""
-        return self.settings.physics.control_dt
+        return self._dt
 
     def nominal_corner(self, node: int) -> Vec2d:
         return corners(self.settings)[node]
@@ -202,8 +218,13 @@ class World:
 
     def tip_position(self, side: int, end: str) -> Vec2d:
         """Where beam ``side``'s ``end`` tip is now."""
-        return self.scene.tips[side][end].offset.rotated(self.scene.beams[side].angle) + \
-            self.scene.beams[side].position
+        # Vec2d's arithmetic of tip.offset.rotated(beam.angle) + beam.position
+        beam = self.scene.beams[side]
+        ox, oy = self._tip_offsets[side][end]
+        a = chipmunk.angle(beam)
+        cos, sin = math.cos(a), math.sin(a)
+        bx, by = chipmunk.position(beam)
+        return Vec2d(ox * cos - oy * sin + bx, ox * sin + oy * cos + by)
 
     def node_position(self, node: int) -> Vec2d:
         return self.scene.nodes[node].position
@@ -285,12 +306,37 @@ class World:
         """Advance one control period: the physics (only if something physical is
         happening), the clock, then every active run's controller, which reads the
         new state and sets the controls for the next period."""
-        dt = self.dt
-        if any(r.needs_physics for r in self._active) or self._moving():
-            self._physics(self.settings.physics.substeps)
-        self.ticks += 1
-        for run in list(self._active):
-            run._tick(dt)
+        dt, active = self._dt, self._active
+        for run in active:
+            if run.needs_physics:
+                self._physics(self.settings.physics.substeps)
+                break
+        else:
+            if not self._settled and self._moving():
+                self._physics(self.settings.physics.substeps)
+        ticks = self.ticks = self.ticks + 1
+        self._now = round(ticks * dt, CLOCK_DIGITS)
+        for run in list(active):
+            if run.wake_tick <= ticks:
+                run._tick(dt)
+
+    def first_tick(self, since: float, deadline: float) -> int:
+        """The first tick after this one at which ``now - since + TIME_EPS >=
+        deadline`` (``now`` as ``step`` will set it)."""
+        dt = self._dt
+
+        def reached(tick: int) -> bool:
+            return round(tick * dt, CLOCK_DIGITS) - since + TIME_EPS >= deadline
+
+        first = self.ticks + 1
+        if not math.isfinite(deadline):
+            return first if reached(first) else sys.maxsize
+        tick = max(first, math.floor((since + deadline) / dt))  # a guess, then exact
+        while tick > first and reached(tick - 1):
+            tick -= 1
+        while not reached(tick):
+            tick += 1
+        return tick
 
     def advance(self, seconds: float) -> None:
         """Step for ``seconds`` of simulated time (rounded to control periods)."""
@@ -314,27 +360,35 @@ class World:
         return self.run_until_done(self.start(skill, params, operator))
 
     def _moving(self) -> bool:
-        eps = self.settings.physics.settle_speed
-        sc = self.scene
-        for body in (*sc.nodes, *sc.beams, sc.ee):
-            v = body.velocity
-            if abs(v.x) > eps or abs(v.y) > eps or abs(body.angular_velocity) > 10 * eps:
-                return True
+        if self._settled:
+            return False
+        eps = self._settle_speed
+        if chipmunk.any_moving(self._settling, eps, 10 * eps):
+            return True
+        self._settled = True
         return False
+
+    def velocities_changed(self) -> None:
+        """Something outside the world set a body's velocity: check the scene
+        for motion again before the next period."""
+        self._settled = False
 
     def _physics(self, n: int) -> None:
         sc, pdt = self.scene, self.settings.physics.dt
-        probe = sc.probe
+        probe, space, monitors = sc.probe, sc.space, self._monitors
+        self._settled = False
+        for run in self._active:
+            run.wake_tick = 0  # the physics wakes every run
         for _ in range(n):
             probe.force = 0.0
-            sc.space.step(pdt)
+            space.step(pdt)
             self.physics_steps += 1
             if probe.error is not None:
                 err, probe.error = probe.error, None
                 raise RuntimeError(f"collision callback failed: {err}")
             if self.held is not None:
                 self._check_grip(self.held)
-            for run in self._monitors:
+            for run in monitors:
                 run.on_physics_step(pdt)
 
     # ------------------------------------------------------------ contact
@@ -360,8 +414,10 @@ class World:
 
     # -------------------------------------------------------- grip, latch
     def _check_grip(self, held: int) -> None:
-        grip = self.scene.beams[held].local_to_world((self.grip_offset, 0))
-        if (self.scene.ee.position - grip).length > self.settings.manipulator.drop_distance:
+        gx, gy = chipmunk.local_to_world(self.scene.beams[held], (self.grip_offset, 0))
+        ex, ey = chipmunk.position(self.scene.ee)
+        # Vec2d's (ee.position - grip).length
+        if math.sqrt((ex - gx) ** 2 + (ey - gy) ** 2) > self.settings.manipulator.drop_distance:
             self.drop_beam()
 
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
@@ -430,25 +486,24 @@ class World:
         self.set_brace(node)
         self.crane_believes_braced(node, Vec2d(*hook.position))
 
-    def teleport(self, body: pymunk.Body, position: Vec2d, angle: float | None = None) -> None:
+    def teleport(
+        self, body: pymunk.Body, position: tuple[float, float], angle: float | None = None
+    ) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
-        body.position = position
-        if angle is not None:
-            body.angle = angle
-        if body.body_type != pymunk.Body.STATIC:
-            body.velocity = (0, 0)
-            body.angular_velocity = 0
-        if body.shapes:
-            self.scene.space.reindex_shapes_for_body(body)
+        chipmunk.place(self.scene.space, body, position, angle)
 
-    def place_arm(self, position: Vec2d, angle: float) -> None:
+    def place_arm(self, position: tuple[float, float], angle: float) -> None:
         """Move the arm's control body and end effector together (and the held beam)."""
         sc = self.scene
+        space = sc.space
         if self.held is not None:
-            beam = sc.beams[self.held]
-            self.teleport(beam, position - Vec2d(self.grip_offset, 0).rotated(angle), angle)
-        self.teleport(sc.ctrl, position, angle)
-        self.teleport(sc.ee, position, angle)
+            # Vec2d's arithmetic of position - Vec2d(grip_offset, 0).rotated(angle)
+            off, (x, y) = self.grip_offset, position
+            cos, sin = math.cos(angle), math.sin(angle)
+            beam_at = (x - (off * cos - 0 * sin), y - (off * sin + 0 * cos))
+            chipmunk.place(space, sc.beams[self.held], beam_at, angle)
+        chipmunk.place(space, sc.ctrl, position, angle)
+        chipmunk.place(space, sc.ee, position, angle)
 
     # --------------------------------------------------------------- base
     def base_stopped(self, way_back: list[Vec2d]) -> None:
