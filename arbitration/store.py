@@ -351,8 +351,22 @@ class ModelStore:
         holds the calibration data)."""
         copy = ModelStore(":memory:", timeout=self.timeout)
         with self._lock:
-            self._connection().backup(copy._connection())
+            conn = self._connection()
+            conn.backup(copy._connection())
+            # What this store has read holds for the copy too (the values are
+            # immutable), as long as nobody else wrote in between.
+            if conn.execute("PRAGMA data_version").fetchone()[0] == self._cache_version:
+                copy._cache = dict(self._cache)
+                copy._cache_version = copy._connection().execute(
+                    "PRAGMA data_version"
+                ).fetchone()[0]
         return copy
+
+    def warm(self) -> None:
+        """Read every skill's system model now, so that reads (and copies)
+        later find them in memory."""
+        for agent, skill in self.skills():
+            self.system_model(agent, skill)
 
     # ----------------------------------------------------------------- caching
     #

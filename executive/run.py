@@ -171,6 +171,7 @@ def _calibrated(calibration: str) -> ModelStore:
         except ValueError as exc:
             store.close()
             raise BadInput(str(exc)) from None
+        store.warm()  # every copy starts with the system models built
         _CALIBRATED[key] = store
     return _CALIBRATED[key]
 

@@ -57,7 +57,6 @@ class Runtime:
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
-    # (agent, skill) -> (the store's external revision it was built at, model)
     truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
 
@@ -113,7 +112,10 @@ class Runtime:
         if self._wake:
             self._wake = False
             return True
-        return any(task.needs_tick() for task in self._watched.values())
+        for task in self._watched.values():  # noqa: SIM110 (the hot path: no generator)
+            if task.needs_tick():
+                return True
+        return False
 
     # -- model inputs ----------------------------------------------------
     def system_model(self, agent: str, skill: str) -> SystemModel | None:
@@ -197,14 +199,16 @@ class TreeRunner:
         """`tracker.emit_changes()` follows each tick; `on_step()` (if
         given) follows each world step."""
         runtime.wake()
-        while True:
-            if runtime.needs_tick():
-                self.tick(root)
+        world, needs_tick, tick, step = runtime.world, runtime.needs_tick, self.tick, self.step
+        running = Status.RUNNING
+        while True:  # thousands of rounds a mission: names bound once
+            if needs_tick():
+                tick(root)
                 tracker.emit_changes()
-            if root.status != Status.RUNNING:
+            if root.status is not running:
                 return
-            if runtime.now >= max_sim_time:
+            if world.now >= max_sim_time:
                 raise Stalled(f"the mission ran past {max_sim_time:.0f} simulated seconds")
-            self.step(runtime.world)
+            step(world)
             if on_step is not None:
                 on_step()

@@ -86,3 +86,17 @@ def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(tmp_path):
         assert copy.human_history("ann", *DOCK).times == (20.0, 9.0)
         assert original.human_history("ann", *DOCK).times == (20.0,)
         copy.close()
+
+
+def test_a_copy_starts_with_what_the_original_has_read(tmp_path):
+    with ModelStore(":memory:") as original:
+        original.record_trials([trial(["failure", "success"], [3.0, 4.0], run_id="calibration:1")])
+        original.warm()
+        model = original.system_model(*DOCK)
+        copy = original.copy_in_memory()
+        assert copy.system_model(*DOCK) is model  # shared, not rebuilt
+        copy.record_trials([trial(["success"], [5.0], run_id="m#1")])
+        grown = copy.system_model(*DOCK)
+        assert grown.groups[0].attempts == 2 and original.system_model(*DOCK) is model
+        assert grown.groups == ModelStore.copy_in_memory(copy).system_model(*DOCK).groups
+        copy.close()
