@@ -19,7 +19,6 @@ from pathlib import Path
 
 from executive.errors import EXIT_OK, BadInput
 from trees.errors import MissionError, SourceError
-from trees.profiles import load_operator_profiles
 from trees.source import read_yaml
 
 PROFILES_NAME = "operators.yaml"
@@ -114,6 +113,8 @@ def cmd_examples(args: argparse.Namespace) -> int:
     print(f"bundled examples (in {bundled_dir()}):")
     for name in names:
         print(f"  {name:{width}}  {_summary_of(bundled_dir() / f'{name}.yaml')}")
+    from trees.profiles import load_operator_profiles  # numpy: only for this listing
+
     profiles = load_operator_profiles(default_profiles())
     print(f"operator profiles ({PROFILES_NAME}): {', '.join(profiles)}")
     print("run one with `executive run NAME`; `executive examples --copy DIR` writes them out")

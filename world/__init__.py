@@ -2,60 +2,69 @@
 actions, faults, simulated operators and the simulated clock.
 
 Imports pymunk, numpy, pydantic, pyyaml and the standard library only.
+Each name below is imported from its module when first used, so checking a
+mission (which needs the settings and the actions) loads neither pymunk nor
+numpy.
 """
 
-from world.actions import (
-    ACTIONS,
-    AGENTS,
-    ENDS,
-    SIDES,
-    SYSTEM,
-    TIME_EPS,
-    ActionOutcome,
-    ActionRun,
-    ActionSpec,
-    Verdict,
-    node_of,
-)
-from world.core import Anomaly, SimulatedAttempt, SystemStats, World
-from world.interface import OperatorLike, OutcomeLike, RunLike, SceneLike, SpaceLike, WorldLike
-from world.operators import (
-    OperatorProfile,
-    ProfileError,
-    ProfileIssue,
-    SimulatedOperator,
-    make_operator,
-    parse_operator_profiles,
-)
-from world.settings import WorldSettings
+# ruff: noqa: F401  (the TYPE_CHECKING imports are the re-exported names)
 
-__all__ = [
-    "ACTIONS",
-    "AGENTS",
-    "ENDS",
-    "SIDES",
-    "SYSTEM",
-    "TIME_EPS",
-    "ActionOutcome",
-    "ActionRun",
-    "ActionSpec",
-    "Anomaly",
-    "OperatorLike",
-    "OperatorProfile",
-    "OutcomeLike",
-    "ProfileError",
-    "ProfileIssue",
-    "RunLike",
-    "SceneLike",
-    "SimulatedAttempt",
-    "SimulatedOperator",
-    "SpaceLike",
-    "SystemStats",
-    "Verdict",
-    "World",
-    "WorldLike",
-    "WorldSettings",
-    "make_operator",
-    "node_of",
-    "parse_operator_profiles",
-]
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
+    from world.actions import (
+        ACTIONS,
+        AGENTS,
+        ENDS,
+        SIDES,
+        SYSTEM,
+        TIME_EPS,
+        ActionOutcome,
+        ActionRun,
+        ActionSpec,
+        Verdict,
+        node_of,
+    )
+    from world.core import Anomaly, SimulatedAttempt, SystemStats, World
+    from world.interface import (
+        OperatorLike,
+        OutcomeLike,
+        RunLike,
+        SceneLike,
+        SpaceLike,
+        WorldLike,
+    )
+    from world.operators import (
+        OperatorProfile,
+        ProfileError,
+        ProfileIssue,
+        SimulatedOperator,
+        make_operator,
+        parse_operator_profiles,
+    )
+    from world.settings import WorldSettings
+
+_HOMES = {
+    "world.actions": ("ACTIONS", "AGENTS", "ENDS", "SIDES", "SYSTEM", "TIME_EPS",
+                      "ActionOutcome", "ActionRun", "ActionSpec", "Verdict", "node_of"),
+    "world.core": ("Anomaly", "SimulatedAttempt", "SystemStats", "World"),
+    "world.interface": ("OperatorLike", "OutcomeLike", "RunLike", "SceneLike", "SpaceLike",
+                        "WorldLike"),
+    "world.operators": ("OperatorProfile", "ProfileError", "ProfileIssue", "SimulatedOperator",
+                        "make_operator", "parse_operator_profiles"),
+    "world.settings": ("WorldSettings",),
+}  # fmt: skip
+_MODULE_OF = {name: module for module, names in _HOMES.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'world' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

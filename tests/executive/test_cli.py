@@ -202,3 +202,17 @@ def test_a_terminal_gets_a_progress_display(tmp_path):
     os.close(controller)
     assert process.returncode == 0
     assert b"square" in shown and b"sim" in shown
+
+
+def test_checking_a_mission_loads_no_physics_and_no_numerics():
+    """`validate` answers fast because it imports only what checking needs
+    (start-up is a benchmark; this keeps the heavy imports out)."""
+    code = (
+        "import sys; from executive.cli import main; "
+        f"status = main(['validate', {SQUARE!r}]); "
+        "heavy = sorted(m for m in ('numpy', 'pymunk', 'scipy', 'rich', 'matplotlib', 'py_trees')"
+        " if m in sys.modules); "
+        "print(status, heavy)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "0 []"
