@@ -3,6 +3,7 @@ input of a decision so that the log can show why it went the way it did."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -13,16 +14,24 @@ from arbitration.performer import Performer
 
 @dataclass(frozen=True)
 class Prices:
-    """Eq 1's prices, in currency units per second (`repair` per repair)."""
+    """Eq 1's prices, in currency units per second (`repair` per repair),
+    and the price of a failed mission (`failure`, per failed mission: the
+    reset and the redo a failure costs on top of what the mission spent).
+
+    Eq 1 prices one decision and never reads `failure`; a run's cost adds
+    it when the mission failed, so that a mission that gave up early does
+    not look cheap."""
 
     operator: float = 1.0  # price(h)
     teleoperated: float = 0.0  # price(r_t)
     autonomous: float = 1.0  # price(r_a)
     repair: float = 0.0  # price(rep)
+    failure: float = 0.0  # per failed mission; a mission file sets its own
 
     def __post_init__(self) -> None:
-        for name in ("operator", "teleoperated", "autonomous", "repair"):
-            object.__setattr__(self, name, checks.duration(getattr(self, name), f"price {name}"))
+        for f in dataclasses.fields(self):
+            price = checks.duration(getattr(self, f.name), f"price {f.name}")
+            object.__setattr__(self, f.name, price)
 
     def of_operator(self, time: float, repairs: float) -> float:
         """What `time` seconds of teleoperation and `repairs` repairs cost."""
@@ -32,8 +41,12 @@ class Prices:
         """What `time` seconds of autonomy and `repairs` repairs cost."""
         return _times(self.autonomous, time) + _times(self.repair, repairs)
 
+    def of_outcome(self, failed: bool) -> float:
+        """What a mission's outcome adds to its cost: `failure` if it failed."""
+        return self.failure if failed else 0.0
 
-UNIT_PRICES = Prices()  # the implemented model: h = r_a = 1, r_t = rep = 0
+
+UNIT_PRICES = Prices()  # the implemented model: h = r_a = 1, r_t = rep = 0 (failure unpriced)
 
 
 def _times(price: float, quantity: float) -> float:

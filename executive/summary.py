@@ -76,14 +76,29 @@ class Summary:
     def catastrophic(self) -> int:
         return sum(self.repairs.values())
 
-    def cost(self) -> float | None:
-        """Eq 1's prices applied to what the run spent."""
+    @property
+    def failed(self) -> bool:
+        """The mission ended and did not succeed (an interrupted run is no
+        outcome of the mission)."""
+        return self.end is not None and self.end.status == "FAILURE"
+
+    def spent_cost(self) -> float | None:
+        """Eq 1's prices applied to what the run spent (time and repairs)."""
         if self.prices is None:
             return None
         operator, system = Performer.OPERATOR, Performer.SYSTEM
         return self.prices.of_operator(
             self.time[operator], self.repairs[operator]
         ) + self.prices.of_system(self.time[system], self.repairs[system])
+
+    def failure_cost(self) -> float | None:
+        """The price of a failed mission if this one failed, else 0."""
+        return None if self.prices is None else self.prices.of_outcome(self.failed)
+
+    def cost(self) -> float | None:
+        """The run's cost: what it spent, plus the failure price if the mission failed."""
+        spent, failure = self.spent_cost(), self.failure_cost()
+        return None if spent is None or failure is None else spent + failure
 
     def text(self) -> str:
         h, e = self.header, self.end
@@ -104,11 +119,12 @@ class Summary:
                 f"{skill:22s} {c.completed_by[Performer.SYSTEM]:9d} "
                 f"{c.completed_by[Performer.OPERATOR]:11d} {c.failures:8d} {c.catastrophic:12d}"
             )
-        cost = self.cost()
+        cost, failure = self.cost(), self.failure_cost()
         if cost is not None:
+            failed = f", failed mission {failure:.1f}" if failure else ""
             lines += [
                 "",
                 f"cost {cost:.1f} (operator {self.operator_time:.1f} s, "
-                f"system {self.system_time:.1f} s, repairs {self.catastrophic})",
+                f"system {self.system_time:.1f} s, repairs {self.catastrophic}{failed})",
             ]
         return "\n".join(lines)

@@ -25,10 +25,16 @@ skills:
 
 # Who decides: `principled` is the paper's implemented model (Section 4.2.2).
 # `executive run --policy` overrides the name; prices and the take-back
-# constant are used by `full` (Eq 1).
+# constant are used by `full` (Eq 1). Prices are currency units per second
+# of operator, teleoperated and autonomous time, per repair, and `failure`
+# per failed mission: a run's cost adds it when the mission fails (Eq 1,
+# which prices one decision, never reads it). 900 is the reset and the redo:
+# a person takes the half-built square apart and sets beams and nodes back
+# (about 250 s), and the mission is run again (about 650 s, the mean time of
+# a successful square mission over the evaluation's policies and operators).
 policy:
   name: principled
-  prices: {operator: 1.0, teleoperated: 0.0, autonomous: 1.0, repair: 0.0}
+  prices: {operator: 1.0, teleoperated: 0.0, autonomous: 1.0, repair: 0.0, failure: 900.0}
 
 # Autonomous trials that calibrate the system model (made by
 # `executive calibrate`; see missions/calibration/README.md).

@@ -6,14 +6,14 @@ campaign is K missions in a row sharing one fresh in-memory model store
 carries from one mission to the next. The seed of mission m of campaign c
 depends only on the sweep seed, c and m, never on the policy or the
 operator: every policy meets the same worlds and the same operator noise
-(common random numbers), which is what makes paired differences and regret
-against the oracle meaningful.
+(common random numbers), which is what makes paired differences between
+policies meaningful.
 
 Units go to an engine (executive/lab/engines.py) in chunks; each finished
 chunk's rows are appended to `DIR/runs.jsonl` at once and flushed to disk,
 so a killed sweep keeps every unit it finished. `resume` reads that file,
 drops a unit cut short by the kill, and runs only the units that are
-missing. The aggregation (executive/report.py) reads the file back.
+missing. The aggregation (executive/lab/report.py) reads the file back.
 """
 
 from __future__ import annotations
@@ -109,7 +109,8 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
                     "take_backs": s.take_backs,
                     "attempts": s.attempts,
                     "catastrophic": s.catastrophic,
-                    "cost": s.cost(),
+                    "cost": s.cost(),  # with the failure price if the mission failed
+                    "failure_cost": s.failure_cost(),
                     "wall_seconds": time.perf_counter() - wall,
                 }
             )

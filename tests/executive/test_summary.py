@@ -9,7 +9,7 @@ from arbitration.performer import Performer
 from arbitration.policies import Situation, get_policy, unarbitrated
 from arbitration.system import Attempt, SystemModel
 from executive.summary import Summary
-from trees.events import AttemptEvent, DecisionEvent, TaskRef
+from trees.events import AttemptEvent, DecisionEvent, EndEvent, TaskRef
 
 DOCK = TaskRef("m/dock", "manipulator", "manipulator.dock")
 SYSTEM_MODEL = SystemModel.from_attempts([Attempt(0, True, 30.0), Attempt(0, False, 20.0)])
@@ -55,3 +55,16 @@ def test_time_repairs_and_cost_by_performer():
     assert counts.completed_by[Performer.OPERATOR] == 1 and counts.failures == 2
     assert summary.cost() == pytest.approx(2.5 * 6.0 + 1.0 * 14.0 + 100.0)
     assert Summary().cost() is None
+
+
+@pytest.mark.parametrize(
+    ("status", "cost"), [("SUCCESS", 20.0), ("FAILURE", 20.0 + 500.0), ("INTERRUPTED", 20.0)]
+)
+def test_a_failed_mission_adds_the_failure_price(status, cost):
+    summary = Summary(Prices(operator=1.0, autonomous=1.0, failure=500.0))
+    summary.callback(AttemptEvent(0.0, 20.0, DOCK, Performer.SYSTEM, None, 0, "failure", ""))
+    assert summary.cost() == pytest.approx(20.0)  # no outcome yet
+    summary.callback(EndEvent(status, 20.0, 0.0, 0, 1, 0.0))
+    assert summary.spent_cost() == pytest.approx(20.0)
+    assert summary.cost() == pytest.approx(cost)
+    assert ("failed mission 500.0" in summary.text()) is (status == "FAILURE")
