@@ -1,54 +1,212 @@
 """EVALUATION.md from the evaluation's outputs, so one command regenerates
 it (`make evaluate`):
 
-    python -m executive.evaluation DIR [OUT.md]
+    python -m executive.lab.evaluation DIR [OUT.md]
 
 DIR holds `square/` (an `executive sweep` output folder), `study/`
 (`executive study --out`), `bench.json` (`executive bench --json`) and
-optionally `notes.md`, the hand-written reading of the results, included
-as it is. Every number in the page comes from those files; the verdicts
-("beats", "loses to", "no clear difference") are read off the paired 95%
-intervals, not written by hand.
+optionally `notes.md`, the hand-written reading of the results: why they
+come out as they do, with no figures (`hand_written_figures` finds any).
+Every number in the page comes from those files: the tables, the verdicts
+("cheaper", "faster", "no clear difference", read off the paired 95%
+intervals) and the reading of the results (`reading`) are rendered from
+`summary.json`, so the prose cannot drift from the tables.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 
 from executive.lab import report, study
+from executive.lab.report import AUTONOMOUS, PRINCIPLED
+
+# A hand-written figure: a number of seconds, milliseconds or percent (what
+# the before-stop hook looks for in notes.md, with `%` matched before any
+# character).
+FIGURE = re.compile(r"[0-9]+(?:\.[0-9]+)? ?(?:ms\b|s\b|%)")
 
 
-def _verdict(row: dict) -> str:
-    """How `principled` compares with this row's policy, from the paired interval."""
-    low, high = row["vs_principled_ci_low"], row["vs_principled_ci_high"]
+def hand_written_figures(text: str) -> list[str]:
+    """The figures (a number with s, % or ms) in hand-written text."""
+    return [m.group(0) for m in FIGURE.finditer(text)]
+
+
+def is_fixed(policy: str) -> bool:
+    """A fixed policy: a rule that does not weigh the models."""
+    return policy in (AUTONOMOUS, "operator") or policy.startswith("threshold:")
+
+
+def _verdict(row: dict, prefix: str, principled_wins: str, other_wins: str) -> str:
+    """How `principled` compares with this row's policy, from the paired
+    interval of `prefix` (baseline minus principled)."""
+    low, high = row[f"{prefix}_low"], row[f"{prefix}_high"]
     if low is None:
         return ""
     if low > 0:
-        return "principled is faster"
+        return principled_wins
     if high < 0:
-        return f"{row['policy']} is faster"
+        return other_wins.format(policy=row["policy"])
     return "no clear difference"
 
 
-def verdicts(summary: dict) -> str:
-    lines = [
-        "| operator | baseline | baseline − principled (s) [95% CI] | verdict on time "
-        "| missions succeeded (baseline / principled) |",
-        "|---|---|---:|---|---:|",
+def time_verdict(row: dict) -> str:
+    return _verdict(row, "vs_principled_ci", "principled is faster", "{policy} is faster")
+
+
+def cost_verdict(row: dict) -> str:
+    return _verdict(row, "cost_vs_principled_ci", "principled is cheaper", "{policy} is cheaper")
+
+
+def _signed(row: dict, value_key: str, prefix: str) -> str:
+    return report.with_interval(row, value_key, prefix, "+.1f")
+
+
+def _rate(row: dict) -> str:
+    return f"{100 * row['success_rate']:.0f}%"
+
+
+def _baselines(summary: dict) -> list[dict]:
+    return [
+        r
+        for r in summary["rows"]
+        if r["vs_principled"] is not None and r["policy"] != summary["reference"]
     ]
-    principled = {r["operator"]: r for r in summary["rows"] if r["policy"] == "principled"}
-    for r in summary["rows"]:
-        if r["vs_principled"] is None or r["policy"] == "oracle":
-            continue
+
+
+def verdicts(summary: dict) -> str:
+    level = f"{100 * summary['confidence']:.0f}%"
+    lines = [
+        "| operator | baseline | missions succeeded (baseline / principled) "
+        f"| cost: baseline − principled [{level} CI] | verdict on cost "
+        f"| time: baseline − principled (s) [{level} CI] | verdict on time |",
+        "|---|---|---:|---:|---|---:|---|",
+    ]
+    principled = {r["operator"]: r for r in summary["rows"] if r["policy"] == PRINCIPLED}
+    for r in _baselines(summary):
         p = principled[r["operator"]]
         lines.append(
-            f"| {r['operator']} | {r['policy']} | {r['vs_principled']:+.1f} "
-            f"[{r['vs_principled_ci_low']:+.1f}, {r['vs_principled_ci_high']:+.1f}] "
-            f"| {_verdict(r)} | {100 * r['success_rate']:.0f}% / {100 * p['success_rate']:.0f}% |"
+            f"| {r['operator']} | {r['policy']} | {_rate(r)} / {_rate(p)} "
+            f"| {_signed(r, 'cost_vs_principled', 'cost_vs_principled_ci')} | {cost_verdict(r)} "
+            f"| {_signed(r, 'vs_principled', 'vs_principled_ci')} | {time_verdict(r)} |"
         )
     return "\n".join(lines)
+
+
+def _named(rows: list[dict], value_key: str, prefix: str) -> str:
+    return ", ".join(f"`{r['policy']}` ({_signed(r, value_key, prefix)})" for r in rows)
+
+
+def reading(summary: dict) -> str:
+    """The reading of the results, every figure from `summary`: per
+    operator, where `principled` wins and loses on cost, the fixed policies
+    that complete as many missions, where time and cost disagree; then the
+    myopic reference and the bound."""
+    failure = summary["prices"]["failure"]
+    principled = {r["operator"]: r for r in summary["rows"] if r["policy"] == PRINCIPLED}
+    by_operator: dict[str, list[dict]] = {}
+    for r in _baselines(summary):
+        by_operator.setdefault(r["operator"], []).append(r)
+    lines = [
+        "Costs below are baseline minus `principled` on the same seeds, with their "
+        f"{100 * summary['confidence']:.0f}% intervals (positive: the baseline costs more); "
+        f"a failed mission is priced {failure:g} on top of what it spent.",
+        "",
+    ]
+    for operator, rows in by_operator.items():
+        p = principled[operator]
+        parts = [
+            f"`principled` completes {_rate(p)} of its missions ({p['failures']} of {p['n']} "
+            f"failed) at a mean cost of {report.with_interval(p, 'mean_cost', 'cost_ci')}."
+        ]
+        groups = (
+            ("It is cheaper than", "principled is cheaper"),
+            ("It costs more than", "{policy} is cheaper"),
+            ("On cost it does not differ clearly from", "no clear difference"),
+        )
+        for lead, verdict in groups:
+            chosen = [r for r in rows if cost_verdict(r) == verdict.format(policy=r["policy"])]
+            if chosen:
+                parts.append(
+                    f"{lead} {_named(chosen, 'cost_vs_principled', 'cost_vs_principled_ci')}."
+                )
+        fixed = [r for r in rows if is_fixed(r["policy"]) and r["failures"] <= p["failures"]]
+        if fixed:
+            beaten = [r for r in fixed if cost_verdict(r) == f"{r['policy']} is cheaper"]
+            parts.append(
+                "Of the fixed policies that complete at least as many missions ("
+                + ", ".join(f"`{r['policy']}`: {r['failures']} failed" for r in fixed)
+                + "), "
+                + (
+                    "none is cheaper than `principled`."
+                    if not beaten
+                    else f"{_named(beaten, 'cost_vs_principled', 'cost_vs_principled_ci')} "
+                    + ("is" if len(beaten) == 1 else "are")
+                    + " cheaper than `principled`."
+                )
+            )
+        else:
+            parts.append("No fixed policy completes as many missions as `principled`.")
+        for r in rows:
+            if time_verdict(r) == f"{r['policy']} is faster" and cost_verdict(r) == (
+                "principled is cheaper"
+            ):
+                parts.append(
+                    f"`{r['policy']}` is faster ({_signed(r, 'vs_principled', 'vs_principled_ci')}"
+                    f" s) yet costs more: it fails {r['failures']} of {r['n']} missions "
+                    f"({_rate(r)} succeed), and a failed mission stops early."
+                )
+        lines.append(f"- **{operator}.** " + " ".join(parts))
+    for paragraph in _reference_reading(summary):
+        lines += ["", paragraph]
+    return "\n".join(lines)
+
+
+def _reference_reading(summary: dict) -> list[str]:
+    reference = summary["reference"]
+    lines = []
+    if reference is not None:
+        failures = {
+            r["operator"]: r["failures"] for r in summary["rows"] if r["policy"] == reference
+        }
+        faster = [
+            r
+            for r in summary["rows"]
+            if r["vs_reference_ci_high"] is not None
+            and r["vs_reference_ci_high"] < 0
+            and r["failures"] <= failures[r["operator"]]
+        ]
+        lines.append(
+            f"The myopic reference (`{reference}`) is no bound: "
+            + (
+                "policies that fail no more missions and are faster than it (time minus the "
+                "reference's, interval below zero): "
+                + "; ".join(
+                    f"{r['operator']} {_named([r], 'vs_reference', 'vs_reference_ci')} s"
+                    for r in faster
+                )
+                + "."
+                if faster
+                else "no policy is clearly faster than it in this sweep, which does not make "
+                "it one (see why below)."
+            )
+        )
+    if summary["bound"]:
+        gaps = [r for r in summary["rows"] if r["gap_to_bound"] is not None]
+        lines.append(
+            "Regret, the gap to the lower bound on mission time (s): "
+            + "; ".join(
+                f"{r['operator']} {_named([r], 'gap_to_bound', 'gap_to_bound_ci')}" for r in gaps
+            )
+            + "."
+        )
+    else:
+        lines.append(
+            "No lower bound on mission time is in this sweep yet, so no regret is reported."
+        )
+    return lines
 
 
 def study_section(result: dict) -> str:
@@ -110,45 +268,97 @@ def memory_section(path: str) -> str:
     )
 
 
+def square_section(summary: dict) -> str:
+    """The sweep's part of the page: scale, prices, tables, plots and the
+    reading of the results, every figure from `summary`."""
+    spec, prices = summary["spec"], summary["prices"]
+    reference = summary["reference"]
+    return "\n".join(
+        [
+            "## Does the arbitration pay? (the square)",
+            "",
+            f"Scale of this run: **{spec['runs']} campaigns of {spec['campaign']} missions** "
+            f"per policy and operator, sweep seed {spec['seed']}, {summary['runs']} mission "
+            "runs in all. Every policy meets the same seeds (common random numbers); a "
+            "campaign shares one model store, so the operator's practice carries across its "
+            "missions.",
+            "",
+            f"Cost is the mission's prices applied to each run: {prices['operator']:g} a "
+            f"second of operator time (plus {prices['teleoperated']:g} for the robot "
+            f"teleoperated), {prices['autonomous']:g} a second of autonomy, "
+            f"{prices['repair']:g} a repair, and {prices['failure']:g} for each failed "
+            "mission (its reset and redo). A failed mission stops early, so its time is short "
+            "and mean times flatter the policies that fail; policies are compared on cost.",
+            "",
+            (
+                f"`{reference}` is a myopic reference, not a policy a robot has and not a "
+                "bound: it decides on the simulator's ground truth (the operator's true "
+                "expected trial time, the system's statistics simulated from the world's "
+                "state), one decision at a time, and other policies can beat it. Differences "
+                "to it are not regret."
+                if reference
+                else "The myopic reference is not in this sweep."
+            )
+            + (
+                " Regret is the gap to the lower bound on mission time."
+                if summary["bound"]
+                else " Regret is reported only against a lower bound on mission time; this "
+                "sweep records none yet."
+            ),
+            "",
+            report.markdown_table(summary),
+            "",
+            report.interval_note(summary),
+            "",
+            "Paired comparison with `principled` (same seeds; positive: the baseline is "
+            "costlier or slower):",
+            "",
+            verdicts(summary),
+            "",
+            "![mission time and cost by policy and operator](evaluation/square/mission_time.png)",
+            "",
+            *(
+                [
+                    "![time minus the myopic reference's, by position in the campaign]"
+                    "(evaluation/square/vs_reference_by_position.png)",
+                    "",
+                ]
+                if summary["vs_reference_by_position"]
+                else []
+            ),
+            "### Reading the results",
+            "",
+            "*(Generated from `summary.json`.)*",
+            "",
+            reading(summary),
+        ]
+    )
+
+
 def render(directory: str) -> str:
     with open(os.path.join(directory, "square", "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)
-    spec = summary["spec"]
-    runs = sum(r["n"] for r in summary["rows"])
     parts = [
         "# Evaluation",
         "",
-        "Generated by `make evaluate` (`python -m executive.evaluation evaluation`) from the "
-        "files in `evaluation/`; do not edit by hand except `evaluation/notes.md`.",
+        "Generated by `make evaluate` (`python -m executive.lab.evaluation evaluation`) from "
+        "the files in `evaluation/`; do not edit by hand except `evaluation/notes.md`.",
         "",
-        "## Does the arbitration pay? (the square)",
-        "",
-        f"Scale of this run: **{spec['runs']} campaigns of {spec['campaign']} missions** "
-        f"per policy and operator, sweep seed {spec['seed']}, {runs} mission runs in all. "
-        "Every policy meets the same seeds (common random numbers); a campaign shares one "
-        "model store, so the operator's practice carries across its missions. Intervals are "
-        "95% bootstrap intervals over campaigns. The oracle decides on the simulator's ground "
-        "truth (the operator's true expected trial time, the system's statistics simulated "
-        "from the world's state): a bound for a myopic decision rule, not a policy a robot "
-        "has, and not a lower bound on mission time (it does not value practice, and its "
-        "system statistics are estimated from few simulated trials).",
-        "",
-        report.markdown_table(summary),
-        "",
-        "Paired comparison with `principled` (same seeds; positive: the baseline is slower):",
-        "",
-        verdicts(summary),
-        "",
-        "![mission time by policy and operator](evaluation/square/mission_time.png)",
-        "",
-        "![regret against the oracle by position in the campaign]"
-        "(evaluation/square/regret_by_position.png)",
+        square_section(summary),
         "",
     ]
     notes = os.path.join(directory, "notes.md")
     if os.path.exists(notes):
         with open(notes, encoding="utf-8") as f:
-            parts += [f.read().rstrip(), ""]
+            text = f.read().rstrip()
+        figures = hand_written_figures(text)
+        if figures:
+            print(
+                f"{notes}: hand-written figures ({', '.join(figures[:5])}): prose numbers "
+                "belong in the generated reading",
+                file=sys.stderr,
+            )
+        parts += [text, ""]
     study_path = os.path.join(directory, "study", "study.json")
     if os.path.exists(study_path):
         with open(study_path, encoding="utf-8") as f:

@@ -2,40 +2,79 @@
 file, written as `summary.json` (DESIGN.md), a CSV of every run, a table
 for the screen and PNG plots.
 
+    python -m executive.lab.report DIR [--prices MISSION]
+
+re-aggregates a finished sweep folder without running anything (the
+prices of MISSION, by default those of the swept mission).
+
 Statistics, per policy and operator, over the campaigns of the sweep:
-- mean mission time with a 95% bootstrap interval. Missions of one campaign
-  share an operator who learns, so they are not independent: the bootstrap
-  resamples whole campaigns (with K = 1 that is resampling runs);
-- mean operator time, requests, catastrophic failures, cost under the
-  mission's prices, success rate (a failed mission ends early, when a task
-  gives up, so its time is short: read mean times with the success rate);
-- regret: mission time minus the oracle's on the same seed and operator
-  (only when the oracle is in the sweep), mean with its interval, and by
-  position in the campaign;
-- time saved per operator minute: (autonomous mean time - this mean time)
-  / (this mean operator time / 60), only when `autonomous` is in the sweep
-  and the policy used the operator at all;
-- paired difference to `principled` (this policy's time minus principled's
-  on the same seeds), with its interval: the comparison common random
-  numbers make sharp.
-The bootstrap uses a numpy Generator seeded from the sweep's seed, so the
-same results give the same numbers.
+- mean mission time, success rate, and mean cost: the mission's prices
+  applied to what each run spent (operator and autonomous time, repairs)
+  plus the failure price for each failed mission. A failed mission stops
+  early, when a task gives up, so its time is short; its cost is not, so
+  policies are compared on cost;
+- mean operator time, requests, catastrophic failures;
+- paired differences to `principled` in time and in cost (this policy's
+  minus principled's on the same seeds): the comparison common random
+  numbers make sharp;
+- the difference in time to the myopic reference (`oracle`, DESIGN.md):
+  not regret, because the reference is no bound (other policies beat it);
+  mean with its interval, and by position in the campaign;
+- the gap to a lower bound on mission time, the only difference called
+  regret: computed where rows carry a bound (`BOUND`), absent until then;
+- cost saved per extra operator minute: (autonomous's mean cost - this
+  mean cost) / ((this mean operator time - autonomous's) / 60), where this
+  policy used the operator more than `autonomous` did. On cost, so a
+  failure-shortened mean time flatters no one.
+
+Intervals: `scipy.stats.bootstrap`, BCa, over campaigns (missions of one
+campaign share an operator who learns, so they are not independent: the
+unit is the campaign's mean; with K = 1 that is a run). A difference
+between two policies is the bootstrap of the per-campaign paired
+differences. Where BCa cannot be computed the interval says how it was made
+instead (`*_ci_method`): `degenerate` (every campaign gives the same value:
+the interval is that value), `single` (one campaign), `percentile` (BCa
+undefined, the percentile interval of the same resamples). The resampling is
+seeded from the sweep's seed, so the same results give the same numbers.
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
+import dataclasses
 import json
 import math
 import os
+import sys
+import time
+import warnings
 from collections import defaultdict
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
-from executive.lab.sweep import RUNS_FILE, SweepSpec, read_rows, unit_key
+from arbitration.cost import Prices
+from executive.lab.sweep import RUNS_FILE, SPEC_FILE, SweepSpec, read_rows, unit_key
 from trees.events import plain
 
-BOOTSTRAP = 2000
+CONFIDENCE = 0.95
+# 9,999 (scipy's default) keeps the Monte Carlo error of BCa's tail
+# percentiles small, and is cheap enough: over the committed 8,400 runs (96
+# intervals of 100 campaigns) `summarize` takes about 1.0 s (4,999: 0.5 s),
+# and `python -m executive.lab.report evaluation/square` with its plots about
+# two seconds.
+N_RESAMPLES = 9999
+PRINCIPLED = "principled"
+AUTONOMOUS = "autonomous"
+REFERENCE = "oracle"  # the myopic reference: decides on ground truth, is no bound
+# The place of the bound: a row carrying a lower bound on its mission's time
+# (same seed and operator; no policy can beat it) under this key gets a gap
+# to it, reported as regret. No sweep records one yet.
+BOUND = "time_bound"
+SUCCESS = "SUCCESS"
 CSV_FIELDS = (
     "campaign",
     "mission",
@@ -52,8 +91,11 @@ CSV_FIELDS = (
     "attempts",
     "catastrophic",
     "cost",
+    "failure_cost",
     "wall_seconds",
 )
+
+Key = tuple[int, int]  # (campaign, mission)
 
 
 def load(spec: SweepSpec, out: str) -> list[dict]:
@@ -65,196 +107,367 @@ def load(spec: SweepSpec, out: str) -> list[dict]:
     return rows
 
 
-def bootstrap_ci(
-    per_campaign: np.ndarray, rng: np.random.Generator, level: float = 0.95
-) -> tuple[float, float]:
-    """Percentile interval of the mean of campaign means (BOOTSTRAP resamples)."""
-    n = len(per_campaign)
-    if n < 2:
-        value = float(per_campaign.mean()) if n else math.nan
-        return value, value
-    # In blocks, so memory stays small however many campaigns there are.
-    block = max(1, min(BOOTSTRAP, 1_000_000 // n))
-    means = np.concatenate(
-        [
-            per_campaign[rng.integers(0, n, size=(min(block, BOOTSTRAP - start), n))].mean(axis=1)
-            for start in range(0, BOOTSTRAP, block)
-        ]
+def priced(row: dict, prices: Prices) -> float:
+    """A run's cost under `prices`: what it spent (priced when it ran) plus
+    the failure price if the mission failed. Rows written before failures
+    were priced carry no `failure_cost`: their `cost` is what they spent."""
+    spent = float(row["cost"]) - float(row.get("failure_cost") or 0.0)
+    return spent + prices.of_outcome(row["status"] != SUCCESS)
+
+
+# -- intervals ----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A mean over campaigns with its interval and how the interval was made
+    (`BCa`, `percentile`, `degenerate`, `single`)."""
+
+    mean: float
+    low: float
+    high: float
+    method: str
+
+
+def campaign_interval(per_campaign: np.ndarray, seed: int = 0) -> Interval:
+    """The mean of `per_campaign` (one value per campaign) with its
+    CONFIDENCE BCa bootstrap interval, or the fallback the data allow."""
+    values = np.asarray(per_campaign, dtype=float)
+    if len(values) == 0:
+        return Interval(math.nan, math.nan, math.nan, "none")
+    mean = float(values.mean())
+    if len(values) == 1:
+        return Interval(mean, mean, mean, "single")
+    if np.ptp(values) == 0:
+        return Interval(mean, mean, mean, "degenerate")
+    rng = np.random.default_rng([seed, 20050101])
+    with warnings.catch_warnings():
+        # BCa's undefined cases warn and give NaN: handled just below.
+        warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        result = stats.bootstrap(
+            (values,),
+            np.mean,
+            n_resamples=N_RESAMPLES,
+            confidence_level=CONFIDENCE,
+            method="BCa",
+            vectorized=True,
+            batch=_batch(len(values)),
+            rng=rng,
+        )
+    low, high = result.confidence_interval
+    if math.isfinite(low) and math.isfinite(high):
+        return Interval(mean, float(low), float(high), "BCa")
+    fallback = stats.bootstrap(
+        (values,),
+        np.mean,
+        n_resamples=0,  # the same resamples, read as percentiles
+        confidence_level=CONFIDENCE,
+        method="percentile",
+        vectorized=True,
+        bootstrap_result=result,
+        rng=rng,
     )
-    tail = (1 - level) / 2 * 100
-    low, high = np.percentile(means, [tail, 100 - tail])
-    return float(low), float(high)
+    low, high = fallback.confidence_interval
+    return Interval(mean, float(low), float(high), "percentile")
 
 
-def _matrix(rows: list[dict], key: str) -> dict[tuple[str, str], dict[int, list[float]]]:
-    """(policy, operator) -> campaign -> values of `key` by mission index."""
-    out: dict = defaultdict(lambda: defaultdict(list))
-    for r in rows:
-        out[(r["policy"], r["operator"])][r["campaign"]].append(float(r[key]))
-    return out
+def _batch(n: int) -> int:
+    """Resamples at a time, so memory stays small however many campaigns."""
+    return max(1, min(N_RESAMPLES, 1_000_000 // n))
 
 
-def _rng(spec: SweepSpec) -> np.random.Generator:
-    return np.random.default_rng([spec.seed, 20050101])
+def per_campaign(values: dict[Key, float]) -> np.ndarray:
+    """The mean of each campaign's missions, campaigns in order."""
+    by_campaign: dict[int, list[float]] = defaultdict(list)
+    for (campaign, _), value in sorted(values.items()):
+        by_campaign[campaign].append(value)
+    return np.array([np.mean(by_campaign[c]) for c in sorted(by_campaign)])
 
 
-def _mean_ci(values_by_campaign: dict[int, list[float]], spec: SweepSpec) -> dict:
-    campaigns = sorted(values_by_campaign)
-    per = np.array([np.mean(values_by_campaign[c]) for c in campaigns])
-    low, high = bootstrap_ci(per, _rng(spec))
-    return {"mean": float(per.mean()) if len(per) else math.nan, "low": low, "high": high}
+def paired(mine: dict[Key, float], other: dict[Key, float]) -> dict[Key, float]:
+    """Mine minus other's, mission by mission, where both ran the seed."""
+    return {key: value - other[key] for key, value in mine.items() if key in other}
 
 
-def _paired(rows: list[dict], policy: str, other: str, operator: str) -> dict[int, list[float]]:
-    """campaign -> (policy's time - other's time) per mission, on the same seeds."""
-    times = {
-        (r["policy"], r["campaign"], r["mission"]): r["sim_time"]
-        for r in rows
-        if r["operator"] == operator and r["policy"] in (policy, other)
+def _fields(value_key: str, ci_prefix: str, interval: Interval | None) -> dict:
+    if interval is None:
+        return {value_key: None, f"{ci_prefix}_low": None, f"{ci_prefix}_high": None,
+                f"{ci_prefix}_method": None}  # fmt: skip
+    return {
+        value_key: interval.mean,
+        f"{ci_prefix}_low": interval.low,
+        f"{ci_prefix}_high": interval.high,
+        f"{ci_prefix}_method": interval.method,
     }
-    out: dict[int, list[float]] = defaultdict(list)
-    for (p, c, m), t in sorted(times.items()):
-        if p == policy and (other, c, m) in times:
-            out[c].append(t - times[(other, c, m)])
-    return out
 
 
-def summarize(spec: SweepSpec, rows: list[dict]) -> dict:
-    """The summary.json object: {"rows": [...], "spec": ..., "regret_by_position": ...}."""
-    times = _matrix(rows, "sim_time")
-    mean_of = {key: np.mean([v for vs in by_c.values() for v in vs]) for key, by_c in times.items()}
-    table = []
-    regret_by_position = []
+# -- the summary --------------------------------------------------------------
+
+
+def _by_position(
+    policy: str, operator: str, differences: dict[Key, float], campaign: int
+) -> list[dict]:
+    points = []
+    for m in range(campaign):
+        values = [v for (_, mission), v in differences.items() if mission == m]
+        if values:
+            points.append({"policy": policy, "operator": operator, "position": m + 1,
+                           "difference": float(np.mean(values))})  # fmt: skip
+    return points
+
+
+def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -> dict:
+    """The summary.json object: {"spec", "prices", "rows": [...], ...}."""
+    prices = prices or Prices()
+    cell: dict[tuple[str, str], dict[Key, dict]] = defaultdict(dict)
+    for r in rows:
+        cell[(r["policy"], r["operator"])][(int(r["campaign"]), int(r["mission"]))] = r
+
+    def column(key: tuple[str, str], value: Callable[[dict], float]) -> dict[Key, float]:
+        return {k: value(r) for k, r in cell.get(key, {}).items()}
+
+    def sim_time(r: dict) -> float:
+        return float(r["sim_time"])
+
+    def cost(r: dict) -> float:
+        return priced(r, prices)
+
+    def interval(values: dict[Key, float]) -> Interval | None:
+        return campaign_interval(per_campaign(values), spec.seed) if values else None
+
+    table: list[dict] = []
+    vs_reference_by_position: list[dict] = []
+    gap_to_bound_by_position: list[dict] = []
     for operator in spec.operators:
         for policy in spec.policies:
             key = (policy, operator)
-            mine = [r for r in rows if r["policy"] == policy and r["operator"] == operator]
+            mine = list(cell.get(key, {}).values())
             if not mine:
                 continue
-            time = _mean_ci(times[key], spec)
-            op_time = float(np.mean([r["operator_time"] for r in mine]))
-            entry = {
+            times, costs = column(key, sim_time), column(key, cost)
+            entry: dict = {
                 "policy": policy,
                 "operator": operator,
                 "n": len(mine),
-                "campaigns": len(times[key]),
-                "mean_time": time["mean"],
-                "ci_low": time["low"],
-                "ci_high": time["high"],
-                "mean_operator_time": op_time,
+                "campaigns": len({c for c, _ in times}),
+                **_fields("mean_time", "ci", interval(times)),
+                "success_rate": float(np.mean([r["status"] == SUCCESS for r in mine])),
+                "failures": sum(r["status"] != SUCCESS for r in mine),
+                **_fields("mean_cost", "cost_ci", interval(costs)),
+                "mean_operator_time": float(np.mean([r["operator_time"] for r in mine])),
                 "mean_requests": float(np.mean([r["requests"] for r in mine])),
                 "mean_takeovers": float(np.mean([r["takeovers"] for r in mine])),
                 "catastrophic": int(sum(r["catastrophic"] for r in mine)),
                 "catastrophic_per_run": float(np.mean([r["catastrophic"] for r in mine])),
-                "mean_cost": float(np.mean([r["cost"] for r in mine])),
-                "success_rate": float(np.mean([r["status"] == "SUCCESS" for r in mine])),
-                "regret": None,
-                "regret_ci_low": None,
-                "regret_ci_high": None,
-                "vs_principled": None,
-                "vs_principled_ci_low": None,
-                "vs_principled_ci_high": None,
-                "time_saved_per_operator_minute": None,
             }
-            if "oracle" in spec.policies and ("oracle", operator) in times:
-                regret = _paired(rows, policy, "oracle", operator)
-                if regret:
-                    r = _mean_ci(regret, spec)
-                    entry.update(regret=r["mean"], regret_ci_low=r["low"], regret_ci_high=r["high"])
-                    for m in range(spec.campaign):
-                        values = [vs[m] for vs in regret.values() if len(vs) > m]
-                        regret_by_position.append(
-                            {
-                                "policy": policy,
-                                "operator": operator,
-                                "position": m + 1,
-                                "regret": float(np.mean(values)),
-                            }
-                        )
-            if "principled" in spec.policies and policy != "principled":
-                diff = _paired(rows, policy, "principled", operator)
-                if diff:
-                    d = _mean_ci(diff, spec)
-                    entry.update(
-                        vs_principled=d["mean"],
-                        vs_principled_ci_low=d["low"],
-                        vs_principled_ci_high=d["high"],
-                    )
-            auto = mean_of.get(("autonomous", operator))
-            if auto is not None and op_time > 0:
-                entry["time_saved_per_operator_minute"] = float(
-                    (auto - time["mean"]) / (op_time / 60.0)
-                )
+            base = (PRINCIPLED, operator)
+            compare = policy != PRINCIPLED and base in cell
+            entry.update(
+                _fields("vs_principled", "vs_principled_ci",
+                        interval(paired(times, column(base, sim_time))) if compare else None),
+                **_fields("cost_vs_principled", "cost_vs_principled_ci",
+                          interval(paired(costs, column(base, cost))) if compare else None),
+            )  # fmt: skip
+            reference = (REFERENCE, operator)
+            to_reference = (
+                paired(times, column(reference, sim_time))
+                if reference in cell and policy != REFERENCE
+                else {}
+            )
+            entry.update(_fields("vs_reference", "vs_reference_ci", interval(to_reference)))
+            vs_reference_by_position += _by_position(policy, operator, to_reference, spec.campaign)
+            gaps = {k: float(r["sim_time"]) - float(r[BOUND]) for k, r in cell[key].items()
+                    if r.get(BOUND) is not None}  # fmt: skip
+            entry.update(_fields("gap_to_bound", "gap_to_bound_ci", interval(gaps)))
+            gap_to_bound_by_position += _by_position(policy, operator, gaps, spec.campaign)
             table.append(entry)
-    return {"spec": spec.to_json(), "rows": table, "regret_by_position": regret_by_position}
+    _add_savings(table)
+    return {
+        "spec": spec.to_json(),
+        "runs": len(rows),
+        "prices": dataclasses.asdict(prices),
+        "confidence": CONFIDENCE,
+        "bootstrap": {"method": "BCa", "n_resamples": N_RESAMPLES, "over": "campaigns"},
+        "reference": REFERENCE if any(r["policy"] == REFERENCE for r in table) else None,
+        "bound": any(r["gap_to_bound"] is not None for r in table),
+        "rows": table,
+        "vs_reference_by_position": vs_reference_by_position,
+        "gap_to_bound_by_position": gap_to_bound_by_position,
+    }
 
 
-def write_outputs(spec: SweepSpec, out: str, plots: bool = True) -> dict:
-    """summary.json, runs.csv and (unless told not to) the plots."""
+def _add_savings(table: list[dict]) -> None:
+    """cost_saved_per_operator_minute of each row, against `autonomous`."""
+    autonomous = {r["operator"]: r for r in table if r["policy"] == AUTONOMOUS}
+    for r in table:
+        auto = autonomous.get(r["operator"])
+        extra_minutes = (
+            (r["mean_operator_time"] - auto["mean_operator_time"]) / 60.0 if auto else 0.0
+        )
+        r["cost_saved_per_operator_minute"] = (
+            float((auto["mean_cost"] - r["mean_cost"]) / extra_minutes)
+            if auto and r is not auto and extra_minutes > 0
+            else None
+        )
+
+
+def write_outputs(
+    spec: SweepSpec, out: str, plots: bool = True, prices: Prices | None = None
+) -> dict:
+    """summary.json, runs.csv and (unless told not to) the plots; the runs
+    priced with `prices`, by default those of the swept mission (runs.csv
+    holds each run's cost so priced)."""
     rows = load(spec, out)
-    summary = summarize(spec, rows)
+    prices = prices or mission_prices(spec.mission)
+    summary = summarize(spec, rows, prices)
     with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(plain(summary), f, indent=1)
         f.write("\n")
     with open(os.path.join(out, "runs.csv"), "w", encoding="utf-8", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(
+            {**r, "cost": priced(r, prices),
+             "failure_cost": prices.of_outcome(r["status"] != SUCCESS)}
+            for r in rows
+        )  # fmt: skip
     if plots and rows:
         plot_times(summary, os.path.join(out, "mission_time.png"))
-        if summary["regret_by_position"]:
-            plot_regret(summary, os.path.join(out, "regret_by_position.png"))
+        if summary["vs_reference_by_position"]:
+            plot_vs_reference(summary, os.path.join(out, "vs_reference_by_position.png"))
     return summary
+
+
+def mission_prices(mission: str) -> Prices:
+    from executive.run import chosen_prices
+    from trees.plan import load_plan
+
+    return chosen_prices(load_plan(mission))
+
+
+# -- tables -------------------------------------------------------------------
 
 
 def _fmt(value: float | None, spec: str = ".1f") -> str:
     return "-" if value is None else format(value, spec)
 
 
+def with_interval(row: dict, value_key: str, ci_prefix: str, spec: str = ".1f") -> str:
+    """`value [low, high]` of a row's interval, or `-` where it has none."""
+    if row[value_key] is None:
+        return "-"
+    low, high = row[f"{ci_prefix}_low"], row[f"{ci_prefix}_high"]
+    return f"{row[value_key]:{spec}} [{low:{spec}}, {high:{spec}}]"
+
+
+# (value key, interval prefix, what) of every interval a row can carry
+INTERVALS = (
+    ("mean_time", "ci", "mean time"),
+    ("mean_cost", "cost_ci", "mean cost"),
+    ("vs_principled", "vs_principled_ci", "time - principled"),
+    ("cost_vs_principled", "cost_vs_principled_ci", "cost - principled"),
+    ("vs_reference", "vs_reference_ci", "time - myopic reference"),
+    ("gap_to_bound", "gap_to_bound_ci", "gap to the bound"),
+)
+
+
+def not_bca(summary: dict) -> list[tuple[dict, str, str]]:
+    """(row, what, method) of every interval not made by BCa."""
+    return [
+        (r, what, r[f"{prefix}_method"])
+        for r in summary["rows"]
+        for _, prefix, what in INTERVALS
+        if r[f"{prefix}_method"] not in (None, "BCa")
+    ]
+
+
+def interval_note(summary: dict) -> str:
+    """How the intervals were made, with every exception named."""
+    b = summary["bootstrap"]
+    text = (
+        f"Intervals: {100 * summary['confidence']:.0f}% {b['method']} bootstrap "
+        f"(scipy.stats.bootstrap, {b['n_resamples']} resamples) over {b['over']}, "
+        "paired where two policies are compared."
+    )
+    exceptions = [
+        f"{r['operator']} {r['policy']} {what} ({method})" for r, what, method in not_bca(summary)
+    ]
+    if exceptions:
+        text += (
+            " Not BCa (degenerate: every campaign the same; single: one campaign; "
+            "percentile: BCa undefined): " + "; ".join(exceptions) + "."
+        )
+    return text
+
+
+TEXT_LEGEND = (
+    "ok %: missions that succeeded. cost: the mission's prices applied to each run's time and "
+    "repairs, plus {failure:g} per failed mission.\n"
+    "t-princ. / c-princ.: paired difference in time / cost to principled on the same seeds "
+    "(+: this policy is slower / costlier).\n"
+    "op time: operator seconds a run. req: requests to the operator a run. cat/run: "
+    "catastrophic failures (a dropped beam, repaired) a run.\n"
+    "t-ref: time minus the myopic reference's ({reference}) on the same seeds; not regret, "
+    "the reference is no bound.\n"
+    "saved/op-min: autonomous's mean cost minus this one, per operator minute spent beyond "
+    "autonomous's."
+)
+
+
 def table_text(summary: dict) -> str:
+    ci = f"[{100 * summary['confidence']:.0f}% CI]"
     header = (
-        f"{'operator':12s} {'policy':12s} {'n':>4s} {'mean time [95% CI]':>26s} "
-        f"{'vs princ.':>9s} {'ok %':>5s} {'op time':>8s} {'req':>5s} {'cat':>4s} {'cost':>8s} "
-        f"{'regret':>8s} {'saved/op-min':>12s}"
+        f"{'operator':12s} {'policy':12s} {'n':>4s} {'ok %':>5s} {'mean time ' + ci:>26s} "
+        f"{'cost ' + ci:>28s} {'t-princ.':>8s} {'c-princ.':>8s} {'op time':>8s} "
+        f"{'req':>5s} {'cat/run':>7s} {'t-ref':>7s} {'saved/op-min':>12s}"
     )
     lines = [header, "-" * len(header)]
     for r in summary["rows"]:
-        ci = f"{r['mean_time']:.1f} [{r['ci_low']:.1f}, {r['ci_high']:.1f}]"
         lines.append(
-            f"{r['operator']:12s} {r['policy']:12s} {r['n']:4d} {ci:>26s} "
-            f"{_fmt(r['vs_principled'], '+.1f'):>9s} {100 * r['success_rate']:5.0f} "
-            f"{r['mean_operator_time']:8.1f} "
-            f"{r['mean_requests']:5.1f} {r['catastrophic']:4d} {r['mean_cost']:8.1f} "
-            f"{_fmt(r['regret'], '+.1f'):>8s} {_fmt(r['time_saved_per_operator_minute']):>12s}"
+            f"{r['operator']:12s} {r['policy']:12s} {r['n']:4d} {100 * r['success_rate']:5.0f} "
+            f"{with_interval(r, 'mean_time', 'ci'):>26s} "
+            f"{with_interval(r, 'mean_cost', 'cost_ci'):>28s} "
+            f"{_fmt(r['vs_principled'], '+.1f'):>8s} {_fmt(r['cost_vs_principled'], '+.1f'):>8s} "
+            f"{r['mean_operator_time']:8.1f} {r['mean_requests']:5.1f} "
+            f"{r['catastrophic_per_run']:7.2f} {_fmt(r['vs_reference'], '+.1f'):>7s} "
+            f"{_fmt(r['cost_saved_per_operator_minute']):>12s}"
         )
-    return "\n".join(lines)
+    legend = TEXT_LEGEND.format(
+        failure=summary["prices"]["failure"], reference=summary["reference"] or "not in the sweep"
+    )
+    return "\n".join([*lines, "", legend, interval_note(summary)])
 
 
 def markdown_table(summary: dict) -> str:
-    lines = [
-        "| operator | policy | runs | mean time (s) [95% CI] | − principled (s) [95% CI] "
-        "| missions succeeded | operator time (s) | requests | catastrophic | cost "
-        "| regret vs oracle (s) | saved s per operator min |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
+    bound, ci = summary["bound"], f"[{100 * summary['confidence']:.0f}% CI]"
+    heads = [
+        "operator", "policy", "runs", "missions succeeded", f"mean time (s) {ci}",
+        f"mean cost {ci}", "operator time (s)", "requests",
+        "catastrophic failures (dropped beams) per run", f"time − myopic reference (s) {ci}",
+        *([f"regret: gap to the bound (s) {ci}"] if bound else []),
+        "cost saved per operator minute beyond `autonomous`'s",
+    ]  # fmt: skip
+    lines = ["| " + " | ".join(heads) + " |", "|---|---|" + "---:|" * (len(heads) - 2)]
     for r in summary["rows"]:
-        vs = (
-            "-"
-            if r["vs_principled"] is None
-            else f"{r['vs_principled']:+.1f} [{r['vs_principled_ci_low']:+.1f}, "
-            f"{r['vs_principled_ci_high']:+.1f}]"
-        )
-        lines.append(
-            f"| {r['operator']} | {r['policy']} | {r['n']} | {r['mean_time']:.1f} "
-            f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}] | {vs} | {100 * r['success_rate']:.0f}% "
-            f"| {r['mean_operator_time']:.1f} "
-            f"| {r['mean_requests']:.1f} | {r['catastrophic']} | {r['mean_cost']:.1f} "
-            f"| {_fmt(r['regret'], '+.1f')} | {_fmt(r['time_saved_per_operator_minute'])} |"
-        )
+        cells = [
+            r["operator"], r["policy"], str(r["n"]), f"{100 * r['success_rate']:.0f}%",
+            with_interval(r, "mean_time", "ci"), with_interval(r, "mean_cost", "cost_ci"),
+            f"{r['mean_operator_time']:.1f}", f"{r['mean_requests']:.1f}",
+            f"{r['catastrophic_per_run']:.2f}",
+            with_interval(r, "vs_reference", "vs_reference_ci", "+.1f"),
+            *([with_interval(r, "gap_to_bound", "gap_to_bound_ci", "+.1f")] if bound else []),
+            _fmt(r["cost_saved_per_operator_minute"]),
+        ]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
+# -- plots --------------------------------------------------------------------
+
+
 def plot_times(summary: dict, path: str) -> None:
+    """Mean time and mean cost by policy and operator, with their intervals."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -263,36 +476,45 @@ def plot_times(summary: dict, path: str) -> None:
     rows = summary["rows"]
     operators = list(dict.fromkeys(r["operator"] for r in rows))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
-    fig, ax = plt.subplots(figsize=(max(6, 1.2 * len(policies) * len(operators) / 2), 4))
     width = 0.8 / max(1, len(policies))
-    for i, policy in enumerate(policies):
-        xs: list[float] = []
-        ys: list[float] = []
-        errs: list[list[float]] = [[], []]  # below and above the mean
-        for j, operator in enumerate(operators):
-            for r in rows:
-                if r["policy"] == policy and r["operator"] == operator:
-                    xs.append(j + (i - (len(policies) - 1) / 2) * width)
-                    ys.append(r["mean_time"])
-                    errs[0].append(r["mean_time"] - r["ci_low"])
-                    errs[1].append(r["ci_high"] - r["mean_time"])
-        ax.bar(xs, ys, width, yerr=errs, capsize=2, label=policy)
-    ax.set_xticks(range(len(operators)), operators)
-    ax.set_ylabel("mean mission time (s), 95% CI")
-    ax.set_title("Mission time by policy and operator")
-    ax.legend(fontsize=7, ncol=2)
+    fig, axes = plt.subplots(
+        2, 1, figsize=(max(6, 1.2 * len(policies) * len(operators) / 2), 7), squeeze=False
+    )
+    panels = (
+        ("mean_time", "ci", "mean mission time (s)"),
+        ("mean_cost", "cost_ci", f"mean cost (failure {summary['prices']['failure']:g})"),
+    )
+    for ax, (value_key, prefix, label) in zip(axes[:, 0], panels, strict=True):
+        for i, policy in enumerate(policies):
+            xs: list[float] = []
+            ys: list[float] = []
+            errs: list[list[float]] = [[], []]  # below and above the mean
+            for j, operator in enumerate(operators):
+                for r in rows:
+                    if r["policy"] == policy and r["operator"] == operator:
+                        xs.append(j + (i - (len(policies) - 1) / 2) * width)
+                        ys.append(r[value_key])
+                        errs[0].append(r[value_key] - r[f"{prefix}_low"])
+                        errs[1].append(r[f"{prefix}_high"] - r[value_key])
+            ax.bar(xs, ys, width, yerr=errs, capsize=2, label=policy)
+        ax.set_xticks(range(len(operators)), operators)
+        ax.set_ylabel(f"{label}, {100 * summary['confidence']:.0f}% CI")
+    axes[0][0].set_title("Mission time by policy and operator")
+    axes[1][0].set_title("Cost, failed missions priced")
+    axes[0][0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def plot_regret(summary: dict, path: str) -> None:
+def plot_vs_reference(summary: dict, path: str) -> None:
+    """Time minus the myopic reference's, by position in the campaign."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    points = summary["regret_by_position"]
+    points = summary["vs_reference_by_position"]
     operators = list(dict.fromkeys(p["operator"] for p in points))
     fig, axes = plt.subplots(
         1, len(operators), figsize=(4 * len(operators), 3.5), squeeze=False, sharey=True
@@ -301,15 +523,52 @@ def plot_regret(summary: dict, path: str) -> None:
         by_policy: dict[str, list] = defaultdict(list)
         for p in points:
             if p["operator"] == operator:
-                by_policy[p["policy"]].append((p["position"], p["regret"]))
+                by_policy[p["policy"]].append((p["position"], p["difference"]))
         for policy, xy in by_policy.items():
             xy.sort()
             ax.plot([x for x, _ in xy], [y for _, y in xy], marker="o", label=policy)
         ax.axhline(0, color="grey", lw=0.5)
         ax.set_title(operator)
         ax.set_xlabel("mission in campaign")
-    axes[0][0].set_ylabel("regret vs oracle (s)")
+        ax.set_xticks(range(1, summary["spec"]["campaign"] + 1))
+    axes[0][0].set_ylabel(f"time − myopic reference ({summary['reference']}) (s)")
     axes[0][-1].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+# -- re-aggregating a sweep folder --------------------------------------------
+
+
+def spec_of(out: str) -> SweepSpec:
+    """The SweepSpec a sweep folder was run with (its sweep.json)."""
+    with open(os.path.join(out, SPEC_FILE), encoding="utf-8") as f:
+        saved = json.load(f)
+    names = {f.name for f in dataclasses.fields(SweepSpec)}
+    fields = {k: v for k, v in saved.items() if k in names}
+    return SweepSpec(
+        **{**fields, "policies": tuple(fields["policies"]), "operators": tuple(fields["operators"])}
+    )
+
+
+def main(argv: Iterable[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m executive.lab.report", description=__doc__)
+    parser.add_argument("out", metavar="DIR", help="a sweep's output folder")
+    parser.add_argument("--prices", metavar="MISSION", help="price the runs with this mission's")
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(None if argv is None else list(argv))
+    start = time.perf_counter()
+    spec = spec_of(args.out)
+    mission = args.prices or spec.mission
+    if not os.path.exists(mission):
+        parser.error(f"{mission}: the swept mission is not here; price with --prices MISSION")
+    prices = mission_prices(mission)
+    summary = write_outputs(spec, args.out, plots=not args.no_plots, prices=prices)
+    print(table_text(summary))
+    print(f"\n{summary['runs']} runs aggregated in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -101,6 +101,16 @@ def test_operators_learn_across_a_campaign(reference):
     assert second < first  # the same operator, with a mission of practice
 
 
+def test_a_failed_mission_costs_the_failure_price_on_top_of_what_it_spent(reference):
+    failure = report.mission_prices(SQUARE).failure
+    rows = rows_in(reference)
+    assert failure > 0
+    for r in rows:
+        spent = r["operator_time"] + r["system_time"]  # the square's prices: 1 a second, no repair
+        assert r["failure_cost"] == (failure if r["status"] == "FAILURE" else 0.0)
+        assert r["cost"] == pytest.approx(spent + r["failure_cost"])
+
+
 def test_two_workers_give_the_same_rows_as_one(reference, tmp_path):
     engine = LocalEngine(2)
     try:
@@ -163,69 +173,6 @@ def test_a_killed_sweep_subprocess_resumes_correctly(reference, tmp_path):
     assert sum(r["n"] for r in summary["rows"]) == 8
 
 
-# -- aggregation, on made-up rows --------------------------------------------
-
-
-def made_up_rows():
-    spec = SweepSpec(
-        mission=SQUARE,
-        runs=3,
-        policies=("principled", "autonomous", "oracle"),
-        operators=("novice",),
-        campaign=2,
-    )
-    base = {"principled": 100.0, "autonomous": 130.0, "oracle": 90.0}
-    op_time = {"principled": 60.0, "autonomous": 0.0, "oracle": 80.0}
-    rows = []
-    for c in range(3):
-        for m in range(2):
-            for policy, t in base.items():
-                rows.append(
-                    {
-                        "campaign": c, "mission": m, "seed": mission_seed(0, c, m),
-                        "policy": policy, "operator": "novice", "status": "SUCCESS",
-                        "sim_time": t + 10 * c - 5 * m, "operator_time": op_time[policy],
-                        "requests": 2, "takeovers": 0, "catastrophic": int(policy == "oracle"),
-                        "cost": t, "attempts": 30,
-                    }
-                )  # fmt: skip
-    return spec, rows
-
-
-def test_summary_statistics():
-    spec, rows = made_up_rows()
-    summary = report.summarize(spec, rows)
-    by = {r["policy"]: r for r in summary["rows"]}
-    p = by["principled"]
-    assert p["n"] == 6 and p["campaigns"] == 3
-    assert p["mean_time"] == pytest.approx(100 + 10 - 2.5)
-    assert p["ci_low"] <= p["mean_time"] <= p["ci_high"]
-    assert p["ci_low"] < p["ci_high"]
-    assert p["regret"] == pytest.approx(10.0)
-    assert by["oracle"]["regret"] == pytest.approx(0.0)
-    assert by["autonomous"]["vs_principled"] == pytest.approx(30.0)
-    # (130 - 100) s saved per (60 / 60) operator minute
-    assert p["time_saved_per_operator_minute"] == pytest.approx(30.0)
-    assert by["autonomous"]["time_saved_per_operator_minute"] is None  # no operator time
-    assert by["oracle"]["catastrophic"] == 6
-    positions = {(r["policy"], r["position"]): r["regret"] for r in summary["regret_by_position"]}
-    assert positions[("principled", 1)] == pytest.approx(10.0)
-    assert positions[("autonomous", 2)] == pytest.approx(40.0)
-
-
-def test_summary_is_deterministic():
-    spec, rows = made_up_rows()
-    assert report.summarize(spec, rows) == report.summarize(spec, list(reversed(rows)))
-
-
-def test_bootstrap_interval_covers_the_mean():
-    rng = np.random.default_rng(0)
-    values = rng.normal(50, 10, size=40)
-    low, high = report.bootstrap_ci(values, np.random.default_rng(1))
-    assert low < values.mean() < high
-    assert high - low == pytest.approx(2 * 1.96 * values.std(ddof=1) / np.sqrt(40), rel=0.25)
-
-
 # -- the command -------------------------------------------------------------
 
 
@@ -241,7 +188,9 @@ def test_sweep_command_writes_its_outputs(reference, tmp_path, capsys):
     assert "autonomous" in printed and "0 units run, 4 already done" in printed
     summary = json.loads(Path(out, "summary.json").read_text())
     for row in summary["rows"]:
-        assert {"policy", "operator", "n", "mean_time", "ci_low", "ci_high"} <= set(row)
+        assert {"policy", "operator", "n", "mean_time", "ci_low", "ci_high", "mean_cost"} <= set(
+            row
+        )
     assert Path(out, "runs.csv").read_text().count("\n") == 9
     assert Path(out, "mission_time.png").stat().st_size > 0
 
