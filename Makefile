@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(BIN)/executive bench missions/square.yaml
 	$(BIN)/python benchmarks/decision_latency.py
 	$(BIN)/python benchmarks/world_speed.py
+	$(BIN)/python benchmarks/report_speed.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -171,15 +171,11 @@ def test_fallbacks_say_what_they_are():
     assert np.isnan(report.campaign_interval(np.array([])).mean)
 
 
-def test_the_report_over_many_campaigns_stays_fast():
+def test_the_report_summarizes_many_campaigns():
+    # Its speed over the committed 8,400 runs is benchmarks/report_speed.py's.
     spec, rows = made_up_rows(campaigns=400)
-    import time
-
-    start = time.perf_counter()
-    report.summarize(spec, rows, PRICES)
-    # 3 policies x (time, cost, 2 differences to principled, 1 to the
-    # reference): the committed sweep has 7 x 3 rows of 100 campaigns.
-    assert time.perf_counter() - start < 5.0
+    summary = report.summarize(spec, rows, PRICES)
+    assert {r["n"] for r in summary["rows"]} == {400 * spec.campaign}
 
 
 # -- the bound's place --------------------------------------------------------------

@@ -2,7 +2,6 @@
 input, the schema for editors, and the shipped missions."""
 
 import json
-import time
 from pathlib import Path
 
 import jsonschema
@@ -140,10 +139,10 @@ tree:
         ("bad syntax", "mission: [a\n", "invalid YAML"),
     ],
 )
-def test_hostile_or_broken_input_is_refused_fast(name, text, message):
-    start = time.perf_counter()
+def test_hostile_or_broken_input_is_refused(name, text, message):
+    # An alias bomb is refused by the rule against aliases, before anything
+    # is expanded (how long refusing takes is a benchmark's, not a test's).
     errors = errors_of(text)
-    assert time.perf_counter() - start < 1.0
     assert any(message in e for e in errors), errors
 
 
