@@ -3,8 +3,14 @@
 The implemented model (Section 4.2.2) predicts the next trial time from the
 learning curve alone: E(t_h) = N(j). The full model adds the take-back
 constant c (the system takes control back once the operator has taken longer
-than c*N), per-attempt success rates by failure count, and the operator's
-catastrophic rate.
+than c*N), the operator's rate of completing a trial after i failed trials of
+the task, and the operator's catastrophic rate.
+
+An operator's trial falls in one of Eq 9's three branches: it ran over c*N
+(the P_to branch, whether or not the system took it back), or else it was
+completed (S) or not (a failed trial: a dropped beam, or the attempt limit).
+Misses the operator recovers from inside a trial are not failures here: the
+trial's time already holds them (counting them again would be a double count).
 """
 
 from __future__ import annotations
@@ -16,31 +22,48 @@ from functools import cached_property
 
 from arbitration import checks
 from arbitration.learning import Prediction, continue_curve, predict_checked
-from arbitration.system import Attempt, SystemModel
+from arbitration.system import Attempt
+
+TaskKey = tuple[str, str]  # (run_id, node): which task a trial was of
 
 
 @dataclass(frozen=True)
 class HumanTrial:
     """One of an operator's trials of a skill: how long they worked on it,
-    the prediction N made before it (None if there was none), and whether
-    they completed it (False: the system took control back)."""
+    the prediction N made before it (None if there was none), whether they
+    completed it (False: it was taken back, or failed), the task it was of
+    (None: unknown, a task of its own) and its catastrophic failures."""
 
     time: float
     prediction: float | None = None
     completed: bool = True
+    task: TaskKey | None = None
+    repairs: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", checks.duration(self.time, "trial time"))
         if self.prediction is not None:
             object.__setattr__(self, "prediction", checks.duration(self.prediction, "prediction"))
         checks.flag(self.completed, "completed")
+        if self.task is not None:
+            if not (isinstance(self.task, tuple) and len(self.task) == 2):
+                raise ValueError(f"task must be a (run_id, node) pair, got {self.task!r}")
+            checks.name(self.task[0], "task run_id")
+            checks.name(self.task[1], "task node")
+        object.__setattr__(self, "repairs", checks.count(self.repairs, "repairs"))
+
+    def over(self, take_back: float) -> bool:
+        """Did it run over c*N (Eq 8's t_h > c*N)? Never with c infinite or
+        no prediction."""
+        return self.prediction is not None and self.time > take_back * self.prediction
 
 
 @dataclass(frozen=True)
 class HumanHistory:
     """Everything recorded of one operator on one (agent, skill), oldest
     first: their trials and their individual attempts (failures_before is
-    F_h, the operator's own failures in that trial)."""
+    F_h, the operator's own failures in that trial; kept for inspection, the
+    models read the trials)."""
 
     trials: tuple[HumanTrial, ...] = ()
     attempts: tuple[Attempt, ...] = field(default=())
@@ -71,13 +94,16 @@ class HumanHistory:
         return min(self.times) if self.times else None
 
     @cached_property
-    def rates(self) -> tuple[tuple[float, float], ...]:
-        """(P(S_h | F_h = i), catastrophic rate) for i = 0.. from the recorded
-        attempts, borrowed as for the system; no recorded attempt means
-        certain success. Derived once per history: a history is a value."""
-        if not self.attempts:
-            return ((1.0, 0.0),)
-        return tuple((g.p, g.k) for g in SystemModel.from_attempts(self.attempts).groups)
+    def _rates_by_c(self) -> dict[float, tuple[tuple[float, float], ...]]:
+        return {}
+
+    def rates(self, take_back: float = math.inf) -> tuple[tuple[float, float], ...]:
+        """(P(S_h | F_h = i), catastrophic rate) for i = 0.. (`trial_rates`),
+        derived once per c: a history is a value."""
+        cache = self._rates_by_c
+        if take_back not in cache:
+            cache[take_back] = trial_rates(self.trials, take_back)
+        return cache[take_back]
 
     def prediction(self, prior: float | None = None) -> Prediction:
         """N(j) of the next trial (Eq 7). The times were checked when the
@@ -115,10 +141,53 @@ class HumanEstimate:
     repair: float
 
 
+def trial_rates(
+    trials: Iterable[HumanTrial], take_back: float = math.inf
+) -> tuple[tuple[float, float], ...]:
+    """(P(S_h | F_h = i), catastrophic rate) for i = 0..d+1 (MODEL.md, Eq 9).
+
+    `i` is the number of failed trials of the same task before a trial (a
+    task is a (run_id, node); a trial of unknown task is a task of its own).
+    Trials over c*N are the P_to branch and are left out: they neither count
+    here nor make the next trial's `i`. Of the others, P(S_h | i) is the share
+    completed and the catastrophic rate the mean number of catastrophic
+    failures per trial. A group without data borrows the nearest lower group
+    that has data, group d+1 borrows group d (as for the system). No recorded
+    failed trial means certain success: one group, P(S_h) = 1.
+    """
+    c = checks.positive_or_inf(take_back, "take-back constant c")
+    failed_before: dict[TaskKey, int] = {}
+    judged: dict[int, int] = {}
+    completed: dict[int, int] = {}
+    repairs: dict[int, int] = {}
+    for trial in trials:
+        if trial.over(c):
+            continue
+        i = failed_before.get(trial.task, 0) if trial.task is not None else 0
+        judged[i] = judged.get(i, 0) + 1
+        repairs[i] = repairs.get(i, 0) + trial.repairs
+        if trial.completed:
+            completed[i] = completed.get(i, 0) + 1
+        elif trial.task is not None:
+            failed_before[trial.task] = i + 1
+    if not judged:
+        return ((1.0, 0.0),)
+    if all(completed.get(i, 0) == n for i, n in judged.items()):
+        return ((1.0, repairs[0] / judged[0]),)
+    d = max(judged)
+    groups = []
+    for i in range(d + 2):
+        source = max(g for g in judged if g <= i)
+        n = judged[source]
+        groups.append((completed.get(source, 0) / n, repairs[source] / n))
+    return tuple(groups)
+
+
 def take_back_probability(history: HumanHistory, take_back: float) -> float:
     """P_to = P(t_h > c*N): the smoothed share of past trials (with a
     prediction) that ran over c times it; exactly 0 when c is infinite. A
-    trial the system took back counts as over."""
+    trial the system took back ran over by construction; a failed trial
+    (not completed, within c*N) did not."""
     c = checks.positive_or_inf(take_back, "take-back constant c")
     if math.isinf(c):
         return 0.0
@@ -127,7 +196,7 @@ def take_back_probability(history: HumanHistory, take_back: float) -> float:
         if t.prediction is None:
             continue
         judged += 1
-        if not t.completed or t.time > c * t.prediction:
+        if t.over(c):
             exceeded += 1
     return (exceeded + 1) / (judged + 2)
 
@@ -154,19 +223,22 @@ class HumanModel:
         self.prediction: Prediction = history.prediction(prior)
         self.p_take_back = take_back_probability(history, self.take_back)
         self._curve_cache: list[float] = []
-        # Per-failure-count success and catastrophic rates, borrowed as for
-        # the system; no recorded attempt means certain success.
-        # Per-failure-count success and catastrophic rates.
-        self._rates = history.rates
+
+    @cached_property
+    def _rates(self) -> tuple[tuple[float, float], ...]:
+        # Per-failed-trial completion and catastrophic rates (`trial_rates`),
+        # read only by the full model.
+        return self.history.rates(self.take_back)
 
     @property
     def depth(self) -> int:
         """Where the recursion is closed: d_h + 2 (groups 0..d_h+1 exist);
-        1 with no recorded attempt, where every level is the same."""
-        return len(self._rates) if self.history.attempts else 1
+        1 with no recorded failed trial, where every level is the same."""
+        return len(self._rates)
 
     def success_rate(self, failures: int) -> float:
-        """P(S_h | F_h = failures)."""
+        """P(S_h | F_h = failures): the rate of completing a trial after
+        `failures` failed trials of the task."""
         return self._rate(checks.count(failures, "failures"))[0]
 
     def _rate(self, i: int) -> tuple[float, float]:
@@ -205,7 +277,7 @@ class HumanModel:
 
         p, k = self._rate(stop)
         n = predictions[-1]
-        keep = (1.0 - p_to) * (1.0 - p)  # M(notS, i): a failed attempt, still the operator's
+        keep = (1.0 - p_to) * (1.0 - p)  # M(notS, i): a failed trial, still the operator's
         t_over, c_over = over_time(n)
         if keep >= 1.0:
             time, repair = math.inf, math.inf if k > 0 else 0.0

@@ -384,7 +384,7 @@ class ModelStore:
             trials, attempts_of = human.setdefault(
                 ("human", r.operator, r.agent, r.skill), ([], [])
             )
-            trials.append(HumanTrial(r.duration, r.prediction, r.completed))
+            trials.append(_human_trial(r))
             attempts_of.extend(attempts)
         with self._lock:
             cache = self._cache
@@ -435,8 +435,9 @@ class ModelStore:
         return self._cached(("system_model", agent, skill), build)
 
     def human_history(self, operator: str, agent: str, skill: str) -> HumanHistory:
-        """One operator's trials of (agent, skill), oldest first, with their
-        attempts (failures_before is the operator's own F_h)."""
+        """One operator's trials of (agent, skill), oldest first, each with
+        its task (run_id, node) and catastrophic count, and their attempts
+        (failures_before is the operator's own F_h)."""
         checks.name(operator, "operator")
         checks.name(agent, "agent")
         checks.name(skill, "skill")
@@ -446,8 +447,11 @@ class ModelStore:
     def _human(self, operator: str, agent: str, skill: str) -> HumanHistory:
         with self._reading() as conn:
             trials = conn.execute(
-                "SELECT duration, prediction, completed FROM trials"
-                " WHERE agent = ? AND skill = ? AND operator = ? ORDER BY id",
+                "SELECT t.duration, t.prediction, t.completed, t.run_id, t.node,"
+                " (SELECT COUNT(*) FROM attempts AS a"
+                "  WHERE a.trial_id = t.id AND a.outcome = 'catastrophic')"
+                " FROM trials AS t"
+                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ? ORDER BY t.id",
                 (agent, skill, operator),
             ).fetchall()
             attempts = conn.execute(
@@ -458,7 +462,10 @@ class ModelStore:
                 (agent, skill, operator),
             ).fetchall()
         return HumanHistory(
-            trials=tuple(HumanTrial(time=d, prediction=p, completed=bool(c)) for d, p, c in trials),
+            trials=tuple(
+                HumanTrial(d, p, bool(c), _task_key(run, node), repairs)
+                for d, p, c, run, node, repairs in trials
+            ),
             attempts=tuple(Attempt.from_outcome(*row) for row in attempts),
         )
 
@@ -608,6 +615,25 @@ class ModelStore:
 
 
 # --------------------------------------------------------------------- helpers
+
+
+def _task_key(run_id: str, node: str | None) -> tuple[str, str] | None:
+    """Which task a trial was of, for grouping an operator's trials (Eq 9);
+    None when the record does not say (a task of its own)."""
+    return (run_id, node) if node is not None else None
+
+
+def _human_trial(record: TrialRecord) -> HumanTrial:
+    """An operator's record as the human model reads it."""
+    assert record.duration is not None  # filled in when the record is made
+    catastrophic = sum(a.outcome == "catastrophic" for a in record.attempts)
+    return HumanTrial(
+        record.duration,
+        record.prediction,
+        record.completed,
+        _task_key(record.run_id, record.node),
+        catastrophic,
+    )
 
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:

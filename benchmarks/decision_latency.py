@@ -31,11 +31,13 @@ def scenario(seed: int = 0) -> Situation:
     system = SystemModel.from_attempts(attempts)
     assert system.d == 6, system.d
     times = [float(20 + 60 / math.sqrt(k) * rng.uniform(0.8, 1.2)) for k in range(1, 51)]
-    trials = tuple(HumanTrial(t, prediction=t * rng.uniform(0.7, 1.3)) for t in times)
-    operator_attempts = tuple(
-        Attempt(i, bool(rng.random() < 0.9), 30.0) for i in (0, 0, 0, 1, 0, 0, 1, 2)
-    )
-    return Situation(2, system, HumanHistory(trials, operator_attempts))
+    trials: list[HumanTrial] = []
+    for k, t in enumerate(times):  # one task each; some failed once or twice first
+        task = ("bench", f"task{k}")
+        for _ in range(int(rng.choice([0, 0, 0, 1, 2]))):
+            trials.append(HumanTrial(t / 2, prediction=t, completed=False, task=task))
+        trials.append(HumanTrial(t, prediction=t * rng.uniform(0.7, 1.3), task=task))
+    return Situation(2, system, HumanHistory(tuple(trials)))
 
 
 def median_latency_us(policy_name: str, situation: Situation, repeats: int = 2000) -> float:

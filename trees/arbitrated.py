@@ -13,18 +13,39 @@ pre-scripted (a fixed mode), system-initiated (the policy's choice, and
 taking control back after c*N), and human-initiated (the operator takes
 over an autonomous attempt). Every decision and attempt is an event; at the
 end of the trial its attempts go to the model store in one transaction.
+
+The rules that keep hand-offs from spinning (MODEL.md leaves them open):
+
+- A pre-scripted task keeps its fixed mode: no decision after a failure, no
+  takeover, no take-back.
+- Each operator stint has its own deadline, c*N(j) from the stint's start
+  with the N(j) of the hand-off that began it. A dropped beam ends the
+  operator's trial (MODEL.md's failed trial); the next attempt begins a new
+  trial, with its own N(j) and deadline.
+- After a take-back, the operator's takeovers of the task are not honoured
+  for as long as the stint that was cut lasted (a cooldown): the
+  system gets the time the operator had, so the trigger that handed the task
+  over (a noticed stuck crane) cannot hand it straight back.
+- Aborted attempts (cut short by a takeover or a take-back) count toward the
+  attempt limit, and no change is made that would leave the new performer
+  no attempt under it.
+- At most `MAX_AUTONOMY_CHANGES` changes of performer per trial; after the
+  last, the task keeps its performer to the end of the trial (or gives up at
+  the attempt limit), and the policy is no longer asked.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
 from arbitration.cost import Decision, DecisionKind
+from arbitration.human import HumanTrial
 from arbitration.performer import Performer
 from arbitration.policies import Situation, unarbitrated
 from arbitration.records import AttemptRecord, TrialRecord
@@ -42,6 +63,11 @@ from trees.runtime import Runtime
 from world.interface import OutcomeLike, RunLike
 
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
+
+MAX_AUTONOMY_CHANGES = 5
+"""Changes of performer (a policy's hand-off, a takeover, a take-back) one
+trial of a task may have. Odd, so that the stuck-crane cycle (takeover,
+take-back, ...) ends with the operator, who can free the crane."""
 
 
 def _ended(run: RunLike | None) -> OutcomeLike:
@@ -79,6 +105,26 @@ class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
             self.run.abort()
 
 
+@dataclass
+class _OperatorTrial:
+    """One of the operator's trials within the task: the N(j) it was handed
+    with (the deadline is c times it), its attempts so far, and how it ended."""
+
+    prediction: float | None
+    attempts: list[AttemptRecord] = field(default_factory=list)
+    completed: bool = False
+
+    @property
+    def failures(self) -> int:
+        """F_h: each recorded attempt but a final success is a failure."""
+        return len(self.attempts)
+
+    @property
+    def time(self) -> float:
+        """The operator's time on this trial, as its record will hold it."""
+        return math.fsum(a.duration for a in self.attempts)
+
+
 class Arbitrated(Identified, py_trees.decorators.Decorator):
     """Decides, for each attempt of its task, who makes it."""
 
@@ -95,14 +141,19 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     def _reset(self) -> None:
         self.performer: Performer | None = None
-        # Attempts of this trial, by performer. Each recorded attempt but a
-        # final success is a failure, so len() is that performer's F.
-        self.records: dict[Performer, list[AttemptRecord]] = {SYSTEM: [], OPERATOR: []}
+        # The system's attempts of this trial; each but a final success is a
+        # failure, so len() is F_r. Its aborted attempts are not samples of
+        # its skill and only counted.
+        self.system_attempts: list[AttemptRecord] = []
+        self.aborted_system = 0
+        # The operator's trials within this task, the last one maybe open.
+        self.operator_trials: list[_OperatorTrial] = []
+        self.stint: _OperatorTrial | None = None  # the open one, while the operator has the task
         self.operator_run: RunLike | None = None
-        self.operator_time = 0.0  # the operator's time on this trial so far
-        self.prediction: float | None = None  # N(j) of the hand-off to the operator
         self.queued_at: float | None = None  # waiting for the operator since
         self.takeover = False
+        self.changes = 0  # changes of performer in this trial
+        self.no_takeover_before = -math.inf  # the cooldown after a take-back
 
     @property
     def autonomous(self) -> AutonomousTask:
@@ -158,11 +209,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             run = self.autonomous.run
             if run is None or run.done:
                 return True
-            runtime = self.runtime
-            if (
-                runtime.takeovers
-                and runtime.operator_free_for(self.node_id)
-                and runtime.operator.wants_control(run, runtime.world)
+            if self._takeover_allowed() and self.runtime.operator.wants_control(
+                run, self.runtime.world
             ):
                 self.takeover = True
                 return True
@@ -171,15 +219,53 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             return self.runtime.operator_free_for(self.node_id)
         return self.operator_run.done or self._past_take_back()
 
+    # -- the rules of changing performer ----------------------------------
+    def _may_change(self) -> bool:
+        """May the performer change now? Never for a pre-scripted task or
+        after MAX_AUTONOMY_CHANGES; and only if the change (which aborts the
+        running attempt) leaves the new performer an attempt."""
+        return (
+            self.fixed is None
+            and self.changes < MAX_AUTONOMY_CHANGES
+            and self._attempts() + 1 < self.runtime.max_attempts
+        )
+
+    def _takeover_allowed(self) -> bool:
+        runtime = self.runtime
+        return (
+            runtime.takeovers
+            and runtime.now >= self.no_takeover_before
+            and self._may_change()
+            and runtime.operator_free_for(self.node_id)
+        )
+
+    def _deadline(self) -> float:
+        """c*N of the open stint: when the system takes control back."""
+        c = self.runtime.policy.take_back
+        if math.isinf(c) or self.stint is None or self.stint.prediction is None:
+            return math.inf
+        return c * self.stint.prediction
+
+    def _past_take_back(self) -> bool:
+        run = self.operator_run
+        if run is None or run.done or self.stint is None:
+            return False
+        deadline = self._deadline()
+        if math.isinf(deadline):
+            return False
+        spent = math.fsum([*(a.duration for a in self.stint.attempts), run.elapsed])
+        return spent > deadline and self._may_change()
+
     # -- the system's attempts --------------------------------------------
     def _after_autonomous(self) -> Status | None:
         child = self.autonomous
         if child.status == Status.RUNNING:
             return Status.RUNNING
         outcome = _ended(child.run)
-        self._record(SYSTEM, outcome)
+        self._log_attempt(SYSTEM, outcome, outcome.result)
+        self.system_attempts.append(self._attempt_record(self.system_attempts, outcome))
         if outcome.success:
-            return self._complete(SYSTEM)
+            return self._complete()
         return self._after_failure()
 
     def _operator_takes_over(self) -> Status | None:
@@ -187,6 +273,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         run = self.autonomous.run
         self.autonomous.stop(Status.INVALID)  # aborts the autonomous attempt
         self._log_attempt(SYSTEM, _ended(run), "aborted")
+        self.aborted_system += 1
         self._hand_to(
             self._unarbitrated(DecisionKind.TAKEOVER, OPERATOR, "the operator took control")
         )
@@ -223,46 +310,64 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if not run.done:
             if not self._past_take_back():
                 return Status.RUNNING
-            outcome = run.abort()
-            self.operator_run = None
-            self.operator_time += outcome.duration
-            self._record(OPERATOR, outcome, aborted=True)
-            runtime.release_operator(self.node_id)
-            reason = f"take-back: operator over c*N = {self._deadline():.1f} s"
-            self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
+            self._take_back(run)
             return None
         self.operator_run = None
+        stint = self._open_stint()
         outcome = _ended(run)
-        self.operator_time += outcome.duration
-        self._record(OPERATOR, outcome)
+        self._log_attempt(OPERATOR, outcome, outcome.result)
+        stint.attempts.append(self._attempt_record(stint.attempts, outcome))
         if outcome.success:
+            stint.completed = True
+            self.stint = None
             runtime.release_operator(self.node_id)
-            return self._complete(OPERATOR)
+            return self._complete()
         if self._attempts() >= runtime.max_attempts:
             return self._give_up()
+        if outcome.result == "catastrophic":
+            # A failed trial (MODEL.md, Eq 9): the operator goes on with a new
+            # trial of the task, with its own N(j) and deadline.
+            self.stint = None
+            self.stint = _OperatorTrial(self._situation(with_truth=False).prediction().value)
+            self.operator_trials.append(self.stint)
         return None  # the operator tries again
 
-    def _deadline(self) -> float:
-        c = self.runtime.policy.take_back
-        if math.isinf(c) or self.prediction is None:
-            return math.inf
-        return c * self.prediction
+    def _take_back(self, run: RunLike) -> None:
+        """The operator is over c*N: abort their attempt and give the task to
+        the system, which goes on with the failures it had."""
+        stint = self._open_stint()
+        deadline = self._deadline()
+        outcome = run.abort()
+        self.operator_run = None
+        self._log_attempt(OPERATOR, outcome, "aborted")
+        # Taking too long is how a take-back shows (Eq 8): the aborted attempt
+        # is the operator's failure, and the trial ran over c*N.
+        stint.attempts.append(self._attempt_record(stint.attempts, outcome, aborted=True))
+        self.stint = None
+        # The cooldown: the system gets as long as the operator had.
+        self.no_takeover_before = self.runtime.now + stint.time
+        self.runtime.release_operator(self.node_id)
+        reason = f"take-back: operator over c*N = {deadline:.1f} s"
+        self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
 
-    def _past_take_back(self) -> bool:
-        if self.operator_run is None or self.operator_run.done:
-            return False
-        return self.operator_time + self.operator_run.elapsed > self._deadline()
+    def _open_stint(self) -> _OperatorTrial:
+        assert self.stint is not None, "a hand-off to the operator opens a stint"
+        return self.stint
 
     # -- decisions ----------------------------------------------------------
     def _situation(self, with_truth: bool = True) -> Situation:
-        return self.runtime.situation(self.plan, len(self.records[SYSTEM]), with_truth)
+        """What a decision knows, the operator's trials already ended in this
+        task included (the store gets them with the task's other records)."""
+        return self.runtime.situation(
+            self.plan, len(self.system_attempts), with_truth, self._ended_operator_trials()
+        )
 
     def _unarbitrated(self, kind: DecisionKind, choice: Performer, reason: str) -> Decision:
         return unarbitrated(
             kind,
             choice,
             policy=self.runtime.policy.name,
-            failures=len(self.records[SYSTEM]),
+            failures=len(self.system_attempts),
             reason=reason,
             situation=self._situation(with_truth=False) if choice is OPERATOR else None,
         )
@@ -272,67 +377,97 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     def _hand_to(self, decision: Decision) -> None:
         """Log `decision` and give the next attempt to its choice; a hand-off
-        to the operator keeps the decision's N(j) for the trial."""
+        to the operator opens a stint with the decision's N(j)."""
         self.runtime.events.emit(DecisionEvent(self.runtime.now, self.task, decision))
+        if self.performer is not None and decision.choice is not self.performer:
+            self.changes += 1
         self.performer = decision.choice
-        if decision.choice is OPERATOR:
-            self.prediction = decision.prediction
+        if decision.choice is OPERATOR and self.stint is None:
+            self.stint = _OperatorTrial(decision.prediction)
+            self.operator_trials.append(self.stint)
 
     def _after_failure(self) -> Status | None:
         if self._attempts() >= self.runtime.max_attempts:
             return self._give_up()
-        if self.fixed is None:
+        if self.fixed is None and self.changes < MAX_AUTONOMY_CHANGES:
             self._decide()
         return None
 
     def _attempts(self) -> int:
-        return len(self.records[SYSTEM]) + len(self.records[OPERATOR])
+        """Attempts of this trial so far, aborted ones included."""
+        operator = sum(t.failures for t in self.operator_trials)
+        return len(self.system_attempts) + self.aborted_system + operator
 
     def _give_up(self) -> Status:
         self.runtime.events.emit(GiveUpEvent(self.runtime.now, self.task, self._attempts()))
-        self._save(completed_by=None)
+        self._save()
         return Status.FAILURE
 
-    def _complete(self, performer: Performer) -> Status:
-        self._save(completed_by=performer)
+    def _complete(self) -> Status:
+        self._save()
         return Status.SUCCESS
 
     # -- records -----------------------------------------------------------
-    def _record(self, performer: Performer, outcome: OutcomeLike, aborted: bool = False) -> None:
-        """Log an attempt and keep it for the store. A take-back counts as
-        the operator's failure (Eq 8: taking too long is how it shows)."""
-        self._log_attempt(performer, outcome, "aborted" if aborted else outcome.result)
-        self.records[performer].append(
-            AttemptRecord(
-                failures_before=len(self.records[performer]),
-                outcome="failure" if aborted else outcome.result,
-                duration=outcome.duration,
-                t_start=outcome.t_start,
-            )
+    @staticmethod
+    def _attempt_record(
+        earlier: list[AttemptRecord], outcome: OutcomeLike, aborted: bool = False
+    ) -> AttemptRecord:
+        return AttemptRecord(
+            failures_before=len(earlier),
+            outcome="failure" if aborted else outcome.result,
+            duration=outcome.duration,
+            t_start=outcome.t_start,
         )
 
-    def _save(self, completed_by: Performer | None) -> None:
+    def _ended_operator_trials(self) -> list[HumanTrial]:
+        """The operator's trials of this task that have ended, as the human
+        model reads them."""
+        return [
+            _human_trial(t, self.runtime.run_id, self.node_id)
+            for t in self.operator_trials
+            if t is not self.stint and t.attempts
+        ]
+
+    def _save(self) -> None:
+        """The system's part of the trial (one record: its failures go on
+        across stints) and each of the operator's trials, in order."""
+        runtime = self.runtime
         trials: list[TrialRecord] = []
-        for performer, attempts in self.records.items():
-            if not attempts:
-                continue
-            by_operator = performer is OPERATOR
+        if self.system_attempts:
             trials.append(
                 TrialRecord(
-                    run_id=self.runtime.run_id,
+                    run_id=runtime.run_id,
                     agent=self.plan.agent,
                     skill=self.plan.skill,
-                    operator=self.runtime.operator.name if by_operator else None,
-                    attempts=tuple(attempts),
-                    completed=completed_by == performer,
-                    prediction=self.prediction if by_operator else None,
+                    operator=None,
+                    attempts=tuple(self.system_attempts),
+                    completed=self.system_attempts[-1].success,
+                    node=self.node_id,
+                )
+            )
+        for trial in self.operator_trials:
+            if not trial.attempts:
+                continue
+            trials.append(
+                TrialRecord(
+                    run_id=runtime.run_id,
+                    agent=self.plan.agent,
+                    skill=self.plan.skill,
+                    operator=runtime.operator.name,
+                    attempts=tuple(trial.attempts),
+                    completed=trial.completed,
+                    prediction=trial.prediction,
                     node=self.node_id,
                 )
             )
         if trials:
-            self.runtime.record_trials(trials)
+            runtime.record_trials(trials)
 
     def _log_attempt(self, performer: Performer, outcome: OutcomeLike, result: str) -> None:
+        if performer is SYSTEM:
+            failures = len(self.system_attempts)
+        else:
+            failures = self.stint.failures if self.stint is not None else 0
         self.runtime.events.emit(
             AttemptEvent(
                 t_start=outcome.t_start,
@@ -340,8 +475,13 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 task=self.task,
                 performer=performer,
                 operator=self.runtime.operator.name if performer is OPERATOR else None,
-                failures_before=len(self.records[performer]),
+                failures_before=failures,
                 outcome=result,
                 detail=outcome.detail,
             )
         )
+
+
+def _human_trial(trial: _OperatorTrial, run_id: str, node: str) -> HumanTrial:
+    catastrophic = sum(a.outcome == "catastrophic" for a in trial.attempts)
+    return HumanTrial(trial.time, trial.prediction, trial.completed, (run_id, node), catastrophic)

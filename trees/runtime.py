@@ -13,14 +13,14 @@ from __future__ import annotations
 import math
 import zlib
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 import py_trees
 from py_trees.common import Status
 
-from arbitration.human import HumanHistory
+from arbitration.human import HumanHistory, HumanTrial
 from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
@@ -147,17 +147,28 @@ class Runtime:
                 self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None
         return GroundTruth(self.operator.true_expected_trial_time(skill), self._truths[key])
 
-    def situation(self, task: TaskPlan, failures: int, with_truth: bool = True) -> Situation:
+    def situation(
+        self,
+        task: TaskPlan,
+        failures: int,
+        with_truth: bool = True,
+        live_trials: Sequence[HumanTrial] = (),
+    ) -> Situation:
         """What a decision about `task` knows after the system's `failures`
-        in this trial (the truth only for a policy that needs it)."""
+        in this trial (the truth only for a policy that needs it).
+        `live_trials` are the operator's trials of this task that have ended
+        but are not in the store yet (it gets a task's records at its end)."""
         agent, skill = task.agent, task.skill
         truth = None
         if with_truth and self.policy.needs_truth:
             truth = self.ground_truth(skill, dict(task.params))
+        human = self.human_history(agent, skill)
+        if live_trials:
+            human = human.appended(live_trials)
         return Situation(
             failures=failures,
             system=self.system_model(agent, skill),
-            human=self.human_history(agent, skill),
+            human=human,
             prior=self.prior(agent, skill),
             truth=truth,
         )

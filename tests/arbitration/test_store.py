@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 import itertools
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -20,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from arbitration.human import HumanHistory, HumanTrial
+from arbitration.human import HumanHistory, HumanModel, HumanTrial
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.store import ALL, SCHEMA_VERSION, ModelStore
@@ -113,7 +114,9 @@ def test_human_history_round_trip(store):
             trial(["success"], [5.0], operator="bob"),  # someone else's
         ]
     )
-    store.record_trials([trial(["catastrophic"], [8.5], operator="alice", run_id="run-2")])
+    store.record_trials(
+        [trial(["catastrophic"], [8.5], operator="alice", run_id="run-2", node="m/dock")]
+    )
     store.record_trials(
         [
             trial(
@@ -130,7 +133,7 @@ def test_human_history_round_trip(store):
     assert isinstance(history, HumanHistory)
     assert history.trials == (
         HumanTrial(52.0, 70.0, True),  # duration defaults to the attempts' sum
-        HumanTrial(8.5, None, False),
+        HumanTrial(8.5, None, False, task=("run-2", "m/dock"), repairs=1),  # a failed trial
         HumanTrial(35.0, 45.5, True),  # an explicit duration is kept
     )
     assert history.times == (52.0, 35.0)
@@ -142,6 +145,29 @@ def test_human_history_round_trip(store):
         Attempt(0, True, 33.0),
     )
     assert store.human_history("carol", *DOCK) == HumanHistory()
+
+
+def test_an_operators_trials_are_grouped_by_task_for_eq_9(store):
+    """P(S_h | F_h = i) from the store: a 100 s trial history with a miss
+    inside every trial predicts ~100 s; failed trials count per (run_id, node)."""
+    records = [
+        trial(["failure", "success"], [40.0, 60.0], operator="alice", run_id=f"m{n}", node="d")
+        for n in range(5)
+    ]
+    store.record_trials(records)
+    model = HumanModel(store.human_history("alice", *DOCK), take_back=math.inf)
+    assert model.expected_time().time == pytest.approx(100.0)  # not 200: no double count
+    # A failed trial (a dropped beam), then the same task completed: i = 1 there.
+    store.record_trials(
+        [
+            trial(["catastrophic"], [30.0], operator="alice", run_id="m9", node="d"),
+            trial(["success"], [100.0], operator="alice", run_id="m9", node="d"),
+            trial(["success"], [100.0], operator="alice", run_id="m9", node="other"),
+        ]
+    )
+    model = HumanModel(store.human_history("alice", *DOCK))
+    assert [model.success_rate(i) for i in range(3)] == pytest.approx([6 / 7, 1.0, 1.0])
+    assert model.expected_time().repair == pytest.approx(1 / 7)
 
 
 def test_first_trial_mean_uses_each_other_operators_first_completed_trial(store):

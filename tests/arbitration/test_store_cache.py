@@ -18,7 +18,12 @@ OUTCOME_CHAINS = st.lists(
     st.sampled_from(["failure", "catastrophic"]), max_size=3
 ).map(lambda fails: [*fails, "success"]) | st.just(["failure"])
 TRIALS = st.lists(
-    st.tuples(st.sampled_from([None, "ann", "bob"]), OUTCOME_CHAINS, st.floats(0.5, 90.0)),
+    st.tuples(
+        st.sampled_from([None, "ann", "bob"]),
+        OUTCOME_CHAINS,
+        st.floats(0.5, 90.0),
+        st.sampled_from([None, "m/dock", "m/other"]),  # the task's node (None: unknown)
+    ),
     min_size=1,
     max_size=12,
 )
@@ -41,11 +46,16 @@ def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials
     path = str(tmp_path_factory.mktemp("cache") / "s.sqlite")
     with ModelStore(path) as store:
         reads(store)  # fill the cache before the writes, so they append to it
-        for n, (operator, outcomes, duration) in enumerate(trials):
+        for n, (operator, outcomes, duration, node) in enumerate(trials):
             prediction = duration / 2 if operator else None
             durations = [duration + i for i in range(len(outcomes))]
             record = trial(
-                outcomes, durations, operator=operator, run_id=f"r{n}", prediction=prediction
+                outcomes,
+                durations,
+                operator=operator,
+                run_id=f"r{n // 3}",
+                prediction=prediction,
+                node=node,
             )
             store.record_trials([record])
             if n % 3 == 0:

@@ -283,10 +283,172 @@ def test_the_status_tracker_sees_what_a_full_walk_sees():
         policy = ScriptedPolicy(["autonomous", "autonomous", "operator"])
         operator = FakeOperator(takes_over_at=18)
         root, rec, _ = run(sequence(fallback, both), {k: list(v) for k, v in script.items()},
-                           policy, operator, max_attempts=2, tracker=tracker)  # fmt: skip
+                           policy, operator, max_attempts=3, tracker=tracker)  # fmt: skip
         return root.status, rec.lines("status")
 
     status, touched = events(StatusTracker)
     assert (status, touched) == events(FullWalkTracker)
     assert any(e["to"] == "INVALID" for e in touched)  # a stop that no tick visited
     assert {e["node"] for e in touched} >= {"m/try/first", "m/try/second", "m/both/right"}
+
+
+# -- take-back, stints and the limits on changing performer -------------------
+
+
+def kinds(rec):
+    return [(d["kind"], d["choice"], d["t"]) for d in rec.lines("decision")]
+
+
+def test_a_pre_scripted_task_is_never_taken_back():
+    policy = ScriptedPolicy(["autonomous"], take_back=1.5)
+    grasp = task("grasp", "manipulator.grasp", mode="operator")
+    script = {("manipulator.grasp", "alice"): [("success", 50)]}
+    root, rec, _ = run(sequence(grasp), script, policy, priors={"manipulator.grasp": 10.0})
+    assert root.status == Status.SUCCESS
+    assert kinds(rec) == [("script", "operator", 0.0)]  # 50 s > 1.5 * 10, and no take-back
+    (attempt,) = rec.lines("attempt")
+    assert attempt["outcome"] == "success" and attempt["t_end"] == 50.0
+
+
+def test_a_pre_scripted_autonomous_task_is_never_taken_over():
+    operator = FakeOperator(takes_over_at=0)
+    script = {(DOCK, "system"): [("success", 30)]}
+    root, rec, _ = run(
+        sequence(task("dock", mode="autonomous")), script, ScriptedPolicy(["operator"]), operator
+    )
+    assert root.status == Status.SUCCESS
+    assert kinds(rec) == [("script", "autonomous", 0.0)]
+    assert operator.asked[DOCK] == 0
+
+
+def test_a_second_stint_has_its_own_deadline():
+    # Deadline c*N = 2 * 40 = 80 s per stint. The first stint is taken back at
+    # 81 s; the second, from 91 s, takes 70 s: over 80 s counted across both
+    # stints, within 80 s of its own start, so the operator finishes it.
+    policy = ScriptedPolicy(["operator"], take_back=2.0)
+    script = {
+        (DOCK, "alice"): [("success", 500), ("success", 70)],
+        (DOCK, "system"): [("failure", 10)],
+    }
+    root, rec, runtime = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
+    assert root.status == Status.SUCCESS and runtime.now == 161.0
+    assert kinds(rec) == [
+        ("policy", "operator", 0.0),
+        ("take_back", "autonomous", 81.0),
+        ("policy", "operator", 91.0),
+    ]
+    # The second decision knew of the first stint (it ran over c*N).
+    (live,) = policy.situations[1].human.trials
+    assert (live.time, live.completed, live.prediction) == (81.0, False, 40.0)
+    trials = runtime.store.trials("alice")
+    assert [(t.duration, t.completed, t.prediction) for t in trials] == [
+        (81.0, False, 40.0),
+        (70.0, True, 40.0),
+    ]
+    assert [a["failures_before"] for a in rec.lines("attempt") if a["by"] == "alice"] == [0, 0]
+    history = runtime.store.human_history("alice", "manipulator", DOCK)
+    assert history.times == (70.0,)
+    assert history.trials[0].task == ("r1", "m/dock")
+
+
+def test_after_a_take_back_a_takeover_waits_as_long_as_the_stint_lasted():
+    # The operator wants control of every autonomous attempt from t = 5 on.
+    # Deadline 2 * 10 = 20 s: taken back at 26 s after a 21 s stint, so the
+    # next takeover comes at 26 + 21 = 47 s, not at once.
+    policy = ScriptedPolicy(["autonomous"], take_back=2.0)
+    script = {
+        (DOCK, "system"): [("success", 100), ("success", 100)],
+        (DOCK, "alice"): [("success", 500), ("success", 15)],
+    }
+    root, rec, runtime = run(
+        sequence(task("dock")), script, policy, FakeOperator(takes_over_at=5), priors={DOCK: 10.0}
+    )
+    assert root.status == Status.SUCCESS and runtime.now == 62.0
+    assert kinds(rec) == [
+        ("policy", "autonomous", 0.0),
+        ("takeover", "operator", 5.0),
+        ("take_back", "autonomous", 26.0),
+        ("takeover", "operator", 47.0),
+    ]
+
+
+def test_aborted_attempts_count_toward_the_attempt_limit():
+    # The autonomous attempt cut short by the takeover is the first of three.
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("success", 50)], (DOCK, "alice"): [("failure", 10)] * 3}
+    root, rec, _ = run(
+        sequence(task("dock")), script, policy, FakeOperator(takes_over_at=5), max_attempts=3
+    )
+    assert root.status == Status.FAILURE
+    (give_up,) = rec.lines("give_up")
+    assert give_up["attempts"] == 3 and give_up["t"] == 25.0
+    assert [a["outcome"] for a in rec.lines("attempt")] == ["aborted", "failure", "failure"]
+
+
+def test_no_takeover_of_the_last_attempt():
+    # A takeover would abort the last attempt the limit allows and leave the
+    # operator none: the system's attempt runs to its end.
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("failure", 10), ("failure", 10)]}
+    root, rec, _ = run(
+        sequence(task("dock")), script, policy, FakeOperator(takes_over_at=15), max_attempts=2
+    )
+    assert root.status == Status.FAILURE
+    assert [k for k, _, _ in kinds(rec)] == ["policy", "policy"]
+    assert [a["outcome"] for a in rec.lines("attempt")] == ["failure", "failure"]
+
+
+def test_changes_of_performer_are_bounded_by_takeovers():
+    # An operator who always takes over and is always too slow: takeover,
+    # take-back, ... until MAX_AUTONOMY_CHANGES; the last change leaves the
+    # task with the operator, who then finishes however long it takes.
+    from trees.arbitrated import MAX_AUTONOMY_CHANGES
+
+    policy = ScriptedPolicy(["autonomous"], take_back=2.0)
+    script = {
+        (DOCK, "system"): [("success", 1000)] * 3,
+        (DOCK, "alice"): [("success", 500)] * 3,
+    }
+    root, rec, _ = run(
+        sequence(task("dock")), script, policy, FakeOperator(takes_over_at=0), priors={DOCK: 10.0}
+    )
+    assert root.status == Status.SUCCESS
+    changes = [k for k, _, _ in kinds(rec)][1:]
+    assert len(changes) == MAX_AUTONOMY_CHANGES == 5
+    assert changes == ["takeover", "take_back", "takeover", "take_back", "takeover"]
+    last = rec.lines("attempt")[-1]
+    assert last["by"] == "alice" and last["outcome"] == "success"
+    assert last["t_end"] - last["t_start"] == 500.0  # over c*N, but no more take-backs
+
+
+def test_changes_of_performer_are_bounded_by_the_policy():
+    # A policy that always hands off and an operator always taken back: after
+    # MAX_AUTONOMY_CHANGES the system keeps the task and the policy is no
+    # longer asked; the system fails until the attempt limit.
+    policy = ScriptedPolicy(["operator"], take_back=2.0)
+    script = {(DOCK, "system"): [("failure", 5)] * 20, (DOCK, "alice"): [("success", 500)] * 3}
+    root, rec, _ = run(sequence(task("dock")), script, policy, priors={DOCK: 10.0})
+    assert root.status == Status.FAILURE
+    assert [k for k, _, _ in kinds(rec)] == ["policy", *["take_back", "policy"] * 2, "take_back"]
+    assert [s.failures for s in policy.situations] == [0, 1, 2]
+    (give_up,) = rec.lines("give_up")
+    assert give_up["attempts"] == 20
+
+
+def test_a_dropped_beam_ends_the_operators_trial_and_a_new_one_begins():
+    # MODEL.md's failed trial: the drop is recorded as a trial of its own (not
+    # completed), and the new trial has its own deadline (2 * 20 = 40 s): the
+    # two together take 50 s, each less than 40.
+    policy = ScriptedPolicy(["operator"], take_back=2.0)
+    script = {(DOCK, "alice"): [("catastrophic", 20), ("success", 30)]}
+    root, rec, runtime = run(sequence(task("dock")), script, policy, priors={DOCK: 20.0})
+    assert root.status == Status.SUCCESS and runtime.now == 50.0
+    assert len(rec.lines("decision")) == 1
+    assert [a["failures_before"] for a in rec.lines("attempt")] == [0, 0]
+    trials = runtime.store.trials("alice")
+    assert [(t.duration, t.completed, t.prediction) for t in trials] == [
+        (20.0, False, 20.0),
+        (30.0, True, 20.0),
+    ]
+    history = runtime.store.human_history("alice", "manipulator", DOCK)
+    assert history.times == (30.0,) and history.trials[0].repairs == 1
