@@ -27,6 +27,12 @@ from arbitration.system import Attempt
 TaskKey = tuple[str, str]  # (run_id, node): which task a trial was of
 
 
+def task_key(run_id: str, node: str | None) -> TaskKey | None:
+    """Which task a recorded trial was of; None when the record does not
+    say (then it is a task of its own)."""
+    return (run_id, node) if node is not None else None
+
+
 @dataclass(frozen=True)
 class HumanTrial:
     """One of an operator's trials of a skill: how long they worked on it,

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from arbitration import checks
+from arbitration.human import HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.system import Attempt
 
@@ -157,6 +158,17 @@ class TrialRecord:
     def t_start(self) -> float:
         """Sim time the trial (its first attempt) began."""
         return self.attempts[0].t_start
+
+    def to_human_trial(self) -> HumanTrial:
+        """The human model's view of an operator's trial."""
+        assert self.duration is not None  # filled in when the record is made
+        return HumanTrial(
+            self.duration,
+            self.prediction,
+            self.completed,
+            task_key(self.run_id, self.node),
+            sum(a.outcome == "catastrophic" for a in self.attempts),
+        )
 
     def to_json(self) -> dict[str, Any]:
         """The calibration-data form: plain JSON values, every key present."""

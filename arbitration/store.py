@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import IO, Any, TypeVar, cast
 
 from arbitration import calibration, checks
-from arbitration.human import HumanHistory, HumanTrial
+from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
@@ -384,7 +384,7 @@ class ModelStore:
             trials, attempts_of = human.setdefault(
                 ("human", r.operator, r.agent, r.skill), ([], [])
             )
-            trials.append(_human_trial(r))
+            trials.append(r.to_human_trial())
             attempts_of.extend(attempts)
         with self._lock:
             cache = self._cache
@@ -463,7 +463,7 @@ class ModelStore:
             ).fetchall()
         return HumanHistory(
             trials=tuple(
-                HumanTrial(d, p, bool(c), _task_key(run, node), repairs)
+                HumanTrial(d, p, bool(c), task_key(run, node), repairs)
                 for d, p, c, run, node, repairs in trials
             ),
             attempts=tuple(Attempt.from_outcome(*row) for row in attempts),
@@ -615,25 +615,6 @@ class ModelStore:
 
 
 # --------------------------------------------------------------------- helpers
-
-
-def _task_key(run_id: str, node: str | None) -> tuple[str, str] | None:
-    """Which task a trial was of, for grouping an operator's trials (Eq 9);
-    None when the record does not say (a task of its own)."""
-    return (run_id, node) if node is not None else None
-
-
-def _human_trial(record: TrialRecord) -> HumanTrial:
-    """An operator's record as the human model reads it."""
-    assert record.duration is not None  # filled in when the record is made
-    catastrophic = sum(a.outcome == "catastrophic" for a in record.attempts)
-    return HumanTrial(
-        record.duration,
-        record.prediction,
-        record.completed,
-        _task_key(record.run_id, record.node),
-        catastrophic,
-    )
 
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:

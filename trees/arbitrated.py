@@ -107,17 +107,13 @@ class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
 
 @dataclass
 class _OperatorTrial:
-    """One of the operator's trials within the task: the N(j) it was handed
-    with (the deadline is c times it), its attempts so far, and how it ended."""
+    """One of the operator's trials within the task: the N(j) it began with
+    (its take-back deadline is c times it), its attempts so far, and whether
+    it was completed."""
 
     prediction: float | None
     attempts: list[AttemptRecord] = field(default_factory=list)
     completed: bool = False
-
-    @property
-    def failures(self) -> int:
-        """F_h: each recorded attempt but a final success is a failure."""
-        return len(self.attempts)
 
     @property
     def time(self) -> float:
@@ -148,7 +144,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         self.aborted_system = 0
         # The operator's trials within this task, the last one maybe open.
         self.operator_trials: list[_OperatorTrial] = []
-        self.stint: _OperatorTrial | None = None  # the open one, while the operator has the task
+        self.open_trial: _OperatorTrial | None = None  # while the operator has the task
         self.operator_run: RunLike | None = None
         self.queued_at: float | None = None  # waiting for the operator since
         self.takeover = False
@@ -240,20 +236,20 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         )
 
     def _deadline(self) -> float:
-        """c*N of the open stint: when the system takes control back."""
+        """c*N of the open operator trial: when the system takes control back."""
         c = self.runtime.policy.take_back
-        if math.isinf(c) or self.stint is None or self.stint.prediction is None:
+        if math.isinf(c) or self.open_trial is None or self.open_trial.prediction is None:
             return math.inf
-        return c * self.stint.prediction
+        return c * self.open_trial.prediction
 
     def _past_take_back(self) -> bool:
         run = self.operator_run
-        if run is None or run.done or self.stint is None:
+        if run is None or run.done or self.open_trial is None:
             return False
         deadline = self._deadline()
         if math.isinf(deadline):
             return False
-        spent = math.fsum([*(a.duration for a in self.stint.attempts), run.elapsed])
+        spent = math.fsum([*(a.duration for a in self.open_trial.attempts), run.elapsed])
         return spent > deadline and self._may_change()
 
     # -- the system's attempts --------------------------------------------
@@ -313,13 +309,13 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self._take_back(run)
             return None
         self.operator_run = None
-        stint = self._open_stint()
+        trial = self._current_trial()
         outcome = _ended(run)
         self._log_attempt(OPERATOR, outcome, outcome.result)
-        stint.attempts.append(self._attempt_record(stint.attempts, outcome))
+        trial.attempts.append(self._attempt_record(trial.attempts, outcome))
         if outcome.success:
-            stint.completed = True
-            self.stint = None
+            trial.completed = True
+            self.open_trial = None
             runtime.release_operator(self.node_id)
             return self._complete()
         if self._attempts() >= runtime.max_attempts:
@@ -327,32 +323,32 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if outcome.result == "catastrophic":
             # A failed trial (MODEL.md, Eq 9): the operator goes on with a new
             # trial of the task, with its own N(j) and deadline.
-            self.stint = None
-            self.stint = _OperatorTrial(self._situation(with_truth=False).prediction().value)
-            self.operator_trials.append(self.stint)
+            self.open_trial = None  # ended: the new trial's N(j) knows of it
+            self.open_trial = _OperatorTrial(self._situation(with_truth=False).prediction().value)
+            self.operator_trials.append(self.open_trial)
         return None  # the operator tries again
 
     def _take_back(self, run: RunLike) -> None:
         """The operator is over c*N: abort their attempt and give the task to
         the system, which goes on with the failures it had."""
-        stint = self._open_stint()
+        trial = self._current_trial()
         deadline = self._deadline()
         outcome = run.abort()
         self.operator_run = None
         self._log_attempt(OPERATOR, outcome, "aborted")
         # Taking too long is how a take-back shows (Eq 8): the aborted attempt
         # is the operator's failure, and the trial ran over c*N.
-        stint.attempts.append(self._attempt_record(stint.attempts, outcome, aborted=True))
-        self.stint = None
+        trial.attempts.append(self._attempt_record(trial.attempts, outcome, aborted=True))
+        self.open_trial = None
         # The cooldown: the system gets as long as the operator had.
-        self.no_takeover_before = self.runtime.now + stint.time
+        self.no_takeover_before = self.runtime.now + trial.time
         self.runtime.release_operator(self.node_id)
         reason = f"take-back: operator over c*N = {deadline:.1f} s"
         self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
 
-    def _open_stint(self) -> _OperatorTrial:
-        assert self.stint is not None, "a hand-off to the operator opens a stint"
-        return self.stint
+    def _current_trial(self) -> _OperatorTrial:
+        assert self.open_trial is not None, "a hand-off to the operator opens a trial"
+        return self.open_trial
 
     # -- decisions ----------------------------------------------------------
     def _situation(self, with_truth: bool = True) -> Situation:
@@ -377,14 +373,14 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     def _hand_to(self, decision: Decision) -> None:
         """Log `decision` and give the next attempt to its choice; a hand-off
-        to the operator opens a stint with the decision's N(j)."""
+        to the operator opens an operator trial with the decision's N(j)."""
         self.runtime.events.emit(DecisionEvent(self.runtime.now, self.task, decision))
         if self.performer is not None and decision.choice is not self.performer:
             self.changes += 1
         self.performer = decision.choice
-        if decision.choice is OPERATOR and self.stint is None:
-            self.stint = _OperatorTrial(decision.prediction)
-            self.operator_trials.append(self.stint)
+        if decision.choice is OPERATOR and self.open_trial is None:
+            self.open_trial = _OperatorTrial(decision.prediction)
+            self.operator_trials.append(self.open_trial)
 
     def _after_failure(self) -> Status | None:
         if self._attempts() >= self.runtime.max_attempts:
@@ -395,7 +391,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     def _attempts(self) -> int:
         """Attempts of this trial so far, aborted ones included."""
-        operator = sum(t.failures for t in self.operator_trials)
+        operator = sum(len(t.attempts) for t in self.operator_trials)
         return len(self.system_attempts) + self.aborted_system + operator
 
     def _give_up(self) -> Status:
@@ -421,22 +417,33 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     def _ended_operator_trials(self) -> list[HumanTrial]:
         """The operator's trials of this task that have ended, as the human
-        model reads them."""
+        model will read them from the store."""
         return [
-            _human_trial(t, self.runtime.run_id, self.node_id)
+            self._operator_record(t).to_human_trial()
             for t in self.operator_trials
-            if t is not self.stint and t.attempts
+            if t is not self.open_trial and t.attempts
         ]
+
+    def _operator_record(self, trial: _OperatorTrial) -> TrialRecord:
+        return TrialRecord(
+            run_id=self.runtime.run_id,
+            agent=self.plan.agent,
+            skill=self.plan.skill,
+            operator=self.runtime.operator.name,
+            attempts=tuple(trial.attempts),
+            completed=trial.completed,
+            prediction=trial.prediction,
+            node=self.node_id,
+        )
 
     def _save(self) -> None:
         """The system's part of the trial (one record: its failures go on
         across stints) and each of the operator's trials, in order."""
-        runtime = self.runtime
         trials: list[TrialRecord] = []
         if self.system_attempts:
             trials.append(
                 TrialRecord(
-                    run_id=runtime.run_id,
+                    run_id=self.runtime.run_id,
                     agent=self.plan.agent,
                     skill=self.plan.skill,
                     operator=None,
@@ -445,29 +452,16 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                     node=self.node_id,
                 )
             )
-        for trial in self.operator_trials:
-            if not trial.attempts:
-                continue
-            trials.append(
-                TrialRecord(
-                    run_id=runtime.run_id,
-                    agent=self.plan.agent,
-                    skill=self.plan.skill,
-                    operator=runtime.operator.name,
-                    attempts=tuple(trial.attempts),
-                    completed=trial.completed,
-                    prediction=trial.prediction,
-                    node=self.node_id,
-                )
-            )
+        trials += [self._operator_record(t) for t in self.operator_trials if t.attempts]
         if trials:
-            runtime.record_trials(trials)
+            self.runtime.record_trials(trials)
 
     def _log_attempt(self, performer: Performer, outcome: OutcomeLike, result: str) -> None:
         if performer is SYSTEM:
             failures = len(self.system_attempts)
         else:
-            failures = self.stint.failures if self.stint is not None else 0
+            # F_h: the open trial's attempts so far, all of them failures
+            failures = len(self.open_trial.attempts) if self.open_trial is not None else 0
         self.runtime.events.emit(
             AttemptEvent(
                 t_start=outcome.t_start,
@@ -480,8 +474,3 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 detail=outcome.detail,
             )
         )
-
-
-def _human_trial(trial: _OperatorTrial, run_id: str, node: str) -> HumanTrial:
-    catastrophic = sum(a.outcome == "catastrophic" for a in trial.attempts)
-    return HumanTrial(trial.time, trial.prediction, trial.completed, (run_id, node), catastrophic)

@@ -49,8 +49,9 @@ def autonomy_changes(decisions: list[dict]) -> int:
 
 
 @pytest.mark.slow
-def test_take_back_runs_end_with_bounded_changes(tmp_path):
-    mission = take_back_mission(tmp_path)
+@pytest.mark.parametrize("c", [1.5, 2.5])
+def test_take_back_runs_end_with_bounded_changes(tmp_path, c):
+    mission = take_back_mission(tmp_path, c)
     take_backs = 0
     for seed in SEEDS:
         log = tmp_path / f"seed{seed}.jsonl"
