@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import IO, Any, TypeVar, cast
 
 from arbitration import calibration, checks
-from arbitration.human import HumanHistory, HumanTrial
+from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
@@ -398,7 +398,7 @@ class ModelStore:
             trials, attempts_of = human.setdefault(
                 ("human", r.operator, r.agent, r.skill), ([], [])
             )
-            trials.append(HumanTrial(r.duration, r.prediction, r.completed))
+            trials.append(r.to_human_trial())
             attempts_of.extend(attempts)
         with self._lock:
             cache = self._cache
@@ -449,8 +449,9 @@ class ModelStore:
         return self._cached(("system_model", agent, skill), build)
 
     def human_history(self, operator: str, agent: str, skill: str) -> HumanHistory:
-        """One operator's trials of (agent, skill), oldest first, with their
-        attempts (failures_before is the operator's own F_h)."""
+        """One operator's trials of (agent, skill), oldest first, each with
+        its task (run_id, node) and catastrophic count, and their attempts
+        (failures_before is the operator's own F_h)."""
         checks.name(operator, "operator")
         checks.name(agent, "agent")
         checks.name(skill, "skill")
@@ -460,8 +461,11 @@ class ModelStore:
     def _human(self, operator: str, agent: str, skill: str) -> HumanHistory:
         with self._reading() as conn:
             trials = conn.execute(
-                "SELECT duration, prediction, completed FROM trials"
-                " WHERE agent = ? AND skill = ? AND operator = ? ORDER BY id",
+                "SELECT t.duration, t.prediction, t.completed, t.run_id, t.node,"
+                " (SELECT COUNT(*) FROM attempts AS a"
+                "  WHERE a.trial_id = t.id AND a.outcome = 'catastrophic')"
+                " FROM trials AS t"
+                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ? ORDER BY t.id",
                 (agent, skill, operator),
             ).fetchall()
             attempts = conn.execute(
@@ -472,7 +476,10 @@ class ModelStore:
                 (agent, skill, operator),
             ).fetchall()
         return HumanHistory(
-            trials=tuple(HumanTrial(time=d, prediction=p, completed=bool(c)) for d, p, c in trials),
+            trials=tuple(
+                HumanTrial(d, p, bool(c), task_key(run, node), repairs)
+                for d, p, c, run, node, repairs in trials
+            ),
             attempts=tuple(Attempt.from_outcome(*row) for row in attempts),
         )
 
