@@ -6,8 +6,8 @@ model (`system`), the human model (`human`), the cost-benefit decision
 be checked by hand against MODEL.md. The rest persists the attempts they
 need: the records of each trial (`records`), the JSON-lines calibration
 format (`calibration`) and the SQLite model store (`store`). `performer`
-names who acts (the system or the operator); `checks` holds the input checks
-every boundary shares.
+names who acts (the system or the operator), `handoff` what changing it
+costs; `checks` holds the input checks every boundary shares.
 
 Nothing here knows about behaviour trees or physics (DESIGN.md); the package
 imports only numpy, scipy and the standard library.

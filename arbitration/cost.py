@@ -120,6 +120,12 @@ class Decision:
     benefit: float | None
     system_repair: float | None = None
     human_repair: float | None = None
+    # The hand-off costs inside e_t_h and e_t_r: the operator's switch-in if
+    # this decision asks the operator after the system, the robot's
+    # re-engage if it keeps (or gives back) the task to the system after the
+    # operator. Logged after `initiator`, the last of the fixed keys.
+    switch_in: float | None = field(default=None, metadata={"after_initiator": True})
+    re_engage: float | None = field(default=None, metadata={"after_initiator": True})
     prediction: float | None = field(default=None, metadata={"logged": False})
 
     def __post_init__(self) -> None:

@@ -27,6 +27,7 @@ from arbitration.cost import (
     ask_operator,
     cost_benefit,
 )
+from arbitration.handoff import FREE, SwitchCosts
 from arbitration.human import HumanHistory, HumanModel
 from arbitration.learning import Prediction
 from arbitration.performer import Performer
@@ -52,13 +53,19 @@ class GroundTruth:
 
 @dataclass(frozen=True)
 class Situation:
-    """What a decision point knows (and, for the oracle only, the truth)."""
+    """What a decision point knows (and, for the oracle only, the truth):
+    besides the models' inputs, what a change of performer costs (`switch`)
+    and who made the agent's last attempt in this mission (`last`; the
+    system if none), so that asking the operator can cost the switch-in and
+    staying with, or going back to, the system the re-engage."""
 
     failures: int
     system: SystemModel | None
     human: HumanHistory
     prior: float | None = None
     truth: GroundTruth | None = None
+    switch: SwitchCosts = FREE
+    last: Performer = SYSTEM
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failures", checks.count(self.failures, "failures"))
@@ -70,10 +77,18 @@ class Situation:
             object.__setattr__(self, "prior", checks.duration(self.prior, "prior"))
         if self.truth is not None and not isinstance(self.truth, GroundTruth):
             raise ValueError(f"truth must be a GroundTruth or None, got {self.truth!r}")
+        if not isinstance(self.switch, SwitchCosts):
+            raise ValueError(f"switch must be SwitchCosts, got {self.switch!r}")
+        if not isinstance(self.last, Performer):
+            raise ValueError(f"last must be a Performer, got {self.last!r}")
 
     def prediction(self) -> Prediction:
         """N(j) of the operator's next trial (Eq 7), with its branch."""
         return self.human.prediction(self.prior)
+
+    def switch_to(self, performer: Performer) -> float:
+        """The wait before `performer`'s attempt if it makes the next one."""
+        return self.switch.wait(performer, self.last)
 
 
 def _undecided(
@@ -154,7 +169,15 @@ class Policy(ABC):
 
 class ModelPolicy(Policy):
     """Decides by Eq 1 on the models. With prices h = r_a = 1, r_t = rep = 0
-    and c = infinity (the defaults) it is the paper's implemented model."""
+    and c = infinity (the defaults) and free hand-offs it is the paper's
+    implemented model.
+
+    Hand-offs cost time (`Situation.switch`): asking the operator now adds
+    the switch-in to E(t_h) if the system made the agent's last attempt;
+    the system acting now adds the re-engage to E(t_r) if the operator made
+    it. A later hand-off inside the system model (Eq 2's H, after the
+    system's own attempts) always pays the switch-in, and under `full` a
+    take-back (Eq 9's E_r) the re-engage."""
 
     def __init__(
         self,
@@ -188,26 +211,40 @@ class ModelPolicy(Policy):
                     reason="system has no attempt left and no human estimate",
                 )
             return replace(blank, reason="no human estimate (no trials, no prior): system acts")
+        # A hand-off after the system's attempts is a change of performer:
+        # the operator then pays the switch-in, and a system taking control
+        # back from the operator the re-engage.
+        switch = situation.switch
         if self.full:
             # Inside the system model the hand-off is final (Eq 5: E_r = 0).
             handoff = model.expected_time(0, system_take_back=0.0)
-            estimate = system.expected_time(f, handoff.time, handoff.repair)
+            estimate = system.expected_time(
+                f, handoff.time + switch.switch_in, handoff.repair
+            )
             # Asked now, the operator may be taken back from, and the system
             # then goes on with the failures it had.
             now = model.expected_time(
-                0, system_take_back=estimate.time, system_repair=estimate.repair
+                0,
+                system_take_back=estimate.time + switch.re_engage,
+                system_repair=estimate.repair,
             )
             human_time, human_repair = now.time, now.repair
         else:
-            estimate = system.expected_time(f, prediction.value)
+            estimate = system.expected_time(f, prediction.value + switch.switch_in)
             human_time, human_repair = prediction.value, 0.0
+        # This decision's own change of performer, if it makes one.
+        switch_in, re_engage = situation.switch_to(OPERATOR), situation.switch_to(SYSTEM)
+        human_time += switch_in
+        system_time = estimate.time + re_engage
         decision = replace(
             blank,
-            e_t_r=estimate.time,
+            e_t_r=system_time,
             handoff_at=estimate.handoff_at,
             e_t_h=human_time,
             system_repair=estimate.repair,
             human_repair=human_repair,
+            switch_in=switch_in,
+            re_engage=re_engage,
         )
         if math.isinf(estimate.time) and estimate.handoff_at is None:
             return replace(
@@ -216,7 +253,7 @@ class ModelPolicy(Policy):
                 reason=f"system has no attempt left after {f} failures (d = {system.d})",
             )
         cost, benefit = cost_benefit(
-            self.prices, human_time, human_repair, estimate.time, estimate.repair
+            self.prices, human_time, human_repair, system_time, estimate.repair
         )
         decision = replace(decision, cost=cost, benefit=benefit)
         if ask_operator(cost, benefit):
@@ -268,24 +305,32 @@ class OraclePolicy(Policy):
         )
         if truth.system is None:
             return replace(blank, choice=OPERATOR, reason="truth: the system cannot do it")
-        estimate = truth.system.expected_time(f, human_time)
+        # The hand-off costs are no estimates: the oracle adds them as the
+        # models do.
+        estimate = truth.system.expected_time(f, human_time + situation.switch.switch_in)
+        switch_in, re_engage = situation.switch_to(OPERATOR), situation.switch_to(SYSTEM)
+        human_time += switch_in
+        system_time = estimate.time + re_engage
         decision = replace(
             blank,
-            e_t_r=estimate.time,
+            e_t_r=system_time,
             handoff_at=estimate.handoff_at,
+            e_t_h=human_time,
             system_repair=estimate.repair,
             human_repair=0.0,
             cost=human_time,
-            benefit=estimate.time,
+            benefit=system_time,
+            switch_in=switch_in,
+            re_engage=re_engage,
         )
-        if ask_operator(human_time, estimate.time):
+        if ask_operator(human_time, system_time):
             return replace(
                 decision,
                 choice=OPERATOR,
-                reason=f"truth: E(t_r) {estimate.time:.2f} > operator {human_time:.2f}",
+                reason=f"truth: E(t_r) {system_time:.2f} > operator {human_time:.2f}",
             )
         return replace(
-            decision, reason=f"truth: E(t_r) {estimate.time:.2f} <= operator {human_time:.2f}"
+            decision, reason=f"truth: E(t_r) {system_time:.2f} <= operator {human_time:.2f}"
         )
 
 

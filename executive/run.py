@@ -31,6 +31,7 @@ import pymunk
 from py_trees.common import Status
 
 from arbitration.cost import Prices
+from arbitration.handoff import SwitchCosts
 from arbitration.policies import Policy, get_policy
 from arbitration.store import ModelStore
 from executive.errors import BadInput
@@ -268,6 +269,10 @@ class MissionSession:
                     if s.operator_prior is not None
                 },
                 takeovers=spec.takeovers,
+                switch=SwitchCosts(
+                    switch_in=operator.profile.switch_in_time,
+                    re_engage=plan.mission.world.handoff.re_engage_time,
+                ),
             )
             root = compile_plan(plan)
             setup_tree(root, runtime)

@@ -10,7 +10,10 @@
 # failure); precision: placement sd (m) when teleoperating; hand_mass: the
 # arm's effective mass under teleoperation (kg); notice_delay: seconds a
 # watching operator takes to notice a stuck crane (null: never);
-# takeover_rate: human-initiated takeovers per minute of watching.
+# takeover_rate: human-initiated takeovers per minute of watching;
+# switch_in_time: seconds to take over an agent the system had (find one's
+# bearings in its camera views, take the hand controller, confirm the mode
+# change): practice shortens it (world/README.md, "Hand-offs").
 
 novice:
   description: first time at the controls; learns fast, slow to notice faults
@@ -20,6 +23,7 @@ novice:
   hand_mass: 6.0
   notice_delay: 20.0
   takeover_rate: 0.0
+  switch_in_time: 8.0
   skills:
     manipulator:
       grasp: {curve: {family: log, a: -8.0, b: 40.0, floor: 12.0}}
@@ -40,6 +44,7 @@ intermediate:
   hand_mass: 5.0
   notice_delay: 8.0
   takeover_rate: 0.05
+  switch_in_time: 5.0
   skills:
     manipulator:
       grasp: {curve: {family: power, first: 25.0, asymptote: 10.0, rate: 0.5}}
@@ -60,6 +65,7 @@ expert:
   hand_mass: 5.0
   notice_delay: 3.0
   takeover_rate: 0.1
+  switch_in_time: 3.0
   skills:
     manipulator:
       grasp: {curve: {family: exponential, first: 14.0, asymptote: 8.0, rate: 0.3}}
@@ -80,6 +86,7 @@ noisy:
   hand_mass: 7.0
   notice_delay: 30.0
   takeover_rate: 0.5
+  switch_in_time: 8.0
   skills:
     manipulator:
       grasp: {curve: {family: log, a: -6.0, b: 35.0, floor: 12.0}}

@@ -14,6 +14,13 @@ taking control back after c*N), and human-initiated (the operator takes
 over an autonomous attempt). Every decision and attempt is an event; at the
 end of the trial its attempts go to the model store in one transaction.
 
+A change of the agent's performer costs time (`Runtime.switch_wait`): the
+operator's attempt after the system's begins with their switch-in, the
+system's after the operator's with the robot's re-engage; an attempt by the
+agent's last performer begins at once. The attempt's log line spans the
+wait (and says how long it was); its record in the store holds the attempt
+alone.
+
 The rules that keep hand-offs from spinning (MODEL.md leaves them open):
 
 - A pre-scripted task keeps its fixed mode: no decision after a failure, no
@@ -60,6 +67,7 @@ from trees.events import (
 from trees.node_ids import Identified
 from trees.plan import TaskPlan
 from trees.runtime import Runtime
+from world import CLOCK_DIGITS
 from world.interface import OutcomeLike, RunLike
 
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
@@ -77,7 +85,9 @@ def _ended(run: RunLike | None) -> OutcomeLike:
 
 
 class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
-    """One autonomous attempt of a task per activation."""
+    """One autonomous attempt of a task per activation. If the operator made
+    the agent's last attempt, the robot first re-engages (the runtime's
+    `switch_wait`): the attempt starts when that time has passed."""
 
     runtime: Runtime  # given by setup(runtime=...), as py_trees hands dependencies
 
@@ -86,16 +96,28 @@ class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
         super().__init__(name=f"{plan.skill} {arguments}".strip())
         self.node_id = plan.id + "/auto"
         self.plan = plan
-        self.run: RunLike | None = None  # the attempt of this activation
+        self.run: RunLike | None = None  # the attempt of this activation, once started
+        self.switch_began = 0.0  # when this activation began: its attempt's re-engage
+        self._starts_at = 0.0
 
     def setup(self, **kwargs: Any) -> None:
         self.runtime = kwargs["runtime"]
 
     def initialise(self) -> None:
-        self.run = self.runtime.world.start(self.plan.skill, dict(self.plan.params))
+        runtime = self.runtime
+        self.run = None
+        self.switch_began = runtime.now
+        self._starts_at = runtime.now + runtime.switch_wait(self.plan.agent, SYSTEM)
+
+    def due(self) -> bool:
+        """Is the re-engage over, so that the attempt can start?"""
+        return self.runtime.reached(self._starts_at)
 
     def update(self) -> Status:
-        assert self.run is not None, "initialise starts the attempt"
+        if self.run is None:
+            if not self.due():
+                return Status.RUNNING
+            self.run = self.runtime.start_attempt(self.plan, SYSTEM)
         if not self.run.done:
             return Status.RUNNING
         return Status.SUCCESS if _ended(self.run).success else Status.FAILURE
@@ -147,6 +169,10 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         self.open_trial: _OperatorTrial | None = None  # while the operator has the task
         self.operator_run: RunLike | None = None
         self.queued_at: float | None = None  # waiting for the operator since
+        # The operator's switch-in before their attempt: when it began and
+        # when the attempt starts (None: not switching in now).
+        self.switch_began = 0.0
+        self.operator_starts_at: float | None = None
         self.takeover = False
         self.changes = 0  # changes of performer in this trial
         self.no_takeover_before = -math.inf  # the cooldown after a take-back
@@ -196,6 +222,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self._log_attempt(OPERATOR, self.operator_run.abort(), "aborted")
         # An interrupted trial is not saved: the store keeps whole trials only.
         self.operator_run = None
+        self.operator_starts_at = None  # a switch-in cut short starts nothing
         self.runtime.release_operator(self.node_id)
         self.runtime.unwatch(self)
 
@@ -203,7 +230,9 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     def needs_tick(self) -> bool:
         if self.performer == SYSTEM:
             run = self.autonomous.run
-            if run is None or run.done:
+            if run is None:  # re-engaging, or not begun (then not due)
+                return self.autonomous.status != Status.RUNNING or self.autonomous.due()
+            if run.done:
                 return True
             if self._takeover_allowed() and self.runtime.operator.wants_control(
                 run, self.runtime.world
@@ -212,6 +241,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 return True
             return False
         if self.operator_run is None:
+            if self.operator_starts_at is not None:  # switching in
+                return self.runtime.reached(self.operator_starts_at)
             return self.runtime.operator_free_for(self.node_id)
         return self.operator_run.done or self._past_take_back()
 
@@ -296,9 +327,14 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                     GrantedEvent(runtime.now, self.task, runtime.now - self.queued_at)
                 )
                 self.queued_at = None
-            self.operator_run = runtime.world.start(
-                self.plan.skill, dict(self.plan.params), operator=runtime.operator
-            )
+            if self.operator_starts_at is None:  # the operator is ours: switch in
+                self.switch_began = runtime.now
+                wait = runtime.switch_wait(self.plan.agent, OPERATOR)
+                self.operator_starts_at = runtime.now + wait
+            if not runtime.reached(self.operator_starts_at):
+                return Status.RUNNING
+            self.operator_starts_at = None
+            self.operator_run = runtime.start_attempt(self.plan, OPERATOR)
             if self.operator_run.done:  # an attempt that ends at once
                 return None
             return Status.RUNNING
@@ -457,14 +493,20 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self.runtime.record_trials(trials)
 
     def _log_attempt(self, performer: Performer, outcome: OutcomeLike, result: str) -> None:
+        """The attempt's log line: from the start of the change of performer
+        it began with (if any) to its end. The model store's record of it
+        (`_attempt_record`) holds the attempt alone: a switch is no sample of
+        the skill."""
         if performer is SYSTEM:
             failures = len(self.system_attempts)
+            began = self.autonomous.switch_began
         else:
             # F_h: the open trial's attempts so far, all of them failures
             failures = len(self.open_trial.attempts) if self.open_trial is not None else 0
+            began = self.switch_began
         self.runtime.events.emit(
             AttemptEvent(
-                t_start=outcome.t_start,
+                t_start=began,
                 t_end=outcome.t_end,
                 task=self.task,
                 performer=performer,
@@ -472,5 +514,6 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 failures_before=failures,
                 outcome=result,
                 detail=outcome.detail,
+                switch_wait=round(outcome.t_start - began, CLOCK_DIGITS),
             )
         )

@@ -132,23 +132,22 @@ class DecisionEvent(Event):
     def log_fields(self) -> Iterator[tuple[str, object]]:
         yield "t", self.t
         yield from dataclasses.asdict(self.task).items()
-        for f in dataclasses.fields(self.decision):
-            if f.metadata.get("logged", True):
-                value = getattr(self.decision, f.name)
-                yield f.name, value.mode if isinstance(value, Performer) else value
+        for f in _FIXED_DECISION_FIELDS:
+            value = getattr(self.decision, f.name)
+            yield f.name, value.mode if isinstance(value, Performer) else value
         yield "initiator", self.decision.initiator
+        for f in _LATER_DECISION_FIELDS:
+            yield f.name, getattr(self.decision, f.name)
 
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
-        values = {
-            f.name: obj[f.name]
-            for f in dataclasses.fields(Decision)
-            if f.metadata.get("logged", True)
-        }
+        values = {f.name: obj[f.name] for f in _FIXED_DECISION_FIELDS}
+        # keys added after the fixed ones: a log written before them lacks them
+        values.update({f.name: obj.get(f.name) for f in _LATER_DECISION_FIELDS})
         values.update(
             kind=DecisionKind(obj["kind"]),
             choice=Performer.from_mode(obj["choice"]),
-            **{k: _optional_number(obj[k]) for k in _DECISION_NUMBERS},
+            **{k: _optional_number(values[k]) for k in _DECISION_NUMBERS},
         )
         return cls(
             t=obj["t"],
@@ -157,12 +156,26 @@ class DecisionEvent(Event):
         )
 
 
-_DECISION_NUMBERS = ("e_t_r", "e_t_h", "cost", "benefit", "system_repair", "human_repair")
+_LOGGED_DECISION_FIELDS = [
+    f for f in dataclasses.fields(Decision) if f.metadata.get("logged", True)
+]
+_FIXED_DECISION_FIELDS = tuple(
+    f for f in _LOGGED_DECISION_FIELDS if not f.metadata.get("after_initiator", False)
+)
+_LATER_DECISION_FIELDS = tuple(
+    f for f in _LOGGED_DECISION_FIELDS if f.metadata.get("after_initiator", False)
+)
+_DECISION_NUMBERS = (
+    "e_t_r", "e_t_h", "cost", "benefit", "system_repair", "human_repair", "switch_in", "re_engage"
+)
 
 
 @dataclass(frozen=True)
 class AttemptEvent(Event):
-    """One attempt, ended. The log's `by` is `system` or the operator's name."""
+    """One attempt, ended. The log's `by` is `system` or the operator's name.
+    An attempt that changed the agent's performer began with the change:
+    its first `switch_wait` seconds from `t_start` are the operator's
+    switch-in or the robot's re-engage (0 when the performer stayed)."""
 
     EVENT = "attempt"
     t_start: float
@@ -173,6 +186,7 @@ class AttemptEvent(Event):
     failures_before: int
     outcome: str  # success, failure, catastrophic or aborted
     detail: str
+    switch_wait: float = 0.0
 
     def __post_init__(self) -> None:
         if (self.operator is None) != (self.performer is Performer.SYSTEM):
@@ -194,6 +208,7 @@ class AttemptEvent(Event):
         yield "failures_before", self.failures_before
         yield "outcome", self.outcome
         yield "detail", self.detail
+        yield "switch_wait", self.switch_wait
 
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
@@ -208,6 +223,7 @@ class AttemptEvent(Event):
             failures_before=obj["failures_before"],
             outcome=obj["outcome"],
             detail=obj["detail"],
+            switch_wait=obj.get("switch_wait", 0.0),  # absent from older logs
         )
 
 

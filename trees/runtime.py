@@ -20,14 +20,17 @@ from typing import TYPE_CHECKING, Any, Protocol
 import py_trees
 from py_trees.common import Status
 
+from arbitration.handoff import FREE, SwitchCosts
 from arbitration.human import HumanHistory, HumanTrial
+from arbitration.performer import Performer
 from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
 from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
 from trees.plan import TaskPlan
-from world.interface import OperatorLike, WorldLike
+from world import TIME_EPS
+from world.interface import OperatorLike, RunLike, WorldLike
 
 if TYPE_CHECKING:
     from trees.compiler import StatusTracker
@@ -59,10 +62,36 @@ class Runtime:
     _wake: bool = True
     truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
+    switch: SwitchCosts = FREE  # what a change of an agent's performer costs
+    _last: dict[str, Performer] = field(default_factory=dict)  # agent -> its last performer
 
     @property
     def now(self) -> float:
         return self.world.now
+
+    def reached(self, t: float) -> bool:
+        """Has the simulated clock reached `t` (within the world's slack)?"""
+        return self.world.now + TIME_EPS >= t
+
+    # -- attempts and what changing performer costs ------------------------
+    def last_performer(self, agent: str) -> Performer:
+        """Who made `agent`'s last attempt in this mission (the system, as
+        the robot is autonomous until someone takes over, if none)."""
+        return self._last.get(agent, Performer.SYSTEM)
+
+    def switch_wait(self, agent: str, performer: Performer) -> float:
+        """The wait `performer`'s next attempt at `agent` begins with: the
+        operator's switch-in or the robot's re-engage, if the agent's last
+        attempt was the other's; nothing if it was `performer`'s."""
+        return self.switch.wait(performer, self.last_performer(agent))
+
+    def start_attempt(self, task: TaskPlan, performer: Performer) -> RunLike:
+        """Start `performer`'s attempt at `task` in the world (the hand-off
+        wait, if any, paid before); the agent's last performer is now it."""
+        operator = self.operator if performer is Performer.OPERATOR else None
+        run = self.world.start(task.skill, dict(task.params), operator=operator)
+        self._last[task.agent] = performer
+        return run
 
     # -- the one operator ------------------------------------------------
     def operator_free_for(self, node_id: str) -> bool:
@@ -173,6 +202,8 @@ class Runtime:
             human=human,
             prior=self.prior(agent, skill),
             truth=truth,
+            switch=self.switch,
+            last=self.last_performer(agent),
         )
 
     def human_history(self, agent: str, skill: str) -> HumanHistory:

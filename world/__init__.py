@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
     from world.actions import (
         ACTIONS,
         AGENTS,
+        CLOCK_DIGITS,
         ENDS,
         SIDES,
         SYSTEM,
@@ -48,7 +49,7 @@ if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
     from world.settings import WorldSettings
 
 _HOMES = {
-    "world.actions": ("ACTIONS", "AGENTS", "ENDS", "SIDES", "SYSTEM", "TIME_EPS",
+    "world.actions": ("ACTIONS", "AGENTS", "CLOCK_DIGITS", "ENDS", "SIDES", "SYSTEM", "TIME_EPS",
                       "ActionOutcome", "ActionRun", "ActionSpec", "Verdict", "node_of"),
     "world.core": ("Anomaly", "SimulatedAttempt", "SystemStats", "World"),
     "world.interface": ("OperatorLike", "OutcomeLike", "RunLike", "SceneLike", "SpaceLike",

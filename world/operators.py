@@ -108,6 +108,10 @@ class OperatorProfile(_Model):
     takeover_rate: float = Field(
         0.0, ge=0, description="human-initiated takeovers per minute of watching"
     )
+    switch_in_time: float = Field(
+        5.0, ge=0, description="s to take over an agent the system had: situational "
+        "awareness, grabbing the interface"
+    )
     skills: dict[str, dict[str, SkillProfile]]
 
     def skill(self, skill: str) -> SkillProfile:

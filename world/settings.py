@@ -1,5 +1,5 @@
 """The world's validated settings: layout, bodies, physics, agents, faults,
-and how a teleoperated attempt errs.
+how a teleoperated attempt errs, and what handing an agent back costs.
 
 One pydantic v2 model, ``WorldSettings``, that a mission file fills (every
 section and field has a default giving the paper's scenario). ``extra="forbid"``
@@ -286,6 +286,17 @@ class TeleopSettings(_Model):
     )
 
 
+class HandoffSettings(_Model):
+    """What a change of performer costs the robot. (The operator's side, the
+    switch-in, is the operator profile's ``switch_in_time``.)"""
+
+    re_engage_time: float = Field(
+        default=3.0, ge=0, description="s the robot takes, after the operator had an agent, to "
+        "re-localise and re-plan before it acts autonomously again: the eye's five 0.4 s frames "
+        "to re-estimate what the operator moved, and a second to re-plan and confirm"
+    )
+
+
 class WorldSettings(_Model):
     """Everything the world needs besides the seed. Defaults: the paper's scenario."""
 
@@ -298,6 +309,7 @@ class WorldSettings(_Model):
     clutter: ClutterSettings = Field(default_factory=ClutterSettings)
     move: MoveSettings = Field(default_factory=MoveSettings)
     teleop: TeleopSettings = Field(default_factory=TeleopSettings)
+    handoff: HandoffSettings = Field(default_factory=HandoffSettings)
 
     @model_validator(mode="after")
     def _geometry(self) -> WorldSettings:

@@ -29,7 +29,7 @@ DOCK = TaskRef("square/side[0]/dock_first", "manipulator", "manipulator.dock")
 DECISION_KEYS = [
     "event", "t", "node", "agent", "skill", "policy", "kind", "choice", "reason", "failures",
     "trials", "e_t_r", "handoff_at", "e_t_h", "predictor", "cost", "benefit", "system_repair",
-    "human_repair", "initiator",
+    "human_repair", "initiator", "switch_in", "re_engage",
 ]  # fmt: skip
 
 
@@ -86,6 +86,22 @@ def test_an_attempt_says_system_or_the_operators_name():
     assert list(by_system.to_json())[:7] == [
         "event", "t_start", "t_end", "node", "agent", "skill", "by"
     ]  # fmt: skip
+
+
+def test_switch_costs_are_logged_and_read_back_and_older_lines_still_read():
+    decision = replace(takeover(), switch_in=8.0, re_engage=0.0)
+    line = json.loads(json.dumps(DecisionEvent(1.0, DOCK, decision).to_json()))
+    back = from_json(line)
+    assert isinstance(back, DecisionEvent)
+    assert (back.decision.switch_in, back.decision.re_engage) == (8.0, 0.0)
+    older = {k: v for k, v in line.items() if k not in ("switch_in", "re_engage")}
+    assert from_json(older).decision.switch_in is None  # type: ignore[attr-defined]
+    attempt = AttemptEvent(2.0, 9.0, DOCK, Performer.OPERATOR, "novice", 0, "success", "",
+                           switch_wait=3.0)  # fmt: skip
+    line = attempt.to_json()
+    assert list(line)[-1] == "switch_wait" and from_json(line) == attempt
+    del line["switch_wait"]
+    assert from_json(line).switch_wait == 0.0  # type: ignore[attr-defined]
 
 
 def test_infinite_estimates_are_written_as_strings_and_read_back():
