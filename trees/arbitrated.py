@@ -230,7 +230,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     def needs_tick(self) -> bool:
         if self.performer == SYSTEM:
             run = self.autonomous.run
-            if run is None:  # re-engaging, or not begun (then not due)
+            if run is None:  # no attempt yet: tick once the robot has re-engaged
                 return self.autonomous.status != Status.RUNNING or self.autonomous.due()
             if run.done:
                 return True
