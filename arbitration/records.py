@@ -7,6 +7,9 @@ themselves when made, so a record that exists is well-formed: its attempts
 are in order, each counts the failures before it, and only the last may
 succeed. The performer is said by `operator`: None for the autonomous
 system, else the operator's name (`TrialRecord.performer` names which).
+A trial carries its task's parameters (`params`), so that a system model
+can be kept per task context (`arbitration.context`); records made before
+they were kept have none.
 
 A record's JSON form (`to_json` / `from_json`) is one line of calibration
 data; `arbitration.calibration` reads and writes the lines, and
@@ -17,10 +20,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
-from arbitration import checks
+from arbitration import checks, context
 from arbitration.human import HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.system import Attempt
@@ -36,12 +39,14 @@ TRIAL_KEYS = frozenset(
         "duration",
         "node",
         "operator",
+        "params",
         "prediction",
         "run_id",
         "skill",
     }
 )
-"""The keys of a trial's JSON form; `TRIAL_REQUIRED` must be present."""
+"""The keys of a trial's JSON form; `TRIAL_REQUIRED` must be present (a line
+written before a key existed lacks it: `params` is newer than the rest)."""
 TRIAL_REQUIRED = frozenset({"agent", "attempts", "completed", "run_id", "skill"})
 ATTEMPT_KEYS = frozenset({"duration", "failures_before", "outcome", "t_start"})
 """The keys of an attempt's JSON form, all required."""
@@ -106,6 +111,8 @@ class TrialRecord:
     takeover). `prediction` is the N(j) made before an operator's trial (for
     P_to); a system trial has none. `duration` defaults to the sum of the
     attempts' durations. `node` is the tree node id, for information.
+    `params` are the task's parameters (name -> bool, int, float or str;
+    None: not recorded), from which a task context is read.
     """
 
     run_id: str
@@ -117,6 +124,7 @@ class TrialRecord:
     prediction: float | None = None
     duration: float | None = None
     node: str | None = None
+    params: context.Params | None = field(default=None, hash=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -135,6 +143,8 @@ class TrialRecord:
             checks.name(self.operator, "operator")
         if self.node is not None:
             checks.name(self.node, "node")
+        if self.params is not None:
+            set_(self, "params", context.checked(self.params, "params"))
         checks.flag(self.completed, "completed")
         set_(self, "attempts", _checked_attempts(self.attempts, self.completed))
         if self.prediction is not None:
@@ -179,6 +189,7 @@ class TrialRecord:
             "duration": self.duration,
             "node": self.node,
             "operator": self.operator,
+            "params": None if self.params is None else dict(self.params),
             "prediction": self.prediction,
             "run_id": self.run_id,
             "skill": self.skill,
@@ -206,6 +217,7 @@ class TrialRecord:
             prediction=obj.get("prediction"),
             duration=obj.get("duration"),
             node=obj.get("node"),
+            params=obj.get("params"),
         )
 
 

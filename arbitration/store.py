@@ -2,10 +2,12 @@
 
 The store is where the models' data lives between missions (MODEL.md,
 "Updating the models"). It keeps each performer's part of each trial of a
-task (a `TrialRecord` of `arbitration.records`) and hands back what the
-models are built from: the system's attempts of an (agent, skill), an
-operator's history of an (agent, skill), and the first-trial prior of the
-other operators. `revision()` says when any of it changed.
+task (a `TrialRecord` of `arbitration.records`, with its task's parameters)
+and hands back what the models are built from: the system's attempts of an
+(agent, skill), of all its tasks or of one task context (the trials whose
+parameters agree with it, `arbitration.context`), an operator's history of
+an (agent, skill), and the first-trial prior of the other operators.
+`revision()` says when any of it changed.
 
 Guarantees:
 
@@ -15,9 +17,12 @@ Guarantees:
   between. `record_trials` writes a task's segments together.
 - Files are in WAL mode with a busy timeout, so several processes can write
   to one store at once without losing or corrupting rows.
-- The schema version is `PRAGMA user_version` (`SCHEMA_VERSION`); a store
-  written by a newer version, or a file that is not a store, is refused
-  with a `ValueError` at open, as is a path that cannot be written.
+- The schema version is `PRAGMA user_version` (`SCHEMA_VERSION`). A store
+  of an older version is migrated when opened, in one transaction (version
+  1 had no task parameters: its trials keep none, so they belong to no
+  context). A store written by a newer version, or a file that is not a
+  store, is refused with a `ValueError` at open, as is a path that cannot
+  be written.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
 
 `import_jsonl` / `export_jsonl` exchange calibration data in the JSON-lines
@@ -38,13 +43,14 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Any, TypeVar, cast
 
-from arbitration import calibration, checks
+from arbitration import calibration, checks, context
+from arbitration.context import Params
 from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 APPLICATION_ID = 0x534C4154  # "SLAT": marks an SQLite file as a model store
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock
 
@@ -68,6 +74,7 @@ _SCHEMA = (
         id          INTEGER PRIMARY KEY,
         run_id      TEXT    NOT NULL,
         node        TEXT,
+        params      TEXT,   -- the task's parameters, arbitration.context's text; NULL: unknown
         agent       TEXT    NOT NULL,
         skill       TEXT    NOT NULL,
         operator    TEXT,
@@ -97,6 +104,10 @@ _SCHEMA = (
     "CREATE INDEX trials_by_run ON trials (run_id)",
 )
 _TABLES = ("attempts", "trials")
+_MIGRATIONS: dict[int, tuple[str, ...]] = {
+    # version -> the statements that make it the next version
+    1: ("ALTER TABLE trials ADD COLUMN params TEXT",),
+}
 
 
 class ModelStore:
@@ -168,11 +179,16 @@ class ModelStore:
         # BEGIN IMMEDIATE also proves the file is writable now, not mid-mission.
         self._retry_busy(lambda: conn.execute("BEGIN IMMEDIATE"))
         try:
-            if self._check_header(conn) == 0:
+            version = self._check_header(conn)
+            if version == 0:
                 for statement in _SCHEMA:
                     conn.execute(statement)
                 conn.execute(f"PRAGMA application_id = {APPLICATION_ID:d}")
                 conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION:d}")
+            for old in range(version or SCHEMA_VERSION, SCHEMA_VERSION):
+                for statement in _MIGRATIONS[old]:
+                    conn.execute(statement)
+                conn.execute(f"PRAGMA user_version = {old + 1:d}")
             conn.execute("COMMIT")
         except BaseException:
             _rollback(conn)
@@ -180,7 +196,8 @@ class ModelStore:
 
     def _check_header(self, conn: sqlite3.Connection) -> int:
         """The file's schema version; 0 for an empty database. Refuses
-        anything that is not a store of a version this code reads."""
+        anything that is not a store of a version this code reads or
+        migrates."""
         version = conn.execute("PRAGMA user_version").fetchone()[0]
         app = conn.execute("PRAGMA application_id").fetchone()[0]
         names = [
@@ -203,7 +220,7 @@ class ModelStore:
                 f"{self.path}: the store has schema version {version}, newer than this code "
                 f"reads ({SCHEMA_VERSION}); use a newer version of the code"
             )
-        if version != SCHEMA_VERSION:
+        if version not in _MIGRATIONS and version != SCHEMA_VERSION:
             raise ValueError(
                 f"{self.path}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
@@ -308,11 +325,12 @@ class ModelStore:
 
     def _insert_trial(self, conn: sqlite3.Connection, record: TrialRecord) -> int:
         cursor = conn.execute(
-            "INSERT INTO trials (run_id, node, agent, skill, operator, completed, prediction,"
-            " duration, t_start) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            "INSERT INTO trials (run_id, node, params, agent, skill, operator, completed,"
+            " prediction, duration, t_start) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             (
                 record.run_id,
                 record.node,
+                None if record.params is None else context.to_text(record.params),
                 record.agent,
                 record.skill,
                 record.operator,
@@ -362,11 +380,14 @@ class ModelStore:
                 ).fetchone()[0]
         return copy
 
-    def warm(self) -> None:
-        """Read every skill's system model now, so that reads (and copies)
-        later find them in memory."""
+    def warm(self, contexts: Iterable[tuple[str, str, Params]] = ()) -> None:
+        """Read every skill's system model now, and those of the given
+        (agent, skill, context)s, so that reads (and copies) later find them
+        in memory."""
         for agent, skill in self.skills():
             self.system_model(agent, skill)
+        for agent, skill, task_context in contexts:
+            self.system_model(agent, skill, task_context)
 
     # ----------------------------------------------------------------- caching
     #
@@ -375,6 +396,14 @@ class ModelStore:
     # So reads are cached, and this store's own writes append to the cache.
     # SQLite's data_version changes when another connection (another
     # process) commits: then every cached read is dropped and read anew.
+    #
+    # The keys: ("system", agent, skill) the system's (params, attempt)s;
+    # ("system_model", agent, skill) the skill's model; per context (its
+    # text), ("context_own", agent, skill, text) the model of the context's
+    # attempts alone and ("system_model", agent, skill, text) the context's
+    # model made of the two (SystemModel.for_context); ("human", operator,
+    # agent, skill) and ("first_trial", agent, skill, excluding) the
+    # operator's side.
 
     def _cached(self, key: tuple[str, ...], load: Callable[[], _T]) -> _T:
         with self._lock:
@@ -387,12 +416,12 @@ class ModelStore:
             return cast(_T, self._cache[key])
 
     def _append_to_cache(self, records: list[TrialRecord]) -> None:
-        system: dict[tuple[str, ...], list[Attempt]] = {}
+        system: dict[tuple[str, str], list[tuple[Params | None, Attempt]]] = {}
         human: dict[tuple[str, ...], tuple[list[HumanTrial], list[Attempt]]] = {}
         for r in records:
             attempts = [a.to_attempt() for a in r.attempts]
             if r.performer is Performer.SYSTEM:
-                system.setdefault(("system", r.agent, r.skill), []).extend(attempts)
+                system.setdefault((r.agent, r.skill), []).extend((r.params, a) for a in attempts)
                 continue
             assert r.operator is not None and r.duration is not None
             trials, attempts_of = human.setdefault(
@@ -401,16 +430,9 @@ class ModelStore:
             trials.append(r.to_human_trial())
             attempts_of.extend(attempts)
         with self._lock:
+            for (agent, skill), new in system.items():
+                self._append_system(agent, skill, new)
             cache = self._cache
-            for key, attempts in system.items():
-                if key in cache:
-                    cache[key] = cache[key] + tuple(attempts)
-                model_key = ("system_model", *key[1:])
-                model = cache.get(model_key)
-                if model is not None:  # grown, not rebuilt from every attempt
-                    cache[model_key] = model.with_attempts(attempts)
-                else:
-                    cache.pop(model_key, None)
             for key, (trials, attempts) in human.items():
                 if key in cache:
                     cache[key] = cache[key].appended(trials, attempts)
@@ -418,35 +440,100 @@ class ModelStore:
                 for stale in [k for k in cache if k[0] == "first_trial" and k[1:3] == agent_skill]:
                     del cache[stale]
 
+    def _append_system(
+        self, agent: str, skill: str, new: list[tuple[Params | None, Attempt]]
+    ) -> None:
+        """The system's new attempts of (agent, skill) into every cached
+        read of it: models grow (from the new attempts only), and each
+        context's model is made again from its grown parts."""
+        cache = self._cache
+        key = ("system", agent, skill)
+        if key in cache:
+            cache[key] = cache[key] + tuple(new)
+        wide_key = ("system_model", agent, skill)
+        wide = cache.get(wide_key)
+        if wide is not None:  # grown, not rebuilt from every attempt
+            cache[wide_key] = wide = wide.with_attempts(a for _, a in new)
+        else:
+            cache.pop(wide_key, None)
+        of_skill = [k for k in cache if len(k) == 4 and k[1:3] == (agent, skill)]
+        for own_key in (k for k in of_skill if k[0] == "context_own"):
+            wanted = context.from_text(own_key[3])
+            mine = [a for params, a in new if context.within(params, wanted)]
+            if mine:
+                own = cache[own_key]
+                cache[own_key] = (
+                    SystemModel.from_attempts(mine) if own is None else own.with_attempts(mine)
+                )
+        for model_key in (k for k in of_skill if k[0] == "system_model"):
+            own_key = ("context_own", *model_key[1:])
+            if wide is not None and own_key in cache:
+                cache[model_key] = SystemModel.for_context(cache[own_key], wide)
+            else:
+                del cache[model_key]
+
     # ----------------------------------------------------------------- reading
 
-    def system_attempts(self, agent: str, skill: str) -> list[Attempt]:
+    def system_attempts(
+        self, agent: str, skill: str, task_context: Params | None = None
+    ) -> list[Attempt]:
         """The autonomous system's attempts of (agent, skill), in the order
-        they were recorded."""
+        they were recorded; with a `task_context`, only those of the trials
+        within it (`arbitration.context.within`)."""
         checks.name(agent, "agent")
         checks.name(skill, "skill")
-        return list(self._cached(("system", agent, skill), lambda: self._system(agent, skill)))
+        rows = self._system_rows(agent, skill)
+        if not task_context:
+            return [a for _, a in rows]
+        wanted = context.checked(task_context, "task_context")
+        return [a for params, a in rows if context.within(params, wanted)]
 
-    def _system(self, agent: str, skill: str) -> tuple[Attempt, ...]:
+    def _system_rows(self, agent: str, skill: str) -> tuple[tuple[Params | None, Attempt], ...]:
+        return self._cached(("system", agent, skill), lambda: self._system(agent, skill))
+
+    def _system(self, agent: str, skill: str) -> tuple[tuple[Params | None, Attempt], ...]:
         with self._reading() as conn:
             rows = conn.execute(
-                "SELECT a.failures_before, a.outcome, a.duration FROM attempts AS a"
+                "SELECT t.params, a.failures_before, a.outcome, a.duration FROM attempts AS a"
                 " JOIN trials AS t ON a.trial_id = t.id"
                 " WHERE t.agent = ? AND t.skill = ? AND t.operator IS NULL"
                 " ORDER BY t.id, a.seq",
                 (agent, skill),
             ).fetchall()
-        return tuple(Attempt.from_outcome(*row) for row in rows)
+        parsed = _ParsedParams()
+        return tuple((parsed(text), Attempt.from_outcome(*row)) for text, *row in rows)
 
-    def system_model(self, agent: str, skill: str) -> SystemModel | None:
-        """The system model of (agent, skill); None with no recorded attempts.
-        Built once, and again only after new attempts of it."""
+    def system_model(
+        self, agent: str, skill: str, task_context: Params | None = None
+    ) -> SystemModel | None:
+        """The system model of (agent, skill), or of one task context of it
+        (`SystemModel.for_context`: the context's attempts, borrowing from
+        the skill's); None with no recorded attempts of the skill. Built
+        once, and again (from its grown parts) only after new attempts."""
+        checks.name(agent, "agent")
+        checks.name(skill, "skill")
 
-        def build() -> SystemModel | None:
+        def skill_model() -> SystemModel | None:
             attempts = self.system_attempts(agent, skill)
             return SystemModel.from_attempts(attempts) if attempts else None
 
-        return self._cached(("system_model", agent, skill), build)
+        if not task_context:
+            return self._cached(("system_model", agent, skill), skill_model)
+        wanted = context.checked(task_context, "task_context")
+        text = context.to_text(wanted)
+
+        def context_model() -> SystemModel | None:
+            wide = self._cached(("system_model", agent, skill), skill_model)
+            if wide is None:
+                return None
+            own = self._cached(("context_own", agent, skill, text), own_model)
+            return SystemModel.for_context(own, wide)
+
+        def own_model() -> SystemModel | None:
+            attempts = self.system_attempts(agent, skill, wanted)
+            return SystemModel.from_attempts(attempts) if attempts else None
+
+        return self._cached(("system_model", agent, skill, text), context_model)
 
     def human_history(self, operator: str, agent: str, skill: str) -> HumanHistory:
         """One operator's trials of (agent, skill), oldest first, each with
@@ -534,8 +621,10 @@ class ModelStore:
         condition = (" WHERE " + " AND ".join(where)) if where else ""
         with self._reading() as conn:
             trial_rows = conn.execute(
-                "SELECT t.id, t.run_id, t.node, t.agent, t.skill, t.operator, t.completed,"
-                " t.prediction, t.duration FROM trials AS t" + condition + " ORDER BY t.id",
+                "SELECT t.id, t.run_id, t.node, t.params, t.agent, t.skill, t.operator,"
+                " t.completed, t.prediction, t.duration FROM trials AS t"
+                + condition
+                + " ORDER BY t.id",
                 params,
             ).fetchall()
             attempt_rows = conn.execute(
@@ -550,6 +639,7 @@ class ModelStore:
             by_trial.setdefault(trial_id, []).append(
                 AttemptRecord(failures, outcome, duration, t_start)
             )
+        parsed = _ParsedParams()
         return [
             TrialRecord(
                 run_id=run,
@@ -561,8 +651,11 @@ class ModelStore:
                 prediction=prediction,
                 duration=duration,
                 node=node,
+                params=parsed(params),
             )
-            for trial_id, run, node, ag, sk, op, completed, prediction, duration in trial_rows
+            for trial_id, run, node, params, ag, sk, op, completed, prediction, duration in (
+                trial_rows
+            )
         ]
 
     def export_jsonl(
@@ -629,6 +722,22 @@ class ModelStore:
 
 
 # --------------------------------------------------------------------- helpers
+
+
+class _ParsedParams:
+    """Parameters from their stored text, each distinct text parsed once
+    (a read returns the same few contexts thousands of times)."""
+
+    def __init__(self) -> None:
+        self._seen: dict[str, Params] = {}
+
+    def __call__(self, text: str | None) -> Params | None:
+        if text is None:
+            return None
+        params = self._seen.get(text)
+        if params is None:
+            params = self._seen[text] = context.from_text(text)
+        return params
 
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:

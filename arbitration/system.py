@@ -5,6 +5,10 @@ distribution. Attempts are grouped by how many failures preceded them in their
 trial; each group gives a success rate, mean durations and a catastrophic
 rate, and the expected time of a plan "try, and hand off after h failures" is
 the recursion of Eq 2. The best plan over h is Eq 6.
+
+Beyond the paper, a model may be kept per task context (the task parameters
+a mission names, e.g. a docking's `end`), borrowing from the skill's other
+attempts where the context has few: `SystemModel.for_context`.
 """
 
 from __future__ import annotations
@@ -49,11 +53,22 @@ class Attempt:
         raise ValueError(f"outcome must be 'success', 'failure' or 'catastrophic', got {outcome!r}")
 
 
+CONTEXT_PRIOR_ATTEMPTS = 10.0
+"""n0 of `SystemModel.for_context`: how many attempts the skill-wide group
+counts for in a context's group. Ten, because a rate estimated from n
+attempts has a standard error of up to 0.5/sqrt(n), 0.16 at n = 10: the size
+of the spread between contexts seen in the square (first-try docking
+succeeds 0.40-0.66 by side and end). Below that a context's own rate tells
+less than the skill's; well above it, the context speaks for itself."""
+
+
 @dataclass(frozen=True)
 class GroupStats:
     """Statistics of the attempts made after `i` failures (MODEL.md's p_i, s_i,
     f_i, k_i). `source` is the group whose data they are: `i` itself, or the
-    group it borrows from (Eq 4)."""
+    group it borrows from (Eq 4). `attempts` is how many attempts they were
+    computed from (a context's own, where it has some, for a model of a
+    context)."""
 
     p: float
     s: float
@@ -109,13 +124,15 @@ _EMPTY = _Tally()
 
 
 class SystemModel:
-    """Per-failure-count statistics of one (agent, skill), groups 0..d+1."""
+    """Per-failure-count statistics of one (agent, skill), or of one task
+    context of it, groups 0..d+1."""
 
     def __init__(self, groups: tuple[GroupStats, ...]):
         if len(groups) < 2:
             raise ValueError("a system model needs at least groups 0 and d+1")
         self.groups = groups
-        self._tallies: dict[int, _Tally] = {}
+        # The sums a model built from attempts grows from; None otherwise.
+        self._tallies: dict[int, _Tally] | None = None
 
     @property
     def d(self) -> int:
@@ -136,8 +153,70 @@ class SystemModel:
     def with_attempts(self, attempts: Iterable[Attempt]) -> SystemModel:
         """This model with more recorded attempts (as if they had been
         recorded after this model's): the same as building it from all of
-        them, at the cost of the new ones only."""
-        return self._from_tallies(self._tallies, attempts)
+        them, at the cost of the new ones only. Only a model built from
+        attempts grows (a context's is built again from its grown parts)."""
+        return self._from_tallies(self._own_tallies("with_attempts"), attempts)
+
+    def _own_tallies(self, what: str) -> dict[int, _Tally]:
+        if self._tallies is None:
+            raise ValueError(
+                f"{what} needs a model built from attempts (SystemModel.from_attempts)"
+            )
+        return self._tallies
+
+    @classmethod
+    def for_context(
+        cls,
+        context: SystemModel | None,
+        skill: SystemModel,
+        prior_attempts: float = CONTEXT_PRIOR_ATTEMPTS,
+    ) -> SystemModel:
+        """The model of a task context, borrowing from its skill: beyond
+        the paper, which keeps one model per skill (MODEL.md).
+
+        `context` is built from the attempts of the context's trials alone
+        (None: it has none), `skill` from every attempt of the skill, the
+        context's among them. Each group `i` of the skill's with data gets:
+
+        - no context data: the skill's group, exactly;
+        - n attempts of the context: the context's data plus `n0 =
+          prior_attempts` virtual attempts that have the skill group's
+          statistics (the skill's group as a prior worth n0 attempts):
+
+              p = (wins + n0*p_skill) / (n + n0)
+              k = (catastrophic + n0*k_skill) / (n + n0)
+              s = (success time + n0*p_skill*s_skill) / (wins + n0*p_skill)
+              f = (other time + n0*(1-p_skill)*f_skill) / (n - wins + n0*(1-p_skill))
+
+          so each statistic is a weighted mean of the context's own and the
+          skill's, weighted by precision (the count behind it): `p =
+          w*p_context + (1-w)*p_skill` with `w = n/(n+n0)` (and `k` alike),
+          `s` with `w = wins/(wins + n0*p_skill)`, `f` with the other
+          attempts' count likewise (a mean of nothing is 0, as in Eq 2's
+          groups).
+
+        Groups the skill has no data for borrow as Eq 4 says, from the
+        groups so made. So a context without attempts has the skill's model,
+        and one with many attempts in every group tends to its own.
+        """
+        n0 = checks.non_negative(prior_attempts, "prior_attempts")
+        if math.isinf(n0):
+            raise ValueError("prior_attempts must be finite")
+        wide = skill._own_tallies("for_context's skill model")
+        if context is None:
+            return skill
+        own = context._own_tallies("for_context's context model")
+        outside = sorted(set(own) - set(wide))
+        if outside:
+            raise ValueError(
+                f"the context has attempts after {outside[0]} failures and the skill none: "
+                "the skill's model must hold the context's attempts"
+            )
+        stats = {}
+        for i, tally in wide.items():
+            mine = own.get(i)
+            stats[i] = tally.stats(i) if mine is None else _shrunk(mine, tally.stats(i), n0, i)
+        return cls(_arranged(stats))
 
     @classmethod
     def _from_tallies(cls, tallies: dict[int, _Tally], attempts: Iterable[Attempt]) -> SystemModel:
@@ -149,14 +228,7 @@ class SystemModel:
             by_failures[i] = by_failures.get(i, _EMPTY).plus(attempt)
         if not by_failures:
             raise ValueError("no recorded attempts: the system model needs data")
-        d = max(by_failures)
-        groups = []
-        for i in range(d + 2):
-            source = i if i in by_failures else max((g for g in by_failures if g < i), default=None)
-            if source is None:
-                source = min(g for g in by_failures if g > i)
-            groups.append(by_failures[source].stats(source))
-        model = cls(tuple(groups))
+        model = cls(_arranged({i: tally.stats(i) for i, tally in by_failures.items()}))
         model._tallies = by_failures
         return model
 
@@ -207,3 +279,36 @@ class SystemModel:
             g = self.groups[i]
             value = g.k + (1.0 - g.p) * value if g.p < 1.0 else g.k
         return value
+
+
+def _arranged(stats: dict[int, GroupStats]) -> tuple[GroupStats, ...]:
+    """Groups 0..d+1 from the groups with data: a group without data borrows
+    from the nearest lower group that has data (Eq 4 for group d+1).
+    MODEL.md leaves open a missing group 0 (possible only with hand-made
+    data): it borrows from the nearest higher group."""
+    d = max(stats)
+    groups = []
+    for i in range(d + 2):
+        source = i if i in stats else max((g for g in stats if g < i), default=None)
+        if source is None:
+            source = min(g for g in stats if g > i)
+        groups.append(stats[source])
+    return tuple(groups)
+
+
+def _shrunk(own: _Tally, skill: GroupStats, n0: float, source: int) -> GroupStats:
+    """A context's group `source`: its own attempts plus n0 virtual ones
+    with the skill group's statistics (`SystemModel.for_context`)."""
+    n, wins = own.attempts, own.successes
+    virtual_wins = n0 * skill.p
+    virtual_others = n0 * (1.0 - skill.p)
+    wins_weight = wins + virtual_wins
+    others_weight = (n - wins) + virtual_others
+    return GroupStats(
+        p=(wins + virtual_wins) / (n + n0),
+        s=(own.success_time + virtual_wins * skill.s) / wins_weight if wins_weight else 0.0,
+        f=(own.other_time + virtual_others * skill.f) / others_weight if others_weight else 0.0,
+        k=(own.catastrophic + n0 * skill.k) / (n + n0),
+        attempts=n,
+        source=source,
+    )

@@ -20,8 +20,8 @@ import platform
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from types import FrameType
 from typing import Any
 
@@ -30,8 +30,11 @@ import py_trees
 import pymunk
 from py_trees.common import Status
 
+from arbitration.calibration import read_trials
+from arbitration.context import ParamValue
 from arbitration.cost import Prices
 from arbitration.policies import Policy, get_policy
+from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
 from executive.errors import BadInput
 from executive.examples import default_profiles
@@ -138,7 +141,7 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
     fresh store is a copy of one the calibration was imported into once per
     process (a sweep's worker makes hundreds of them)."""
     if path is None and calibrate and plan.calibration:
-        return _calibrated(plan.calibration).copy_in_memory()
+        return _calibrated(plan, plan.calibration).copy_in_memory()
     try:
         store = ModelStore(path or ":memory:")
     except ValueError as exc:
@@ -146,32 +149,60 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
     calibrated = any(r.startswith(CALIBRATION_PREFIX) for r in store.runs())
     if calibrate and plan.calibration and not calibrated:
         try:
-            store.import_jsonl(plan.calibration, run_id_prefix=CALIBRATION_PREFIX)
+            store.record_trials(calibration_trials(plan, plan.calibration))
         except ValueError as exc:
             store.close()
             raise BadInput(str(exc)) from None
     return store
 
 
-_CALIBRATED: dict[tuple[str, int, int], ModelStore] = {}
+def calibration_trials(plan: Plan, calibration: str) -> list[TrialRecord]:
+    """The trials of the calibration data (run ids prefixed), each with its
+    task's params. Data written before trials kept their params has none:
+    such a trial gets the params of the plan's task of its node and skill
+    (node ids are stable paths, so the node names the task the trial was
+    of), and keeps none if the plan has no such task (another mission's
+    data): it then counts for its skill's model only, not for a context's."""
+    records = read_trials(calibration, run_id_prefix=CALIBRATION_PREFIX)
+    params: dict[tuple[str | None, str], Mapping[str, ParamValue]] = {
+        (task.id, task.skill): task.params for task in plan.tasks()
+    }
+    return [
+        replace(r, params=params[r.node, r.skill])
+        if r.params is None and (r.node, r.skill) in params
+        else r
+        for r in records
+    ]
 
 
-def _calibrated(calibration: str) -> ModelStore:
+_CALIBRATED: dict[tuple[object, ...], ModelStore] = {}
+
+
+def _calibrated(plan: Plan, calibration: str) -> ModelStore:
     """An in-memory store holding `calibration`'s trials, imported once per
-    process and file version (its path, size and modification time)."""
+    process, file version (its path, size and modification time) and the
+    plan's tasks (whose params the trials may take, whose contexts' models
+    are built before the first copy)."""
     try:
         info = os.stat(calibration)
     except OSError as exc:
         raise BadInput(f"{calibration}: cannot read the calibration data: {exc.strerror}") from None
-    key = (os.path.abspath(calibration), info.st_size, info.st_mtime_ns)
+    tasks = plan.tasks()
+    key = (
+        os.path.abspath(calibration),
+        info.st_size,
+        info.st_mtime_ns,
+        tuple((t.id, t.skill, tuple(t.params.items()), tuple(t.context)) for t in tasks),
+    )
     if key not in _CALIBRATED:
         store = ModelStore(":memory:")
         try:
-            store.import_jsonl(calibration, run_id_prefix=CALIBRATION_PREFIX)
+            store.record_trials(calibration_trials(plan, calibration))
         except ValueError as exc:
             store.close()
             raise BadInput(str(exc)) from None
-        store.warm()  # every copy starts with the system models built
+        # every copy starts with the system models built, those of contexts too
+        store.warm((t.agent, t.skill, t.context) for t in tasks if t.context)
         _CALIBRATED[key] = store
     return _CALIBRATED[key]
 

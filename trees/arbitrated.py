@@ -434,6 +434,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             completed=trial.completed,
             prediction=trial.prediction,
             node=self.node_id,
+            params=self.plan.params,
         )
 
     def _save(self) -> None:
@@ -450,6 +451,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                     attempts=tuple(self.system_attempts),
                     completed=self.system_attempts[-1].success,
                     node=self.node_id,
+                    params=self.plan.params,
                 )
             )
         trials += [self._operator_record(t) for t in self.operator_trials if t.attempts]

@@ -15,6 +15,7 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import cast
 
 from arbitration.policies import get_policy
 from trees.errors import MissionError, SourceError, did_you_mean
@@ -23,6 +24,7 @@ from trees.schema import (
     Mission,
     Node,
     ParallelNode,
+    ParamValue,
     RepeatNode,
     SelectorNode,
     SequenceNode,
@@ -47,7 +49,9 @@ PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": 
 @dataclass(frozen=True)
 class PlanNode:
     """One node of the expanded tree. Composites have children; a task has
-    its skill, concrete params and fixed mode (None: arbitrated)."""
+    its skill, concrete params, fixed mode (None: arbitrated) and context
+    (the params its skill's `context` setting names: what keys its system
+    model; empty: the skill's one model)."""
 
     id: str
     name: str
@@ -55,9 +59,10 @@ class PlanNode:
     source: Path  # where it is written in the mission file
     children: tuple[PlanNode, ...] = ()
     skill: str | None = None
-    params: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
+    params: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
     mode: str | None = None
     success: str = "all"  # parallel: all / one
+    context: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def agent(self) -> str | None:
@@ -72,7 +77,9 @@ class PlanNode:
         """This node as a task, whose skill is known (ValueError for a composite)."""
         if self.kind != "task" or self.skill is None:
             raise ValueError(f"plan node {self.id!r} is a {self.kind}, not a task")
-        return TaskPlan(self.id, self.name, self.source, self.skill, self.params, self.mode)
+        return TaskPlan(
+            self.id, self.name, self.source, self.skill, self.params, self.mode, self.context
+        )
 
 
 @dataclass(frozen=True)
@@ -84,8 +91,9 @@ class TaskPlan:
     name: str
     source: Path
     skill: str
-    params: Mapping[str, object]
+    params: Mapping[str, ParamValue]
     mode: str | None  # None: arbitrated
+    context: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def agent(self) -> str:
@@ -111,6 +119,13 @@ class _Typed:
     own: only the type is known."""
 
     kind: type
+
+
+def _param(value: object) -> ParamValue:
+    """A bound parameter's value, which the checks made a ParamValue (or a
+    `_Typed` placeholder, in a subtree checked on its own, whose plan is
+    thrown away)."""
+    return cast(ParamValue, value)
 
 
 def _type_of(value: object) -> type:
@@ -143,10 +158,34 @@ class _Expander:
             spec = self.skill_spec(skill, ("skills", skill), at_key=True)
             if spec and settings.mode == "autonomous" and not spec.autonomous:
                 self.fail(("skills", skill, "mode"), f"{skill} cannot run autonomously")
+            if spec:
+                self.check_context(spec, settings.context)
         try:
             get_policy(m.policy.name)
         except ValueError as exc:
             self.fail(("policy", "name"), str(exc))
+
+    def check_context(self, spec: ActionSpec, names: Sequence[str]) -> None:
+        """A skill's `context`: parameters of its action, each named once,
+        of a skill the system can perform (else it has no system model)."""
+        path = ("skills", spec.skill, "context")
+        if names and not spec.autonomous:
+            self.fail(
+                path,
+                f"{spec.skill} cannot run autonomously, so it has no system model to key by "
+                "context",
+            )
+            return
+        seen: set[str] = set()
+        for i, name in enumerate(names):
+            if name not in spec.params:
+                hint = did_you_mean(name, spec.params)
+                known = ", ".join(spec.params) or "none"
+                message = f"{spec.skill} has no parameter '{name}'{hint}; its parameters: {known}"
+                self.fail((*path, i), message)
+            elif name in seen:
+                self.fail((*path, i), f"context parameter '{name}' is listed twice")
+            seen.add(name)
 
     def skill_spec(self, skill: str, path: Path, at_key: bool = False) -> ActionSpec | None:
         agent, action = skill.split(".", 1)
@@ -323,14 +362,18 @@ class _Expander:
         if params is None or not ok:
             return None
         node_id = f"{parent_id}/{name}"
+        names = skill_settings.context if skill_settings else []
         return PlanNode(
             node_id,
             name,
             "task",
             path,
             skill=spec.skill,
-            params=MappingProxyType(params),
+            params=MappingProxyType({key: _param(value) for key, value in params.items()}),
             mode=mode,
+            context=MappingProxyType(
+                {key: _param(params[key]) for key in sorted(set(names)) if key in params}
+            ),
         )
 
     def subtree(

@@ -13,13 +13,14 @@ from __future__ import annotations
 import math
 import zlib
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 import py_trees
 from py_trees.common import Status
 
+from arbitration.context import ParamValue
 from arbitration.human import HumanHistory, HumanTrial
 from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.records import TrialRecord
@@ -118,10 +119,14 @@ class Runtime:
         return False
 
     # -- model inputs ----------------------------------------------------
-    def system_model(self, agent: str, skill: str) -> SystemModel | None:
-        """The system model of (agent, skill). The store keeps it in memory
-        until a trial of it is recorded or another process writes."""
-        return self.store.system_model(agent, skill)
+    def system_model(
+        self, agent: str, skill: str, context: Mapping[str, ParamValue] | None = None
+    ) -> SystemModel | None:
+        """The system model of (agent, skill), of one task context of it if
+        given (the store's, borrowing from the skill's where the context
+        has few attempts). The store keeps it in memory until a trial of it
+        is recorded or another process writes."""
+        return self.store.system_model(agent, skill, context)
 
     def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
@@ -157,7 +162,8 @@ class Runtime:
         live_trials: Sequence[HumanTrial] = (),
     ) -> Situation:
         """What a decision about `task` knows after the system's `failures`
-        in this trial (the truth only for a policy that needs it).
+        in this trial (the truth only for a policy that needs it); the
+        system model is that of the task's context (`TaskPlan.context`).
         `live_trials` are the operator's trials of this task that have ended
         but are not in the store yet (it gets a task's records at its end)."""
         agent, skill = task.agent, task.skill
@@ -169,7 +175,7 @@ class Runtime:
             human = human.appended(live_trials)
         return Situation(
             failures=failures,
-            system=self.system_model(agent, skill),
+            system=self.system_model(agent, skill, task.context),
             human=human,
             prior=self.prior(agent, skill),
             truth=truth,

@@ -105,6 +105,12 @@ class SkillSettings(Strict):
         None, gt=0, description="expected seconds of an operator's first trial"
     )
     mode: Mode | None = Field(None, description="fix the mode of every task of this skill")
+    context: list[Name] = Field(
+        default_factory=list,
+        description="task parameters that key the system model, e.g. [end]: a task's model "
+        "is built from the attempts of tasks with the same values (borrowing from the "
+        "skill's other attempts where those are few); none: one model for the skill",
+    )
 
 
 # The mission's prices are arbitration's `Prices`, field for field: the

@@ -29,10 +29,17 @@ def mixed_records() -> list[TrialRecord]:
             [20.1, 3.3, 27.9],
             run_id="calib-0001",
             node="square/side[0]/dock_first",
+            params={"side": 0, "end": "first"},
         ),
         trial(["failure"], [0.1 + 0.2], run_id="calib-0002", t0=12.5),
         trial(
-            ["success"], [41.0], operator="alice", prediction=1 / 3, run_id="m-1", duration=44.25
+            ["success"],
+            [41.0],
+            operator="alice",
+            prediction=1 / 3,
+            run_id="m-1",
+            duration=44.25,
+            params={"gain": 0.5, "careful": True},
         ),
         trial(
             ["failure", "success"], [1e-9, 1e9], operator="bob", run_id="m-1", skill="crane.lift"

@@ -53,6 +53,7 @@ def _trial(
     t0: float,
     end_with_success: bool,
     max_attempts: int = 3,
+    params: dict[str, object] | None = None,
 ) -> TrialRecord:
     n = rng.randint(1, max_attempts)
     attempts, t = [], t0
@@ -74,6 +75,7 @@ def _trial(
         completed=end_with_success,
         prediction=round(rng.uniform(10, 90), 2) if operator is not None else None,
         node=node,
+        params=params,
     )
 
 
@@ -85,13 +87,14 @@ def make_tasks(worker: int, count: int) -> list[list[TrialRecord]]:
     for n in range(count):
         run_id = f"w{worker}-{n:04d}"
         node = f"square/side[{n % 4}]/dock_first"
+        params = {"side": n % 4, "end": "first"}
         if rng.random() < 0.5:
-            tasks.append([_trial(rng, run_id, None, node, 0.0, True)])
+            tasks.append([_trial(rng, run_id, None, node, 0.0, True, params=params)])
         else:
-            system = _trial(rng, run_id, None, node, 0.0, False)
+            system = _trial(rng, run_id, None, node, 0.0, False, params=params)
             t = system.attempts[-1].t_start + system.attempts[-1].duration
             operator = rng.choice(("alice", "bob"))
-            tasks.append([system, _trial(rng, run_id, operator, node, t, True)])
+            tasks.append([system, _trial(rng, run_id, operator, node, t, True, params=params)])
     return tasks
 
 
@@ -110,6 +113,7 @@ def victim_task() -> list[TrialRecord]:
         attempts=tuple(AttemptRecord(i, "failure", 1.5, 1.5 * i) for i in range(400)),
         completed=False,
         node="square/side[0]/dock_first",
+        params={"side": 0, "end": "first"},
     )
     operator = TrialRecord(
         run_id=VICTIM_RUN,

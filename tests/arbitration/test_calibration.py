@@ -35,8 +35,17 @@ def test_one_trial_per_line_with_sorted_keys():
         '"outcome": "catastrophic", "t_start": 20.1}, {"duration": 27.9, "failures_before": 2, '
         '"outcome": "success", "t_start": 23.400000000000002}], "completed": true, '
         '"duration": 51.3, "node": "square/side[0]/dock_first", "operator": null, '
-        '"prediction": null, "run_id": "calib-0001", "skill": "manipulator.dock"}'
+        '"params": {"end": "first", "side": 0}, "prediction": null, "run_id": "calib-0001", '
+        '"skill": "manipulator.dock"}'
     )
+
+
+def test_a_line_written_before_params_were_kept_reads_without_them():
+    line = mixed_records()[0].to_json()
+    del line["params"]
+    (record,) = read_trials(io.StringIO(json.dumps(line)))
+    assert record.params is None
+    assert record == TrialRecord(**{**vars(mixed_records()[0]), "params": None})
 
 
 def test_a_path_is_replaced_whole_and_a_missing_directory_refused(tmp_path):
@@ -128,6 +137,9 @@ BAD_LINES = [  # (line text, what the message must say)
         json.dumps(good_line(attempts=[{"dur": 1, "failures_before": 0, "outcome": "success"}])),
         r"attempts\[0\]: missing keys duration, t_start; unknown key 'dur'",
     ),
+    (json.dumps(good_line(params=["end"])), "params must be a mapping of names to values"),
+    (json.dumps(good_line(params={"end": None})), r"params\['end'\] must be a bool, number"),
+    (json.dumps(good_line(params={"": 1})), "a name in params must be a non-empty string"),
     (json.dumps(good_line(attempts=[])), "at least one attempt"),
     (json.dumps(good_line(completed=False)), "completed is false but the last attempt succeeded"),
     (json.dumps([1, 2]), "must be a JSON object"),

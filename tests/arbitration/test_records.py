@@ -41,6 +41,14 @@ def A(n=0, outcome="success", duration=1.0, t_start=0.0):
         (lambda: TrialRecord("r", "m.x", "m.x.dock", None, (A(),), True), "agent must not contain"),
         (lambda: TrialRecord("r", "m", "m.dock", "", (A(),), True), "operator must be a non-empty"),
         (lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, node=""), "node must be"),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, params={"x": math.nan}),
+            r"params\['x'\] must be finite",
+        ),
+        (
+            lambda: TrialRecord("r", "m", "m.dock", None, (A(),), True, params={"x": [1]}),
+            r"params\['x'\] must be a bool, number or string",
+        ),
         (lambda: TrialRecord("r", "m", "m.dock", None, (), True), "at least one attempt"),
         (lambda: TrialRecord("r", "m", "m.dock", None, A(), True), "sequence of AttemptRecord"),
         (
@@ -117,13 +125,24 @@ def test_the_json_form_has_every_key_and_reads_back_equal():
     for record in mixed_records():
         obj = record.to_json()
         assert set(obj) == {
-            "agent", "attempts", "completed", "duration", "node", "operator", "prediction",
-            "run_id", "skill",
+            "agent", "attempts", "completed", "duration", "node", "operator", "params",
+            "prediction", "run_id", "skill",
         }  # fmt: skip
         assert all(
             set(a) == {"duration", "failures_before", "outcome", "t_start"} for a in obj["attempts"]
         )
         assert TrialRecord.from_json(json.loads(json.dumps(obj))) == record
+
+
+def test_params_are_kept_sorted_read_only_and_compared_by_value():
+    record = trial(["success"], params={"side": 2, "end": "second"})
+    assert list(record.params) == ["end", "side"]
+    with pytest.raises(TypeError):
+        record.params["side"] = 3
+    assert record == trial(["success"], params={"end": "second", "side": 2})
+    assert record != trial(["success"], params={"end": "second", "side": 3})
+    assert record != trial(["success"])  # no params recorded is not the same
+    assert hash(record) == hash(trial(["success"], params={"end": "second", "side": 2}))
 
 
 def test_the_json_form_defaults_what_may_be_left_out():

@@ -107,6 +107,111 @@ def test_system_model_is_none_without_system_attempts(store):
     assert store.system_attempts(*DOCK) == []
 
 
+FIRST = {"end": "first"}
+
+
+def test_a_context_s_attempts_are_those_of_its_trials(store):
+    store.record_trials(
+        [
+            trial(["failure", "success"], [5.0, 6.0], params={"side": 0, "end": "first"}),
+            trial(["success"], [7.0], params={"side": 1, "end": "second"}),
+            trial(["success"], [8.0]),  # no params recorded: only the skill's
+            trial(["success"], [9.0], params={"side": 1, "end": "first"}),
+            trial(["success"], [99.0], operator="alice", params={"side": 1, "end": "first"}),
+        ]
+    )
+    every = [Attempt(0, False, 5.0), Attempt(1, True, 6.0), Attempt(0, True, 7.0),
+             Attempt(0, True, 8.0), Attempt(0, True, 9.0)]  # fmt: skip
+    assert store.system_attempts(*DOCK) == every == store.system_attempts(*DOCK, {})
+    assert store.system_attempts(*DOCK, FIRST) == [every[0], every[1], every[4]]
+    assert store.system_attempts(*DOCK, {"side": 1, "end": "first"}) == [every[4]]
+    assert store.system_attempts(*DOCK, {"side": 1}) == [every[2], every[4]]
+    assert store.system_attempts(*DOCK, {"side": True}) == []  # True is not 1
+    assert store.system_attempts(*DOCK, {"colour": "red"}) == []
+    with pytest.raises(ValueError, match="task_context must be a mapping"):
+        store.system_attempts(*DOCK, ["end"])
+
+
+def test_a_context_s_model_is_its_attempts_borrowing_from_the_skill_s(store):
+    assert store.system_model(*DOCK, FIRST) is None  # no attempts of the skill at all
+    store.record_trials([trial(["failure", "success"], [5.0, 6.0], params={"end": "second"})])
+    wide = store.system_model(*DOCK)
+    assert store.system_model(*DOCK, FIRST).groups == wide.groups  # none of its own
+    store.record_trials([trial(["success"], [9.0], params={"side": 3, "end": "first"})])
+    every = [Attempt(0, False, 5.0), Attempt(1, True, 6.0), Attempt(0, True, 9.0)]
+    expected = SystemModel.for_context(
+        SystemModel.from_attempts([Attempt(0, True, 9.0)]), SystemModel.from_attempts(every)
+    )
+    assert store.system_model(*DOCK, FIRST).groups == expected.groups
+    assert store.system_model(*DOCK, {}) is store.system_model(*DOCK)
+
+
+# the version-1 schema, verbatim: a store made before trials kept their params
+_VERSION_1 = (
+    """CREATE TABLE trials (
+        id INTEGER PRIMARY KEY, run_id TEXT NOT NULL, node TEXT, agent TEXT NOT NULL,
+        skill TEXT NOT NULL, operator TEXT,
+        completed INTEGER NOT NULL CHECK (completed IN (0, 1)),
+        prediction REAL CHECK (prediction IS NULL OR prediction >= 0),
+        duration REAL NOT NULL CHECK (duration >= 0),
+        t_start REAL NOT NULL CHECK (t_start >= 0))""",
+    """CREATE TABLE attempts (
+        id INTEGER PRIMARY KEY,
+        trial_id INTEGER NOT NULL REFERENCES trials (id) ON DELETE CASCADE,
+        seq INTEGER NOT NULL CHECK (seq >= 0),
+        failures_before INTEGER NOT NULL CHECK (failures_before >= 0),
+        outcome TEXT NOT NULL CHECK (outcome IN ('success', 'failure', 'catastrophic')),
+        duration REAL NOT NULL CHECK (duration >= 0), t_start REAL NOT NULL CHECK (t_start >= 0),
+        UNIQUE (trial_id, seq))""",
+    "CREATE INDEX trials_by_skill ON trials (agent, skill, operator, id)",
+    "CREATE INDEX trials_by_operator ON trials (operator)",
+    "CREATE INDEX trials_by_run ON trials (run_id)",
+    "PRAGMA application_id = 1397506388",
+    "PRAGMA user_version = 1",
+    "INSERT INTO trials VALUES (1, 'old#1', 'square/side[0]/dock_first', 'manipulator',"
+    " 'manipulator.dock', NULL, 1, NULL, 21.0, 3.0)",
+    "INSERT INTO attempts VALUES (1, 1, 0, 0, 'failure', 9.0, 3.0)",
+    "INSERT INTO attempts VALUES (2, 1, 1, 1, 'success', 12.0, 12.0)",
+)
+
+
+def _version_1_store(path) -> None:
+    raw = sqlite3.connect(path)
+    for statement in _VERSION_1:
+        raw.execute(statement)
+    raw.commit()
+    raw.close()
+
+
+def test_a_version_1_store_is_migrated_and_its_trials_have_no_context(tmp_path):
+    path = tmp_path / "old.db"
+    _version_1_store(path)
+    old = trial(["failure", "success"], [9.0, 12.0], run_id="old#1", t0=3.0,
+                node="square/side[0]/dock_first")  # fmt: skip
+    new = trial(["success"], [4.0], run_id="new#1", params={"side": 0, "end": "first"})
+    with ModelStore(path) as s:
+        assert s.trials() == [old] and old.params is None
+        assert s.system_attempts(*DOCK, FIRST) == []
+        assert s.system_model(*DOCK, FIRST).groups == s.system_model(*DOCK).groups
+        s.record_trials([new])
+        assert s.system_attempts(*DOCK, FIRST) == [Attempt(0, True, 4.0)]
+    raw = sqlite3.connect(path)
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    raw.close()
+    with ModelStore(path) as s:  # opened again: nothing left to migrate
+        assert s.trials() == [old, new] and s.integrity_check() == "ok"
+
+
+def test_an_unknown_older_schema_version_is_refused(tmp_path):
+    path = tmp_path / "odd.db"
+    _version_1_store(path)
+    raw = sqlite3.connect(path)
+    raw.execute("PRAGMA user_version = 0")
+    raw.close()
+    with pytest.raises(ValueError, match="unknown schema version 0"):
+        ModelStore(path)
+
+
 def test_human_history_round_trip(store):
     store.record_trials(
         [
@@ -232,7 +337,7 @@ def test_file_store_keeps_its_data_when_reopened(tmp_path):
         assert s.integrity_check() == "ok"
     raw = sqlite3.connect(path)
     assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 1
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 2
     tables = {r[0] for r in raw.execute("SELECT name FROM sqlite_master WHERE type='table'")}
     assert tables == {"trials", "attempts"}
     raw.close()
@@ -391,6 +496,13 @@ def test_a_bad_line_imports_nothing(tmp_path):
 
 outcome = st.sampled_from(("failure", "catastrophic"))
 seconds = st.floats(min_value=0, max_value=1e6, allow_nan=False, allow_infinity=False)
+names = st.text(min_size=1, max_size=6).filter(str.strip)
+param_values = (
+    st.booleans()
+    | st.integers(-(2**40), 2**40)
+    | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=6)
+)
 
 
 @st.composite
@@ -414,6 +526,7 @@ def trial_records(draw):
         prediction=draw(st.one_of(st.none(), seconds)) if operator else None,
         duration=draw(st.one_of(st.none(), seconds)),
         node=draw(st.one_of(st.none(), st.just("square/side[1]/dock_second"))),
+        params=draw(st.one_of(st.none(), st.dictionaries(names, param_values, max_size=3))),
     )
 
 

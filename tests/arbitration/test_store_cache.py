@@ -1,6 +1,7 @@
 """The store's in-memory reads: what a store object serves after its own
 writes (appended to its cache) is exactly what a fresh read of the file
-gives, and another connection's commit is seen at once."""
+gives, the models of task contexts included, and another connection's
+commit is seen at once."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from arbitration import system
 from arbitration.store import ModelStore
 from tests.arbitration.builders import trial
 
@@ -23,16 +25,29 @@ TRIALS = st.lists(
         OUTCOME_CHAINS,
         st.floats(0.5, 90.0),
         st.sampled_from([None, "m/dock", "m/other"]),  # the task's node (None: unknown)
+        st.sampled_from(  # its params (None: unknown)
+            [None, {"end": "first"}, {"end": "second", "side": 1}, {"end": "first", "side": 1}]
+        ),
     ),
     min_size=1,
     max_size=12,
 )
 
 
+CONTEXTS = ({"end": "first"}, {"end": "second"}, {"side": 1, "end": "first"}, {"side": 2})
+
+
+def groups(store: ModelStore, context=None):
+    model = store.system_model(*DOCK, context)
+    return model and model.groups
+
+
 def reads(store: ModelStore) -> tuple:
     return (
         store.system_attempts(*DOCK),
-        store.system_model(*DOCK) and store.system_model(*DOCK).groups,
+        groups(store),
+        *(store.system_attempts(*DOCK, c) for c in CONTEXTS),
+        *(groups(store, c) for c in CONTEXTS),
         store.human_history("ann", *DOCK),
         store.human_history("bob", *DOCK),
         store.first_trial_mean(*DOCK, excluding="ann"),
@@ -46,7 +61,7 @@ def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials
     path = str(tmp_path_factory.mktemp("cache") / "s.sqlite")
     with ModelStore(path) as store:
         reads(store)  # fill the cache before the writes, so they append to it
-        for n, (operator, outcomes, duration, node) in enumerate(trials):
+        for n, (operator, outcomes, duration, node, params) in enumerate(trials):
             prediction = duration / 2 if operator else None
             durations = [duration + i for i in range(len(outcomes))]
             record = trial(
@@ -56,6 +71,7 @@ def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials
                 run_id=f"r{n // 3}",
                 prediction=prediction,
                 node=node,
+                params=params,
             )
             store.record_trials([record])
             if n % 3 == 0:
@@ -70,11 +86,15 @@ def test_another_connections_commit_is_seen_at_once(tmp_path):
     rng = random.Random(4)
     with ModelStore(path) as mine, ModelStore(path) as theirs:
         mine.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
+        mine.record_trials([trial(["success"], [8.0], run_id="a", params={"end": "first"})])
         before = reads(mine)
         durations = [rng.uniform(5, 50) for _ in range(2)]
         theirs.record_trials([trial(["failure", "success"], durations, operator="ann",
                                     run_id="b")])  # fmt: skip
         theirs.record_trials([trial(["success"], [12.0], operator="bob", run_id="c")])
+        context_before = groups(mine, CONTEXTS[0])
+        theirs.record_trials([trial(["failure"], [3.0], run_id="c", params={"end": "first"})])
+        assert groups(mine, CONTEXTS[0]) != context_before
         after = reads(mine)
         assert after != before
         assert after == reads(theirs)
@@ -96,6 +116,26 @@ def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(tmp_path):
         assert copy.human_history("ann", *DOCK).times == (20.0, 9.0)
         assert original.human_history("ann", *DOCK).times == (20.0,)
         copy.close()
+
+
+def test_a_context_s_model_grows_from_the_new_attempts_only(monkeypatch):
+    with ModelStore(":memory:") as store:
+        old = [trial(["failure", "success"], [3.0, 4.0], params={"end": "first"})] * 20
+        store.record_trials(old)
+        store.warm([(*DOCK, {"end": "first"}), (*DOCK, {"end": "second"})])
+        added = []
+        plus = system._Tally.plus
+        monkeypatch.setattr(system._Tally, "plus", lambda t, a: added.append(a) or plus(t, a))
+        store.record_trials([trial(["success"], [5.0], params={"end": "second"})])
+        first, second = groups(store, {"end": "first"}), groups(store, {"end": "second"})
+        assert len(added) == 2  # the skill's model and the second end's grew by one each
+        assert first[0].attempts == 20 and second[0].attempts == 1  # each its own
+        with ModelStore(":memory:") as fresh:
+            fresh.record_trials(store.trials())
+            assert (groups(fresh, {"end": "first"}), groups(fresh, {"end": "second"})) == (
+                first,
+                second,
+            )
 
 
 def test_a_copy_starts_with_what_the_original_has_read(tmp_path):

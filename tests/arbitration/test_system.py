@@ -196,3 +196,112 @@ ATTEMPTS = st.lists(
 def test_a_grown_model_is_the_model_built_from_all_its_attempts(first, more):
     grown = SystemModel.from_attempts(first).with_attempts(more)
     assert grown.groups == SystemModel.from_attempts(first + more).groups  # the same floats
+
+
+# --- a task context's model (beyond the paper): borrowing from the skill ----
+
+CONTEXT = [Attempt(0, True, 10), Attempt(0, False, 4), Attempt(1, True, 12)]
+OTHERS = [Attempt(0, True, 20), Attempt(0, True, 30), Attempt(0, False, 6),
+          Attempt(1, False, 8, catastrophic=True)]  # fmt: skip
+
+
+def test_a_context_s_model_by_hand():
+    # The skill (all seven): i=0 p 3/5, s 20, f 5; i=1 p 1/2, s 12, f 8, k 1/2.
+    # The context: i=0 S10 F4; i=1 S12. With n0 = 2 virtual attempts:
+    #   i=0: p = (1 + 2*0.6)/(2 + 2) = 0.55, s = (10 + 1.2*20)/(1 + 1.2) = 34/2.2,
+    #        f = (4 + 0.8*5)/(1 + 0.8) = 8/1.8, k = 0
+    #   i=1: p = (1 + 2*0.5)/(1 + 2) = 2/3, s = (12 + 1*12)/(1 + 1) = 12,
+    #        f = (0 + 1*8)/(0 + 1) = 8, k = (0 + 2*0.5)/3 = 1/3
+    skill = SystemModel.from_attempts(CONTEXT + OTHERS)
+    model = SystemModel.for_context(SystemModel.from_attempts(CONTEXT), skill, prior_attempts=2)
+    g0, g1, g2 = model.groups
+    assert (g0.p, g0.s, g0.f, g0.k, g0.attempts) == pytest.approx((0.55, 34 / 2.2, 8 / 1.8, 0, 2))
+    assert (g1.p, g1.s, g1.f, g1.k, g1.attempts) == pytest.approx((2 / 3, 12, 8, 1 / 3, 1))
+    assert g2 == g1 and g2.source == 1  # Eq 4: d + 1 borrows d
+    # H = 60: h=1 0.55*34/2.2 + 0.45*(8/1.8 + 60) = 8.5 + 29 = 37.5; h=2: E(1) = 8 + (68)/3,
+    # E(0) = 10.5 + 0.45*E(1) = 24.3; h=3: E(1) = 8 + (8 + E(1 of h=2))/3, E(0) = 19.9.
+    plans = [model.plan_time(0, 60, h) for h in (1, 2, 3)]
+    assert plans == pytest.approx([37.5, 24.3, 19.9])
+    assert model.expected_time(0, 60).handoff_at == 3
+
+
+def test_a_context_without_attempts_has_the_skill_s_model():
+    skill = SystemModel.from_attempts(CONTEXT + OTHERS)
+    assert SystemModel.for_context(None, skill) is skill
+    # a context with data in group 0 only has the skill's group 1 exactly
+    model = SystemModel.for_context(SystemModel.from_attempts(CONTEXT[:2]), skill)
+    assert model.groups[1] == skill.groups[1] and model.groups[2] == skill.groups[2]
+
+
+def test_no_virtual_attempts_is_the_context_alone():
+    skill = SystemModel.from_attempts(CONTEXT + OTHERS)
+    own = SystemModel.from_attempts(CONTEXT)
+    model = SystemModel.for_context(own, skill, prior_attempts=0)
+    assert model.groups == own.groups
+
+
+def test_a_context_s_model_refuses_what_it_cannot_read():
+    skill = SystemModel.from_attempts(CONTEXT)
+    with pytest.raises(ValueError, match="after 2 failures and the skill none"):
+        SystemModel.for_context(SystemModel.from_attempts([Attempt(2, True, 1)]), skill)
+    for bad in (-1, math.inf, math.nan, True, "10"):
+        with pytest.raises(ValueError, match="prior_attempts"):
+            SystemModel.for_context(None, skill, prior_attempts=bad)
+    made = SystemModel(skill.groups)  # not built from attempts: nothing to weigh
+    with pytest.raises(ValueError, match="built from attempts"):
+        SystemModel.for_context(None, made)
+    with pytest.raises(ValueError, match="built from attempts"):
+        made.with_attempts(CONTEXT)
+
+
+def _split(attempts, chosen):
+    """The attempts split into a context and the rest, by the flags."""
+    context = [a for a, c in zip(attempts, chosen, strict=False) if c]
+    return context, attempts
+
+
+@given(ATTEMPTS, st.lists(st.booleans(), min_size=40, max_size=40), st.floats(0.5, 50))
+def test_each_statistic_lies_between_the_context_s_and_the_skill_s(attempts, chosen, n0):
+    context, every = _split(attempts, chosen)
+    if not context:
+        return
+    own, skill = SystemModel.from_attempts(context), SystemModel.from_attempts(every)
+    model = SystemModel.for_context(own, skill, prior_attempts=n0)
+    for i in range(own.d + 1):
+        if own.groups[i].source != i:
+            continue  # the context has no data of its own here
+        mine, wide, made = own.groups[i], skill.groups[i], model.groups[i]
+        n = mine.attempts
+        assert made.p == pytest.approx((n * mine.p + n0 * wide.p) / (n + n0))
+        assert made.k == pytest.approx((n * mine.k + n0 * wide.k) / (n + n0))
+        for stat in ("s", "f"):
+            low, high = sorted((getattr(mine, stat), getattr(wide, stat)))
+            value = getattr(made, stat)
+            if (stat == "s" and mine.p > 0) or (stat == "f" and mine.p < 1):
+                assert low - 1e-9 <= value <= high + 1e-9
+
+
+@given(ATTEMPTS, st.lists(st.booleans(), min_size=40, max_size=40))
+def test_with_much_data_a_context_tends_to_its_own_statistics(attempts, chosen):
+    context, every = _split(attempts, chosen)
+    if not context:
+        return
+    gaps = []
+    for copies in (1, 1000):
+        own = SystemModel.from_attempts(context * copies)
+        skill = SystemModel.from_attempts(context * copies + every)
+        model = SystemModel.for_context(own, skill)
+        gap = 0.0
+        for i in range(own.d + 1):
+            made, mine = model.groups[i], own.groups[i]
+            if mine.source != i:
+                continue  # the context has no data of its own here
+            gap = max(gap, abs(made.p - mine.p), abs(made.k - mine.k))
+            if mine.p > 0:  # durations relative to the longest one drawn (100 s)
+                gap = max(gap, abs(made.s - mine.s) / 100)
+            if mine.p < 1:
+                gap = max(gap, abs(made.f - mine.f) / 100)
+        gaps.append(gap)
+    # the skill's weight is at most n0 / (n + n0) < 0.01 with a thousand copies
+    assert gaps[1] < 0.01
+    assert gaps[1] <= gaps[0] or gaps[0] < 0.01

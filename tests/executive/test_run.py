@@ -9,10 +9,12 @@ import pytest
 
 from arbitration.store import ModelStore
 from executive import inspection
+from executive.calibrate import calibrate
 from executive.errors import BadInput
 from executive.log import read_log
-from executive.run import MissionSession, RunSpec, run_once
+from executive.run import MissionSession, RunSpec, calibration_trials, open_store, run_once
 from trees.events import DecisionEvent, StatusEvent
+from trees.plan import load_plan
 from trees.runtime import TreeRunner
 from world import World
 
@@ -200,3 +202,46 @@ def test_a_damaged_log_is_read_up_to_the_damage(tmp_path):
     cut = tmp_path / "cut.jsonl"
     cut.write_text("".join(lines[:30]) + lines[30][:20])
     assert read_log(str(cut)).damage == f"{cut}:31: the last line is cut off"
+
+
+def test_calibration_data_without_params_takes_those_of_its_node_s_task(tmp_path):
+    plan = load_plan(SQUARE)
+    old = {"agent": "manipulator", "skill": "manipulator.dock", "run_id": "square#1",
+           "completed": True, "node": "square/side[2]/dock_second",
+           "attempts": [{"duration": 9.0, "failures_before": 0, "outcome": "success",
+                         "t_start": 0.0}]}  # fmt: skip
+    lines = [
+        old,  # written before trials kept params
+        {**old, "node": "elsewhere/dock"},  # another mission's task
+        {**old, "node": None},
+        {**old, "params": {"side": 1, "end": "first"}},  # its own params win
+        {**old, "skill": "manipulator.release"},  # a task of that node, not of this skill
+    ]
+    data = tmp_path / "old.jsonl"
+    data.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    trials = calibration_trials(plan, str(data))
+    assert [t.params and dict(t.params) for t in trials] == [
+        {"side": 2, "end": "second"},
+        None,
+        None,
+        {"side": 1, "end": "first"},
+        None,
+    ]
+    assert all(t.run_id == "calibration:square#1" for t in trials)
+
+
+def test_the_shipped_calibration_keys_the_dock_by_end_in_a_store_file(tmp_path):
+    plan = load_plan(SQUARE)
+    with open_store(str(tmp_path / "s.sqlite"), plan) as store:
+        first = store.system_attempts("manipulator", "manipulator.dock", {"end": "first"})
+        second = store.system_attempts("manipulator", "manipulator.dock", {"end": "second"})
+        every = store.system_attempts("manipulator", "manipulator.dock")
+    assert first and second and len(first) + len(second) == len(every)
+
+
+def test_calibrate_writes_each_trial_with_its_task_s_params(tmp_path):
+    out = tmp_path / "calibration.jsonl"
+    calibrate(SQUARE, runs=1, out=str(out), seed=5)
+    tasks = {task.id: dict(task.params) for task in load_plan(SQUARE).tasks()}
+    trials = [json.loads(line) for line in out.read_text().splitlines()]
+    assert trials and all(t["params"] == tasks[t["node"]] for t in trials)

@@ -106,6 +106,8 @@ def test_failure_re_decides_with_the_failure_counted():
         (1, False, 12.0),
     ]
     assert runtime.store.human_history("alice", "manipulator", DOCK).times == (30.0,)
+    # every segment is recorded with its task's params, for the models of contexts
+    assert [dict(r.params) for r in runtime.store.trials()] == [{"end": "first", "side": 0}] * 2
 
 
 def test_operator_failures_retry_without_a_new_decision():
@@ -264,6 +266,26 @@ def test_the_system_model_follows_another_processs_writes(tmp_path):
     assert after.groups[0].attempts == 2 and after.groups[0].p == 0.5
     mine.close()
     theirs.close()
+
+
+def test_a_decision_reads_the_system_model_of_its_task_s_context():
+    store = ModelStore(":memory:")
+    for end, duration in (("first", 30.0), ("second", 8.0), ("second", 9.0)):
+        store.record_trials([TrialRecord("calibration:1", "manipulator", DOCK, None,
+                                         (AttemptRecord(0, "success", duration, 0.0),), True,
+                                         params={"side": 0, "end": end})])  # fmt: skip
+    keyed = PlanNode("m/dock", "dock", "task", (), skill=DOCK,
+                     params=MappingProxyType({"side": 0, "end": "second"}),
+                     context=MappingProxyType({"end": "second"}))  # fmt: skip
+    second = store.system_model("manipulator", DOCK, {"end": "second"})
+    policy = ScriptedPolicy(["autonomous"])
+    script = {(DOCK, "system"): [("success", 5)]}
+    run(sequence(keyed), script, policy, store=store)
+    (seen,) = policy.situations
+    assert seen.system.groups == second.groups
+    # the second end's 8.5 s pulled by n0 = 10 attempts' worth of the skill's 15.67 s
+    assert seen.system.groups[0].s == pytest.approx((17.0 + 10 * 47.0 / 3) / 12)
+    assert second.groups != store.system_model("manipulator", DOCK).groups
 
 
 def test_the_status_tracker_sees_what_a_full_walk_sees():

@@ -211,3 +211,42 @@ tree:
         "m.yaml:11:41: subtree 'look' has no parameter 'sid' (did you mean 'side'?)",
         "m.yaml:12:49: undefined variable '$nope'",
     ]
+
+
+def test_a_skill_s_context_names_parameters_of_its_action():
+    text = """mission: m
+agents: [manipulator, crane]
+skills:
+  manipulator.dock: {context: [ned, end, end]}
+  manipulator.grasp: {mode: operator, context: [side]}
+  crane.brace: {context: end}
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: manipulator.dock, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:4:32: manipulator.dock has no parameter 'ned' (did you mean 'end'?); "
+        "its parameters: side, end",
+        "m.yaml:4:42: context parameter 'end' is listed twice",
+        "m.yaml:5:48: manipulator.grasp cannot run autonomously, so it has no system model "
+        "to key by context",
+        "m.yaml:6:26: skills.crane.brace.context: Input should be a valid list",
+    ]
+
+
+def test_a_task_s_context_is_its_values_of_the_skill_s_context_params():
+    text = """mission: m
+agents: [manipulator, eye]
+skills:
+  manipulator.dock: {context: [end, side]}
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: manipulator.dock, params: {side: 2, end: second}}
+    - {task: b, skill: eye.acquire, params: {side: 2, end: second}}
+"""
+    dock, acquire = load_plan("m.yaml", text).tasks()
+    assert dict(dock.context) == {"end": "second", "side": 2}
+    assert list(dock.context) == ["end", "side"]  # sorted: one text form
+    assert dict(acquire.context) == {}  # no context: the skill's one model
