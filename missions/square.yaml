@@ -14,10 +14,16 @@ agents: [manipulator, crane, eye]
 
 # Settings of the skills, keyed `agent.action`. `operator_prior` is the
 # expected time (s) of an operator's first trial, used until they have one;
-# `mode` fixes who performs every task of the skill (a pre-scripted task).
+# `mode` fixes who performs every task of the skill (a pre-scripted task);
+# `context` names the task parameters that key the system model (a task's
+# model is made of the attempts of tasks with the same values, borrowing
+# from the skill's other attempts where those are few). Docking the first
+# end takes the system about twice as long as the second (18 s against 10 s
+# a success in the calibration data), so the dock is keyed by `end`; by
+# side, its success rates differ no more than chance would make them.
 skills:
   manipulator.grasp: {mode: operator}
-  manipulator.dock: {operator_prior: 60.0}
+  manipulator.dock: {operator_prior: 60.0, context: [end]}
   eye.acquire: {operator_prior: 20.0}
   crane.brace: {operator_prior: 40.0}
   manipulator.release: {operator_prior: 8.0}

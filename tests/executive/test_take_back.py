@@ -22,7 +22,9 @@ def take_back_mission(directory: Path, c: float = 1.5) -> Path:
     """missions/square.yaml with `take_back: c` and a 15 s dock prior."""
     text = SQUARE.read_text(encoding="utf-8")
     edits = {
-        "manipulator.dock: {operator_prior: 60.0}": "manipulator.dock: {operator_prior: 15.0}",
+        "manipulator.dock: {operator_prior: 60.0, context: [end]}": (
+            "manipulator.dock: {operator_prior: 15.0, context: [end]}"
+        ),
         "  name: principled\n": f"  name: principled\n  take_back: {c}\n",
         "calibration: calibration/square.jsonl": (
             f"calibration: {SQUARE.parent / 'calibration' / 'square.jsonl'}"
