@@ -716,6 +716,25 @@ def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
             assert s.integrity_check() == "ok"
 
 
+def test_many_processes_opening_the_same_version_1_stores_migrate_each_once(tmp_path):
+    go = tmp_path / "go"
+    paths = [tmp_path / f"old{n}.db" for n in range(10)]
+    for path in paths:
+        _version_1_store(path)
+    procs = [_start("open", tmp_path / f"ready{k}", go, *paths) for k in range(4)]
+    for k, proc in enumerate(procs):
+        _wait_for(tmp_path / f"ready{k}", proc)
+    go.touch()
+    _finish(procs)
+    (task,) = store_worker.make_tasks(9, 1)
+    for path in paths:
+        with ModelStore(path) as s:
+            old, *new = s.trials()
+            assert old.run_id == "old#1" and old.params is None
+            assert new == task * 4  # every writer's trials, with their params
+            assert s.integrity_check() == "ok"
+
+
 def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
     path = tmp_path / "shared.db"
     go = tmp_path / "go"
@@ -730,6 +749,7 @@ def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
         reader.record_trials(own)
         before = reader.revision()
         models = {r.skill: reader.system_model(r.agent, r.skill) for r in own}
+        contexts = {r.skill: reader.system_model(r.agent, r.skill, FIRST) for r in own}
         proc = _start("open", tmp_path / "ready", go, path)
         _wait_for(tmp_path / "ready", proc)
         assert reader.revision() == before  # nothing written yet
@@ -745,6 +765,15 @@ def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
             assert reader.system_model("manipulator", skill).groups == expected.groups
             if any(r.skill == skill for r in theirs):
                 assert expected.groups != model.groups
+            # the models of a context follow too (the worker's trials are of the first end)
+            mine = [a.to_attempt() for r in theirs if r.skill == skill for a in r.attempts]
+            of_first = SystemModel.for_context(
+                SystemModel.from_attempts(mine) if mine else None, expected
+            )
+            context = reader.system_model("manipulator", skill, FIRST)
+            assert context.groups == of_first.groups
+            if mine:
+                assert context.groups != contexts[skill].groups
 
 
 def _hang(tmp_path):
