@@ -216,3 +216,15 @@ def test_checking_a_mission_loads_no_physics_and_no_numerics():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "0 []"
+
+
+def test_a_reader_that_goes_away_gets_no_traceback():
+    """`executive ... | head`: the pipe closes early; the command stops
+    quietly instead of printing a BrokenPipeError traceback."""
+    many = " ".join([SQUARE] * 2000)  # more lines than a pipe's buffer holds
+    reader = subprocess.Popen(
+        f"{sys.executable} -m executive validate {many} | head -1",
+        shell=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    out, err = reader.communicate(timeout=60)
+    assert out.strip() and "Traceback" not in err and "BrokenPipe" not in err, err
