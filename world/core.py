@@ -12,6 +12,12 @@ Bodies gain speed only in physics steps (``teleport`` zeroes it), so a scene
 found settled stays settled until the next physics step: the world remembers
 it. Code outside the world that sets a body's velocity calls
 ``velocities_changed()``.
+
+The arm's control body and end effector have no shapes, so where they were
+between two reads leaves no trace in Chipmunk: ``place_arm`` keeps their pose
+and gives it to Chipmunk only before something reads or changes them (a
+physics step, the settle check, a grip, the arm's accessors). Code outside
+the world that reads them calls ``sync()`` first.
 """
 
 from __future__ import annotations
@@ -124,6 +130,8 @@ class World:
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
         self._settled = False  # found settled since the last physics step
+        # the pose place_arm gave the control body and end effector, not yet in Chipmunk
+        self._arm_pose: tuple[tuple[float, float], float] | None = None
         # the tips' offsets on their beams (shapes never move on their bodies)
         self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
                              for tips in sc.tips]
@@ -278,6 +286,7 @@ class World:
         return 0 if trial is None else trial.failures
 
     def _on_finished(self, run: ActionRun) -> None:
+        self.sync()  # between runs, Chipmunk holds the whole scene
         if run in self._active:
             self._active.remove(run)
         if run in self._monitors:
@@ -362,6 +371,7 @@ class World:
     def _moving(self) -> bool:
         if self._settled:
             return False
+        self.sync()
         eps = self._settle_speed
         if chipmunk.any_moving(self._settling, eps, 10 * eps):
             return True
@@ -376,6 +386,7 @@ class World:
     def _physics(self, n: int) -> None:
         sc, pdt = self.scene, self.settings.physics.dt
         probe, space, monitors = sc.probe, sc.space, self._monitors
+        self.sync()
         self._settled = False
         for run in self._active:
             run.wake_tick = 0  # the physics wakes every run
@@ -408,6 +419,7 @@ class World:
 
     def set_hand_mass(self, mass: float) -> None:
         """The end effector's mass (the arm's, or the hand's when teleoperated)."""
+        self.sync()
         ee, size = self.scene.ee, self.settings.bodies.ee_size
         ee.mass = mass
         ee.moment = pymunk.moment_for_box(mass, (size, size))
@@ -423,6 +435,7 @@ class World:
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
         """Beam ``beam`` in the grip, ``offset`` along it from its centre (a dropped
         beam is recovered)."""
+        self.sync()
         sc, arm = self.scene, self.settings.manipulator
         body = sc.beams[beam]
         self.held, self.grip_offset = beam, offset
@@ -435,6 +448,7 @@ class World:
         self.grip_joints = [pivot, gear]
 
     def release_grip(self) -> None:
+        self.sync()
         if self.grip_joints:
             self.scene.space.remove(*self.grip_joints)
         self.grip_joints = []
@@ -490,20 +504,56 @@ class World:
         self, body: pymunk.Body, position: tuple[float, float], angle: float | None = None
     ) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
-        chipmunk.place(self.scene.space, body, position, angle)
+        sc = self.scene
+        if body is sc.ctrl or body is sc.ee:
+            self.sync()
+        chipmunk.place(sc.space, body, position, angle)
 
     def place_arm(self, position: tuple[float, float], angle: float) -> None:
-        """Move the arm's control body and end effector together (and the held beam)."""
-        sc = self.scene
-        space = sc.space
+        """Move the arm's control body and end effector together (and the held
+        beam, at once: its shapes are reindexed). The arm's own pose reaches
+        Chipmunk at the next ``sync``."""
         if self.held is not None:
             # Vec2d's arithmetic of position - Vec2d(grip_offset, 0).rotated(angle)
             off, (x, y) = self.grip_offset, position
             cos, sin = math.cos(angle), math.sin(angle)
             beam_at = (x - (off * cos - 0 * sin), y - (off * sin + 0 * cos))
-            chipmunk.place(space, sc.beams[self.held], beam_at, angle)
-        chipmunk.place(space, sc.ctrl, position, angle)
-        chipmunk.place(space, sc.ee, position, angle)
+            sc = self.scene
+            chipmunk.place(sc.space, sc.beams[self.held], beam_at, angle)
+        self._arm_pose = (position, angle)
+
+    def sync(self) -> None:
+        """Give Chipmunk the arm's pose ``place_arm`` kept back (the control body,
+        then the end effector, placed as ``teleport`` places them)."""
+        pose = self._arm_pose
+        if pose is not None:
+            self._arm_pose = None
+            sc = self.scene
+            position, angle = pose
+            chipmunk.place(sc.space, sc.ctrl, position, angle)
+            chipmunk.place(sc.space, sc.ee, position, angle)
+
+    def arm_pose(self) -> tuple[Vec2d, float]:
+        """The end effector's position and angle."""
+        self.sync()
+        ee = self.scene.ee
+        return Vec2d(*chipmunk.position(ee)), chipmunk.angle(ee)
+
+    def arm_control_position(self) -> tuple[float, float]:
+        """Where the arm's control body is (a plain pair)."""
+        self.sync()
+        return chipmunk.position(self.scene.ctrl)
+
+    def set_arm_velocity(self, velocity: tuple[float, float]) -> None:
+        """The arm's control body moves at ``velocity`` in the physics steps."""
+        self.sync()
+        chipmunk.set_velocity(self.scene.ctrl, velocity)
+
+    def relax_arm(self) -> None:
+        """The control body put where the end effector is: the arm stops pushing."""
+        self.sync()
+        sc = self.scene
+        chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))
 
     # --------------------------------------------------------------- base
     def base_stopped(self, way_back: list[Vec2d]) -> None:
@@ -569,6 +619,7 @@ class World:
 
     # ------------------------------------------------------------ truth
     def state_bytes(self) -> bytes:
+        self.sync()
         buf = bytearray()
         for b in self.scene.space.bodies:
             buf += struct.pack("<6d", *b.position, b.angle, *b.velocity, b.angular_velocity)

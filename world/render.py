@@ -24,6 +24,7 @@ def _poly(shape):
 
 def render(world: World, path: str | Path, title: str | None = None) -> Path:
     """Draw ``world`` as it is now into ``path`` (PNG)."""
+    world.sync()
     sc, s = world.scene, world.settings
     fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
     for c in sc.clutter:

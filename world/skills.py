@@ -430,7 +430,6 @@ class Dock(_Paced):
         w, k, end = self.world, self.params["side"], self.params["end"]
         s = w.settings
         arm, bd = s.manipulator, s.bodies
-        sc = w.scene
         h = s.beam_length / 2
         off = w.grip_offset
         N = w.node_position(self.node)
@@ -459,7 +458,7 @@ class Dock(_Paced):
         tip1 = nhat - u * (reach - arm.press_depth)
         self.ee1 = ee0 + (tip1 - tip0)
         self.ee0, self.theta = ee0, theta
-        self.from_pos, self.from_angle = Vec2d(*sc.ee.position), sc.ee.angle
+        self.from_pos, self.from_angle = w.arm_pose()
         self.to_ee0 = ee0 - self.from_pos
         self.swing = h + off  # the second end's grip, from the pivot
         self.back = -u * arm.insert_speed
@@ -511,10 +510,10 @@ class Dock(_Paced):
             if self.lateral <= arm.lateral_tolerance:
                 w.latch(k, end, self.node)
                 self.latched = True
-                w.scene.ctrl.velocity = (0, 0)
+                w.set_arm_velocity((0, 0))
 
     def _stop(self) -> None:
-        chipmunk.set_velocity(self.world.scene.ctrl, (0, 0))
+        self.world.set_arm_velocity((0, 0))
         self.world.unwatch_contact()
         self.needs_physics = False
 
@@ -524,13 +523,12 @@ class Dock(_Paced):
     def on_step(self, dt: float) -> Verdict | None:
         w, k = self.world, self.params["side"]
         arm = w.settings.manipulator
-        sc = w.scene
         if w.held != k:
             self._stop()
             return Verdict("catastrophic", "grip overloaded: beam dropped")
         if self.latched:
             self._stop()
-            chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))  # relax the push
+            w.relax_arm()
             return _ok("latched")
         # The waits read the grip and the latch, which only the physics changes.
         if self.phase == "repair":
@@ -555,17 +553,17 @@ class Dock(_Paced):
             return None
         if self.phase == "insert":
             # Vec2d's rem = ee1 - ctrl.position; rem / dt or rem.normalized() * speed
-            (ex, ey), (cx, cy) = self.ee1, chipmunk.position(sc.ctrl)
+            (ex, ey), (cx, cy) = self.ee1, w.arm_control_position()
             rx, ry = ex - cx, ey - cy
             length, speed = math.sqrt(rx**2 + ry**2), arm.insert_speed
             if length <= speed * dt:
-                chipmunk.set_velocity(sc.ctrl, (rx / dt, ry / dt))
+                w.set_arm_velocity((rx / dt, ry / dt))
                 self.phase = "press"
             else:
-                chipmunk.set_velocity(sc.ctrl, (rx / length * speed, ry / length * speed))
+                w.set_arm_velocity((rx / length * speed, ry / length * speed))
             return None
         if self.phase == "press":
-            chipmunk.set_velocity(sc.ctrl, (0, 0))
+            w.set_arm_velocity((0, 0))
             self.t_press += dt
             if self.t_press + TIME_EPS >= arm.press_timeout:
                 self.phase = "backoff"
@@ -574,10 +572,10 @@ class Dock(_Paced):
         # backoff
         self.t_back += dt
         if self.t_back <= arm.backoff / arm.insert_speed + TIME_EPS:
-            chipmunk.set_velocity(sc.ctrl, self.back)
+            w.set_arm_velocity(self.back)
             return None
         self._stop()
-        chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))
+        w.relax_arm()
         return _fail(self._why())
 
     def _why(self) -> str:

@@ -93,3 +93,40 @@ def test_the_contact_readers_agree_with_pymunks_arbiter():
     for ours, reversed_, other, length, theirs in seen:
         assert ours and reversed_ and not other
         assert length == theirs > 0
+
+
+def test_the_arm_reaches_chipmunk_when_something_reads_it():
+    world = World(seed=0)
+    sc = world.scene
+    before = tuple(sc.ee.position)
+    world.place_arm((1.5, -0.25), 0.3)
+    assert tuple(sc.ee.position) == before  # kept back: nothing read it yet
+    assert world.arm_pose() == (Vec2d(1.5, -0.25), 0.3)  # the accessor gives it first
+    for body in (sc.ctrl, sc.ee):
+        assert (*body.position, body.angle, *body.velocity) == (1.5, -0.25, 0.3, 0.0, 0.0)
+    world.place_arm((0.5, 0.25), -0.1)
+    world.sync()
+    assert tuple(sc.ctrl.position) == tuple(sc.ee.position) == (0.5, 0.25)
+    # a physics step, a digest and the end of a run give it too
+    for give in (lambda w: w._physics(1), lambda w: w.digest(),
+                 lambda w: w.run("manipulator.move", {"side": 0})):
+        world = World(seed=0)
+        world.place_arm((1.5, -0.25), 0.3)
+        give(world)
+        assert world.scene.ee.angle != 0.0 and world._arm_pose is None
+
+
+def test_a_kept_back_arm_leaves_the_physics_as_placing_it_at_once():
+    held_back, at_once = World(seed=3), World(seed=3)
+    for world in (held_back, at_once):
+        world.scene.nodes[0].velocity = (0.05, 0.0)
+        world.velocities_changed()
+    for i in range(5):
+        pose = ((0.1 * i, 0.2), 0.05 * i)
+        held_back.place_arm(*pose)
+        at_once.place_arm(*pose)
+        at_once.sync()
+        held_back.step()
+        at_once.step()
+    assert held_back.physics_steps == at_once.physics_steps > 0
+    assert held_back.digest() == at_once.digest()
