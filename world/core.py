@@ -36,7 +36,8 @@ import pymunk
 from pymunk import Vec2d
 
 from world import chipmunk
-from world.actions import ACTIONS, CLOCK_DIGITS, TIME_EPS, ActionOutcome, ActionRun, node_of
+from world.actions import ACTIONS, TIME_EPS, ActionOutcome, ActionRun, node_of
+from world.clock import SCALE, Clock
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
@@ -125,7 +126,8 @@ class World:
         self.scene: Scene = build_scene(s, self.rng["layout"])
         self.ticks = 0  # control periods stepped; only ``step`` advances it
         self._dt = s.physics.control_dt
-        self._now = 0.0  # round(ticks * dt), kept by ``step``
+        self._clock = Clock(self._dt)
+        self._now = 0.0  # the clock at ``ticks``, kept by ``step``
         sc = self.scene
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
@@ -324,7 +326,8 @@ class World:
             if not self._settled and self._moving():
                 self._physics(self.settings.physics.substeps)
         ticks = self.ticks = self.ticks + 1
-        self._now = round(ticks * dt, CLOCK_DIGITS)
+        clock = self._clock  # clock.at(ticks), inlined
+        self._now = ticks * clock.nanos / SCALE if ticks < clock.exact_ticks else clock.at(ticks)
         for run in list(active):
             if run.wake_tick <= ticks:
                 run._tick(dt)
@@ -332,10 +335,10 @@ class World:
     def first_tick(self, since: float, deadline: float) -> int:
         """The first tick after this one at which ``now - since + TIME_EPS >=
         deadline`` (``now`` as ``step`` will set it)."""
-        dt = self._dt
+        dt, at = self._dt, self._clock.at
 
         def reached(tick: int) -> bool:
-            return round(tick * dt, CLOCK_DIGITS) - since + TIME_EPS >= deadline
+            return at(tick) - since + TIME_EPS >= deadline
 
         first = self.ticks + 1
         if not math.isfinite(deadline):
