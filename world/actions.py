@@ -174,9 +174,10 @@ class ActionRun:
 
     Lifecycle (owned here): ``World.start`` builds the run and calls
     ``_begin`` -> ``on_start`` (which sets the first controls); at the end of
-    each control period ``World.step`` calls ``_tick`` -> ``on_step(dt)``, which
-    reads the state the physics reached by ``world.now`` and sets the controls
-    for the next period; a returned ``Verdict`` ends the run at ``world.now``.
+    each control period ``World.step`` calls the running run's ``on_step(dt)``,
+    which reads the state the physics reached by ``world.now`` and sets the
+    controls for the next period; a ``Verdict`` it returns ends the run at
+    ``world.now`` (``_finish``).
     ``abort()`` calls ``on_abort`` and ends it with failure "aborted".
 
     A controller that only waits for a time may say so (``sleep_until``): its
@@ -248,13 +249,6 @@ class ActionRun:
         """Nothing to do before ``elapsed + TIME_EPS >= deadline`` (the controllers'
         test of a deadline), unless the physics steps first."""
         self.wake_tick = self.world.first_tick(self.t_start, deadline)
-
-    def _tick(self, dt: float) -> None:
-        if self.status != "running":
-            return
-        verdict = self.on_step(dt)
-        if verdict is not None:
-            self._finish(verdict)
 
     def _finish(self, verdict: Verdict) -> None:
         t_end = self.world.now

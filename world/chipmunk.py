@@ -31,6 +31,7 @@ _get_angle = lib.cpBodyGetAngle
 _get_velocity = lib.cpBodyGetVelocity
 _get_angular_velocity = lib.cpBodyGetAngularVelocity
 _local_to_world = lib.cpBodyLocalToWorld
+_space_step = lib.cpSpaceStep
 _arbiter_shapes = lib.cpArbiterGetShapes
 _total_impulse = lib.cpArbiterTotalImpulse
 _SHAPE_A = ffi.new("cpShape *[1]")  # cpArbiterGetShapes' out-parameters
@@ -81,6 +82,29 @@ def set_position(body: pymunk.Body, position: tuple[float, float]) -> None:
 def set_velocity(body: pymunk.Body, velocity: tuple[float, float]) -> None:
     """``body.velocity = velocity``."""
     _set_velocity(body._body, velocity)
+
+
+def step(space: pymunk.Space, dt: float) -> None:
+    """``space.step(dt)``: the same ``cpSpaceStep``, without pymunk's Python
+    around it when it has nothing to do (no body added to check, no shape
+    removed to keep alive, not threaded; a callback that queues changes is refused)."""
+    if space._bodies_to_check or space._removed_shapes or space.threaded:
+        space.step(dt)
+        return
+    space._locked = True
+    try:
+        _space_step(space._space, dt)
+    finally:
+        space._locked = False
+    if space._add_later or space._remove_later or space._post_step_callbacks:
+        raise RuntimeError("a callback changed the space during a step: use space.step")
+
+
+def distance(body: pymunk.Body, other: pymunk.Body, local: tuple[float, float]) -> float:
+    """Vec2d's ``(body.position - other.local_to_world(local)).length``."""
+    p = _get_position(body._body)
+    q = _local_to_world(other._body, local)
+    return math.sqrt((p.x - q.x) ** 2 + (p.y - q.y) ** 2)
 
 
 def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bool:

@@ -131,6 +131,8 @@ class World:
         sc = self.scene
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
+        self._substeps, self._physics_dt = s.physics.substeps, s.physics.dt
+        self._drop_distance = s.manipulator.drop_distance
         self._settled = False  # found settled since the last physics step
         # the pose place_arm gave the control body and end effector, not yet in Chipmunk
         self._arm_pose: tuple[tuple[float, float], float] | None = None
@@ -317,20 +319,23 @@ class World:
         """Advance one control period: the physics (only if something physical is
         happening), the clock, then every active run's controller, which reads the
         new state and sets the controls for the next period."""
-        dt, active = self._dt, self._active
+        active = self._active
         for run in active:
             if run.needs_physics:
-                self._physics(self.settings.physics.substeps)
+                self._physics(self._substeps)
                 break
         else:
             if not self._settled and self._moving():
-                self._physics(self.settings.physics.substeps)
+                self._physics(self._substeps)
         ticks = self.ticks = self.ticks + 1
         clock = self._clock  # clock.at(ticks), inlined
         self._now = ticks * clock.nanos / SCALE if ticks < clock.exact_ticks else clock.at(ticks)
-        for run in list(active):
-            if run.wake_tick <= ticks:
-                run._tick(dt)
+        dt = self._dt
+        for run in tuple(active):  # a run that finishes leaves ``active``
+            if run.wake_tick <= ticks and run.status == "running":
+                verdict = run.on_step(dt)
+                if verdict is not None:
+                    run._finish(verdict)
 
     def first_tick(self, since: float, deadline: float) -> int:
         """The first tick after this one at which ``now - since + TIME_EPS >=
@@ -387,21 +392,25 @@ class World:
         self._settled = False
 
     def _physics(self, n: int) -> None:
-        sc, pdt = self.scene, self.settings.physics.dt
+        sc, pdt = self.scene, self._physics_dt
         probe, space, monitors = sc.probe, sc.space, self._monitors
+        step, distance, beams, ee = chipmunk.step, chipmunk.distance, sc.beams, sc.ee
         self.sync()
         self._settled = False
         for run in self._active:
             run.wake_tick = 0  # the physics wakes every run
         for _ in range(n):
             probe.force = 0.0
-            space.step(pdt)
+            step(space, pdt)
             self.physics_steps += 1
             if probe.error is not None:
                 err, probe.error = probe.error, None
                 raise RuntimeError(f"collision callback failed: {err}")
-            if self.held is not None:
-                self._check_grip(self.held)
+            held = self.held
+            # the grip slips: the end effector too far from where it holds the beam
+            if (held is not None and distance(ee, beams[held], (self.grip_offset, 0))
+                    > self._drop_distance):
+                self.drop_beam()
             for run in monitors:
                 run.on_physics_step(pdt)
 
@@ -428,13 +437,6 @@ class World:
         ee.moment = pymunk.moment_for_box(mass, (size, size))
 
     # -------------------------------------------------------- grip, latch
-    def _check_grip(self, held: int) -> None:
-        gx, gy = chipmunk.local_to_world(self.scene.beams[held], (self.grip_offset, 0))
-        ex, ey = chipmunk.position(self.scene.ee)
-        # Vec2d's (ee.position - grip).length
-        if math.sqrt((ex - gx) ** 2 + (ey - gy) ** 2) > self.settings.manipulator.drop_distance:
-            self.drop_beam()
-
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
         """Beam ``beam`` in the grip, ``offset`` along it from its centre (a dropped
         beam is recovered)."""

@@ -493,15 +493,19 @@ class Dock(_Paced):
         w.monitor(self)
         self.phase = "insert"
         self.t_press = 0.0
+        arm = w.settings.manipulator  # what each physics step reads, bound once
+        self.probe, self.latch_force, self.latch_frames = (
+            w.scene.probe, arm.latch_force, arm.latch_frames)
 
     def on_physics_step(self, dt: float) -> None:
-        w, arm = self.world, self.world.settings.manipulator
-        if self.latched or w.held != self.params["side"]:
+        if self.latched or self.world.held != self.params["side"]:
             return
-        f = w.contact_force
-        self.peak = max(self.peak, f)
-        self.count = self.count + 1 if f >= arm.latch_force else 0
-        if self.count >= arm.latch_frames:
+        f = self.probe.force  # world.contact_force
+        if f > self.peak:
+            self.peak = f
+        self.count = self.count + 1 if f >= self.latch_force else 0
+        if self.count >= self.latch_frames:
+            w, arm = self.world, self.world.settings.manipulator
             k, end = self.params["side"], self.params["end"]
             beam = w.scene.beams[k]
             axis = Vec2d(1, 0).rotated(beam.angle)

@@ -130,3 +130,42 @@ def test_a_kept_back_arm_leaves_the_physics_as_placing_it_at_once():
         at_once.step()
     assert held_back.physics_steps == at_once.physics_steps > 0
     assert held_back.digest() == at_once.digest()
+
+
+def test_step_is_pymunks_step():
+    world = World(seed=2)
+    world.scene.nodes[0].velocity = (0.3, 0.1)
+    world.place_arm((1.0, 0.0), 0.2)
+    world.sync()
+    ours = world.scene.space
+    theirs = ours.copy()
+    for _ in range(50):
+        chipmunk.step(ours, 0.01)
+        theirs.step(0.01)
+    def state(space: pymunk.Space) -> list:
+        return [(*b.position, b.angle, *b.velocity, b.angular_velocity,
+                 sorted(tuple(s.bb) for s in b.shapes)) for b in space.bodies]
+
+    assert state(ours) == state(theirs)
+    assert any(b.velocity != (0, 0) for b in ours.bodies)  # the steps moved something
+    assert not ours._locked
+
+
+def test_step_refuses_a_callback_that_changes_the_space():
+    space, body, _ = _pair(pymunk.Body.DYNAMIC)
+    space.step(0.01)  # pymunk checks the new bodies first
+    space.on_collision(post_solve=lambda arb, space, data: space.add(pymunk.Body()))
+    body.position = (0.3, -0.2)  # the two bodies overlap
+    try:
+        chipmunk.step(space, 0.01)
+    except RuntimeError as e:
+        assert "changed the space" in str(e)
+    else:
+        raise AssertionError("a queued change went unnoticed")
+
+
+def test_distance_is_vec2ds():
+    _, one, other = _pair(pymunk.Body.DYNAMIC)
+    other.position = (0.7, 0.4)
+    assert chipmunk.distance(one, other, (0.02, 0)) == (
+        one.position - other.local_to_world((0.02, 0))).length
