@@ -43,16 +43,25 @@ def place(
     body: pymunk.Body,
     position: tuple[float, float],
     angle: float | None = None,
+    still: set[pymunk.Body] | None = None,
 ) -> None:
     """``body.position = position`` (then ``body.angle = angle``), velocities
-    zeroed unless the body is static, its shapes reindexed in ``space``."""
+    zeroed unless the body is static, its shapes reindexed in ``space``.
+
+    ``still``: the bodies whose velocities are zero already (so they are not
+    set again: setting a value it holds leaves a body as it was); the body
+    placed joins them.
+    """
     ptr = body._body
     _set_position(ptr, position)
     if angle is not None:
         _set_angle(ptr, angle)
-    if _get_type(ptr) != _STATIC:
-        _set_velocity(ptr, _ZERO)
-        _set_angular_velocity(ptr, 0.0)
+    if still is None or body not in still:
+        if _get_type(ptr) != _STATIC:
+            _set_velocity(ptr, _ZERO)
+            _set_angular_velocity(ptr, 0.0)
+        if still is not None:
+            still.add(body)
     if body._shapes:
         _reindex(space._space, ptr)
 

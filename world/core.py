@@ -136,6 +136,8 @@ class World:
         self._settled = False  # found settled since the last physics step
         # the pose place_arm gave the control body and end effector, not yet in Chipmunk
         self._arm_pose: tuple[tuple[float, float], float] | None = None
+        # bodies placed since the last physics step or velocity change: at rest
+        self._still: set[pymunk.Body] = set()
         # the tips' offsets on their beams (shapes never move on their bodies)
         self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
                              for tips in sc.tips]
@@ -390,6 +392,7 @@ class World:
         """Something outside the world set a body's velocity: check the scene
         for motion again before the next period."""
         self._settled = False
+        self._still.clear()
 
     def _physics(self, n: int) -> None:
         sc, pdt = self.scene, self._physics_dt
@@ -397,6 +400,7 @@ class World:
         step, distance, beams, ee = chipmunk.step, chipmunk.distance, sc.beams, sc.ee
         self.sync()
         self._settled = False
+        self._still.clear()
         for run in self._active:
             run.wake_tick = 0  # the physics wakes every run
         for _ in range(n):
@@ -512,7 +516,7 @@ class World:
         sc = self.scene
         if body is sc.ctrl or body is sc.ee:
             self.sync()
-        chipmunk.place(sc.space, body, position, angle)
+        chipmunk.place(sc.space, body, position, angle, self._still)
 
     def place_arm(self, position: tuple[float, float], angle: float) -> None:
         """Move the arm's control body and end effector together (and the held
@@ -524,7 +528,7 @@ class World:
             cos, sin = math.cos(angle), math.sin(angle)
             beam_at = (x - (off * cos - 0 * sin), y - (off * sin + 0 * cos))
             sc = self.scene
-            chipmunk.place(sc.space, sc.beams[self.held], beam_at, angle)
+            chipmunk.place(sc.space, sc.beams[self.held], beam_at, angle, self._still)
         self._arm_pose = (position, angle)
 
     def sync(self) -> None:
@@ -534,9 +538,9 @@ class World:
         if pose is not None:
             self._arm_pose = None
             sc = self.scene
-            position, angle = pose
-            chipmunk.place(sc.space, sc.ctrl, position, angle)
-            chipmunk.place(sc.space, sc.ee, position, angle)
+            position, angle, still = *pose, self._still
+            chipmunk.place(sc.space, sc.ctrl, position, angle, still)
+            chipmunk.place(sc.space, sc.ee, position, angle, still)
 
     def arm_pose(self) -> tuple[Vec2d, float]:
         """The end effector's position and angle."""
@@ -552,7 +556,9 @@ class World:
     def set_arm_velocity(self, velocity: tuple[float, float]) -> None:
         """The arm's control body moves at ``velocity`` in the physics steps."""
         self.sync()
-        chipmunk.set_velocity(self.scene.ctrl, velocity)
+        ctrl = self.scene.ctrl
+        chipmunk.set_velocity(ctrl, velocity)
+        self._still.discard(ctrl)
 
     def relax_arm(self) -> None:
         """The control body put where the end effector is: the arm stops pushing."""

@@ -1,5 +1,7 @@
 """world.chipmunk makes the same Chipmunk calls as pymunk's own properties."""
 
+import math
+
 import pymunk
 from pymunk import Vec2d
 
@@ -169,3 +171,29 @@ def test_distance_is_vec2ds():
     other.position = (0.7, 0.4)
     assert chipmunk.distance(one, other, (0.02, 0)) == (
         one.position - other.local_to_world((0.02, 0))).length
+
+
+def test_place_skips_zeroing_only_the_velocities_known_to_be_zero():
+    space, body, _ = _pair(pymunk.Body.DYNAMIC)
+    still: set[pymunk.Body] = set()
+    chipmunk.place(space, body, (0.1, 0.1), None, still)
+    assert body.velocity == (0, 0) and body.angular_velocity == 0 and still == {body}
+    body.velocity = (1.0, 0.0)  # behind the caller's back: it trusts ``still``
+    chipmunk.place(space, body, (0.2, 0.1), None, still)
+    assert body.velocity == (1.0, 0.0) and body.position == (0.2, 0.1)
+
+
+def test_a_teleport_after_a_physics_step_zeroes_the_speed_it_gave():
+    world = World(seed=0)
+    beam, node = world.scene.beams[0], world.scene.nodes[0]
+    node.velocity = (2.0, 0.0)
+    world.velocities_changed()
+    world.teleport(beam, world.node_position(0) + Vec2d(0.15, 0.0), math.pi / 2)  # in its way
+    world._physics(6)  # the node hits the beam
+    assert beam.velocity.length > 0.01
+    world.teleport(beam, (0.0, -2.0), 0.0)
+    assert beam.velocity == (0, 0) and beam.angular_velocity == 0
+    beam.velocity = (0.5, 0.0)  # set outside the world, as its docstring asks
+    world.velocities_changed()
+    world.teleport(beam, (0.0, -2.5), 0.0)
+    assert beam.velocity == (0, 0)
