@@ -209,6 +209,7 @@ class ActionRun:
         self.failures_before = trial.failures  # within the trial so far, ground truth
         self.t_start = world.now
         self.status = "pending"
+        self.done = False  # status == "done": a plain attribute, read every period
         self.outcome: ActionOutcome | None = None
         self.phase = ""
         self.notes: dict[str, Any] = {}
@@ -227,10 +228,6 @@ class ActionRun:
     def elapsed(self) -> float:
         """Simulated seconds since the run started."""
         return self.world.now - self.t_start
-
-    @property
-    def done(self) -> bool:
-        return self.status == "done"
 
     def __repr__(self) -> str:
         return (
@@ -260,7 +257,7 @@ class ActionRun:
             detail=verdict.detail,
             by=self.by,
         )
-        self.status = "done"
+        self.status, self.done = "done", True
         self.needs_physics = False
         self.world._on_finished(self)
 

@@ -32,6 +32,7 @@ _get_velocity = lib.cpBodyGetVelocity
 _get_angular_velocity = lib.cpBodyGetAngularVelocity
 _local_to_world = lib.cpBodyLocalToWorld
 _space_step = lib.cpSpaceStep
+_shape_query = lib.cpSpaceShapeQuery
 _arbiter_shapes = lib.cpArbiterGetShapes
 _total_impulse = lib.cpArbiterTotalImpulse
 _SHAPE_A = ffi.new("cpShape *[1]")  # cpArbiterGetShapes' out-parameters
@@ -125,6 +126,12 @@ def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bo
         if abs(v.x) > speed or abs(v.y) > speed or abs(_get_angular_velocity(ptr)) > spin:
             return True
     return False
+
+
+def touches(space: pymunk.Space, shape: pymunk.Shape) -> bool:
+    """Does ``shape`` touch a shape of ``space``, sensors aside (what
+    ``space.shape_query(shape)`` finds, without building its answer)?"""
+    return bool(_shape_query(space._space, shape._shape, ffi.NULL, ffi.NULL))
 
 
 def between(arbiter: pymunk.Arbiter, one: pymunk.Shape, other: pymunk.Shape) -> bool:

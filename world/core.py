@@ -127,7 +127,9 @@ class World:
         self.ticks = 0  # control periods stepped; only ``step`` advances it
         self._dt = s.physics.control_dt
         self._clock = Clock(self._dt)
-        self._now = 0.0  # the clock at ``ticks``, kept by ``step``
+        # Simulated seconds since the world was built: the clock at ``ticks``,
+        # kept by ``step`` (a plain attribute, read many times a period; not to be set)
+        self.now = 0.0
         sc = self.scene
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
@@ -196,11 +198,6 @@ class World:
                             math.pi / 4, cl.clutter_size, cl.friction)  # diagonal to it
 
     # ------------------------------------------------------------ geometry
-    @property
-    def now(self) -> float:
-        """Simulated seconds since the world was built."""
-        return self._now
-
     @property
     def dt(self) -> float:
         """The control period: what one ``step`` advances the clock by."""
@@ -331,7 +328,7 @@ class World:
                 self._physics(self._substeps)
         ticks = self.ticks = self.ticks + 1
         clock = self._clock  # clock.at(ticks), inlined
-        self._now = ticks * clock.nanos / SCALE if ticks < clock.exact_ticks else clock.at(ticks)
+        self.now = ticks * clock.nanos / SCALE if ticks < clock.exact_ticks else clock.at(ticks)
         dt = self._dt
         for run in tuple(active):  # a run that finishes leaves ``active``
             if run.wake_tick <= ticks and run.status == "running":

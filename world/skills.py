@@ -435,6 +435,7 @@ class Dock(_Paced):
         N = w.node_position(self.node)
         self.node_start = Vec2d(*N)
         reach = bd.node_radius + bd.tip_radius
+        self.first = end == "first"
         if end == "first":
             d, _ = side_frame(s, k)
             u = -d
@@ -476,7 +477,7 @@ class Dock(_Paced):
 
     def _pose(self, f: float) -> tuple[tuple[float, float], float]:
         """The arm's pose a share ``f`` of the way through the transport."""
-        if self.params["end"] == "first":
+        if self.first:
             # Vec2d's from_pos + (ee0 - from_pos) * f
             (x, y), (dx, dy) = self.from_pos, self.to_ee0
             return (x + dx * f, y + dy * f), self.from_angle + self.dtheta * f
@@ -525,37 +526,39 @@ class Dock(_Paced):
         self._stop()
 
     def on_step(self, dt: float) -> Verdict | None:
-        w, k = self.world, self.params["side"]
-        arm = w.settings.manipulator
-        if w.held != k:
+        w = self.world
+        if w.held != self.params["side"]:
             self._stop()
             return Verdict("catastrophic", "grip overloaded: beam dropped")
         if self.latched:
             self._stop()
             w.relax_arm()
             return _ok("latched")
+        phase = self.phase
+        if phase == "transport":  # the most frequent phase first
+            tp = self.tp = self.tp + dt
+            f = min(1.0, tp / self.t_transport) if self.t_transport > 0 else 1.0
+            position, angle = self._pose(f)
+            w.place_arm(position, angle)
+            if f >= 1.0:
+                self._start_insert()
+            return None
         # The waits read the grip and the latch, which only the physics changes.
-        if self.phase == "repair":
+        if phase == "repair":
             if self.elapsed + TIME_EPS >= self.repair:
                 self.phase = "fix crane" if self.fix > 0 else "transport"
             else:
                 self.sleep_until(self.repair)
             return None
-        if self.phase == "fix crane":
+        if phase == "fix crane":
             if self.elapsed + TIME_EPS >= self.repair + self.fix:
                 w.brace_by_hand(self.node)
                 self.phase = "transport"
             else:
                 self.sleep_until(self.repair + self.fix)
             return None
-        if self.phase == "transport":
-            self.tp += dt
-            f = min(1.0, self.tp / self.t_transport) if self.t_transport > 0 else 1.0
-            w.place_arm(*self._pose(f))
-            if f >= 1.0:
-                self._start_insert()
-            return None
-        if self.phase == "insert":
+        arm = w.settings.manipulator
+        if phase == "insert":
             # Vec2d's rem = ee1 - ctrl.position; rem / dt or rem.normalized() * speed
             (ex, ey), (cx, cy) = self.ee1, w.arm_control_position()
             rx, ry = ex - cx, ey - cy
@@ -566,7 +569,7 @@ class Dock(_Paced):
             else:
                 w.set_arm_velocity((rx / length * speed, ry / length * speed))
             return None
-        if self.phase == "press":
+        if phase == "press":
             w.set_arm_velocity((0, 0))
             self.t_press += dt
             if self.t_press + TIME_EPS >= arm.press_timeout:
@@ -702,9 +705,10 @@ class Move(_Paced):
         heading = self.headings[min(self.seg, last - 1)]
         p = (x, y)
         w.teleport(base, p, heading)
-        hits = [h.shape for h in w.scene.space.shape_query(w.scene.base_shape)
-                if h.shape is not None]
-        if hits:
+        sc = w.scene
+        # the scene has no sensors: touching is hitting (and rare: then what it hit)
+        if chipmunk.touches(sc.space, sc.base_shape):
+            hits = [h.shape for h in sc.space.shape_query(sc.base_shape) if h.shape is not None]
             w.teleport(base, old, old_angle)
             w.base_stopped(self._way_back())
             what = "clutter" if hits[0].collision_type == CT_CLUTTER else "the structure"

@@ -197,3 +197,17 @@ def test_a_teleport_after_a_physics_step_zeroes_the_speed_it_gave():
     world.velocities_changed()
     world.teleport(beam, (0.0, -2.5), 0.0)
     assert beam.velocity == (0, 0)
+
+
+def test_touches_is_whether_shape_query_finds_anything():
+    world = World(seed=4)  # clutter on the plane
+    sc = world.scene
+    assert not any(shape.sensor for shape in sc.space.shapes)  # else touching is not hitting
+    found = set()
+    for x in range(-10, 40):
+        for y in range(-10, 40, 3):
+            world.teleport(sc.base, (0.1 * x, 0.1 * y), 0.3 * x)
+            hit = bool(sc.space.shape_query(sc.base_shape))
+            assert chipmunk.touches(sc.space, sc.base_shape) == hit
+            found.add(hit)
+    assert found == {True, False}
