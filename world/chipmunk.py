@@ -33,6 +33,9 @@ _get_angular_velocity = lib.cpBodyGetAngularVelocity
 _local_to_world = lib.cpBodyLocalToWorld
 _space_step = lib.cpSpaceStep
 _shape_query = lib.cpSpaceShapeQuery
+_segment_query_first = lib.cpSpaceSegmentQueryFirst
+_shape_body = lib.cpShapeGetBody
+_SEGMENT_INFO = ffi.new("cpSegmentQueryInfo *")  # cpSpaceSegmentQueryFirst's out-parameter
 _arbiter_shapes = lib.cpArbiterGetShapes
 _total_impulse = lib.cpArbiterTotalImpulse
 _SHAPE_A = ffi.new("cpShape *[1]")  # cpArbiterGetShapes' out-parameters
@@ -132,6 +135,23 @@ def touches(space: pymunk.Space, shape: pymunk.Shape) -> bool:
     """Does ``shape`` touch a shape of ``space``, sensors aside (what
     ``space.shape_query(shape)`` finds, without building its answer)?"""
     return bool(_shape_query(space._space, shape._shape, ffi.NULL, ffi.NULL))
+
+
+def first_hit_elsewhere(
+    space: pymunk.Space,
+    start: tuple[float, float],
+    end: tuple[float, float],
+    shape_filter: pymunk.ShapeFilter,
+    bodies: tuple[pymunk.Body, ...],
+) -> bool:
+    """Does the segment ``start``-``end`` hit a shape first, and one on none of
+    ``bodies``? (``space.segment_query_first(start, end, 0.0, shape_filter)``
+    is not None and its shape's body not in ``bodies``.)"""
+    shape = _segment_query_first(space._space, start, end, 0.0, shape_filter, _SEGMENT_INFO)
+    if shape == ffi.NULL:
+        return False
+    body = _shape_body(shape)
+    return all(body != b._body for b in bodies)
 
 
 def between(arbiter: pymunk.Arbiter, one: pymunk.Shape, other: pymunk.Shape) -> bool:

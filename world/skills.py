@@ -141,34 +141,39 @@ def seat_beam(w: World, k: int, offset: float) -> None:
 
 # -------------------------------------------------------------- acquire
 def line_of_sight(
-    world: World, eye: Vec2d, heading: float, point: Vec2d, bodies: set[pymunk.Body]
+    world: World,
+    eye: tuple[float, float],
+    heading: float,
+    point: tuple[float, float],
+    bodies: tuple[pymunk.Body, ...],
 ) -> str | None:
-    """None when ``point`` is seen from ``eye``; otherwise why not."""
+    """None when ``point`` is seen from ``eye``; otherwise why not. On plain
+    pairs: Vec2d's arithmetic of to = point - eye, to.length, to.angle."""
     es = world.settings.eye
-    to = point - eye
-    if to.length > es.range:
+    (px, py), (ex, ey) = point, eye
+    dx, dy = px - ex, py - ey
+    if math.sqrt(dx**2 + dy**2) > es.range:
         return "target out of range"
-    if abs(_angle_diff(heading, to.angle)) > math.radians(es.fov_deg) / 2:
+    if abs(_angle_diff(heading, math.atan2(dy, dx))) > math.radians(es.fov_deg) / 2:
         return "target out of the field of view"
-    hit = world.scene.space.segment_query_first(eye, point, 0.0, LOS_FILTER)
-    if hit is None or hit.shape.body in bodies:
-        return None
-    return "line of sight blocked"
+    if chipmunk.first_hit_elsewhere(world.scene.space, eye, point, LOS_FILTER, bodies):
+        return "line of sight blocked"
+    return None
 
 
-def targets(world: World, side: int, end: str) -> tuple[list[Vec2d], set[pymunk.Body]]:
-    """The points an acquisition must see (node, beam tip) and the bodies that count."""
+def targets_blocked(world: World, side: int, end: str, eye: tuple[float, float]) -> str | None:
+    """None when the eye at ``eye``, looking at them, sees both targets: the
+    node beam ``side``'s ``end`` docks into and that tip (only their bodies do
+    not block the view)."""
     node = node_of(side, end)
     sc = world.scene
-    return [world.node_position(node), world.tip_position(side, end)], {
-        sc.nodes[node], sc.beams[side]}
-
-
-def targets_blocked(world: World, side: int, end: str, eye: Vec2d) -> str | None:
-    """None when the eye at ``eye``, looking at them, sees both targets."""
-    pts, bodies = targets(world, side, end)
-    heading = ((pts[0] + pts[1]) / 2 - eye).angle
-    for p in pts:
+    nx, ny = chipmunk.position(sc.nodes[node])
+    tx, ty = world.tip_position(side, end)
+    ex, ey = eye
+    # Vec2d's ((node + tip) / 2 - eye).angle
+    heading = math.atan2((ny + ty) / 2 - ey, (nx + tx) / 2 - ex)
+    bodies = (sc.nodes[node], sc.beams[side])
+    for p in ((nx, ny), (tx, ty)):
         why = line_of_sight(world, eye, heading, p, bodies)
         if why is not None:
             return why
@@ -178,10 +183,7 @@ def targets_blocked(world: World, side: int, end: str, eye: Vec2d) -> str | None
 class Acquire(_Paced):
     """The roving eye acquires beam ``side``'s ``end`` and the node it docks into."""
 
-    def _targets(self) -> tuple[list[Vec2d], set[pymunk.Body]]:
-        return targets(self.world, self.params["side"], self.params["end"])
-
-    def _blocked(self, eye: Vec2d) -> str | None:
+    def _blocked(self, eye: tuple[float, float]) -> str | None:
         return targets_blocked(self.world, self.params["side"], self.params["end"], eye)
 
     def on_start(self) -> Verdict | None:
@@ -235,8 +237,9 @@ class Acquire(_Paced):
         self.look += dt
         if self.look + TIME_EPS >= self.next_frame:
             self.next_frame += es.frame_time
-            jitter = w.rng["sensing"].normal(0.0, es.jitter, size=2)
-            why = self._blocked(eye.position + Vec2d(*jitter))
+            jx, jy = w.rng["sensing"].normal(0.0, es.jitter, size=2)
+            ex, ey = chipmunk.position(eye)
+            why = self._blocked((ex + jx, ey + jy))  # Vec2d's eye.position + Vec2d(*jitter)
             if why is None:
                 self.count += 1
             else:

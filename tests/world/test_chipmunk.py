@@ -211,3 +211,20 @@ def test_touches_is_whether_shape_query_finds_anything():
             assert chipmunk.touches(sc.space, sc.base_shape) == hit
             found.add(hit)
     assert found == {True, False}
+
+
+def test_first_hit_elsewhere_reads_pymunks_segment_query():
+    from world.scene import LOS_FILTER
+
+    world = World(seed=4)
+    sc = world.scene
+    mine = (sc.nodes[1], sc.beams[0])
+    answers = set()
+    for x in range(-5, 20):
+        for y in range(-5, 20, 2):
+            start, end = (0.1 * x, 0.1 * y), (1.3 - 0.07 * x, 0.05 * y)
+            hit = sc.space.segment_query_first(start, end, 0.0, LOS_FILTER)
+            theirs = hit is not None and hit.shape.body not in mine
+            assert chipmunk.first_hit_elsewhere(sc.space, start, end, LOS_FILTER, mine) == theirs
+            answers.add((hit is None, theirs))
+    assert answers == {(True, False), (False, False), (False, True)}  # each case met
