@@ -665,6 +665,10 @@ class Move(_Paced):
         if self.operator is not None and self.slip and seen:
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
             way = way + (near - way).normalized() * tele.move_slip
+        # the clutter as seen, as plain floats (the same values), and the speeds near it
+        self.seen_at = [(float(x), float(y)) for (x, y), _ in seen]
+        self.zone, self.clutter_speed, self.open_speed = (
+            mv.clutter_zone, mv.clutter_speed, mv.open_speed)
         self.path = [start, *back, way, goal]
         self.headings = [(b - a).angle for a, b in zip(self.path, self.path[1:], strict=False)]
         self.home = len(back)  # index of the station in the path
@@ -680,12 +684,11 @@ class Move(_Paced):
     def _speed(self, p: tuple[float, float]) -> float:
         if self.speed is not None:
             return self.speed
-        mv = self.world.settings.move
-        (x, y), zone = p, mv.clutter_zone
-        for (cx, cy), _ in self.seen:
+        (x, y), zone = p, self.zone
+        for cx, cy in self.seen_at:
             if math.sqrt((x - cx) ** 2 + (y - cy) ** 2) < zone:  # Vec2d's (p - c).length
-                return mv.clutter_speed
-        return mv.open_speed
+                return self.clutter_speed
+        return self.open_speed
 
     def on_step(self, dt: float) -> Verdict | None:
         w = self.world
