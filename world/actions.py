@@ -174,9 +174,10 @@ class ActionRun:
 
     Lifecycle (owned here): ``World.start`` builds the run and calls
     ``_begin`` -> ``on_start`` (which sets the first controls); at the end of
-    each control period ``World.step`` calls ``_tick`` -> ``on_step(dt)``, which
-    reads the state the physics reached by ``world.now`` and sets the controls
-    for the next period; a returned ``Verdict`` ends the run at ``world.now``.
+    each control period ``World.step`` calls the running run's ``on_step(dt)``,
+    which reads the state the physics reached by ``world.now`` and sets the
+    controls for the next period; a ``Verdict`` it returns ends the run at
+    ``world.now`` (``_finish``).
     ``abort()`` calls ``on_abort`` and ends it with failure "aborted".
 
     A controller that only waits for a time may say so (``sleep_until``): its
@@ -208,6 +209,7 @@ class ActionRun:
         self.failures_before = trial.failures  # within the trial so far, ground truth
         self.t_start = world.now
         self.status = "pending"
+        self.done = False  # status == "done": a plain attribute, read every period
         self.outcome: ActionOutcome | None = None
         self.phase = ""
         self.notes: dict[str, Any] = {}
@@ -227,10 +229,6 @@ class ActionRun:
         """Simulated seconds since the run started."""
         return self.world.now - self.t_start
 
-    @property
-    def done(self) -> bool:
-        return self.status == "done"
-
     def __repr__(self) -> str:
         return (
             f"<{type(self).__name__} #{self.run_id} {self.skill} {self.params} "
@@ -249,13 +247,6 @@ class ActionRun:
         test of a deadline), unless the physics steps first."""
         self.wake_tick = self.world.first_tick(self.t_start, deadline)
 
-    def _tick(self, dt: float) -> None:
-        if self.status != "running":
-            return
-        verdict = self.on_step(dt)
-        if verdict is not None:
-            self._finish(verdict)
-
     def _finish(self, verdict: Verdict) -> None:
         t_end = self.world.now
         self.outcome = ActionOutcome(
@@ -266,7 +257,7 @@ class ActionRun:
             detail=verdict.detail,
             by=self.by,
         )
-        self.status = "done"
+        self.status, self.done = "done", True
         self.needs_physics = False
         self.world._on_finished(self)
 

@@ -31,6 +31,11 @@ _get_angle = lib.cpBodyGetAngle
 _get_velocity = lib.cpBodyGetVelocity
 _get_angular_velocity = lib.cpBodyGetAngularVelocity
 _local_to_world = lib.cpBodyLocalToWorld
+_space_step = lib.cpSpaceStep
+_shape_query = lib.cpSpaceShapeQuery
+_segment_query_first = lib.cpSpaceSegmentQueryFirst
+_shape_body = lib.cpShapeGetBody
+_SEGMENT_INFO = ffi.new("cpSegmentQueryInfo *")  # cpSpaceSegmentQueryFirst's out-parameter
 _arbiter_shapes = lib.cpArbiterGetShapes
 _total_impulse = lib.cpArbiterTotalImpulse
 _SHAPE_A = ffi.new("cpShape *[1]")  # cpArbiterGetShapes' out-parameters
@@ -42,16 +47,25 @@ def place(
     body: pymunk.Body,
     position: tuple[float, float],
     angle: float | None = None,
+    still: set[pymunk.Body] | None = None,
 ) -> None:
     """``body.position = position`` (then ``body.angle = angle``), velocities
-    zeroed unless the body is static, its shapes reindexed in ``space``."""
+    zeroed unless the body is static, its shapes reindexed in ``space``.
+
+    ``still``: the bodies whose velocities are zero already (so they are not
+    set again: setting a value it holds leaves a body as it was); the body
+    placed joins them.
+    """
     ptr = body._body
     _set_position(ptr, position)
     if angle is not None:
         _set_angle(ptr, angle)
-    if _get_type(ptr) != _STATIC:
-        _set_velocity(ptr, _ZERO)
-        _set_angular_velocity(ptr, 0.0)
+    if still is None or body not in still:
+        if _get_type(ptr) != _STATIC:
+            _set_velocity(ptr, _ZERO)
+            _set_angular_velocity(ptr, 0.0)
+        if still is not None:
+            still.add(body)
     if body._shapes:
         _reindex(space._space, ptr)
 
@@ -83,6 +97,29 @@ def set_velocity(body: pymunk.Body, velocity: tuple[float, float]) -> None:
     _set_velocity(body._body, velocity)
 
 
+def step(space: pymunk.Space, dt: float) -> None:
+    """``space.step(dt)``: the same ``cpSpaceStep``, without pymunk's Python
+    around it when it has nothing to do (no body added to check, no shape
+    removed to keep alive, not threaded; a callback that queues changes is refused)."""
+    if space._bodies_to_check or space._removed_shapes or space.threaded:
+        space.step(dt)
+        return
+    space._locked = True
+    try:
+        _space_step(space._space, dt)
+    finally:
+        space._locked = False
+    if space._add_later or space._remove_later or space._post_step_callbacks:
+        raise RuntimeError("a callback changed the space during a step: use space.step")
+
+
+def distance(body: pymunk.Body, other: pymunk.Body, local: tuple[float, float]) -> float:
+    """Vec2d's ``(body.position - other.local_to_world(local)).length``."""
+    p = _get_position(body._body)
+    q = _local_to_world(other._body, local)
+    return math.sqrt((p.x - q.x) ** 2 + (p.y - q.y) ** 2)
+
+
 def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bool:
     """Does any of ``bodies`` move faster than ``speed`` along x or y, or turn
     faster than ``spin``?"""
@@ -92,6 +129,29 @@ def any_moving(bodies: tuple[pymunk.Body, ...], speed: float, spin: float) -> bo
         if abs(v.x) > speed or abs(v.y) > speed or abs(_get_angular_velocity(ptr)) > spin:
             return True
     return False
+
+
+def touches(space: pymunk.Space, shape: pymunk.Shape) -> bool:
+    """Does ``shape`` touch a shape of ``space``, sensors aside (what
+    ``space.shape_query(shape)`` finds, without building its answer)?"""
+    return bool(_shape_query(space._space, shape._shape, ffi.NULL, ffi.NULL))
+
+
+def first_hit_elsewhere(
+    space: pymunk.Space,
+    start: tuple[float, float],
+    end: tuple[float, float],
+    shape_filter: pymunk.ShapeFilter,
+    bodies: tuple[pymunk.Body, ...],
+) -> bool:
+    """Does the segment ``start``-``end`` hit a shape first, and one on none of
+    ``bodies``? (``space.segment_query_first(start, end, 0.0, shape_filter)``
+    is not None and its shape's body not in ``bodies``.)"""
+    shape = _segment_query_first(space._space, start, end, 0.0, shape_filter, _SEGMENT_INFO)
+    if shape == ffi.NULL:
+        return False
+    body = _shape_body(shape)
+    return all(body != b._body for b in bodies)
 
 
 def between(arbiter: pymunk.Arbiter, one: pymunk.Shape, other: pymunk.Shape) -> bool:

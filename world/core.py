@@ -12,6 +12,12 @@ Bodies gain speed only in physics steps (``teleport`` zeroes it), so a scene
 found settled stays settled until the next physics step: the world remembers
 it. Code outside the world that sets a body's velocity calls
 ``velocities_changed()``.
+
+The arm's control body and end effector have no shapes, so where they were
+between two reads leaves no trace in Chipmunk: ``place_arm`` keeps their pose
+and gives it to Chipmunk only before something reads or changes them (a
+physics step, the settle check, a grip, the arm's accessors). Code outside
+the world that reads them calls ``sync()`` first.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ import pymunk
 from pymunk import Vec2d
 
 from world import chipmunk
-from world.actions import ACTIONS, CLOCK_DIGITS, TIME_EPS, ActionOutcome, ActionRun, node_of
+from world.actions import ACTIONS, TIME_EPS, ActionOutcome, ActionRun, node_of
+from world.clock import SCALE, Clock
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
@@ -119,11 +126,20 @@ class World:
         self.scene: Scene = build_scene(s, self.rng["layout"])
         self.ticks = 0  # control periods stepped; only ``step`` advances it
         self._dt = s.physics.control_dt
-        self._now = 0.0  # round(ticks * dt), kept by ``step``
+        self._clock = Clock(self._dt)
+        # Simulated seconds since the world was built: the clock at ``ticks``,
+        # kept by ``step`` (a plain attribute, read many times a period; not to be set)
+        self.now = 0.0
         sc = self.scene
         self._settling = (*sc.nodes, *sc.beams, sc.ee)  # the bodies the settle check reads
         self._settle_speed = s.physics.settle_speed
+        self._substeps, self._physics_dt = s.physics.substeps, s.physics.dt
+        self._drop_distance = s.manipulator.drop_distance
         self._settled = False  # found settled since the last physics step
+        # the pose place_arm gave the control body and end effector, not yet in Chipmunk
+        self._arm_pose: tuple[tuple[float, float], float] | None = None
+        # bodies placed since the last physics step or velocity change: at rest
+        self._still: set[pymunk.Body] = set()
         # the tips' offsets on their beams (shapes never move on their bodies)
         self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
                              for tips in sc.tips]
@@ -182,11 +198,6 @@ class World:
                             math.pi / 4, cl.clutter_size, cl.friction)  # diagonal to it
 
     # ------------------------------------------------------------ geometry
-    @property
-    def now(self) -> float:
-        """Simulated seconds since the world was built."""
-        return self._now
-
     @property
     def dt(self) -> float:
         """The control period: what one ``step`` advances the clock by."""
@@ -278,6 +289,7 @@ class World:
         return 0 if trial is None else trial.failures
 
     def _on_finished(self, run: ActionRun) -> None:
+        self.sync()  # between runs, Chipmunk holds the whole scene
         if run in self._active:
             self._active.remove(run)
         if run in self._monitors:
@@ -306,27 +318,31 @@ class World:
         """Advance one control period: the physics (only if something physical is
         happening), the clock, then every active run's controller, which reads the
         new state and sets the controls for the next period."""
-        dt, active = self._dt, self._active
+        active = self._active
         for run in active:
             if run.needs_physics:
-                self._physics(self.settings.physics.substeps)
+                self._physics(self._substeps)
                 break
         else:
             if not self._settled and self._moving():
-                self._physics(self.settings.physics.substeps)
+                self._physics(self._substeps)
         ticks = self.ticks = self.ticks + 1
-        self._now = round(ticks * dt, CLOCK_DIGITS)
-        for run in list(active):
-            if run.wake_tick <= ticks:
-                run._tick(dt)
+        clock = self._clock  # clock.at(ticks), inlined
+        self.now = ticks * clock.nanos / SCALE if ticks < clock.exact_ticks else clock.at(ticks)
+        dt = self._dt
+        for run in tuple(active):  # a run that finishes leaves ``active``
+            if run.wake_tick <= ticks and run.status == "running":
+                verdict = run.on_step(dt)
+                if verdict is not None:
+                    run._finish(verdict)
 
     def first_tick(self, since: float, deadline: float) -> int:
         """The first tick after this one at which ``now - since + TIME_EPS >=
         deadline`` (``now`` as ``step`` will set it)."""
-        dt = self._dt
+        dt, at = self._dt, self._clock.at
 
         def reached(tick: int) -> bool:
-            return round(tick * dt, CLOCK_DIGITS) - since + TIME_EPS >= deadline
+            return at(tick) - since + TIME_EPS >= deadline
 
         first = self.ticks + 1
         if not math.isfinite(deadline):
@@ -362,6 +378,7 @@ class World:
     def _moving(self) -> bool:
         if self._settled:
             return False
+        self.sync()
         eps = self._settle_speed
         if chipmunk.any_moving(self._settling, eps, 10 * eps):
             return True
@@ -372,22 +389,29 @@ class World:
         """Something outside the world set a body's velocity: check the scene
         for motion again before the next period."""
         self._settled = False
+        self._still.clear()
 
     def _physics(self, n: int) -> None:
-        sc, pdt = self.scene, self.settings.physics.dt
+        sc, pdt = self.scene, self._physics_dt
         probe, space, monitors = sc.probe, sc.space, self._monitors
+        step, distance, beams, ee = chipmunk.step, chipmunk.distance, sc.beams, sc.ee
+        self.sync()
         self._settled = False
+        self._still.clear()
         for run in self._active:
             run.wake_tick = 0  # the physics wakes every run
         for _ in range(n):
             probe.force = 0.0
-            space.step(pdt)
+            step(space, pdt)
             self.physics_steps += 1
             if probe.error is not None:
                 err, probe.error = probe.error, None
                 raise RuntimeError(f"collision callback failed: {err}")
-            if self.held is not None:
-                self._check_grip(self.held)
+            held = self.held
+            # the grip slips: the end effector too far from where it holds the beam
+            if (held is not None and distance(ee, beams[held], (self.grip_offset, 0))
+                    > self._drop_distance):
+                self.drop_beam()
             for run in monitors:
                 run.on_physics_step(pdt)
 
@@ -408,21 +432,16 @@ class World:
 
     def set_hand_mass(self, mass: float) -> None:
         """The end effector's mass (the arm's, or the hand's when teleoperated)."""
+        self.sync()
         ee, size = self.scene.ee, self.settings.bodies.ee_size
         ee.mass = mass
         ee.moment = pymunk.moment_for_box(mass, (size, size))
 
     # -------------------------------------------------------- grip, latch
-    def _check_grip(self, held: int) -> None:
-        gx, gy = chipmunk.local_to_world(self.scene.beams[held], (self.grip_offset, 0))
-        ex, ey = chipmunk.position(self.scene.ee)
-        # Vec2d's (ee.position - grip).length
-        if math.sqrt((ex - gx) ** 2 + (ey - gy) ** 2) > self.settings.manipulator.drop_distance:
-            self.drop_beam()
-
     def attach_grip(self, beam: int, offset: float = 0.0) -> None:
         """Beam ``beam`` in the grip, ``offset`` along it from its centre (a dropped
         beam is recovered)."""
+        self.sync()
         sc, arm = self.scene, self.settings.manipulator
         body = sc.beams[beam]
         self.held, self.grip_offset = beam, offset
@@ -435,6 +454,7 @@ class World:
         self.grip_joints = [pivot, gear]
 
     def release_grip(self) -> None:
+        self.sync()
         if self.grip_joints:
             self.scene.space.remove(*self.grip_joints)
         self.grip_joints = []
@@ -490,20 +510,58 @@ class World:
         self, body: pymunk.Body, position: tuple[float, float], angle: float | None = None
     ) -> None:
         """Kinematic placement while no physics runs (velocities zeroed, shapes reindexed)."""
-        chipmunk.place(self.scene.space, body, position, angle)
+        sc = self.scene
+        if body is sc.ctrl or body is sc.ee:
+            self.sync()
+        chipmunk.place(sc.space, body, position, angle, self._still)
 
     def place_arm(self, position: tuple[float, float], angle: float) -> None:
-        """Move the arm's control body and end effector together (and the held beam)."""
-        sc = self.scene
-        space = sc.space
+        """Move the arm's control body and end effector together (and the held
+        beam, at once: its shapes are reindexed). The arm's own pose reaches
+        Chipmunk at the next ``sync``."""
         if self.held is not None:
             # Vec2d's arithmetic of position - Vec2d(grip_offset, 0).rotated(angle)
             off, (x, y) = self.grip_offset, position
             cos, sin = math.cos(angle), math.sin(angle)
             beam_at = (x - (off * cos - 0 * sin), y - (off * sin + 0 * cos))
-            chipmunk.place(space, sc.beams[self.held], beam_at, angle)
-        chipmunk.place(space, sc.ctrl, position, angle)
-        chipmunk.place(space, sc.ee, position, angle)
+            sc = self.scene
+            chipmunk.place(sc.space, sc.beams[self.held], beam_at, angle, self._still)
+        self._arm_pose = (position, angle)
+
+    def sync(self) -> None:
+        """Give Chipmunk the arm's pose ``place_arm`` kept back (the control body,
+        then the end effector, placed as ``teleport`` places them)."""
+        pose = self._arm_pose
+        if pose is not None:
+            self._arm_pose = None
+            sc = self.scene
+            position, angle, still = *pose, self._still
+            chipmunk.place(sc.space, sc.ctrl, position, angle, still)
+            chipmunk.place(sc.space, sc.ee, position, angle, still)
+
+    def arm_pose(self) -> tuple[Vec2d, float]:
+        """The end effector's position and angle."""
+        self.sync()
+        ee = self.scene.ee
+        return Vec2d(*chipmunk.position(ee)), chipmunk.angle(ee)
+
+    def arm_control_position(self) -> tuple[float, float]:
+        """Where the arm's control body is (a plain pair)."""
+        self.sync()
+        return chipmunk.position(self.scene.ctrl)
+
+    def set_arm_velocity(self, velocity: tuple[float, float]) -> None:
+        """The arm's control body moves at ``velocity`` in the physics steps."""
+        self.sync()
+        ctrl = self.scene.ctrl
+        chipmunk.set_velocity(ctrl, velocity)
+        self._still.discard(ctrl)
+
+    def relax_arm(self) -> None:
+        """The control body put where the end effector is: the arm stops pushing."""
+        self.sync()
+        sc = self.scene
+        chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))
 
     # --------------------------------------------------------------- base
     def base_stopped(self, way_back: list[Vec2d]) -> None:
@@ -569,6 +627,7 @@ class World:
 
     # ------------------------------------------------------------ truth
     def state_bytes(self) -> bytes:
+        self.sync()
         buf = bytearray()
         for b in self.scene.space.bodies:
             buf += struct.pack("<6d", *b.position, b.angle, *b.velocity, b.angular_velocity)

@@ -141,34 +141,39 @@ def seat_beam(w: World, k: int, offset: float) -> None:
 
 # -------------------------------------------------------------- acquire
 def line_of_sight(
-    world: World, eye: Vec2d, heading: float, point: Vec2d, bodies: set[pymunk.Body]
+    world: World,
+    eye: tuple[float, float],
+    heading: float,
+    point: tuple[float, float],
+    bodies: tuple[pymunk.Body, ...],
 ) -> str | None:
-    """None when ``point`` is seen from ``eye``; otherwise why not."""
+    """None when ``point`` is seen from ``eye``; otherwise why not. On plain
+    pairs: Vec2d's arithmetic of to = point - eye, to.length, to.angle."""
     es = world.settings.eye
-    to = point - eye
-    if to.length > es.range:
+    (px, py), (ex, ey) = point, eye
+    dx, dy = px - ex, py - ey
+    if math.sqrt(dx**2 + dy**2) > es.range:
         return "target out of range"
-    if abs(_angle_diff(heading, to.angle)) > math.radians(es.fov_deg) / 2:
+    if abs(_angle_diff(heading, math.atan2(dy, dx))) > math.radians(es.fov_deg) / 2:
         return "target out of the field of view"
-    hit = world.scene.space.segment_query_first(eye, point, 0.0, LOS_FILTER)
-    if hit is None or hit.shape.body in bodies:
-        return None
-    return "line of sight blocked"
+    if chipmunk.first_hit_elsewhere(world.scene.space, eye, point, LOS_FILTER, bodies):
+        return "line of sight blocked"
+    return None
 
 
-def targets(world: World, side: int, end: str) -> tuple[list[Vec2d], set[pymunk.Body]]:
-    """The points an acquisition must see (node, beam tip) and the bodies that count."""
+def targets_blocked(world: World, side: int, end: str, eye: tuple[float, float]) -> str | None:
+    """None when the eye at ``eye``, looking at them, sees both targets: the
+    node beam ``side``'s ``end`` docks into and that tip (only their bodies do
+    not block the view)."""
     node = node_of(side, end)
     sc = world.scene
-    return [world.node_position(node), world.tip_position(side, end)], {
-        sc.nodes[node], sc.beams[side]}
-
-
-def targets_blocked(world: World, side: int, end: str, eye: Vec2d) -> str | None:
-    """None when the eye at ``eye``, looking at them, sees both targets."""
-    pts, bodies = targets(world, side, end)
-    heading = ((pts[0] + pts[1]) / 2 - eye).angle
-    for p in pts:
+    nx, ny = chipmunk.position(sc.nodes[node])
+    tx, ty = world.tip_position(side, end)
+    ex, ey = eye
+    # Vec2d's ((node + tip) / 2 - eye).angle
+    heading = math.atan2((ny + ty) / 2 - ey, (nx + tx) / 2 - ex)
+    bodies = (sc.nodes[node], sc.beams[side])
+    for p in ((nx, ny), (tx, ty)):
         why = line_of_sight(world, eye, heading, p, bodies)
         if why is not None:
             return why
@@ -178,10 +183,7 @@ def targets_blocked(world: World, side: int, end: str, eye: Vec2d) -> str | None
 class Acquire(_Paced):
     """The roving eye acquires beam ``side``'s ``end`` and the node it docks into."""
 
-    def _targets(self) -> tuple[list[Vec2d], set[pymunk.Body]]:
-        return targets(self.world, self.params["side"], self.params["end"])
-
-    def _blocked(self, eye: Vec2d) -> str | None:
+    def _blocked(self, eye: tuple[float, float]) -> str | None:
         return targets_blocked(self.world, self.params["side"], self.params["end"], eye)
 
     def on_start(self) -> Verdict | None:
@@ -235,8 +237,9 @@ class Acquire(_Paced):
         self.look += dt
         if self.look + TIME_EPS >= self.next_frame:
             self.next_frame += es.frame_time
-            jitter = w.rng["sensing"].normal(0.0, es.jitter, size=2)
-            why = self._blocked(eye.position + Vec2d(*jitter))
+            jx, jy = w.rng["sensing"].normal(0.0, es.jitter, size=2)
+            ex, ey = chipmunk.position(eye)
+            why = self._blocked((ex + jx, ey + jy))  # Vec2d's eye.position + Vec2d(*jitter)
             if why is None:
                 self.count += 1
             else:
@@ -430,12 +433,12 @@ class Dock(_Paced):
         w, k, end = self.world, self.params["side"], self.params["end"]
         s = w.settings
         arm, bd = s.manipulator, s.bodies
-        sc = w.scene
         h = s.beam_length / 2
         off = w.grip_offset
         N = w.node_position(self.node)
         self.node_start = Vec2d(*N)
         reach = bd.node_radius + bd.tip_radius
+        self.first = end == "first"
         if end == "first":
             d, _ = side_frame(s, k)
             u = -d
@@ -459,7 +462,7 @@ class Dock(_Paced):
         tip1 = nhat - u * (reach - arm.press_depth)
         self.ee1 = ee0 + (tip1 - tip0)
         self.ee0, self.theta = ee0, theta
-        self.from_pos, self.from_angle = Vec2d(*sc.ee.position), sc.ee.angle
+        self.from_pos, self.from_angle = w.arm_pose()
         self.to_ee0 = ee0 - self.from_pos
         self.swing = h + off  # the second end's grip, from the pivot
         self.back = -u * arm.insert_speed
@@ -477,7 +480,7 @@ class Dock(_Paced):
 
     def _pose(self, f: float) -> tuple[tuple[float, float], float]:
         """The arm's pose a share ``f`` of the way through the transport."""
-        if self.params["end"] == "first":
+        if self.first:
             # Vec2d's from_pos + (ee0 - from_pos) * f
             (x, y), (dx, dy) = self.from_pos, self.to_ee0
             return (x + dx * f, y + dy * f), self.from_angle + self.dtheta * f
@@ -494,15 +497,19 @@ class Dock(_Paced):
         w.monitor(self)
         self.phase = "insert"
         self.t_press = 0.0
+        arm = w.settings.manipulator  # what each physics step reads, bound once
+        self.probe, self.latch_force, self.latch_frames = (
+            w.scene.probe, arm.latch_force, arm.latch_frames)
 
     def on_physics_step(self, dt: float) -> None:
-        w, arm = self.world, self.world.settings.manipulator
-        if self.latched or w.held != self.params["side"]:
+        if self.latched or self.world.held != self.params["side"]:
             return
-        f = w.contact_force
-        self.peak = max(self.peak, f)
-        self.count = self.count + 1 if f >= arm.latch_force else 0
-        if self.count >= arm.latch_frames:
+        f = self.probe.force  # world.contact_force
+        if f > self.peak:
+            self.peak = f
+        self.count = self.count + 1 if f >= self.latch_force else 0
+        if self.count >= self.latch_frames:
+            w, arm = self.world, self.world.settings.manipulator
             k, end = self.params["side"], self.params["end"]
             beam = w.scene.beams[k]
             axis = Vec2d(1, 0).rotated(beam.angle)
@@ -511,10 +518,10 @@ class Dock(_Paced):
             if self.lateral <= arm.lateral_tolerance:
                 w.latch(k, end, self.node)
                 self.latched = True
-                w.scene.ctrl.velocity = (0, 0)
+                w.set_arm_velocity((0, 0))
 
     def _stop(self) -> None:
-        chipmunk.set_velocity(self.world.scene.ctrl, (0, 0))
+        self.world.set_arm_velocity((0, 0))
         self.world.unwatch_contact()
         self.needs_physics = False
 
@@ -522,50 +529,51 @@ class Dock(_Paced):
         self._stop()
 
     def on_step(self, dt: float) -> Verdict | None:
-        w, k = self.world, self.params["side"]
-        arm = w.settings.manipulator
-        sc = w.scene
-        if w.held != k:
+        w = self.world
+        if w.held != self.params["side"]:
             self._stop()
             return Verdict("catastrophic", "grip overloaded: beam dropped")
         if self.latched:
             self._stop()
-            chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))  # relax the push
+            w.relax_arm()
             return _ok("latched")
+        phase = self.phase
+        if phase == "transport":  # the most frequent phase first
+            tp = self.tp = self.tp + dt
+            f = min(1.0, tp / self.t_transport) if self.t_transport > 0 else 1.0
+            position, angle = self._pose(f)
+            w.place_arm(position, angle)
+            if f >= 1.0:
+                self._start_insert()
+            return None
         # The waits read the grip and the latch, which only the physics changes.
-        if self.phase == "repair":
+        if phase == "repair":
             if self.elapsed + TIME_EPS >= self.repair:
                 self.phase = "fix crane" if self.fix > 0 else "transport"
             else:
                 self.sleep_until(self.repair)
             return None
-        if self.phase == "fix crane":
+        if phase == "fix crane":
             if self.elapsed + TIME_EPS >= self.repair + self.fix:
                 w.brace_by_hand(self.node)
                 self.phase = "transport"
             else:
                 self.sleep_until(self.repair + self.fix)
             return None
-        if self.phase == "transport":
-            self.tp += dt
-            f = min(1.0, self.tp / self.t_transport) if self.t_transport > 0 else 1.0
-            w.place_arm(*self._pose(f))
-            if f >= 1.0:
-                self._start_insert()
-            return None
-        if self.phase == "insert":
+        arm = w.settings.manipulator
+        if phase == "insert":
             # Vec2d's rem = ee1 - ctrl.position; rem / dt or rem.normalized() * speed
-            (ex, ey), (cx, cy) = self.ee1, chipmunk.position(sc.ctrl)
+            (ex, ey), (cx, cy) = self.ee1, w.arm_control_position()
             rx, ry = ex - cx, ey - cy
             length, speed = math.sqrt(rx**2 + ry**2), arm.insert_speed
             if length <= speed * dt:
-                chipmunk.set_velocity(sc.ctrl, (rx / dt, ry / dt))
+                w.set_arm_velocity((rx / dt, ry / dt))
                 self.phase = "press"
             else:
-                chipmunk.set_velocity(sc.ctrl, (rx / length * speed, ry / length * speed))
+                w.set_arm_velocity((rx / length * speed, ry / length * speed))
             return None
-        if self.phase == "press":
-            chipmunk.set_velocity(sc.ctrl, (0, 0))
+        if phase == "press":
+            w.set_arm_velocity((0, 0))
             self.t_press += dt
             if self.t_press + TIME_EPS >= arm.press_timeout:
                 self.phase = "backoff"
@@ -574,10 +582,10 @@ class Dock(_Paced):
         # backoff
         self.t_back += dt
         if self.t_back <= arm.backoff / arm.insert_speed + TIME_EPS:
-            chipmunk.set_velocity(sc.ctrl, self.back)
+            w.set_arm_velocity(self.back)
             return None
         self._stop()
-        chipmunk.set_position(sc.ctrl, chipmunk.position(sc.ee))
+        w.relax_arm()
         return _fail(self._why())
 
     def _why(self) -> str:
@@ -657,6 +665,10 @@ class Move(_Paced):
         if self.operator is not None and self.slip and seen:
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
             way = way + (near - way).normalized() * tele.move_slip
+        # the clutter as seen, as plain floats (the same values), and the speeds near it
+        self.seen_at = [(float(x), float(y)) for (x, y), _ in seen]
+        self.zone, self.clutter_speed, self.open_speed = (
+            mv.clutter_zone, mv.clutter_speed, mv.open_speed)
         self.path = [start, *back, way, goal]
         self.headings = [(b - a).angle for a, b in zip(self.path, self.path[1:], strict=False)]
         self.home = len(back)  # index of the station in the path
@@ -672,12 +684,11 @@ class Move(_Paced):
     def _speed(self, p: tuple[float, float]) -> float:
         if self.speed is not None:
             return self.speed
-        mv = self.world.settings.move
-        (x, y), zone = p, mv.clutter_zone
-        for (cx, cy), _ in self.seen:
+        (x, y), zone = p, self.zone
+        for cx, cy in self.seen_at:
             if math.sqrt((x - cx) ** 2 + (y - cy) ** 2) < zone:  # Vec2d's (p - c).length
-                return mv.clutter_speed
-        return mv.open_speed
+                return self.clutter_speed
+        return self.open_speed
 
     def on_step(self, dt: float) -> Verdict | None:
         w = self.world
@@ -700,9 +711,10 @@ class Move(_Paced):
         heading = self.headings[min(self.seg, last - 1)]
         p = (x, y)
         w.teleport(base, p, heading)
-        hits = [h.shape for h in w.scene.space.shape_query(w.scene.base_shape)
-                if h.shape is not None]
-        if hits:
+        sc = w.scene
+        # the scene has no sensors: touching is hitting (and rare: then what it hit)
+        if chipmunk.touches(sc.space, sc.base_shape):
+            hits = [h.shape for h in sc.space.shape_query(sc.base_shape) if h.shape is not None]
             w.teleport(base, old, old_angle)
             w.base_stopped(self._way_back())
             what = "clutter" if hits[0].collision_type == CT_CLUTTER else "the structure"
