@@ -1,13 +1,15 @@
 """Chipmunk called directly on the world's hot paths.
 
 pymunk's ``Body`` properties go through Python descriptors and a
-``__setattr__`` mixin: about 0.7 us per read or write, which a mission pays
-tens of thousands of times. These functions make the same Chipmunk calls, in
-the same order and with the same arguments, as the pymunk code they replace,
-so the state they leave is bit for bit the same. They rely on pymunk
-internals (``Body._body``, ``Body._shapes``, ``Space._space``) of the pinned
-pymunk ~= 7.4; tests/world/test_chipmunk.py checks them against pymunk's own
-properties.
+``__setattr__`` mixin (about 0.7 us per read or write), and its step and
+queries build Python answers around Chipmunk's: a mission pays them tens of
+thousands of times. These functions make the Chipmunk calls the pymunk code
+they replace makes, with the same arguments, so the state they leave is bit
+for bit the same; they only leave out what changes nothing (setting a zero
+velocity a body holds already, building an answer nobody reads). They rely
+on pymunk internals (``Body._body``, ``Body._shapes``, ``Shape._shape``,
+``Space._space`` and its step's bookkeeping) of the pinned pymunk ~= 7.4;
+tests/world/test_chipmunk.py checks them against pymunk's own calls.
 """
 
 from __future__ import annotations
