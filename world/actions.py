@@ -51,6 +51,11 @@ class ActionSpec:
     def skill(self) -> str:
         return f"{self.agent}.{self.action}"
 
+    def __deepcopy__(self, memo: dict[int, Any]) -> ActionSpec:
+        # Immutable (frozen, read-only mappings) and shared by every run: a
+        # copy of the world (the oracle's truth trials) shares it too.
+        return self
+
     def check(self, params: dict[str, Any]) -> dict[str, Any]:
         """Validate a params dict; returns it, raises ValueError naming the problem."""
         if not isinstance(params, dict):

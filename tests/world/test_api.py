@@ -160,3 +160,22 @@ def test_no_global_randomness_in_the_world():
         assert "import random" not in text, path.name
         assert "np.random.rand" not in text and "np.random.normal" not in text, path.name
         assert "default_rng()" not in text, path.name
+
+
+def test_a_world_with_a_run_in_progress_can_be_copied():
+    """The oracle's truth trials run on copies of the live world, which may
+    have another agent's attempt in progress (a parallel mission)."""
+    import copy
+
+    from world import World
+
+    world = World(seed=1)
+    run = world.start("eye.acquire", {"side": 0, "end": "first"})
+    twin = copy.deepcopy(world)
+    for _ in range(3000):
+        if run.done:
+            break
+        world.step()
+        twin.step()
+    assert run.done
+    assert twin.summary() == world.summary()  # the copy went the same way
