@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import functools
 import importlib.metadata
 import math
 import os
@@ -90,6 +91,12 @@ class RunResult:
 
 def versions() -> dict[str, str]:
     """Versions of everything that can change a run's outcome."""
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> dict[str, str]:
+    # Read once per process: importlib.metadata costs ~7 ms, 8% of a mission.
     found = {"python": platform.python_version()}
     for package in (
         "sliding-autonomy",
