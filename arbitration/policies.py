@@ -162,6 +162,9 @@ class Policy(ABC):
     # Only the oracle reads Situation.truth; the executive computes it (at a
     # price in simulation) only for a policy that says it needs it.
     needs_truth: bool = False
+    # Does an operator watch the system's attempts (and may take over)? Not
+    # under pure autonomy: no human at all, the rules `calibrate` runs by.
+    operator_watches: bool = True
 
     @abstractmethod
     def decide(self, situation: Situation) -> Decision: ...
@@ -271,6 +274,7 @@ class FixedPolicy(Policy):
     def __init__(self, name: str, operator_after: int | None):
         self.name = name
         self.operator_after = operator_after
+        self.operator_watches = operator_after is not None
         self._estimates = ModelPolicy(name)
 
     def decide(self, situation: Situation) -> Decision:

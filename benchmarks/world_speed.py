@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     last = None
     for seed in range(a.squares):
         world = World(seed=seed)
-        op = make_operator(a.operator, seed, shipped_profiles())
+        op = make_operator(a.operator, shipped_profiles())
         t0, c0 = time.perf_counter(), time.process_time()
         outcomes = run_square(world, op)
         wall += time.perf_counter() - t0

@@ -87,6 +87,7 @@ class RunResult:
     sim_time: float
     run_id: str
     summary: Summary
+    crane_jams: int = 0  # ground truth no robot sees: how often the crane stuck
 
 
 def versions() -> dict[str, str]:
@@ -115,7 +116,7 @@ def _installed_versions() -> dict[str, str]:
     return found
 
 
-def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> SimulatedOperator:
+def load_operator(spec: str) -> SimulatedOperator:
     """`NAME` from the bundled operators.yaml, or `FILE.yaml:NAME`; a
     MissionError locates every problem of the file."""
     if ":" in spec:
@@ -125,7 +126,7 @@ def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> Simulated
     profiles = load_operator_profiles(path)
     if name not in profiles:
         raise BadInput(f"{path}: no operator profile '{name}' (profiles: {', '.join(profiles)})")
-    return SimulatedOperator(profiles[name], name, np.random.default_rng(seed_sequence))
+    return SimulatedOperator(profiles[name], name)
 
 
 def chosen_prices(plan: Plan) -> Prices:
@@ -263,8 +264,10 @@ class MissionSession:
         a store file, or None for a fresh in-memory store."""
         plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
         policy = policy_for(plan, spec.policy)
-        world_seed, operator_seed = np.random.SeedSequence(spec.seed).spawn(2)
-        operator = load_operator(spec.operator, operator_seed)
+        # the world owns every draw; its seed is the first child of the run's
+        # (the operator's draws come from the world's substreams)
+        world_seed = np.random.SeedSequence(spec.seed).spawn(1)[0]
+        operator = load_operator(spec.operator)
         owned: list[Any] = []
         try:
             if isinstance(store, ModelStore):
@@ -306,7 +309,7 @@ class MissionSession:
                     for skill, s in plan.mission.skills.items()
                     if s.operator_prior is not None
                 },
-                takeovers=spec.takeovers,
+                takeovers=spec.takeovers and policy.operator_watches,
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,
@@ -368,7 +371,7 @@ class MissionSession:
                 )
             )
             events.flush()
-        return RunResult(status, world.now, self.runtime.run_id, self.summary)
+        return RunResult(status, world.now, self.runtime.run_id, self.summary, world.crane_jams)
 
     def close(self) -> None:
         while self.owned:

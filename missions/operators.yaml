@@ -7,7 +7,9 @@
 # k = 1, 2, ... is the operator's trial of that skill. Times in seconds.
 # noise: lognormal sd of trial-to-trial noise (mean 1); failure_rate: chance of
 # a slip per attempt (a gross placement error the physics turns into a
-# failure); precision: placement sd (m) when teleoperating; hand_mass: the
+# failure); drop_rate: chance a teleoperated dock drops the beam under the
+# press (the system's rate, from calibration, is about 0.02 per dock attempt:
+# a novice's grip is as unsure, an expert's four times surer); precision: placement sd (m) when teleoperating; hand_mass: the
 # arm's effective mass under teleoperation (kg); notice_delay: seconds a
 # watching operator takes to notice a stuck crane (null: never);
 # takeover_rate: human-initiated takeovers per minute of watching;
@@ -19,6 +21,7 @@ novice:
   description: first time at the controls; learns fast, slow to notice faults
   noise: 0.25
   failure_rate: 0.04
+  drop_rate: 0.02
   precision: 0.004
   hand_mass: 6.0
   notice_delay: 20.0
@@ -40,6 +43,7 @@ intermediate:
   description: some hours of practice; power-law learner
   noise: 0.2
   failure_rate: 0.03
+  drop_rate: 0.01
   precision: 0.003
   hand_mass: 5.0
   notice_delay: 8.0
@@ -61,6 +65,7 @@ expert:
   description: trained operator near the plateau; exponential learner
   noise: 0.12
   failure_rate: 0.01
+  drop_rate: 0.005
   precision: 0.002
   hand_mass: 5.0
   notice_delay: 3.0
@@ -82,6 +87,7 @@ noisy:
   description: erratic; large trial-to-trial noise, slips, misses faults, grabs control
   noise: 0.5
   failure_rate: 0.08
+  drop_rate: 0.03
   precision: 0.005
   hand_mass: 7.0
   notice_delay: 30.0

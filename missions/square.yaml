@@ -38,8 +38,14 @@ skills:
 # a person takes the half-built square apart and sets beams and nodes back
 # (about 250 s), and the mission is run again (about 650 s, the mean time of
 # a successful square mission over the evaluation's policies and operators).
+# take_back is c (Eq 8-9): only the `full` policy reads it. An operator still
+# at a task after 2.5 times the time predicted for them is taken to be stuck
+# and the system takes the task back (the paper leaves c open; 2.5 is past
+# the slow tail of a novice's own noise, so it fires on trouble, not on a
+# slow day).
 policy:
   name: principled
+  take_back: 2.5
   prices: {operator: 1.0, teleoperated: 0.0, autonomous: 1.0, repair: 0.0, failure: 900.0}
 
 # Autonomous trials that calibrate the system model (made by

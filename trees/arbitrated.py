@@ -62,6 +62,7 @@ from trees.events import (
     GiveUpEvent,
     GrantedEvent,
     QueuedEvent,
+    RepairEvent,
     TaskRef,
 )
 from trees.node_ids import Identified
@@ -280,7 +281,9 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         deadline = self._deadline()
         if math.isinf(deadline):
             return False
-        spent = math.fsum([*(a.duration for a in self.open_trial.attempts), run.elapsed])
+        # the attempt's time so far, without the repair it began with (no part of the trial)
+        working = max(0.0, run.elapsed - run.repair)
+        spent = math.fsum([*(a.duration for a in self.open_trial.attempts), working])
         return spent > deadline and self._may_change()
 
     # -- the system's attempts --------------------------------------------
@@ -290,7 +293,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             return Status.RUNNING
         outcome = _ended(child.run)
         self._log_attempt(SYSTEM, outcome, outcome.result)
-        self.system_attempts.append(self._attempt_record(self.system_attempts, outcome))
+        if not outcome.noop:  # a no-op is no sample of the skill
+            self.system_attempts.append(self._attempt_record(self.system_attempts, outcome))
         if outcome.success:
             return self._complete()
         return self._after_failure()
@@ -348,7 +352,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         trial = self._current_trial()
         outcome = _ended(run)
         self._log_attempt(OPERATOR, outcome, outcome.result)
-        trial.attempts.append(self._attempt_record(trial.attempts, outcome))
+        if not outcome.noop:  # nor practice: the operator's record skips it
+            trial.attempts.append(self._attempt_record(trial.attempts, outcome))
         if outcome.success:
             trial.completed = True
             self.open_trial = None
@@ -447,8 +452,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         return AttemptRecord(
             failures_before=len(earlier),
             outcome="failure" if aborted else outcome.result,
-            duration=outcome.duration,
-            t_start=outcome.t_start,
+            duration=round(outcome.duration - outcome.repair, CLOCK_DIGITS),
+            t_start=round(outcome.t_start + outcome.repair, CLOCK_DIGITS),
         )
 
     def _ended_operator_trials(self) -> list[HumanTrial]:
@@ -506,6 +511,16 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             # F_h: the open trial's attempts so far, all of them failures
             failures = len(self.open_trial.attempts) if self.open_trial is not None else 0
             began = self.switch_began
+        if outcome.repair > 0:
+            self.runtime.events.emit(
+                RepairEvent(
+                    t_start=outcome.t_start,
+                    t_end=round(outcome.t_start + outcome.repair, CLOCK_DIGITS),
+                    task=self.task,
+                    performer=performer,
+                    detail=outcome.repair_detail,
+                )
+            )
         self.runtime.events.emit(
             AttemptEvent(
                 t_start=began,
@@ -517,5 +532,6 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 outcome=result,
                 detail=outcome.detail,
                 switch_wait=round(outcome.t_start - began, CLOCK_DIGITS),
+                repair=outcome.repair,
             )
         )

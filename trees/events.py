@@ -187,6 +187,7 @@ class AttemptEvent(Event):
     outcome: str  # success, failure, catastrophic or aborted
     detail: str
     switch_wait: float = 0.0
+    repair: float = 0.0  # seconds after the switch spent mending (a RepairEvent)
 
     def __post_init__(self) -> None:
         if (self.operator is None) != (self.performer is Performer.SYSTEM):
@@ -209,6 +210,7 @@ class AttemptEvent(Event):
         yield "outcome", self.outcome
         yield "detail", self.detail
         yield "switch_wait", self.switch_wait
+        yield "repair", self.repair
 
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
@@ -224,7 +226,32 @@ class AttemptEvent(Event):
             outcome=obj["outcome"],
             detail=obj["detail"],
             switch_wait=obj.get("switch_wait", 0.0),  # absent from older logs
+            repair=obj.get("repair", 0.0),
         )
+
+
+@dataclass(frozen=True)
+class RepairEvent(Event):
+    """Mending what an earlier attempt broke (a dropped beam recovered, a
+    stuck crane freed) at the start of an attempt: the team's time, but no
+    sample of the skill, so the models never see it."""
+
+    EVENT = "repair"
+    t_start: float
+    t_end: float
+    task: TaskRef
+    performer: Performer = dataclasses.field(metadata={"key": "by"})
+    detail: str
+
+    @property
+    def duration(self) -> float:
+        return self.t_end - self.t_start
+
+    @classmethod
+    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
+        event = super().from_fields(obj)
+        assert isinstance(event, RepairEvent)
+        return dataclasses.replace(event, performer=Performer(obj["by"]))
 
 
 @dataclass(frozen=True)
@@ -285,6 +312,7 @@ EVENT_TYPES: dict[str, type[Event]] = {
         StatusEvent,
         DecisionEvent,
         AttemptEvent,
+        RepairEvent,
         QueuedEvent,
         GrantedEvent,
         GiveUpEvent,

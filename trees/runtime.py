@@ -43,7 +43,8 @@ class Watched(Protocol):
     def needs_tick(self) -> bool: ...
 
 
-TruthKey = tuple[str, tuple[tuple[str, Any], ...]]  # (skill, sorted params items)
+# (skill, sorted params items, the trial's failures or the operator's practice)
+TruthKey = tuple[str, tuple[tuple[str, Any], ...], int]
 
 
 @dataclass
@@ -61,8 +62,9 @@ class Runtime:
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
-    truth_trials: int = 4  # simulated trials per ground-truth system model (oracle only)
+    truth_trials: int = 8  # simulated trials per ground truth (oracle only)
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
+    _human_truths: dict[TruthKey, float] = field(default_factory=dict)
     switch: SwitchCosts = FREE  # what a change of an agent's performer costs
     _last: dict[str, Performer] = field(default_factory=dict)  # agent -> its last performer
 
@@ -162,11 +164,13 @@ class Runtime:
 
     def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
-        trial of `skill` (retries after slips included) and the system model
-        of the world's true statistics for (skill, params), simulated on
-        copies from the world's state at the first decision of the task and
-        cached for the run (the live world and its generators are untouched)."""
-        key: TruthKey = (skill, tuple(sorted(params.items())))
+        trial of (skill, params) and the system model of the world's true
+        statistics for it, both simulated on copies of the world as it is
+        now (the open trial's estimation bias and failures included), cached
+        while that state lasts: per failure count of the trial, and per
+        operator practice (the live world and its generators are untouched)."""
+        failures = self.world.failures_in_trial(skill, params)
+        key: TruthKey = (skill, tuple(sorted(params.items())), failures)
         if key not in self._truths:
             seed = zlib.crc32(repr((self.world.seed, key)).encode())
             try:
@@ -181,7 +185,14 @@ class Runtime:
                     for r in stats.attempts
                 ]
                 self._truths[key] = SystemModel.from_attempts(attempts) if attempts else None
-        return GroundTruth(self.operator.true_expected_trial_time(skill), self._truths[key])
+        practice = self.operator.trials_done(skill)
+        human_key = (skill, tuple(sorted(params.items())), practice)
+        if human_key not in self._human_truths:
+            seed = zlib.crc32(repr((self.world.seed, human_key)).encode())
+            self._human_truths[human_key] = self.world.true_operator_trial_time(
+                skill, params, self.operator, trials=self.truth_trials, seed=seed
+            )
+        return GroundTruth(self._human_truths[human_key], self._truths[key])
 
     def situation(
         self,

@@ -16,6 +16,8 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Literal
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from world.core import Trial, World
     from world.operators import SimulatedOperator
 
@@ -160,6 +162,11 @@ class ActionOutcome:
     t_end: float
     detail: str = ""
     by: str = SYSTEM  # "system", or the name of the operator who teleoperated it
+    # The first `repair` seconds went on mending what an earlier attempt broke
+    # (a dropped beam recovered, a stuck crane freed), not on the skill.
+    repair: float = 0.0
+    repair_detail: str = ""
+    noop: bool = False  # nothing was left to do (e.g. "already braced"): no practice
 
     @property
     def success(self) -> bool:
@@ -172,6 +179,7 @@ class Verdict:
 
     result: Result
     detail: str = ""
+    noop: bool = False  # the task was done already: the attempt did nothing
 
 
 class ActionRun:
@@ -194,6 +202,9 @@ class ActionRun:
 
     needs_physics: bool = False  # subclasses set it while contact dynamics matter
     wake_tick: int = 0  # World.step ticks the run from this tick on (``sleep_until``)
+    reestimates_after_failure: bool = False  # an autonomous miss makes the system look again
+    repair: float = 0.0  # seconds at the start spent mending (ActionOutcome.repair)
+    repair_detail: str = ""
 
     def __init__(
         self,
@@ -203,6 +214,7 @@ class ActionRun:
         operator: SimulatedOperator | None,
         run_id: int,
         trial: Trial,
+        stream_key: tuple[Any, ...],
     ) -> None:
         self.world = world
         self.spec = spec
@@ -211,6 +223,11 @@ class ActionRun:
         self.operator = operator
         self.run_id = run_id
         self.trial = trial  # the trial this attempt belongs to (its estimation bias)
+        # every draw of this attempt comes from its own substream (World.substream),
+        # keyed by the performer, the task and that performer's attempts at it so far
+        self.stream_key = stream_key
+        self.rng = world.substream("attempt", *stream_key)
+        self._watch_rng: np.random.Generator | None = None
         self.failures_before = trial.failures  # within the trial so far, ground truth
         self.t_start = world.now
         self.status = "pending"
@@ -218,6 +235,14 @@ class ActionRun:
         self.outcome: ActionOutcome | None = None
         self.phase = ""
         self.notes: dict[str, Any] = {}
+
+    @property
+    def watch_rng(self) -> np.random.Generator:
+        """Draws of whoever watches this attempt (the operator's whims): a
+        substream of its own, so watching never shifts the attempt's draws."""
+        if self._watch_rng is None:
+            self._watch_rng = self.world.substream("watch", *self.stream_key)
+        return self._watch_rng
 
     # -- read-only views -------------------------------------------------
     @property
@@ -261,6 +286,9 @@ class ActionRun:
             t_end=t_end,
             detail=verdict.detail,
             by=self.by,
+            repair=round(min(self.repair, t_end - self.t_start), CLOCK_DIGITS),
+            repair_detail=self.repair_detail,
+            noop=verdict.noop,
         )
         self.status, self.done = "done", True
         self.needs_physics = False

@@ -27,6 +27,7 @@ import hashlib
 import math
 import struct
 import sys
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -41,9 +42,21 @@ from world.clock import SCALE, Clock
 from world.operators import SimulatedOperator
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
-from world.skills import SKILLS
+from world.skills import SKILLS, plan_corner
 
-STREAMS = ("layout", "estimate", "faults", "sensing", "move")
+STREAMS = ("layout",)  # the world's own sequential generators (drawn once, at build)
+MAX_LAYOUT_DRAWS = 20  # clutter layouts tried before a world gives up
+SUBSTREAM_TAG = 1_000  # spawn keys of substreams start here, clear of ``SeedSequence.spawn``'s
+
+
+def _spawn_key(parts: Sequence[Any]) -> tuple[int, ...]:
+    """Non-negative ints naming a substream: ints as they are, anything else by
+    the CRC-32 of its text (stable across processes, unlike ``hash``)."""
+    return tuple(
+        p if isinstance(p, int) and not isinstance(p, bool) and p >= 0
+        else zlib.crc32(str(p).encode())
+        for p in parts
+    )
 
 
 @dataclass(frozen=True)
@@ -72,10 +85,12 @@ TrialKey = tuple[Any, ...]  # (skill, *sorted params items)
 
 @dataclass
 class Trial:
-    """Successive attempts at one task: the per-trial estimation bias persists."""
+    """Successive attempts at one task. The estimation bias is drawn when the
+    trial opens and re-estimated after each autonomous miss (``reestimate``)."""
 
     skill: str
     key: TrialKey
+    ordinal: int  # trials of this task opened before it in this world
     bias: np.ndarray
     failures: int = 0
     attempts: int = 0
@@ -143,7 +158,7 @@ class World:
         # the tips' offsets on their beams (shapes never move on their bodies)
         self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
                              for tips in sc.tips]
-        self._place_clutter()
+        self._place_solvable_clutter()
         self.held: int | None = None  # beam in the grip
         self.grip_joints: list[pymunk.Constraint] = []
         self.grip_offset = 0.0
@@ -152,11 +167,14 @@ class World:
         self.crane_belief: int | None = None  # the node the crane thinks it braces
         self.crane_belief_pos: Vec2d | None = None  # where it thinks its hook is
         self.crane_jam: CraneJam | None = None  # the ground truth of a stuck crane
+        self.crane_jams = 0  # how often the crane stuck (ground truth, for the lab)
         self.base_side = 0
         self.base_way_back: list[Vec2d] = []  # after a collision: back to the station
         self.acquired: dict[tuple[int, str], float] = {}  # (side, end) -> eye distance
         self.dropped_beam: int | None = None  # to be repaired before its next dock
         self.trials: dict[TrialKey, Trial] = {}
+        self._trials_opened: dict[TrialKey, int] = {}  # trials of each task so far
+        self._attempts_by: dict[tuple[str, TrialKey], int] = {}  # (performer, task) -> attempts
         self._active: list[ActionRun] = []
         self._runs = 0
         self._monitors: list[ActionRun] = []
@@ -164,10 +182,46 @@ class World:
 
     # ------------------------------------------------------------------ rng
     def _seed_streams(self, seq: np.random.SeedSequence) -> None:
+        self._root = seq
         self.rng = {
             name: np.random.Generator(np.random.PCG64(child))
             for name, child in zip(STREAMS, seq.spawn(len(STREAMS)), strict=True)
         }
+
+    def substream(self, *key: Any) -> np.random.Generator:
+        """The generator of one draw site, e.g. ``("attempt", "system", *task, 2)``:
+        its own stream of the world's seed, so the same key gives the same draws
+        whatever was drawn before (common random numbers across policies)."""
+        seq = np.random.SeedSequence(
+            self._root.entropy, spawn_key=(SUBSTREAM_TAG, *_spawn_key(key))
+        )
+        return np.random.Generator(np.random.PCG64(seq))
+
+    def _place_solvable_clutter(self) -> None:
+        """Clutter the base can drive round: a layout in which the base's
+        planner, seeing the clutter exactly, finds no way round some corner
+        is drawn again (from the layout stream, so a solvable first draw is
+        kept as it is; about 1.5% of layouts are redrawn)."""
+        for _ in range(MAX_LAYOUT_DRAWS):
+            self._place_clutter()
+            if not self.settings.clutter.drivable or not self.blocked_corners():
+                return
+            for c in self.scene.clutter:
+                self.scene.space.remove(c.body, c.shape)
+            self.scene.clutter.clear()
+        raise ValueError(
+            f"seed {self.seed}: no drivable clutter layout in {MAX_LAYOUT_DRAWS} draws "
+            "(is the clutter too big for the square?)"
+        )
+
+    def blocked_corners(self) -> list[int]:
+        """The corners the base cannot be planned round (``_place_solvable_clutter``)."""
+        seen = [(c.body.position, c.size) for c in self.scene.clutter]
+        return [
+            (side + 1) % 4
+            for side in range(4)
+            if not plan_corner(self, (side + 1) % 4, self.station(side), seen)[1]
+        ]
 
     def _place_clutter(self) -> None:
         s, rng = self.settings, self.rng["layout"]
@@ -259,7 +313,12 @@ class World:
                 raise RuntimeError(f"agent {spec.agent} is busy with {run!r}")
         trial = self._trial(skill, params)
         self._runs += 1
-        run = SKILLS[skill](self, spec, params, operator, self._runs, trial)
+        performer = "system" if operator is None else "operator"
+        counted = (performer, trial.key)
+        ordinal = self._attempts_by.get(counted, 0)
+        self._attempts_by[counted] = ordinal + 1
+        key = (performer, *trial.key, ordinal)
+        run = SKILLS[skill](self, spec, params, operator, self._runs, trial, key)
         trial.attempts += 1
         self._active.append(run)
         run._begin()
@@ -269,10 +328,23 @@ class World:
         key = _key(skill, params)
         trial = self.trials.get(key)
         if trial is None:
+            ordinal = self._trials_opened.get(key, 0)
+            self._trials_opened[key] = ordinal + 1
             scale = self.settings.manipulator.bias_scale
-            bias = self.rng["estimate"].normal(0.0, scale, size=2)
-            trial = self.trials[key] = Trial(skill, key, bias)
+            bias = self.substream("bias", *key, ordinal).normal(0.0, scale, size=2)
+            trial = self.trials[key] = Trial(skill, key, ordinal, bias)
         return trial
+
+    def _reestimate(self, trial: Trial) -> None:
+        """After an autonomous miss the system looks again: the persistent part
+        of its estimation error keeps ``bias_persistence`` of the old bias, the
+        rest is a fresh draw of the same spread (so the bias keeps its sd)."""
+        arm = self.settings.manipulator
+        rho = arm.bias_persistence
+        fresh = self.substream("bias", *trial.key, trial.ordinal, trial.failures).normal(
+            0.0, arm.bias_scale, size=2
+        )
+        trial.bias = rho * trial.bias + math.sqrt(1.0 - rho * rho) * fresh
 
     def new_trial(self, skill: str, params: dict[str, Any] | None = None) -> None:
         """Begin a new trial of (skill, params): the next attempt redraws the bias.
@@ -300,10 +372,12 @@ class World:
         if out.result == "success":
             if self.trials.get(trial.key) is trial:
                 del self.trials[trial.key]
-            if run.operator is not None:
+            if run.operator is not None and not out.noop:
                 run.operator.complete_trial(run.skill)
         else:
             trial.failures += 1
+            if run.operator is None and run.reestimates_after_failure:
+                self._reestimate(trial)
 
     @property
     def active(self) -> tuple[ActionRun, ...]:
@@ -589,6 +663,7 @@ class World:
 
     def stick_crane(self, target: int) -> None:
         self.crane_jam = CraneJam(self.now, target)
+        self.crane_jams += 1
 
     def free_crane(self) -> None:
         self.crane_jam = None
@@ -642,6 +717,38 @@ class World:
         """Replace every generator (used on copies for ground-truth simulation)."""
         self._seed_streams(np.random.SeedSequence(seed))
 
+    def true_operator_trial_time(
+        self,
+        skill: str,
+        params: dict[str, Any],
+        operator: SimulatedOperator,
+        trials: int = 8,
+        seed: int = 0,
+        max_attempts: int = 6,
+    ) -> float:
+        """Ground truth for the oracle: the mean time of ``operator``'s next
+        trial of (skill, params) from the world's current state, its failed
+        attempts included (slips and what the physics makes of them), each
+        trial until a success or ``max_attempts``, simulated on copies of the
+        world and of the operator; neither live one is touched."""
+        params = ACTIONS[skill].check(dict(params or {}))
+        base = copy.deepcopy(self)
+        for run in list(base._active):
+            run.abort()
+        base.new_trial(skill, params)
+        times = []
+        for i in range(trials):
+            w, person = copy.deepcopy(base), copy.deepcopy(operator)
+            w.reseed([int(seed), i])
+            total = 0.0
+            for _ in range(max_attempts):
+                out = w.run_until_done(w.start(skill, params, person))
+                total += out.duration - out.repair
+                if out.success:
+                    break
+            times.append(total)
+        return float(np.mean(times))
+
     def true_system_stats(
         self,
         skill: str,
@@ -651,24 +758,26 @@ class World:
         max_attempts: int = 6,
     ) -> SystemStats:
         """Ground truth for the oracle: the autonomous attempts of ``trials`` trials
-        of (skill, params) from the world's current state (each until a success,
-        a catastrophic failure or ``max_attempts``), simulated on copies; the live
-        world (its generators included) is not touched. Results are as the system
-        observes them (a stuck crane's brace counts as a success)."""
+        of (skill, params) from the world's current state, the open trial's
+        included (its estimation bias and failures so far: ``failures_before``
+        counts on from them), each until a success, a catastrophic failure or
+        ``max_attempts`` more, simulated on copies; the live world (its
+        generators included) is not touched. Results are as the system observes
+        them (a stuck crane's brace counts as a success)."""
         params = ACTIONS[skill].check(dict(params or {}))
         if not ACTIONS[skill].autonomous:
             raise ValueError(f"{skill} cannot run autonomously")
         base = copy.deepcopy(self)
         for run in list(base._active):
             run.abort()
+        failed = base.failures_in_trial(skill, params)
         records: list[SimulatedAttempt] = []
         trial_times, trial_ok = [], 0
         for i in range(trials):
             w = copy.deepcopy(base)
             w.reseed([int(seed), i])
-            w.new_trial(skill, params)
             total = 0.0
-            for a in range(max_attempts):
+            for a in range(failed, failed + max_attempts):
                 out = w.run_until_done(w.start(skill, params))
                 records.append(SimulatedAttempt(a, out.result, out.duration, out.detail))
                 total += out.duration

@@ -105,7 +105,7 @@ def run_square(
 
 def main(seed: int = 0, sides: int = 1, operator: str = "intermediate") -> int:
     world = World(seed=seed)
-    op = make_operator(operator, seed, shipped_profiles())
+    op = make_operator(operator, shipped_profiles())
 
     def report(skill: str, params: dict, out: ActionOutcome) -> None:
         args = ",".join(f"{k}={v}" for k, v in params.items())

@@ -19,6 +19,8 @@ from enum import Enum
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, runtime_checkable
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from world.core import Anomaly, SystemStats
 
 
@@ -44,6 +46,15 @@ class OutcomeLike(Protocol):
     @property
     def detail(self) -> str: ...
 
+    @property
+    def repair(self) -> float: ...  # the first seconds, spent mending, not on the skill
+
+    @property
+    def repair_detail(self) -> str: ...
+
+    @property
+    def noop(self) -> bool: ...  # nothing was left to do: no sample of the skill
+
 
 @runtime_checkable
 class RunLike(Protocol):
@@ -64,6 +75,12 @@ class RunLike(Protocol):
 
     @property
     def operator(self) -> OperatorLike | None: ...  # None: the system's own attempt
+
+    @property
+    def watch_rng(self) -> np.random.Generator: ...  # draws of whoever watches it
+
+    @property
+    def repair(self) -> float: ...  # its first seconds go on mending (once started)
 
     @property
     def done(self) -> bool: ...
@@ -90,8 +107,8 @@ class OperatorLike(Protocol):
         """Does the operator, watching the system's ``run``, take over now?"""
         ...
 
-    def true_expected_trial_time(self, skill: str) -> float:
-        """Ground truth (for the oracle): the expected time of their next trial."""
+    def trials_done(self, skill: str) -> int:
+        """Trials of ``skill`` this operator has completed."""
         ...
 
     def set_trials_done(self, skill: str, n: int) -> None:
@@ -147,6 +164,10 @@ class WorldLike(Protocol[OperatorT]):
         """The next attempt of (skill, params) begins a new trial."""
         ...
 
+    def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
+        """Failed attempts so far in the open trial of (skill, params)."""
+        ...
+
     def true_system_stats(
         self,
         skill: str,
@@ -155,6 +176,12 @@ class WorldLike(Protocol[OperatorT]):
         seed: int = ...,
     ) -> SystemStats:
         """Ground truth (for the oracle): autonomous trials simulated on copies."""
+        ...
+
+    def true_operator_trial_time(
+        self, skill: str, params: dict[str, Any], operator: Any, trials: int = ..., seed: int = ...
+    ) -> float:
+        """Ground truth (for the oracle): the operator's next trial, simulated on copies."""
         ...
 
     def observable_anomalies(self) -> list[Anomaly]:

@@ -11,7 +11,8 @@ not share:
 - ``exponential``: t(k) = asymptote + (first - asymptote) * exp(-rate*(k-1))
 
 with ``k`` = 1, 2, ... the operator's trial index of that skill. A
-``SimulatedOperator`` draws each teleoperated attempt's target duration as
+``SimulatedOperator`` draws (from the attempt's own generator) each
+teleoperated attempt's target duration as
 curve(k) times lognormal noise of mean 1, and with the profile's small
 ``failure_rate`` a slip: a gross error of placement that the physics then
 turns into a failure. Its learning advances when a trial is completed: the
@@ -98,6 +99,9 @@ class OperatorProfile(_Model):
     description: str = ""
     noise: float = Field(0.2, ge=0, le=2, description="trial-to-trial lognormal sd")
     failure_rate: float = Field(0.03, ge=0, lt=1, description="chance of a slip per attempt")
+    drop_rate: float = Field(
+        0.0, ge=0, lt=1, description="chance a teleoperated dock drops the beam (a repair)"
+    )
     precision: float = Field(0.003, gt=0, description="placement sd when teleoperating, m")
     hand_mass: float = Field(
         5.0, gt=0, description="effective mass of the arm under teleoperation, kg"
@@ -214,12 +218,13 @@ def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorPr
 
 
 class SimulatedOperator:
-    """An operator who learns: per-skill trial counts, seeded noise and slips."""
+    """An operator who learns: per-skill trial counts; noise and slips drawn from
+    the generator of each attempt (the world's substreams), so the same attempt
+    of the same task draws the same, whichever policy led there."""
 
-    def __init__(self, profile: OperatorProfile, name: str, rng: np.random.Generator) -> None:
+    def __init__(self, profile: OperatorProfile, name: str) -> None:
         self.profile = profile
         self.name = name
-        self.rng = rng
         self._trials: dict[str, int] = {}
         self._whim_at: dict[int, float] = {}
 
@@ -253,14 +258,10 @@ class SimulatedOperator:
         """Ground truth: the expected duration of this operator's next trial of ``skill``.
 
         The noise has mean 1, so this is the curve at the next trial index. It is
-        the time of a successful attempt; ``true_expected_trial_time`` adds the
-        expected retries after slips.
+        the time of a successful attempt (the oracle's truth of a whole trial
+        is simulated: ``World.true_operator_trial_time``).
         """
         return self.curve_time(skill, self.trials_done(skill) + 1)
-
-    def true_expected_trial_time(self, skill: str) -> float:
-        """Expected total time of the next trial, counting retries after slips."""
-        return self.true_expected_time(skill) / (1.0 - self.failure_rate(skill))
 
     def noise(self, skill: str) -> float:
         s = self.profile.skill(skill).noise
@@ -271,17 +272,18 @@ class SimulatedOperator:
         return self.profile.failure_rate if s is None else s
 
     # -- one attempt -------------------------------------------------------
-    def draw_attempt(self, skill: str) -> tuple[float, bool]:
-        """(target duration in s, slip?) for the next teleoperated attempt."""
+    def draw_attempt(self, skill: str, rng: np.random.Generator) -> tuple[float, bool]:
+        """(target duration in s, slip?) for the next teleoperated attempt, drawn
+        from ``rng`` (the attempt's own generator)."""
         base = self.true_expected_time(skill)
         sd = self.noise(skill)
-        factor = float(np.exp(self.rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
-        slip = bool(self.rng.random() < self.failure_rate(skill))
+        factor = float(np.exp(rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
+        slip = bool(rng.random() < self.failure_rate(skill))
         return base * factor, slip
 
-    def placement_error(self, scale: float = 1.0) -> np.ndarray:
+    def placement_error(self, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
         """A 2-D placement error (m) at the operator's precision times ``scale``."""
-        return self.rng.normal(0.0, self.profile.precision * scale, size=2)
+        return rng.normal(0.0, self.profile.precision * scale, size=2)
 
     # -- attention -----------------------------------------------------------
     def notices(
@@ -314,12 +316,13 @@ class SimulatedOperator:
         if rate <= 0:
             return False
         if run.run_id not in self._whim_at:
-            self._whim_at[run.run_id] = run.t_start + float(self.rng.exponential(60.0 / rate))
+            whim = float(run.watch_rng.exponential(60.0 / rate))
+            self._whim_at[run.run_id] = run.t_start + whim
         return world.now >= self._whim_at[run.run_id]
 
 
-def make_operator(name: str, seed: int, profiles: dict[str, OperatorProfile]) -> SimulatedOperator:
-    """Convenience: the named profile with a generator seeded by ``seed``."""
+def make_operator(name: str, profiles: dict[str, OperatorProfile]) -> SimulatedOperator:
+    """Convenience: the named profile's operator (the world draws for them)."""
     if name not in profiles:
         raise KeyError(f"no operator profile {name!r} (have: {', '.join(profiles)})")
-    return SimulatedOperator(profiles[name], name, np.random.default_rng(seed))
+    return SimulatedOperator(profiles[name], name)

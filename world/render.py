@@ -100,7 +100,7 @@ def render_at(seed: int, at: float, out: str | Path, operator: str = "intermedia
     from world.operators import make_operator
 
     world = World(seed=seed)
-    op = make_operator(operator, seed, shipped_profiles())
+    op = make_operator(operator, shipped_profiles())
 
     class _Stop(Exception):
         pass

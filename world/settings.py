@@ -139,6 +139,11 @@ class ManipulatorSettings(_Model):
     press_timeout: float = Field(default=2.0, gt=0, description="s pressing without a latch")
     backoff: float = Field(default=0.06, ge=0, description="retreat after a failed attempt, m")
     bias_scale: float = Field(default=0.008, ge=0, description="per-trial estimation bias sd, m")
+    bias_persistence: float = Field(
+        default=0.5, ge=0, le=1,
+        description="share of the estimation bias an autonomous miss leaves: the system "
+        "looks again and the rest is drawn anew (1: the bias never changes)",
+    )
     noise_scale: float = Field(
         default=0.004, ge=0, description="per-attempt estimation noise sd, m"
     )
@@ -216,6 +221,10 @@ class ClutterSettings(_Model):
     clutter_size: float = Field(default=0.35, gt=0)
     clutter_jitter: float = Field(default=0.08, ge=0)
     friction: float = Field(default=0.5, ge=0, description="contact friction coefficient")
+    drivable: bool = Field(
+        default=True, description="redraw a layout the base's planner cannot drive round "
+        "(seeing the clutter exactly); false keeps every draw"
+    )
 
 
 class MoveSettings(_Model):

@@ -78,7 +78,7 @@ class _Paced(ActionRun):
         if self.operator is None:
             self.slip = False
             return autonomous_time
-        t, self.slip = self.operator.draw_attempt(self.skill)
+        t, self.slip = self.operator.draw_attempt(self.skill, self.rng)
         return t
 
 
@@ -96,9 +96,9 @@ class Grasp(_Paced):
             return _fail(f"manipulator is at side {w.base_side}'s station, not side {k}'s")
         tele = w.settings.teleop
         self.T = self._pace(0.0)
-        err = op.placement_error(tele.grasp_scale)[0]
+        err = op.placement_error(self.rng, tele.grasp_scale)[0]
         if self.slip:
-            err += tele.grasp_slip * _sign(op.rng)
+            err += tele.grasp_slip * _sign(self.rng)
         self.offset = float(err)
         self.phase = "placing"
         return None
@@ -207,9 +207,9 @@ class Acquire(_Paced):
                 if self._blocked(v) is None:
                     goal = v
                     break
-            goal = goal + Vec2d(*self.operator.placement_error(tele.acquire_scale))
+            goal = goal + Vec2d(*self.operator.placement_error(self.rng, tele.acquire_scale))
             if self.slip:
-                goal = w.viewpoint(k, end, 0.0) + _unit(self.operator.rng) * tele.acquire_slip
+                goal = w.viewpoint(k, end, 0.0) + _unit(self.rng) * tele.acquire_slip
             self.goal = goal
             travel = max(tele.eye_travel_time, T - es.frames * es.frame_time)
             self.speed = max(MIN_EYE_SPEED, (goal - w.scene.eye.position).length / travel)
@@ -237,7 +237,7 @@ class Acquire(_Paced):
         self.look += dt
         if self.look + TIME_EPS >= self.next_frame:
             self.next_frame += es.frame_time
-            jx, jy = w.rng["sensing"].normal(0.0, es.jitter, size=2)
+            jx, jy = self.rng.normal(0.0, es.jitter, size=2)
             ex, ey = chipmunk.position(eye)
             why = self._blocked((ex + jx, ey + jy))  # Vec2d's eye.position + Vec2d(*jitter)
             if why is None:
@@ -279,21 +279,21 @@ class Brace(_Paced):
         node = w.node_position(n)
         if self.operator is None:
             self.rel = cr.release_time if other else 0.0
-            self.goal = node + Vec2d(*w.rng["faults"].normal(0.0, cr.goal_noise, size=2))
+            self.goal = node + Vec2d(*self.rng.normal(0.0, cr.goal_noise, size=2))
             belief = w.crane_belief_pos if w.crane_belief_pos is not None else hook.position
             self.travel = (self.goal - belief).length / cr.speed
             self.T = self.rel + self.travel + cr.grasp_time
             self.speed = cr.speed
             if w.crane_stuck:
                 self.stuck_at = 0.0
-            elif w.rng["faults"].random() < cr.stuck_probability:
-                u = float(w.rng["faults"].uniform(cr.stuck_from, cr.stuck_until))
+            elif self.rng.random() < cr.stuck_probability:
+                u = float(self.rng.uniform(cr.stuck_from, cr.stuck_until))
                 self.stuck_at = self.rel + u * (self.travel + cr.grasp_time)
         else:
             self.T = self._pace(0.0)
-            err = Vec2d(*self.operator.placement_error(tele.brace_scale))
+            err = Vec2d(*self.operator.placement_error(self.rng, tele.brace_scale))
             if self.slip:
-                err += _unit(self.operator.rng) * tele.brace_slip
+                err += _unit(self.rng) * tele.brace_slip
             self.goal = node + err
             self.rel = min(cr.release_time, tele.brace_release_share * self.T) if other else 0.0
             dwell = min(cr.grasp_time, tele.brace_grasp_share * self.T)
@@ -321,7 +321,7 @@ class Brace(_Paced):
             return None
         freed = "freed the stuck crane; " if self.notes["freed"] else ""
         if self.phase == "check":
-            return _ok("already braced")
+            return Verdict("success", "already braced", noop=True)
         w.crane_believes_braced(n, Vec2d(*self.goal))
         if w.crane_stuck:  # the system cannot tell: it reports what it commanded
             return _ok("braced")
@@ -378,20 +378,22 @@ class ReleaseBrace(_Paced):
 class Dock(_Paced):
     """Visual servoing of a beam end into its node; the latch decides."""
 
+    reestimates_after_failure = True
+
     def on_start(self) -> Verdict | None:
         w, k, end = self.world, self.params["side"], self.params["end"]
         s = w.settings
         arm, bd, tele = s.manipulator, s.bodies, s.teleop
-        self.repair = 0.0
+        self.recover = 0.0
         if w.held is None and w.dropped_beam == k:
             # A catastrophic failure before: the beam is recovered into the
             # grip (a repair, which takes its time) and docking goes on.
             seat_beam(w, k, 0.0)
-            self.repair = arm.repair_time
+            self.recover = arm.repair_time
         if w.held != k:
             return _fail(f"not holding beam {k}")
         if (k, end) in w.latches:
-            return _ok("already latched")
+            return Verdict("success", "already latched", noop=True)
         if end == "second" and (k, "first") not in w.latches:
             return _fail("first end not latched")
         dist = w.acquired.get((k, end))
@@ -407,23 +409,30 @@ class Dock(_Paced):
         if self.operator is None:
             assert dist is not None  # checked above
             scale = dist / s.layout.view_distance
-            err = self.trial.bias * scale + w.rng["estimate"].normal(
+            err = self.trial.bias * scale + self.rng.normal(
                 0.0, arm.noise_scale * scale, size=2
             )
             w.set_hand_mass(bd.ee_mass)
+            self.drops = False  # the system drops a beam only as the physics makes it
             T = None
         else:
             T = self._pace(0.0)
-            err = self.operator.placement_error(tele.dock_scale)
+            err = self.operator.placement_error(self.rng, tele.dock_scale)
             if self.slip:
-                sign = _sign(self.operator.rng)
+                sign = _sign(self.rng)
                 err = err + np.array([0.0, sign * tele.dock_slip * arm.lateral_tolerance])
             w.set_hand_mass(self.operator.profile.hand_mass)
+            self.drops = bool(self.rng.random() < self.operator.profile.drop_rate)
             noticed = self.operator.notices(w, self.skill, self.params)
             if w.crane_stuck and not w.braced(node) and noticed:
                 self.fix = self.operator.true_expected_time("crane.brace")
         self.err = np.asarray(err, dtype=float)
-        self.phase = "repair" if self.repair > 0 else "fix crane" if self.fix > 0 else "transport"
+        self.phase = "repair" if self.recover > 0 else "fix crane" if self.fix > 0 else "transport"
+        self.repair_detail = "; ".join(
+            what for what, spent in (("beam recovered into the grip", self.recover),
+                                     ("the operator freed the stuck crane", self.fix))
+            if spent > 0)
+        self.repair = self.recover + self.fix  # the outcome's: none of it is docking
         self._plan(T)
         return None
 
@@ -548,20 +557,24 @@ class Dock(_Paced):
             return None
         # The waits read the grip and the latch, which only the physics changes.
         if phase == "repair":
-            if self.elapsed + TIME_EPS >= self.repair:
+            if self.elapsed + TIME_EPS >= self.recover:
                 self.phase = "fix crane" if self.fix > 0 else "transport"
             else:
-                self.sleep_until(self.repair)
+                self.sleep_until(self.recover)
             return None
         if phase == "fix crane":
-            if self.elapsed + TIME_EPS >= self.repair + self.fix:
+            if self.elapsed + TIME_EPS >= self.recover + self.fix:
                 w.brace_by_hand(self.node)
                 self.phase = "transport"
             else:
-                self.sleep_until(self.repair + self.fix)
+                self.sleep_until(self.recover + self.fix)
             return None
         arm = w.settings.manipulator
         if phase == "insert":
+            if self.drops:  # the operator's grip gives as the beam goes in
+                w.drop_beam()
+                self._stop()
+                return Verdict("catastrophic", "the operator dropped the beam")
             # Vec2d's rem = ee1 - ctrl.position; rem / dt or rem.normalized() * speed
             (ex, ey), (cx, cy) = self.ee1, w.arm_control_position()
             rx, ry = ex - cx, ey - cy
@@ -643,25 +656,15 @@ class Move(_Paced):
         back = list(w.base_way_back)
         home = back[-1] if back else start
         goal = w.station(nxt)
-        corner = w.corner_waypoint(nxt)
-        diag = (corner - w.nominal_corner(nxt)).normalized()
         if self.operator is None:
-            noise = [Vec2d(*w.rng["move"].normal(0.0, mv.perception_noise, size=2))
+            noise = [Vec2d(*self.rng.normal(0.0, mv.perception_noise, size=2))
                      for _ in w.scene.clutter]
         else:
-            noise = [Vec2d(*self.operator.placement_error(tele.move_scale))
+            noise = [Vec2d(*self.operator.placement_error(self.rng, tele.move_scale))
                      for _ in w.scene.clutter]
         seen = [(c.body.position + e, c.size) for c, e in zip(w.scene.clutter, noise,
                                                               strict=True)]
-        def need(size: float) -> float:  # clearance of the base's centre line from clutter
-            return mv.base_width / 2 + mv.clutter_radius * size + mv.clearance
-
-        way = corner
-        for i in range(mv.plan_steps + 1):
-            way = corner + diag * (mv.plan_step * i)
-            if all(_seg_dist(p, home, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
-                   for p, sz in seen):
-                break
+        way, _ = plan_corner(w, nxt, home, seen)
         if self.operator is not None and self.slip and seen:
             near = min(seen, key=lambda ps: (ps[0] - way).length)[0]
             way = way + (near - way).normalized() * tele.move_slip
@@ -730,6 +733,30 @@ class Move(_Paced):
         if self.seg >= self.home:  # past the station: retrace what it drove
             return self.path[self.home : self.seg + 1][::-1]
         return self.path[self.seg + 1 : self.home + 1]  # still on its way back
+
+
+def plan_corner(
+    w: World, corner: int, home: Vec2d, seen: list[tuple[Vec2d, float]]
+) -> tuple[Vec2d, bool]:
+    """The base's way round ``corner`` from ``home`` to the next station: the
+    first candidate out along the corner's diagonal whose two legs keep the
+    planner's clearance from the clutter as ``seen`` (centre, size); (the
+    last candidate, False) when none does."""
+    mv = w.settings.move
+    goal = w.station(corner)
+    waypoint = w.corner_waypoint(corner)
+    diag = (waypoint - w.nominal_corner(corner)).normalized()
+
+    def need(size: float) -> float:  # clearance of the base's centre line from clutter
+        return mv.base_width / 2 + mv.clutter_radius * size + mv.clearance
+
+    way = waypoint
+    for i in range(mv.plan_steps + 1):
+        way = waypoint + diag * (mv.plan_step * i)
+        if all(_seg_dist(p, home, way) >= need(sz) and _seg_dist(p, way, goal) >= need(sz)
+               for p, sz in seen):
+            return way, True
+    return way, False
 
 
 def _seg_dist(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:

@@ -109,6 +109,7 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
                     "take_backs": s.take_backs,
                     "attempts": s.attempts,
                     "catastrophic": s.catastrophic,
+                    "crane_jams": result.crane_jams,
                     "cost": s.cost(),  # with the failure price if the mission failed
                     "failure_cost": s.failure_cost(),
                     "wall_seconds": time.perf_counter() - wall,
@@ -153,7 +154,7 @@ def check_spec(spec: SweepSpec) -> None:
     for name in spec.policies:
         policy_for(plan, name)
     for name in spec.operators:
-        load_operator(name, np.random.SeedSequence(0))
+        load_operator(name)
 
 
 # -- the results file -------------------------------------------------------
@@ -283,7 +284,9 @@ def execute(
 
 # -- the `executive sweep` command ---------------------------------------------
 
-DEFAULT_POLICIES = "principled,autonomous,operator,threshold:1,threshold:2,threshold:3,oracle"
+DEFAULT_POLICIES = (
+    "principled,full,autonomous,operator,threshold:1,threshold:2,threshold:3,oracle"
+)
 DEFAULT_OPERATORS = "novice,intermediate,expert"
 
 

@@ -26,7 +26,7 @@ def runtime_for(world, policy="oracle"):
         world=world,
         store=ModelStore(":memory:"),
         policy=get_policy(policy),
-        operator=make_operator("expert", 0, load_operator_profiles(default_profiles())),
+        operator=make_operator("expert", load_operator_profiles(default_profiles())),
         events=EventStream([]),
         run_id="t#1",
     )
@@ -49,9 +49,8 @@ def test_ground_truth_leaves_the_live_world_alone_and_is_cached():
     again = runtime.ground_truth("crane.brace", {"side": 0, "end": "first"})
     assert len(calls) == 1 and again.system is truth.system
     assert truth.system.groups[0].p > 0  # a fresh world's brace can succeed
-    assert truth.human_time == pytest.approx(
-        runtime.operator.true_expected_trial_time("crane.brace")
-    )
+    # a whole trial, simulated: at least the curve's time, and a brace misses at times
+    assert truth.human_time >= 0.9 * runtime.operator.true_expected_time("crane.brace")
     assert world.digest() == digest and world.now == now
     assert {name: rng.bit_generator.state for name, rng in world.rng.items()} == states
 

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
 from arbitration.policies import Policy
@@ -25,6 +27,9 @@ class Outcome:
     t_end: float
     detail: str = ""
     by: str = SYSTEM  # "system", or the name of the operator who teleoperated it
+    repair: float = 0.0
+    repair_detail: str = ""
+    noop: bool = False
 
     @property
     def success(self) -> bool:
@@ -52,6 +57,8 @@ class FakeRun:
         self.ends_at = world.now + duration
         self.result = result
         self.outcome: Outcome | None = None
+        self.watch_rng = np.random.default_rng(run_id)  # a FakeOperator draws nothing
+        self.repair = 0.0
 
     @property
     def done(self) -> bool:
@@ -136,36 +143,41 @@ class FakeWorld:
     ) -> SystemStats:
         raise NotImplementedError("a fake world has no ground truth: test the oracle on World")
 
+    def true_operator_trial_time(
+        self, skill: str, params: dict[str, Any], operator: Any, trials: int = 8, seed: int = 0
+    ) -> float:
+        raise NotImplementedError("a fake world has no ground truth: test the oracle on World")
+
+    def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
+        return 0
+
     def observable_anomalies(self) -> list[Anomaly]:
         return []
 
 
 class FakeOperator:
     """An `OperatorLike` that takes over every autonomous run from
-    `takes_over_at` (simulated seconds) on, and whose true expected trial
-    times are `true_times` (skill -> seconds)."""
+    `takes_over_at` (simulated seconds) on."""
 
     def __init__(
         self,
         name: str = "alice",
         takes_over_at: float = math.inf,
-        true_times: dict[str, float] | None = None,
     ):
         self.name = name
         self.takes_over_at = takes_over_at
-        self.true_times = dict(true_times or {})
         self.asked: defaultdict[str, int] = defaultdict(int)  # skill -> wants_control calls
-        self.trials_done: dict[str, int] = {}
+        self.practice: dict[str, int] = {}
 
     def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:
         self.asked[run.skill] += 1
         return world.now >= self.takes_over_at
 
-    def true_expected_trial_time(self, skill: str) -> float:
-        return self.true_times[skill]
+    def trials_done(self, skill: str) -> int:
+        return self.practice.get(skill, 0)
 
     def set_trials_done(self, skill: str, n: int) -> None:
-        self.trials_done[skill] = n
+        self.practice[skill] = n
 
 
 class ScriptedPolicy(Policy):

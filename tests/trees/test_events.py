@@ -19,6 +19,7 @@ from trees.events import (
     GrantedEvent,
     HeaderEvent,
     QueuedEvent,
+    RepairEvent,
     StalledEvent,
     StatusEvent,
     TaskRef,
@@ -97,11 +98,19 @@ def test_switch_costs_are_logged_and_read_back_and_older_lines_still_read():
     older = {k: v for k, v in line.items() if k not in ("switch_in", "re_engage")}
     assert from_json(older).decision.switch_in is None  # type: ignore[attr-defined]
     attempt = AttemptEvent(2.0, 9.0, DOCK, Performer.OPERATOR, "novice", 0, "success", "",
-                           switch_wait=3.0)  # fmt: skip
+                           switch_wait=3.0, repair=60.0)  # fmt: skip
     line = attempt.to_json()
-    assert list(line)[-1] == "switch_wait" and from_json(line) == attempt
-    del line["switch_wait"]
-    assert from_json(line).switch_wait == 0.0  # type: ignore[attr-defined]
+    assert list(line)[-2:] == ["switch_wait", "repair"] and from_json(line) == attempt
+    del line["switch_wait"], line["repair"]
+    older = from_json(line)
+    assert (older.switch_wait, older.repair) == (0.0, 0.0)  # type: ignore[attr-defined]
+
+
+def test_a_repair_is_its_own_event_and_reads_back():
+    repair = RepairEvent(5.0, 65.0, DOCK, Performer.SYSTEM, "beam recovered into the grip")
+    line = json.loads(json.dumps(repair.to_json()))
+    assert line["event"] == "repair" and line["by"] == "system"
+    assert from_json(line) == repair and repair.duration == 60.0
 
 
 def test_infinite_estimates_are_written_as_strings_and_read_back():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from world import OperatorProfile, SimulatedOperator, World, WorldSettings
@@ -21,7 +20,7 @@ def settings(**sections) -> WorldSettings:
     return WorldSettings.model_validate(data)
 
 
-def helper_operator(seed: int = 0, **fields) -> SimulatedOperator:
+def helper_operator(**fields) -> SimulatedOperator:
     """A precise operator who never slips, for the pre-scripted grasp."""
     curve = {"curve": {"family": "log", "a": -2.0, "b": 10.0, "floor": 5.0}}
     skills = {
@@ -31,8 +30,7 @@ def helper_operator(seed: int = 0, **fields) -> SimulatedOperator:
     }
     data = {"failure_rate": 0.0, "precision": 0.001, "notice_delay": 2.0, "skills": skills}
     data.update(fields)
-    return SimulatedOperator(OperatorProfile.model_validate(data), "helper",
-                             np.random.default_rng(seed))
+    return SimulatedOperator(OperatorProfile.model_validate(data), "helper")
 
 
 def ready_to_dock(world: World, op: SimulatedOperator, brace: bool = True) -> None:

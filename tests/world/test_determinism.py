@@ -12,7 +12,7 @@ from world.demo import run_square, shipped_profiles
 
 def _trace(seed: int, sides=range(1)):
     world = World(seed=seed)
-    op = make_operator("intermediate", seed, shipped_profiles())
+    op = make_operator("intermediate", shipped_profiles())
     chain = hashlib.sha256()
     orig = world.step
 
@@ -59,7 +59,7 @@ def test_digest_covers_every_body_and_the_clock():
 
 def test_copies_pickle_and_the_oracle_leaves_the_live_world_alone():
     world = World(seed=3)
-    op = make_operator("expert", 3, shipped_profiles())
+    op = make_operator("expert", shipped_profiles())
     assert world.run("manipulator.grasp", {"side": 0}, op).success
     assert world.run("eye.acquire", {"side": 0, "end": "first"}).success
     assert world.run("crane.brace", {"side": 0, "end": "first"}).success

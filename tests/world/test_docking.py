@@ -18,7 +18,7 @@ def test_success_rate_falls_with_preceding_failures():
     catastrophic = 0
     for seed in range(200):
         world = World(s, seed)
-        ready_to_dock(world, helper_operator(seed))
+        ready_to_dock(world, helper_operator())
         world.new_trial(*DOCK)
         for failures in range(4):
             out = world.run(*DOCK)
@@ -43,7 +43,7 @@ def test_unbraced_node_never_latches():
     results = []
     for seed in range(200):
         world = World(s, seed)
-        ready_to_dock(world, helper_operator(seed), brace=False)
+        ready_to_dock(world, helper_operator(), brace=False)
         start = world.node_position(0)
         out = world.run(*DOCK)
         results.append(out.detail)
@@ -90,7 +90,7 @@ def test_overloaded_grip_drops_the_beam_catastrophically():
     assert out.detail == "grip overloaded: beam dropped"
     assert world.held is None
     # the dropped beam can be placed in the grip again (the operator's repair)
-    again = world.run("manipulator.grasp", {"side": 0}, helper_operator(1))
+    again = world.run("manipulator.grasp", {"side": 0}, helper_operator())
     assert again.success
 
 
@@ -125,5 +125,5 @@ def test_operator_docks_by_looking_not_by_the_eye():
     assert world.run("manipulator.grasp", {"side": 0}, helper_operator()).success
     assert world.run("crane.brace", {"side": 0, "end": "first"}).success
     assert world.run(*DOCK).detail.startswith("no pose estimate")
-    out = world.run(*DOCK, helper_operator(2))
+    out = world.run(*DOCK, helper_operator())
     assert out.success and out.by == "helper", out

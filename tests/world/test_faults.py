@@ -56,7 +56,7 @@ def test_operator_acquires_an_occluded_view():
     s = settings(clutter={"occluded_views": [{"side": 0, "end": "first"}]})
     world = World(s, 0)
     _grasped(world)
-    out = world.run(*ACQ, helper_operator(3))
+    out = world.run(*ACQ, helper_operator())
     assert out.success and out.by == "helper"
 
 
@@ -77,7 +77,7 @@ def test_watching_operator_notices_the_stuck_crane_and_intervenes():
     s = settings(crane={"stuck_probability": 1.0}, manipulator=PERFECT)
     world = World(s, 0)
     ready_to_dock(world, helper_operator(), brace=False)
-    watcher = make_operator("expert", 0, shipped_profiles())  # notices after 3 s
+    watcher = make_operator("expert", shipped_profiles())  # notices after 3 s
     run = world.start("crane.brace", {"side": 0, "end": "first"})
     noticed_at = None
     while not run.done:
@@ -119,7 +119,7 @@ def test_teleoperated_dock_frees_a_noticed_stuck_crane():
     ready_to_dock(world, helper_operator(), brace=False)
     assert world.run("crane.brace", {"side": 0, "end": "first"}).success
     world.advance(5.0)  # the helper notices after 2 s
-    out = world.run(*DOCK, helper_operator(4))
+    out = world.run(*DOCK, helper_operator())
     assert out.success, out
     assert not world.crane_stuck
 
@@ -143,7 +143,7 @@ def test_move_in_clutter_is_slower_and_less_reliable_autonomously():
             assert out.detail == "collided with clutter"
         auto_clutter.append(total)
         world = World(clutter, seed)
-        op = make_operator("expert", seed, shipped_profiles())
+        op = make_operator("expert", shipped_profiles())
         op.complete_trial("manipulator.move")
         human_clutter.append(world.run("manipulator.move", {"side": 0}, op).duration)
     mean = lambda xs: sum(xs) / len(xs)  # noqa: E731

@@ -110,7 +110,7 @@ def test_world_settings_name_the_field():
 
 def test_curve_families():
     ops = shipped_profiles()
-    nov = SimulatedOperator(ops["novice"], "novice", np.random.default_rng(0))
+    nov = SimulatedOperator(ops["novice"], "novice")
     c = ops["novice"].skill("manipulator.dock").curve
     assert c(1) == 95.0 and math.isclose(c(4), -24 * math.log(4) + 95)
     assert c(10_000) == 28.0  # the floor
@@ -135,8 +135,7 @@ def test_teleoperated_times_follow_the_profile_curve():
     n_ops, n_trials = 40, 12
     times = np.zeros((n_ops, n_trials))
     for i in range(n_ops):
-        op = SimulatedOperator(profiles["intermediate"], "intermediate",
-                               np.random.default_rng(1000 + i))
+        op = SimulatedOperator(profiles["intermediate"], "intermediate")
         world = World(settings(), i)
         for j in range(n_trials):
             assert op.trials_done("crane.brace") == j
@@ -160,8 +159,8 @@ def test_teleoperated_dock_runs_in_the_physics_at_the_operator_pace():
     durations = []
     for seed in range(25):
         world = World(settings(), seed)
-        op = SimulatedOperator(profiles["expert"], "expert", np.random.default_rng(seed))
-        assert world.run("manipulator.grasp", {"side": 0}, helper_operator(seed)).success
+        op = SimulatedOperator(profiles["expert"], "expert")
+        assert world.run("manipulator.grasp", {"side": 0}, helper_operator()).success
         assert world.run("eye.acquire", {"side": 0, "end": "first"}).success
         assert world.run("crane.brace", {"side": 0, "end": "first"}).success
         out = world.run("manipulator.dock", {"side": 0, "end": "first"}, op)
@@ -176,8 +175,8 @@ def test_teleoperated_dock_runs_in_the_physics_at_the_operator_pace():
 
 def test_whim_takeover_is_seeded():
     def first_takeover(seed):
-        op = helper_operator(seed, takeover_rate=6.0)  # one per 10 s on average
-        world = World(settings(), 0)
+        op = helper_operator(takeover_rate=6.0)  # one per 10 s on average
+        world = World(settings(), seed)  # the world draws the operator's whims
         run = world.start("manipulator.move", {"side": 0})
         while not run.done:
             if op.wants_control(run, world):
@@ -196,7 +195,7 @@ def test_whim_takeover_is_seeded():
 
 
 def test_set_trials_done_restores_practice():
-    op = make_operator("novice", 0, shipped_profiles())
+    op = make_operator("novice", shipped_profiles())
     op.set_trials_done("eye.acquire", 5)
     assert op.trials_done("eye.acquire") == 5
     assert op.true_expected_time("eye.acquire") == op.curve_time("eye.acquire", 6)

@@ -137,7 +137,7 @@ def test_regrasping_recovers_a_dropped_beam():
     ready_to_dock(world, helper_operator())
     assert world.run("manipulator.dock", {"side": 0, "end": "first"}).result == "catastrophic"
     assert world.held is None and world.dropped_beam == 0
-    assert world.run("manipulator.grasp", {"side": 0}, helper_operator(1)).success
+    assert world.run("manipulator.grasp", {"side": 0}, helper_operator()).success
     assert world.held == 0 and world.dropped_beam is None
 
 
@@ -151,7 +151,7 @@ def test_hand_mass_sets_the_end_effector_inertia():
     # a teleoperated dock pushes with the operator's hand
     world = World(settings(), 1)
     ready_to_dock(world, helper_operator())
-    op = make_operator("expert", 1, shipped_profiles())
+    op = make_operator("expert", shipped_profiles())
     world.start("manipulator.dock", {"side": 0, "end": "first"}, op)
     assert world.scene.ee.mass == op.profile.hand_mass
 
@@ -206,11 +206,16 @@ def test_scene_settings_reach_the_scene(section, field, value, read):
 
 def test_the_planner_settings_steer_the_base_round_clutter():
     clutter = {"cluttered_corners": [1]}
-    tight = settings(clutter=clutter, move={"plan_steps": 0, "perception_noise": 0.0})
+    tight = settings(clutter={**clutter, "drivable": False},
+                     move={"plan_steps": 0, "perception_noise": 0.0})
     roomy = settings(clutter=clutter, move={"perception_noise": 0.0})
     # with no candidate beyond the corner waypoint the base drives into the clutter
     assert World(tight, 0).run(*MOVE).detail == "collided with clutter"
     assert World(roomy, 0).run(*MOVE).success
+    # a layout the planner cannot drive round is drawn again, or refused
+    assert World(roomy, 0).blocked_corners() == []
+    with pytest.raises(ValueError, match="no drivable clutter layout"):
+        World(settings(clutter=clutter, move={"plan_steps": 0}), 0)
 
 
 def test_the_crane_stops_within_its_stuck_range():
