@@ -62,7 +62,7 @@ class Runtime:
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
     _wake: bool = True
-    truth_trials: int = 8  # simulated trials per ground truth (oracle only)
+    truth_trials: int = 4  # simulated trials per ground truth (oracle only)
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
     _human_truths: dict[TruthKey, float] = field(default_factory=dict)
     switch: SwitchCosts = FREE  # what a change of an agent's performer costs
