@@ -48,6 +48,10 @@ class LogCurve(_Model):
     def __call__(self, k: int) -> float:
         return max(self.floor, self.a * math.log(k) + self.b)
 
+    @property
+    def infimum(self) -> float:
+        return self.floor if self.a < 0 else max(self.floor, self.b)
+
 
 class _AsymptoticCurve(_Model):
     """A curve that falls from `first` at trial 1 towards `asymptote`."""
@@ -64,6 +68,10 @@ class _AsymptoticCurve(_Model):
 
     def __call__(self, k: int) -> float:
         return self.asymptote + (self.first - self.asymptote) * self._decay(k)
+
+    @property
+    def infimum(self) -> float:
+        return self.asymptote
 
     def _decay(self, k: int) -> float:
         """The share of (first - asymptote) left at trial ``k``: 1 at k = 1, falling."""
@@ -276,10 +284,19 @@ class SimulatedOperator:
         """(target duration in s, slip?) for the next teleoperated attempt, drawn
         from ``rng`` (the attempt's own generator)."""
         base = self.true_expected_time(skill)
-        sd = self.noise(skill)
-        factor = float(np.exp(rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
+        factor = self.pace_factor(skill, rng)
         slip = bool(rng.random() < self.failure_rate(skill))
         return base * factor, slip
+
+    def pace_factor(self, skill: str, rng: np.random.Generator) -> float:
+        """The noise of one attempt's pace (lognormal, mean 1): the first
+        draw of the attempt's generator (``world.floors`` relies on that)."""
+        sd = self.noise(skill)
+        return float(np.exp(rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
+
+    def fastest_curve_time(self, skill: str) -> float:
+        """The curve's infimum over all trials: no practice goes below it."""
+        return self.profile.skill(skill).curve.infimum
 
     def placement_error(self, rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
         """A 2-D placement error (m) at the operator's precision times ``scale``."""

@@ -79,17 +79,20 @@ def unit_key(row: dict) -> tuple[int, str, str]:
 
 def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list[dict]:
     """The K missions of one campaign under one policy and operator."""
-    from executive.run import RunSpec, open_store, run_once
+    from executive.lab.bound import mission_bound
+    from executive.run import MissionSession, RunSpec, load_operator, open_store
     from trees.plan import load_plan
 
+    person = load_operator(operator)  # the simulated operator the bound knows of
     rows = []
     with open_store(None, load_plan(spec.mission)) as store:
         for m in range(spec.campaign):
             seed = mission_seed(spec.seed, campaign, m)
             wall = time.perf_counter()
-            result = run_once(
-                RunSpec(spec.mission, seed=seed, operator=operator, policy=policy), store=store
-            )
+            run = RunSpec(spec.mission, seed=seed, operator=operator, policy=policy)
+            with MissionSession.prepare(run, store=store) as session:
+                bound = mission_bound(session.plan.root, session.world, person)
+                result = session.run()
             if result.status == "INTERRUPTED":
                 raise KeyboardInterrupt
             s = result.summary
@@ -102,6 +105,7 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
                     "operator": operator,
                     "status": result.status,
                     "sim_time": result.sim_time,
+                    "time_bound": bound,  # no policy's successful mission is shorter
                     "operator_time": s.operator_time,
                     "system_time": s.system_time,
                     "requests": s.requests,

@@ -32,18 +32,18 @@ def runtime_for(world, policy="oracle"):
     )
 
 
-def test_ground_truth_leaves_the_live_world_alone_and_is_cached():
+def test_ground_truth_leaves_the_live_world_alone_and_is_cached(monkeypatch):
     world = World(seed=3)
     states = {name: rng.bit_generator.state for name, rng in world.rng.items()}
     digest, now = world.digest(), world.now
     calls = []
-    real = world.true_system_stats
+    real = World.true_system_stats
 
-    def counted(*args, **kwargs):
+    def counted(self, *args, **kwargs):
         calls.append(args)
-        return real(*args, **kwargs)
+        return real(self, *args, **kwargs)
 
-    world.true_system_stats = counted
+    monkeypatch.setattr(World, "true_system_stats", counted)  # the world is pickled
     runtime = runtime_for(world)
     truth = runtime.ground_truth("crane.brace", {"side": 0, "end": "first"})
     again = runtime.ground_truth("crane.brace", {"side": 0, "end": "first"})

@@ -1,0 +1,101 @@
+"""Floors: the least time a successful attempt of a skill can take in this
+world, by the system or by a given operator, whatever came before it.
+
+They make the lab's lower bound on a mission's time (a sequence of tasks
+takes at least the sum of their floors). Each floor follows its controller
+in ``world/skills.py`` and leaves out everything that can only add time
+(travel the system may not need, failed attempts, hand-offs, repairs):
+
+- system: the eye looks for ``frames`` clear frames (the first at once);
+  the crane's brace grasps for ``grasp_time`` (a no-op check takes
+  ``check_time``); releases take their ``release_time``; docking servos for
+  at least ``servo_time``; the base drives at most at ``open_speed`` over at
+  least the straight line between the two stations.
+- operator: an attempt paces itself to a target time, the curve's value at
+  the operator's practice times the attempt's pace noise. The curve never
+  goes below its infimum, and the pace noise of the task's operator attempts
+  is fixed by the world's seed (``World.substream``), so the floor takes the
+  smallest of the first ``OPERATOR_ATTEMPTS`` draws. The controllers end an
+  attempt no sooner than its target, but for the eye's first frame (one
+  ``frame_time``), the base's last period and docking's insertion and press,
+  which are counted in the transport's share; a brace of a node braced
+  already is a ``check_time`` check, for anyone.
+
+A dock finds its end latched already only after an attempt of the same task
+that latched and was cut short: that attempt took the floor, so the task's
+time still does.
+
+``tests/world/test_floors.py`` holds every controller to its floor.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from world.actions import ACTIONS
+
+if TYPE_CHECKING:  # pragma: no cover
+    from world.core import World
+    from world.operators import SimulatedOperator
+
+# The most attempts an operator makes at one task of a mission: two trials'
+# worth of the executive's attempt limit (20) is more than a run can reach.
+OPERATOR_ATTEMPTS = 40
+
+
+def system_floor(world: World, skill: str, params: dict[str, Any]) -> float:
+    """The least time of a successful autonomous attempt (inf: the system
+    cannot do the skill)."""
+    if not ACTIONS[skill].autonomous:
+        return float("inf")
+    s = world.settings
+    if skill == "eye.acquire":
+        return (s.eye.frames - 1) * s.eye.frame_time
+    if skill == "crane.brace":
+        return min(s.crane.grasp_time, s.crane.check_time)
+    if skill == "crane.release":
+        return s.crane.release_time
+    if skill == "manipulator.dock":
+        return s.manipulator.servo_time
+    if skill == "manipulator.release":
+        return s.manipulator.release_time
+    if skill == "manipulator.move":
+        side = int(params["side"])
+        here, there = world.station(side), world.station((side + 1) % 4)
+        return (there - here).length / s.move.open_speed
+    raise ValueError(f"no floor known for {skill}")
+
+
+def operator_floor(
+    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator
+) -> float:
+    """The least time of a successful attempt of ``operator``'s at (skill,
+    params) in this world (module docstring)."""
+    key = (skill, *sorted(ACTIONS[skill].check(dict(params)).items()))
+    pace = min(
+        operator.pace_factor(skill, world.substream("attempt", "operator", *key, n))
+        for n in range(OPERATOR_ATTEMPTS)
+    )
+    target = operator.fastest_curve_time(skill) * pace
+    s = world.settings
+    if skill == "eye.acquire":
+        return max(0.0, target - s.eye.frame_time)
+    if skill == "crane.brace":  # a node braced already is checked, not braced again
+        return min(target, s.crane.check_time)
+    if skill == "manipulator.dock":
+        arm, tele = s.manipulator, s.teleop
+        insert = (arm.standoff + arm.press_depth) / arm.insert_speed
+        return max(tele.dock_transport_time, target - insert - tele.dock_press_time)
+    if skill == "manipulator.move":
+        return max(0.0, target - s.physics.control_dt)
+    return target
+
+
+def task_floor(
+    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator | None
+) -> float:
+    """The least time any performer needs for a successful attempt."""
+    floor = system_floor(world, skill, params)
+    if operator is not None:
+        floor = min(floor, operator_floor(world, skill, params, operator))
+    return floor
