@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -127,6 +128,11 @@ class Decision:
     switch_in: float | None = field(default=None, metadata={"after_initiator": True})
     re_engage: float | None = field(default=None, metadata={"after_initiator": True})
     prediction: float | None = field(default=None, metadata={"logged": False})
+    # The lookahead policy's terms (arbitration.lookahead), by name; None for
+    # every other policy's decision, whose log line then has no such key.
+    lookahead: Mapping[str, float] | None = field(
+        default=None, metadata={"after_initiator": True, "omitted_if_none": True}
+    )
 
     def __post_init__(self) -> None:
         if not isinstance(self.choice, Performer):

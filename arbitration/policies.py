@@ -30,6 +30,7 @@ from arbitration.cost import (
 from arbitration.handoff import FREE, SwitchCosts
 from arbitration.human import HumanHistory, HumanModel
 from arbitration.learning import Prediction
+from arbitration.lookahead import LookaheadSettings, Outlook, decide_lookahead
 from arbitration.performer import Performer
 from arbitration.system import SystemModel
 
@@ -57,7 +58,10 @@ class Situation:
     besides the models' inputs, what a change of performer costs (`switch`)
     and who made the agent's last attempt in this mission (`last`; the
     system if none), so that asking the operator can cost the switch-in and
-    staying with, or going back to, the system the re-engage."""
+    staying with, or going back to, the system the re-engage. `outlook` is
+    what only `lookahead` reads (the tasks ahead, every skill's history,
+    the operator's recent work, the queue); the executive builds it only
+    for a policy whose `needs_outlook` is True."""
 
     failures: int
     system: SystemModel | None
@@ -66,6 +70,7 @@ class Situation:
     truth: GroundTruth | None = None
     switch: SwitchCosts = FREE
     last: Performer = SYSTEM
+    outlook: Outlook | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "failures", checks.count(self.failures, "failures"))
@@ -81,6 +86,8 @@ class Situation:
             raise ValueError(f"switch must be SwitchCosts, got {self.switch!r}")
         if not isinstance(self.last, Performer):
             raise ValueError(f"last must be a Performer, got {self.last!r}")
+        if self.outlook is not None and not isinstance(self.outlook, Outlook):
+            raise ValueError(f"outlook must be an Outlook or None, got {self.outlook!r}")
 
     def prediction(self) -> Prediction:
         """N(j) of the operator's next trial (Eq 7), with its branch."""
@@ -162,6 +169,8 @@ class Policy(ABC):
     # Only the oracle reads Situation.truth; the executive computes it (at a
     # price in simulation) only for a policy that says it needs it.
     needs_truth: bool = False
+    # Only lookahead reads Situation.outlook (the tasks ahead and the rest).
+    needs_outlook: bool = False
 
     @abstractmethod
     def decide(self, situation: Situation) -> Decision: ...
@@ -334,7 +343,51 @@ class OraclePolicy(Policy):
         )
 
 
-POLICY_NAMES = ("principled", "full", "autonomous", "operator", "threshold:K", "oracle")
+class LookaheadPolicy(Policy):
+    """Beyond the paper (`arbitration.lookahead`, docs/lookahead.md): the
+    paper's estimates of the system (Eq 2-6) against a per-operator model
+    of the operator's time, with the value of practice for the tasks of
+    the skill ahead, the value of information for every task ahead,
+    hand-off costs with the queue's wait, and fatigue. The settings in
+    the name say which parts are on (`lookahead:no-practice,no-fatigue`)."""
+
+    needs_outlook = True
+
+    def __init__(self, name: str = "lookahead"):
+        self.name = name
+        self.settings = LookaheadSettings.parse(name)
+
+    def decide(self, situation: Situation) -> Decision:
+        paper = situation.prediction()
+        blank = _undecided(self.name, situation, paper.value, paper.label, paper.value)
+        system = situation.system
+        if system is None:
+            return replace(blank, reason="no system data: its own attempts calibrate it")
+        if situation.outlook is None:
+            raise ValueError("the lookahead policy needs the outlook (Situation.outlook)")
+        if situation.failures >= system.d + 2:
+            return replace(blank, choice=OPERATOR, reason="system has no attempt left")
+        return decide_lookahead(
+            self.settings,
+            blank,
+            failures=situation.failures,
+            system=system,
+            outlook=situation.outlook,
+            last=situation.last,
+            switch_in=situation.switch.switch_in,
+            re_engage=situation.switch.re_engage,
+        )
+
+
+POLICY_NAMES = (
+    "principled",
+    "lookahead[:no-PART,...]",
+    "full",
+    "autonomous",
+    "operator",
+    "threshold:K",
+    "oracle",
+)
 
 
 def get_policy(name: str, prices: Prices | None = None, take_back: float = math.inf) -> Policy:
@@ -353,6 +406,8 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
         return FixedPolicy("operator", 0)
     if name == "oracle":
         return OraclePolicy()
+    if name == "lookahead" or name.startswith("lookahead:"):
+        return LookaheadPolicy(name)
     if name.startswith("threshold:"):
         k = name.removeprefix("threshold:")
         if not k.isdigit():

@@ -137,7 +137,10 @@ class DecisionEvent(Event):
             yield f.name, value.mode if isinstance(value, Performer) else value
         yield "initiator", self.decision.initiator
         for f in _LATER_DECISION_FIELDS:
-            yield f.name, getattr(self.decision, f.name)
+            value = getattr(self.decision, f.name)
+            if value is None and f.metadata.get("omitted_if_none", False):
+                continue
+            yield f.name, value
 
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
@@ -149,6 +152,8 @@ class DecisionEvent(Event):
             choice=Performer.from_mode(obj["choice"]),
             **{k: _optional_number(values[k]) for k in _DECISION_NUMBERS},
         )
+        if values.get("lookahead") is not None:
+            values["lookahead"] = {k: number(v) for k, v in values["lookahead"].items()}
         return cls(
             t=obj["t"],
             task=TaskRef(obj["node"], obj["agent"], obj["skill"]),

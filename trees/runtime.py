@@ -23,6 +23,7 @@ from py_trees.common import Status
 from arbitration.context import ParamValue
 from arbitration.handoff import FREE, SwitchCosts
 from arbitration.human import HumanHistory, HumanTrial
+from arbitration.lookahead import Outlook, TaskAhead, WorkSpan
 from arbitration.performer import Performer
 from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.records import TrialRecord
@@ -65,6 +66,13 @@ class Runtime:
     _truths: dict[TruthKey, SystemModel | None] = field(default_factory=dict)
     switch: SwitchCosts = FREE  # what a change of an agent's performer costs
     _last: dict[str, Performer] = field(default_factory=dict)  # agent -> its last performer
+    # For a policy that reads the outlook (lookahead): the mission's tasks in
+    # tree order, those that have begun, the operator's trials of this run
+    # and since when the operator's current task has had them.
+    tasks: tuple[TaskPlan, ...] = ()
+    _begun: set[str] = field(default_factory=set)
+    _work: list[WorkSpan] = field(default_factory=list)
+    _owner_since: float = 0.0
 
     @property
     def now(self) -> float:
@@ -109,6 +117,7 @@ class Runtime:
             if self._queue and self._queue[0] == node_id:
                 self._queue.popleft()
             self._owner = node_id
+            self._owner_since = self.now
             return True
         if node_id not in self._queue:
             self._queue.append(node_id)
@@ -159,6 +168,10 @@ class Runtime:
 
     def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
+        for t in trials:
+            if t.operator is not None and t.attempts:
+                assert t.duration is not None  # filled in when the record is made
+                self._work.append(WorkSpan(t.skill, t.t_start, t.duration, t.completed))
 
     def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
@@ -202,6 +215,9 @@ class Runtime:
         human = self.human_history(agent, skill)
         if live_trials:
             human = human.appended(live_trials)
+        outlook = None
+        if self.policy.needs_outlook:
+            outlook = self.outlook(task, human)
         return Situation(
             failures=failures,
             system=self.system_model(agent, skill, task.context),
@@ -210,7 +226,63 @@ class Runtime:
             truth=truth,
             switch=self.switch,
             last=self.last_performer(agent),
+            outlook=outlook,
         )
+
+    def outlook(self, task: TaskPlan, human: HumanHistory) -> Outlook:
+        """What the lookahead reads besides: the arbitrated tasks not begun
+        yet (in tree order) with their system models, the operator's and the
+        other operators' histories of every skill, the mission's priors, the
+        operator's trials of this run and the expected wait for the operator
+        if another task has them (what the paper's N(j) leaves of its trial,
+        and the trials of the tasks queued before this one)."""
+        self._begun.add(task.id)
+        models: dict[tuple[str, str], SystemModel | None] = {}
+        ahead = []
+        for t in self.tasks:
+            if t.mode is not None or t.id in self._begun:
+                continue
+            key = (t.skill, repr(sorted(t.context.items())))
+            if key not in models:
+                models[key] = self.system_model(t.agent, t.skill, t.context)
+            ahead.append(TaskAhead(t.skill, models[key]))
+        skills = {(t.agent, t.skill) for t in self.tasks} | {(task.agent, task.skill)}
+        name = self.operator.name
+        histories = {s: self.human_history(a, s) for a, s in sorted(skills)}
+        histories[task.skill] = human
+        others = {
+            s: tuple(self.store.human_history(o, a, s) for o in self._other_operators())
+            for a, s in sorted(skills)
+        }
+        return Outlook(
+            skill=task.skill,
+            ahead=tuple(ahead),
+            histories=histories,
+            others={s: hs for s, hs in others.items() if hs},
+            priors=dict(self.priors),
+            now=self.now,
+            work=tuple(self._work),
+            wait=self._expected_wait(task.id, name),
+        )
+
+    def _other_operators(self) -> list[str]:
+        return [o for o in self.store.operators() if o != self.operator.name]
+
+    def _expected_wait(self, node_id: str, operator: str) -> float:
+        if self._owner is None or self._owner == node_id:
+            return 0.0
+        by_id = {t.id: t for t in self.tasks}
+        wait = 0.0
+        for i, waiting in enumerate([self._owner, *self._queue]):
+            if waiting == node_id or waiting not in by_id:
+                break
+            t = by_id[waiting]
+            expected = self.human_history(t.agent, t.skill).prediction(self.prior(t.agent, t.skill))
+            left = expected.value or 0.0
+            if i == 0:
+                left = max(0.0, left - (self.now - self._owner_since))
+            wait += left
+        return wait
 
     def human_history(self, agent: str, skill: str) -> HumanHistory:
         return self.store.human_history(self.operator.name, agent, skill)
