@@ -66,12 +66,17 @@ class TaskAhead:
 @dataclass(frozen=True)
 class WorkSpan:
     """One of the operator's trials in this run: its skill, start (sim s),
-    time worked and whether it was completed."""
+    time worked, and the duration of its successful attempt (None: it was
+    not completed)."""
 
     skill: str
     start: float
     duration: float
-    completed: bool = True
+    success_time: float | None = None
+
+    @property
+    def completed(self) -> bool:
+        return self.success_time is not None
 
 
 @dataclass(frozen=True)
@@ -99,6 +104,38 @@ class Outlook:
 
 
 # -- the trial-time model ---------------------------------------------------
+
+RETRY_PRIOR = (0.2, 1.8)  # failed / successful attempts a skill starts with
+
+
+@dataclass(frozen=True)
+class SkillRecord:
+    """What the model reads of one operator on one skill: the duration of
+    the successful attempt of each completed trial (the operator's speed;
+    failed attempts, often the world's doing, are counted apart) and the
+    counts of failed and successful attempts."""
+
+    times: tuple[float, ...]
+    failed: int = 0
+    succeeded: int = 0
+
+    @classmethod
+    def of(cls, history: HumanHistory) -> SkillRecord:
+        """From a history: the last attempt of each completed trial, where
+        the attempts are known; a trial whose attempts are not (the live
+        trials of the task at hand) gives its whole time."""
+        successes = [a.duration for a in history.attempts if a.success]
+        failed = sum(1 for a in history.attempts if not a.success)
+        times = history.times
+        if len(successes) >= len(times):
+            return cls(tuple(successes[: len(times)]), failed, len(times))
+        return cls(tuple(successes) + times[len(successes) :], failed, len(successes))
+
+    def attempts_per_trial(self) -> float:
+        """Expected attempts of a trial, 1 / P(success), the counts shrunk
+        toward RETRY_PRIOR."""
+        a, b = RETRY_PRIOR
+        return (self.failed + a + self.succeeded + b) / (self.succeeded + b)
 
 
 @dataclass(frozen=True)
@@ -133,7 +170,9 @@ class TrialTimeModel:
         others: Mapping[str, Sequence[Sequence[float]]],
         priors: Mapping[str, float],
         transfer: bool = True,
+        retries: Mapping[str, float] | None = None,
     ):
+        self.retries = dict(retries or {})
         groups = [ts for ts in own.values() if ts]
         for seqs in others.values():
             groups.extend(ts for ts in seqs if ts)
@@ -204,7 +243,8 @@ class TrialTimeModel:
         else:
             source = "transfer" if self.transfer else "prior"
         median = mean + self.slope * math.log(k)
-        time = math.exp(median + (var + self.noise_var) / 2.0)
+        attempts = self.retries.get(skill, sum(RETRY_PRIOR) / RETRY_PRIOR[1])
+        time = attempts * math.exp(median + (var + self.noise_var) / 2.0)
         return TimePrediction(time, var, self.noise_var, source)
 
     def learned_var(self, skill: str, about: str) -> float:
@@ -220,9 +260,7 @@ class TrialTimeModel:
 
 
 def _level(times: Sequence[float], beta: float) -> float:
-    return math.fsum(math.log(t) - beta * math.log(k) for k, t in enumerate(times, 1)) / len(
-        times
-    )
+    return math.fsum(math.log(t) - beta * math.log(k) for k, t in enumerate(times, 1)) / len(times)
 
 
 def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
@@ -275,19 +313,27 @@ def recent_work(work: Sequence[WorkSpan], at: float, tau: float = FATIGUE_TIME) 
     """W(at): the share of the recent past the operator spent working,
     exponentially discounted with time constant `tau` (0 rested, toward 1
     working without a break); spans are taken as worked without a gap."""
-    w, t = 0.0, None
-    for span in sorted(work, key=lambda s: s.start):
+    return _work_at_starts(sorted(work, key=lambda s: s.start), at, tau)[-1]
+
+
+def _work_at_starts(spans: Sequence[WorkSpan], at: float, tau: float) -> list[float]:
+    """W at the start of each of `spans` (sorted by start) that began
+    before `at`, then W(at): one pass."""
+    w, t, out = 0.0, None, []
+    for span in spans:
         if span.start >= at:
             break
         if t is not None:
             w *= math.exp(-max(0.0, span.start - t) / tau)
+        out.append(w)
         busy = min(span.duration, at - span.start)
         decay = math.exp(-busy / tau)
         w = w * decay + (1.0 - decay)
         t = span.start + busy
     if t is not None:
         w *= math.exp(-max(0.0, at - t) / tau)
-    return w
+    out.append(w)
+    return out
 
 
 @dataclass(frozen=True)
@@ -310,16 +356,18 @@ def fit_fatigue(model: TrialTimeModel, outlook: Outlook) -> Fatigue:
     completed trials in this run on W at their start; alpha = e^slope - 1
     (the factor at W = 1) when the slope is positive and its t statistic at
     least FATIGUE_T, with at least FATIGUE_MIN_TRIALS trials; else 0."""
-    now_w = recent_work(outlook.work, outlook.now)
-    spans = sorted((s for s in outlook.work if s.completed), key=lambda s: s.start)
+    every = sorted(outlook.work, key=lambda s: s.start)
+    at_starts = _work_at_starts(every, outlook.now, FATIGUE_TIME)
+    now_w = at_starts[-1]
+    spans = [(s, w) for s, w in zip(every, at_starts, strict=False) if s.completed]
     if len(spans) < FATIGUE_MIN_TRIALS:
         return Fatigue(0.0, now_w, len(spans), 0.0)
     seen: dict[str, int] = {}
-    for span in spans:
+    for span, _ in spans:
         seen[span.skill] = seen.get(span.skill, 0) + 1
     xs, ys = [], []
     index: dict[str, int] = {}
-    for span in spans:
+    for span, work in spans:
         history = outlook.histories.get(span.skill)
         own = model.own_levels.get(span.skill)
         if history is None or own is None:
@@ -330,8 +378,9 @@ def fit_fatigue(model: TrialTimeModel, outlook: Outlook) -> Fatigue:
         index[span.skill] = index.get(span.skill, 0) + 1
         if k < 1:
             continue
-        residual = math.log(span.duration) - own[0] - model.slope * math.log(k)
-        xs.append(recent_work(outlook.work, span.start))
+        assert span.success_time is not None  # a completed trial's
+        residual = math.log(span.success_time) - own[0] - model.slope * math.log(k)
+        xs.append(work)
         ys.append(residual)
     n = len(xs)
     if n < FATIGUE_MIN_TRIALS:
@@ -381,14 +430,15 @@ class LookaheadSettings:
 
     @classmethod
     def parse(cls, name: str) -> LookaheadSettings:
-        """`lookahead` or `lookahead:no-PART,no-PART...`."""
+        """`lookahead` or `lookahead:no-PART+no-PART...` (`+`, since a sweep's
+        `--policies` list is comma-separated)."""
         head, _, tail = name.partition(":")
         if head != "lookahead":
             raise ValueError(f"not a lookahead policy: {name!r}")
         if not tail:
             return cls()
         off: dict[str, bool] = {}
-        for item in tail.split(","):
+        for item in tail.split("+"):
             part = item.removeprefix("no-")
             if not item.startswith("no-") or part not in PARTS:
                 valid = ", ".join(f"no-{p}" for p in PARTS)
@@ -448,16 +498,16 @@ def decide_lookahead(
     """The lookahead's choice, filled into `decision` (the paper's estimates
     already blank): every term in `decision.lookahead`."""
     skill = outlook.skill
-    own = {s: h.times for s, h in outlook.histories.items()}
-    others = {s: tuple(h.times for h in hs) for s, hs in outlook.others.items()}
-    model = TrialTimeModel(own, others, outlook.priors, transfer=settings.transfer)
+    records = {s: SkillRecord.of(h) for s, h in outlook.histories.items()}
+    own = {s: r.times for s, r in records.items()}
+    retries = {s: r.attempts_per_trial() for s, r in records.items()}
+    others = {s: tuple(SkillRecord.of(h).times for h in hs) for s, hs in outlook.others.items()}
+    model = TrialTimeModel(own, others, outlook.priors, settings.transfer, retries)
     j = len(own.get(skill, ()))
     pred = model.predict(skill, j + 1)
     if pred is None:
         return replace(decision, reason="lookahead: no level for this skill: system acts")
-    fatigue = (
-        fit_fatigue(model, outlook) if settings.fatigue else Fatigue(0.0, 0.0, 0, 0.0)
-    )
+    fatigue = fit_fatigue(model, outlook) if settings.fatigue else Fatigue(0.0, 0.0, 0, 0.0)
     factor = fatigue.factor
     if not settings.handoff:
         switch_in = re_engage = 0.0
@@ -479,8 +529,16 @@ def decide_lookahead(
         practice = future_sys - future_op
     information = 0.0
     if settings.information:
+        # Tasks of one skill and system model gain alike: each is done once.
+        alike: dict[tuple[str, int], tuple[TaskAhead, int]] = {}
         for task in outlook.ahead:
-            learned = model.learned_var(task.skill, skill)
+            key = (task.skill, id(task.system))
+            alike[key] = (task, alike[key][1] + 1 if key in alike else 1)
+        learned_of: dict[str, float] = {}
+        for task, count in alike.values():
+            if task.skill not in learned_of:
+                learned_of[task.skill] = model.learned_var(task.skill, skill)
+            learned = learned_of[task.skill]
             if learned <= 0.0:
                 continue
             later = model.predict(task.skill, len(own.get(task.skill, ())) + 1)
@@ -488,7 +546,7 @@ def decide_lookahead(
                 continue
             expected = later.time * factor
             threshold = _system_time(task.system, 0, expected + switch_in)
-            information += improvement(threshold, expected, learned)
+            information += count * improvement(threshold, expected, learned)
     cost = e_t_h + future_op - information
     benefit = e_t_r + future_sys
     terms = {

@@ -349,7 +349,7 @@ class LookaheadPolicy(Policy):
     of the operator's time, with the value of practice for the tasks of
     the skill ahead, the value of information for every task ahead,
     hand-off costs with the queue's wait, and fatigue. The settings in
-    the name say which parts are on (`lookahead:no-practice,no-fatigue`)."""
+    the name say which parts are on (`lookahead:no-practice+no-fatigue`)."""
 
     needs_outlook = True
 
@@ -381,7 +381,7 @@ class LookaheadPolicy(Policy):
 
 POLICY_NAMES = (
     "principled",
-    "lookahead[:no-PART,...]",
+    "lookahead[:no-PART+...]",
     "full",
     "autonomous",
     "operator",

@@ -45,19 +45,40 @@ DECISION_COLUMNS = [
 ]
 
 
+# The lookahead policy's terms (arbitration.lookahead), shown after the
+# others when the log has lookahead decisions: (title, term, width, digits).
+LOOKAHEAD_COLUMNS = [
+    ("practice", "practice_value", 8, 1),
+    ("info", "information_value", 6, 1),
+    ("fatigue", "fatigue_factor", 7, 2),
+    ("wait", "expected_wait", 6, 1),
+    ("sd", "predictive_sd", 6, 1),
+    ("factor", "operator_factor", 6, 2),
+]
+
+
 def decisions_table(log: LogContents) -> str:
+    decisions = log.of(DecisionEvent)
+    lookahead = any(e.decision.lookahead is not None for e in decisions)
+    extra = LOOKAHEAD_COLUMNS if lookahead else []
     rows = [
         " ".join(
-            f"{title:>{w}}" if i in (0, 4, 5, 6, 7, 8) else f"{title:<{w}}"
-            for i, (title, _, w) in enumerate(DECISION_COLUMNS)
-        )
+            [
+                f"{title:>{w}}" if i in (0, 4, 5, 6, 7, 8) else f"{title:<{w}}"
+                for i, (title, _, w) in enumerate(DECISION_COLUMNS)
+            ]
+            + [f"{title:>{w}}" for title, _, w, _ in extra]
+        ).rstrip()
     ]
-    for event in log.of(DecisionEvent):
+    for event in decisions:
         line = event.to_json()
         cells = []
         for i, (_, key, width) in enumerate(DECISION_COLUMNS):
             text = _number(line.get(key))
             cells.append(f"{text:>{width}}" if i in (0, 4, 5, 6, 7, 8) else f"{text:<{width}}")
+        terms = event.decision.lookahead or {}
+        for _, term, width, digits in extra:
+            cells.append(f"{_number(terms.get(term), digits):>{width}}")
         rows.append(" ".join(cells).rstrip())
     return "\n".join(rows)
 

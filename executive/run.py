@@ -286,6 +286,7 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
+            operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             missions_before = [
                 r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
             ]

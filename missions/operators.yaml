@@ -14,6 +14,9 @@
 # switch_in_time: seconds to take over an agent the system had (find one's
 # bearings in its camera views, take the hand controller, confirm the mode
 # change): practice shortens it (world/README.md, "Hand-offs").
+# fatigue (optional; leave out: never tires): times are multiplied by
+# 1 + alpha*W, W the share of the recent past spent teleoperating,
+# exponentially discounted over time_constant seconds (rest recovers).
 
 novice:
   description: first time at the controls; learns fast, slow to notice faults
@@ -98,3 +101,25 @@ noisy:
     crane:
       brace: {curve: {family: log, a: -10.0, b: 42.0, floor: 15.0}}
       release: {curve: {family: log, a: -2.0, b: 9.0, floor: 4.0}}
+
+tired:
+  description: "an expert's skills, but tires: ten minutes at the controls without a break nearly doubles their times"
+  noise: 0.12
+  failure_rate: 0.01
+  precision: 0.002
+  hand_mass: 5.0
+  notice_delay: 3.0
+  takeover_rate: 0.1
+  switch_in_time: 3.0
+  fatigue: {alpha: 1.0, time_constant: 300.0}
+  skills:
+    manipulator:
+      grasp: {curve: {family: exponential, first: 14.0, asymptote: 8.0, rate: 0.3}}
+      dock: {curve: {family: exponential, first: 26.0, asymptote: 14.0, rate: 0.3}}
+      release: {curve: {family: exponential, first: 5.0, asymptote: 3.0, rate: 0.3}}
+      move: {curve: {family: exponential, first: 18.0, asymptote: 11.0, rate: 0.3}}
+    eye:
+      acquire: {curve: {family: exponential, first: 12.0, asymptote: 6.0, rate: 0.3}}
+    crane:
+      brace: {curve: {family: exponential, first: 16.0, asymptote: 10.0, rate: 0.3}}
+      release: {curve: {family: exponential, first: 5.0, asymptote: 3.0, rate: 0.3}}

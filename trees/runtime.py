@@ -73,6 +73,7 @@ class Runtime:
     _begun: set[str] = field(default_factory=set)
     _work: list[WorkSpan] = field(default_factory=list)
     _owner_since: float = 0.0
+    _others: list[str] | None = None
 
     @property
     def now(self) -> float:
@@ -171,7 +172,8 @@ class Runtime:
         for t in trials:
             if t.operator is not None and t.attempts:
                 assert t.duration is not None  # filled in when the record is made
-                self._work.append(WorkSpan(t.skill, t.t_start, t.duration, t.completed))
+                done = t.attempts[-1].duration if t.completed else None
+                self._work.append(WorkSpan(t.skill, t.t_start, t.duration, done))
 
     def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
@@ -266,7 +268,11 @@ class Runtime:
         )
 
     def _other_operators(self) -> list[str]:
-        return [o for o in self.store.operators() if o != self.operator.name]
+        """The store's other operators, read once a run (a run adds only its
+        own operator)."""
+        if self._others is None:
+            self._others = [o for o in self.store.operators() if o != self.operator.name]
+        return self._others
 
     def _expected_wait(self, node_id: str, operator: str) -> float:
         if self._owner is None or self._owner == node_id:

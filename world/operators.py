@@ -16,12 +16,19 @@ curve(k) times lognormal noise of mean 1, and with the profile's small
 ``failure_rate`` a slip: a gross error of placement that the physics then
 turns into a failure. Its learning advances when a trial is completed: the
 world calls ``complete_trial(skill)`` when a teleoperated attempt succeeds.
+
+An optional ``fatigue`` setting makes times inflate with recent work and
+recover with rest: every target duration is multiplied by 1 + alpha*W, with W
+the share of the recent past spent teleoperating, exponentially discounted
+with the setting's time constant (0 rested, toward 1 after working without a
+break). The operator reads the simulated time from a clock the run attaches
+(``attach_clock``); without one, or without the setting, times are as before.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
@@ -92,6 +99,15 @@ class SkillProfile(_Model):
     failure_rate: float | None = Field(None, ge=0, lt=1)
 
 
+class FatigueProfile(_Model):
+    """Ground-truth fatigue: times times 1 + alpha*W (W: recent work)."""
+
+    alpha: float = Field(gt=0, description="slowdown at W = 1 (working without a break)")
+    time_constant: float = Field(
+        300.0, gt=0, description="s over which work is forgotten: rest recovers"
+    )
+
+
 class OperatorProfile(_Model):
     """One simulated operator. ``skills`` is keyed by agent, then action."""
 
@@ -112,6 +128,7 @@ class OperatorProfile(_Model):
         5.0, ge=0, description="s to take over an agent the system had: situational "
         "awareness, grabbing the interface"
     )
+    fatigue: FatigueProfile | None = Field(None, description="null: never tires")
     skills: dict[str, dict[str, SkillProfile]]
 
     def skill(self, skill: str) -> SkillProfile:
@@ -222,6 +239,9 @@ class SimulatedOperator:
         self.rng = rng
         self._trials: dict[str, int] = {}
         self._whim_at: dict[int, float] = {}
+        self._clock: Callable[[], float] | None = None
+        self._work = 0.0  # W at self._work_at
+        self._work_at = 0.0
 
     def __repr__(self) -> str:
         return f"<SimulatedOperator {self.name} trials={self._trials}>"
@@ -254,9 +274,10 @@ class SimulatedOperator:
 
         The noise has mean 1, so this is the curve at the next trial index. It is
         the time of a successful attempt; ``true_expected_trial_time`` adds the
-        expected retries after slips.
+        expected retries after slips. Fatigue, if the profile has it, inflates it.
         """
-        return self.curve_time(skill, self.trials_done(skill) + 1)
+        time = self.curve_time(skill, self.trials_done(skill) + 1)
+        return time if self.profile.fatigue is None else time * self.fatigue_factor()
 
     def true_expected_trial_time(self, skill: str) -> float:
         """Expected total time of the next trial, counting retries after slips."""
@@ -270,6 +291,32 @@ class SimulatedOperator:
         s = self.profile.skill(skill).failure_rate
         return self.profile.failure_rate if s is None else s
 
+    # -- fatigue ---------------------------------------------------------
+    def attach_clock(self, clock: Callable[[], float]) -> None:
+        """The simulated clock fatigue reads (the run's world's ``now``)."""
+        self._clock = clock
+
+    def recent_work(self) -> float:
+        """W now: the discounted share of the recent past spent working."""
+        fatigue = self.profile.fatigue
+        if fatigue is None or self._clock is None:
+            return 0.0
+        rest = max(0.0, self._clock() - self._work_at)
+        return self._work * math.exp(-rest / fatigue.time_constant)
+
+    def fatigue_factor(self) -> float:
+        """1 + alpha*W: what fatigue multiplies the next attempt's time by."""
+        fatigue = self.profile.fatigue
+        return 1.0 if fatigue is None else 1.0 + fatigue.alpha * self.recent_work()
+
+    def _worked(self, seconds: float) -> None:
+        fatigue = self.profile.fatigue
+        if fatigue is None or self._clock is None:
+            return
+        keep = math.exp(-seconds / fatigue.time_constant)
+        self._work = self.recent_work() * keep + (1.0 - keep)
+        self._work_at = self._clock() + seconds
+
     # -- one attempt -------------------------------------------------------
     def draw_attempt(self, skill: str) -> tuple[float, bool]:
         """(target duration in s, slip?) for the next teleoperated attempt."""
@@ -277,6 +324,7 @@ class SimulatedOperator:
         sd = self.noise(skill)
         factor = float(np.exp(self.rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
         slip = bool(self.rng.random() < self.failure_rate(skill))
+        self._worked(base * factor)
         return base * factor, slip
 
     def placement_error(self, scale: float = 1.0) -> np.ndarray:

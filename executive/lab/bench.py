@@ -26,6 +26,10 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   deciding; `decision_path_us_10k` the same on a store holding 10,000 trials
   of every skill by the system and by the operator (target: at most twice
   `decision_path_us_median`).
+- `decision_lookahead_us_median`: the `lookahead` policy's whole decision
+  path during a mission of its own (building the situation with its
+  outlook: the tasks ahead, every skill's history, the operator's work;
+  then deciding), at each decision it made (target: well under 1000).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
   (the local engine). Target: at least 1.9 on two idle cores.
 
@@ -41,6 +45,7 @@ import os
 import statistics
 import tempfile
 import time
+from typing import Any
 
 import numpy as np
 import py_trees
@@ -55,7 +60,7 @@ from executive.lab.engines import LocalEngine
 from executive.lab.sweep import SweepSpec, check_spec, execute
 from executive.run import MissionSession, RunSpec, run_once
 from trees.plan import PlanNode, load_plan
-from trees.runtime import TreeRunner
+from trees.runtime import Runtime, TreeRunner
 from world import World
 
 
@@ -67,13 +72,31 @@ class _TimedPolicy(Policy):
         self.name = policy.name
         self.take_back = policy.take_back
         self.needs_truth = policy.needs_truth
+        self.needs_outlook = policy.needs_outlook
         self.samples: list[float] = []
+        self.paths: list[float] = []
+        self.building = 0.0  # the wall time of building the last situation
 
     def decide(self, situation: Situation) -> Decision:
         start = time.perf_counter()
         decision = self._policy.decide(situation)
-        self.samples.append(time.perf_counter() - start)
+        spent = time.perf_counter() - start
+        self.samples.append(spent)
+        self.paths.append(self.building + spent)
         return decision
+
+    def time_situations(self, runtime: Runtime) -> None:
+        """Keep the time `runtime` takes to build each situation, so that a
+        decision's path (building, then deciding) is timed as it happens."""
+        build = runtime.situation
+
+        def timed(*args: Any, **kwargs: Any) -> Situation:
+            start = time.perf_counter()
+            situation = build(*args, **kwargs)
+            self.building = time.perf_counter() - start
+            return situation
+
+        runtime.situation = timed  # type: ignore[method-assign]
 
 
 class _TimedWorld(World):
@@ -118,6 +141,7 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
         chosen = session.runtime.policy
         timed = _TimedPolicy(chosen)
         session.runtime.policy = timed
+        timed.time_situations(session.runtime)
         start, cpu = time.perf_counter(), time.process_time()
         result = session.run()
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu
@@ -133,6 +157,7 @@ def _instrumented_mission(mission: str, seed: int, policy: str) -> dict:
         "ticks": runner.ticks,
         "decisions": timed.samples,
         "paths": paths,
+        "live_paths": timed.paths,
     }
 
 
@@ -245,6 +270,7 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
     decisions = measured["decisions"]
     floors = space + bare_tick * len(measured["ticks"]) + sum(decisions)
     path_10k = decision_path_seconds(mission, HISTORY_TRIALS)
+    lookahead = _instrumented_mission(mission, seed, "lookahead")["live_paths"]
     return {
         "mission": plan.mission.mission,
         "seed": seed,
@@ -266,6 +292,8 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
         "decision_us_p90": _percentile(decisions, 0.9) * 1e6,
         "decision_path_us_median": statistics.median(measured["paths"]) * 1e6,
         "decision_path_us_10k": statistics.median(path_10k) * 1e6,
+        "decision_lookahead_us_median": statistics.median(lookahead) * 1e6,
+        "decision_lookahead_us_p90": _percentile(lookahead, 0.9) * 1e6,
         "mission_cpu_seconds": measured["cpu"],
         "floor_seconds": floors,
         "floor_ratio": measured["cpu"] / floors,
@@ -299,7 +327,9 @@ def text(figures: dict) -> str:
             f"decision latency   {figures['decision_us_median']:.0f} us median, "
             f"{figures['decision_us_p90']:.0f} us p90 ({figures['decisions']} decisions); "
             f"{figures['decision_path_us_median']:.0f} us with the situation, "
-            f"{figures['decision_path_us_10k']:.0f} us with {HISTORY_TRIALS} trials a skill",
+            f"{figures['decision_path_us_10k']:.0f} us with {HISTORY_TRIALS} trials a skill; "
+            f"lookahead {figures['decision_lookahead_us_median']:.0f} us median, "
+            f"{figures['decision_lookahead_us_p90']:.0f} us p90 (with its outlook)",
             f"sweep speedup      {figures['sweep_speedup']:.2f}  ({figures['sweep_runs']} runs: "
             f"{figures['sweep_seconds_1_worker']:.1f} s on 1 worker, "
             f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.9)",

@@ -155,4 +155,5 @@ def test_an_operator_file_is_read_strictly(tmp_path, capsys):
     assert err.startswith(f"{profiles}:") and "duplicate key 'noise'" in err
     assert main(["run", "square", "--operator", "wizard"]) == 2
     err = capsys.readouterr().err
-    assert "no operator profile 'wizard' (profiles: novice, intermediate, expert, noisy)" in err
+    profiles_named = "(profiles: novice, intermediate, expert, noisy, tired)"
+    assert f"no operator profile 'wizard' {profiles_named}" in err
