@@ -129,7 +129,8 @@ class SkillRecord:
         times = history.times
         if len(successes) >= len(times):
             return cls(tuple(successes[: len(times)]), failed, len(times))
-        return cls(tuple(successes) + times[len(successes) :], failed, len(successes))
+        # a trial without its attempts counts as one successful attempt
+        return cls(tuple(successes) + times[len(successes) :], failed, len(times))
 
     def attempts_per_trial(self) -> float:
         """Expected attempts of a trial, 1 / P(success), the counts shrunk
@@ -181,14 +182,20 @@ class TrialTimeModel:
         # level of a sequence: its mean of ln x - beta*ln k (k = 1..n)
         self.own_levels = {s: (_level(ts, beta), len(ts)) for s, ts in own.items() if ts}
         self.population: dict[str, float] = {}
-        for skill in set(others) | set(priors) | set(own):
-            levels = [_level(ts, beta) for ts in others.get(skill, ()) if ts]
+        for skill in others:
+            levels = [_level(ts, beta) for ts in others[skill] if ts]
             if levels:
                 self.population[skill] = math.fsum(levels) / len(levels)
-            elif skill in priors:
-                # the prior is an expected time: its median level is lower
-                self.population[skill] = math.log(priors[skill]) - var / 2.0
         self.operator_var = _operator_var(others, self.population, beta)
+        retry = sum(RETRY_PRIOR) / RETRY_PRIOR[1]
+        spread = var + self.operator_var + SKILL_SD**2
+        for skill, prior in priors.items():
+            if skill not in self.population:
+                # The prior is the expected first-trial time of an operator
+                # nothing is known of: its level is the one whose log-normal
+                # mean, over operators and trials, with the prior's retries,
+                # is the prior.
+                self.population[skill] = math.log(prior / retry) - spread / 2.0
         self.transfer = transfer
         self.factor, self.factor_var = self._operator_factor()
 

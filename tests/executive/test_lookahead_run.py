@@ -1,0 +1,63 @@
+"""The lookahead policy in a whole mission: every decision it makes logs its
+terms (and no other policy's does), the tasks ahead come from the tree,
+`inspect` shows the terms, and a fatigued operator's run is reproducible."""
+
+import json
+from pathlib import Path
+
+from executive import inspection
+from executive.log import read_log
+from executive.run import RunSpec, run_once
+from trees.profiles import load_operator_profiles
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+SQUARE = str(ROOT / "missions" / "square.yaml")
+TERMS = {
+    "model_time", "predictive_sd", "operator_factor", "learning_slope", "practice_value",
+    "information_value", "fatigue_factor", "recent_work", "expected_wait", "tasks_ahead",
+}  # fmt: skip
+
+
+def _decisions(path):
+    return [e for e in map(json.loads, Path(path).read_text().splitlines())
+            if e["event"] == "decision"]  # fmt: skip
+
+
+def test_lookahead_logs_every_term_and_other_policies_none(tmp_path):
+    run_once(RunSpec(SQUARE, seed=2, operator="tired", policy="lookahead"),
+             log_path=str(tmp_path / "look.jsonl"))  # fmt: skip
+    run_once(RunSpec(SQUARE, seed=2, operator="tired"), log_path=str(tmp_path / "paper.jsonl"))
+    look = _decisions(tmp_path / "look.jsonl")
+    by_policy = [d for d in look if d["kind"] == "policy"]
+    assert by_policy and all(set(d["lookahead"]) == TERMS for d in by_policy)
+    assert all("lookahead" not in d for d in look if d["kind"] != "policy")
+    assert all("lookahead" not in d for d in _decisions(tmp_path / "paper.jsonl"))
+    # the square has eight docks: the first one's decision sees seven ahead
+    docks = [d for d in by_policy if d["skill"] == "manipulator.dock"]
+    assert docks[0]["lookahead"]["tasks_ahead"] == 7.0
+    assert docks[-1]["lookahead"]["tasks_ahead"] == 0.0
+    table = inspection.decisions_table(read_log(str(tmp_path / "look.jsonl")))
+    assert table.splitlines()[0].split()[-6:] == ["practice", "info", "fatigue", "wait", "sd",
+                                                  "factor"]  # fmt: skip
+    plain = inspection.decisions_table(read_log(str(tmp_path / "paper.jsonl")))
+    assert "practice" not in plain
+
+
+def test_a_tired_operators_lookahead_run_reproduces(tmp_path):
+    logs = []
+    for name in ("a", "b"):
+        path = tmp_path / f"{name}.jsonl"
+        run_once(RunSpec(SQUARE, seed=5, operator="tired", policy="lookahead:no-practice"),
+                 log_path=str(path))  # fmt: skip
+        logs.append(_decisions(path))
+    assert logs[0] == logs[1]
+    assert any(d["lookahead"]["recent_work"] > 0.2 for d in logs[0] if "lookahead" in d)
+
+
+def test_the_unseen_profiles_run_under_lookahead():
+    # docs/lookahead.md's generalisation sweep reads them: they must load and run
+    profiles = ROOT / "tests" / "arbitration" / "data" / "unseen_profiles.yaml"
+    result = run_once(RunSpec(SQUARE, seed=1, operator=f"{profiles}:specialist",
+                              policy="lookahead"))  # fmt: skip
+    assert result.sim_time > 0
+    assert set(load_operator_profiles(str(profiles))) == {"specialist", "fast_learner", "steady"}
