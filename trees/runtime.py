@@ -74,6 +74,9 @@ class Runtime:
     _work: list[WorkSpan] = field(default_factory=list)
     _owner_since: float = 0.0
     _others: list[str] | None = None
+    # the system models of the tasks ahead, by (skill, context), until a
+    # system trial of the skill is recorded
+    _ahead_models: dict[tuple[str, str], SystemModel | None] = field(default_factory=dict)
 
     @property
     def now(self) -> float:
@@ -170,6 +173,9 @@ class Runtime:
     def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
         for t in trials:
+            if t.operator is None:
+                for key in [k for k in self._ahead_models if k[0] == t.skill]:
+                    del self._ahead_models[key]
             if t.operator is not None and t.attempts:
                 assert t.duration is not None  # filled in when the record is made
                 done = t.attempts[-1].duration if t.completed else None
@@ -239,12 +245,12 @@ class Runtime:
         if another task has them (what the paper's N(j) leaves of its trial,
         and the trials of the tasks queued before this one)."""
         self._begun.add(task.id)
-        models: dict[tuple[str, str], SystemModel | None] = {}
+        models = self._ahead_models
         ahead = []
         for t in self.tasks:
             if t.mode is not None or t.id in self._begun:
                 continue
-            key = (t.skill, repr(sorted(t.context.items())))
+            key = (t.skill, repr(sorted(t.context.items())) if t.context else "")
             if key not in models:
                 models[key] = self.system_model(t.agent, t.skill, t.context)
             ahead.append(TaskAhead(t.skill, models[key]))
