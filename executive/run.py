@@ -289,6 +289,7 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
+            operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             missions_before = [
                 r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
             ]
@@ -310,6 +311,7 @@ class MissionSession:
                     if s.operator_prior is not None
                 },
                 takeovers=spec.takeovers and policy.operator_watches,
+                tasks=tuple(plan.tasks()),
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,
