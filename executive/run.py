@@ -307,6 +307,7 @@ class MissionSession:
                     if s.operator_prior is not None
                 },
                 takeovers=spec.takeovers,
+                task_policies={name: policy_for(plan, name) for name in plan.task_policies()},
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,

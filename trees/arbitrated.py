@@ -24,7 +24,10 @@ alone.
 The rules that keep hand-offs from spinning (MODEL.md leaves them open):
 
 - A pre-scripted task keeps its fixed mode: no decision after a failure, no
-  takeover, no take-back.
+  take-back, and no takeover unless the task allows one (`takeover: true`
+  on the task or its skill: then the operator may take over an autonomous
+  attempt, and keeps the task).
+- A trial has at most its task's `attempts` (the mission's by default).
 - Each operator stint has its own deadline, c*N(j) from the stint's start
   with the N(j) of the hand-off that began it. A dropped beam ends the
   operator's trial (MODEL.md's failed trial); the next attempt begins a new
@@ -54,7 +57,7 @@ from py_trees.common import Status
 from arbitration.cost import Decision, DecisionKind
 from arbitration.human import HumanTrial
 from arbitration.performer import Performer
-from arbitration.policies import Situation, unarbitrated
+from arbitration.policies import Policy, Situation, unarbitrated
 from arbitration.records import AttemptRecord, TrialRecord
 from trees.events import (
     AttemptEvent,
@@ -147,6 +150,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     """Decides, for each attempt of its task, who makes it."""
 
     runtime: Runtime  # given by setup(runtime=...)
+    policy: Policy  # the task's own or the run's, given by setup
 
     def __init__(self, plan: TaskPlan):
         self._autonomous = AutonomousTask(plan)
@@ -154,6 +158,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         self.node_id = plan.id
         self.plan = plan
         self.task = TaskRef(plan.id, plan.agent, plan.skill)
+        # A fixed mode is fixed: no decision, no take-back; the operator may
+        # take over a fixed autonomous task only if it says so (`takeover`).
         self.fixed = Performer.from_mode(plan.mode) if plan.mode is not None else None
         self._reset()
 
@@ -185,6 +191,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     # -- py_trees lifecycle ------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
         self.runtime = kwargs["runtime"]
+        self.policy = self.runtime.policy_for(self.plan)
 
     def initialise(self) -> None:
         self._reset()
@@ -247,28 +254,30 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         return self.operator_run.done or self._past_take_back()
 
     # -- the rules of changing performer ----------------------------------
-    def _may_change(self) -> bool:
-        """May the performer change now? Never for a pre-scripted task or
-        after MAX_AUTONOMY_CHANGES; and only if the change (which aborts the
-        running attempt) leaves the new performer an attempt."""
+    def _may_change(self, takeover: bool = False) -> bool:
+        """May the performer change now? Never for a pre-scripted task (but
+        by a `takeover` the task allows) or after MAX_AUTONOMY_CHANGES; and
+        only if the change (which aborts the running attempt) leaves the
+        new performer an attempt."""
         return (
-            self.fixed is None
+            (self.fixed is None or (takeover and self.plan.takeover_allowed))
             and self.changes < MAX_AUTONOMY_CHANGES
-            and self._attempts() + 1 < self.runtime.max_attempts
+            and self._attempts() + 1 < self.plan.attempts
         )
 
     def _takeover_allowed(self) -> bool:
         runtime = self.runtime
         return (
             runtime.takeovers
+            and self.plan.takeover_allowed
             and runtime.now >= self.no_takeover_before
-            and self._may_change()
+            and self._may_change(takeover=True)
             and runtime.operator_free_for(self.node_id)
         )
 
     def _deadline(self) -> float:
         """c*N of the open operator trial: when the system takes control back."""
-        c = self.runtime.policy.take_back
+        c = self.policy.take_back
         if math.isinf(c) or self.open_trial is None or self.open_trial.prediction is None:
             return math.inf
         return c * self.open_trial.prediction
@@ -354,7 +363,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self.open_trial = None
             runtime.release_operator(self.node_id)
             return self._complete()
-        if self._attempts() >= runtime.max_attempts:
+        if self._attempts() >= self.plan.attempts:
             return self._give_up()
         if outcome.result == "catastrophic":
             # A failed trial (MODEL.md, Eq 9): the operator goes on with a new
@@ -398,14 +407,14 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         return unarbitrated(
             kind,
             choice,
-            policy=self.runtime.policy.name,
+            policy=self.policy.name,
             failures=len(self.system_attempts),
             reason=reason,
             situation=self._situation(with_truth=False) if choice is OPERATOR else None,
         )
 
     def _decide(self) -> None:
-        self._hand_to(self.runtime.policy.decide(self._situation()))
+        self._hand_to(self.policy.decide(self._situation()))
 
     def _hand_to(self, decision: Decision) -> None:
         """Log `decision` and give the next attempt to its choice; a hand-off
@@ -419,7 +428,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self.operator_trials.append(self.open_trial)
 
     def _after_failure(self) -> Status | None:
-        if self._attempts() >= self.runtime.max_attempts:
+        if self._attempts() >= self.plan.attempts:
             return self._give_up()
         if self.fixed is None and self.changes < MAX_AUTONOMY_CHANGES:
             self._decide()

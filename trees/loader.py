@@ -102,8 +102,10 @@ def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]
         kind = error["type"]
         if kind == "extra_forbidden":
             key = path[-1]
-            hint = did_you_mean(str(key), _keys_of(loc[:-1]))
-            message = f"{_where(path[:-1])}unknown key '{key}'{hint}"
+            valid = _keys_of(loc[:-1])
+            hint = did_you_mean(str(key), valid)
+            listed = f"; valid keys: {', '.join(valid)}" if valid else ""
+            message = f"{_where(path[:-1])}unknown key '{key}'{hint}{listed}"
             errors.append(located.error(path, message, at_key=True))
         elif kind == "missing":
             errors.append(located.error(path[:-1], f"{_where(path[:-1])}missing key '{path[-1]}'"))

@@ -21,19 +21,31 @@ from arbitration.policies import get_policy
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.loader import SchemaErrors, load_mission_source
 from trees.schema import (
+    DECORATOR_KINDS,
+    DEFAULT_ATTEMPTS,
+    ConditionNode,
+    ForceFailureNode,
+    ForceSuccessNode,
+    InvertNode,
     Mission,
     Node,
+    OnceNode,
     ParallelNode,
+    ParamDef,
     ParamValue,
     RepeatNode,
+    RetryNode,
     SelectorNode,
     SequenceNode,
     Strict,
+    SubtreeDef,
     SubtreeNode,
     TaskNode,
+    TimeoutNode,
 )
 from trees.source import Located, Path
-from world import ACTIONS, ActionSpec
+from world import ACTIONS, AGENTS, ActionSpec
+from world.conditions import CONDITIONS
 
 _KINDS: dict[type[Strict], str] = {
     SequenceNode: "sequence",
@@ -41,9 +53,39 @@ _KINDS: dict[type[Strict], str] = {
     ParallelNode: "parallel",
     RepeatNode: "repeat",
     TaskNode: "task",
+    ConditionNode: "condition",
+    RetryNode: "retry",
+    TimeoutNode: "timeout",
+    InvertNode: "invert",
+    ForceSuccessNode: "force_success",
+    ForceFailureNode: "force_failure",
+    OnceNode: "once",
 }
-Scope = dict[str, object]  # the values of loop variables and subtree parameters
+# The values of loop variables and subtree parameters; `@name` (never a
+# variable's name) holds where a loop variable's values come from: the path
+# of its repeat's `count`, so that a side out of range is reported there.
+Scope = dict[str, object]
 PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
+DecoratorNode = (
+    RetryNode | TimeoutNode | InvertNode | ForceSuccessNode | ForceFailureNode | OnceNode
+)
+_DECORATOR_NODES = (
+    RetryNode, TimeoutNode, InvertNode, ForceSuccessNode, ForceFailureNode, OnceNode
+)  # fmt: skip
+assert {_KINDS[t] for t in _DECORATOR_NODES} == set(DECORATOR_KINDS)
+
+
+def param_types(definition: SubtreeDef) -> dict[str, type]:
+    """A subtree's parameters and their types."""
+    return {
+        key: PARAM_TYPES[kind.type if isinstance(kind, ParamDef) else kind]
+        for key, kind in definition.params.items()
+    }
+
+
+def param_defaults(definition: SubtreeDef) -> dict[str, ParamValue]:
+    """The defaults of a subtree's parameters that have one."""
+    return {k: v.default for k, v in definition.params.items() if isinstance(v, ParamDef)}
 
 
 @dataclass(frozen=True)
@@ -55,14 +97,20 @@ class PlanNode:
 
     id: str
     name: str
-    kind: str  # sequence, selector, parallel, task
+    kind: str  # a node kind of the schema but repeat and subtree (expanded away)
     source: Path  # where it is written in the mission file
     children: tuple[PlanNode, ...] = ()
-    skill: str | None = None
+    skill: str | None = None  # a task's; a condition's `check`
     params: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
     mode: str | None = None
-    success: str = "all"  # parallel: all / one
+    success: str | int = "all"  # parallel: all / one / how many
     context: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
+    memory: bool = True  # sequence, selector: false is reactive
+    attempts: int = DEFAULT_ATTEMPTS  # a task's attempt limit; a retry's runs of its child
+    seconds: float = 0.0  # timeout: simulated seconds
+    policy: str | None = None  # a task's own policy (None: the mission's)
+    operator_prior: float | None = None  # a task's own prior (None: its skill's)
+    takeover: bool | None = None  # may the operator take over? None: unless the mode is fixed
 
     @property
     def agent(self) -> str | None:
@@ -78,7 +126,17 @@ class PlanNode:
         if self.kind != "task" or self.skill is None:
             raise ValueError(f"plan node {self.id!r} is a {self.kind}, not a task")
         return TaskPlan(
-            self.id, self.name, self.source, self.skill, self.params, self.mode, self.context
+            self.id,
+            self.name,
+            self.source,
+            self.skill,
+            self.params,
+            self.mode,
+            self.context,
+            self.attempts,
+            self.policy,
+            self.operator_prior,
+            self.takeover,
         )
 
 
@@ -94,6 +152,15 @@ class TaskPlan:
     params: Mapping[str, ParamValue]
     mode: str | None  # None: arbitrated
     context: Mapping[str, ParamValue] = field(default_factory=lambda: MappingProxyType({}))
+    attempts: int = DEFAULT_ATTEMPTS  # attempts of a trial before the task fails
+    policy: str | None = None  # the task's own policy (None: the run's)
+    operator_prior: float | None = None  # the task's own prior (None: its skill's)
+    takeover: bool | None = None  # may the operator take over? None: unless the mode is fixed
+
+    @property
+    def takeover_allowed(self) -> bool:
+        """May the operator take over an autonomous attempt of this task?"""
+        return self.takeover if self.takeover is not None else self.mode is None
 
     @property
     def agent(self) -> str:
@@ -108,9 +175,14 @@ class Plan:
     mission: Mission
     root: PlanNode
     calibration: str | None  # resolved path of the calibration data
+    warnings: tuple[SourceError, ...] = ()  # the static checks' (trees.checks)
 
     def tasks(self) -> list[TaskPlan]:
         return [n.as_task() for n in self.root.walk() if n.kind == "task"]
+
+    def task_policies(self) -> set[str]:
+        """The names of the tasks' own policies."""
+        return {t.policy for t in self.tasks() if t.policy is not None}
 
 
 @dataclass(frozen=True)
@@ -138,7 +210,8 @@ class _Expander:
         self.located = located
         self.broken = broken  # subtrees that did not fit the schema
         self.errors: list[SourceError] = []
-        self.agents = {spec.agent for spec in ACTIONS.values()}
+        self.agents = list(AGENTS)
+        self.sides = mission.world.layout.sides
 
     def fail(self, path: Path, message: str, at_key: bool = False) -> None:
         self.errors.append(self.located.error(path, message, at_key))
@@ -149,8 +222,7 @@ class _Expander:
         seen: set[str] = set()
         for i, agent in enumerate(m.agents):
             if agent not in self.agents:
-                hint = did_you_mean(agent, self.agents)
-                self.fail(("agents", i), f"unknown agent '{agent}'{hint}")
+                self.fail(("agents", i), self.unknown_agent(agent))
             if agent in seen:
                 self.fail(("agents", i), f"agent '{agent}' is listed twice")
             seen.add(agent)
@@ -160,10 +232,24 @@ class _Expander:
                 self.fail(("skills", skill, "mode"), f"{skill} cannot run autonomously")
             if spec:
                 self.check_context(spec, settings.context)
+        self.check_policy(m.policy.name, ("policy", "name"))
+
+    def check_policy(self, name: str, path: Path) -> None:
         try:
-            get_policy(m.policy.name)
+            get_policy(name)
         except ValueError as exc:
-            self.fail(("policy", "name"), str(exc))
+            self.fail(path, str(exc))
+
+    def unknown_agent(self, agent: str) -> str:
+        hint = did_you_mean(agent, self.agents)
+        return f"unknown agent '{agent}'{hint}; the world's agents: {', '.join(self.agents)}"
+
+    def allowed(self, allowed: Mapping[str, tuple[object, ...]]) -> dict[str, tuple[object, ...]]:
+        """Allowed parameter values in this mission's world: its sides only."""
+        narrowed = dict(allowed)
+        if "side" in narrowed:
+            narrowed["side"] = tuple(range(self.sides))
+        return narrowed
 
     def check_context(self, spec: ActionSpec, names: Sequence[str]) -> None:
         """A skill's `context`: parameters of its action, each named once,
@@ -189,11 +275,14 @@ class _Expander:
 
     def skill_spec(self, skill: str, path: Path, at_key: bool = False) -> ActionSpec | None:
         agent, action = skill.split(".", 1)
+        if agent not in self.agents:
+            self.fail(path, self.unknown_agent(agent), at_key)
+            return None
         if agent not in self.mission.agents:
-            known = self.agents if agent not in self.agents else self.mission.agents
-            hint = did_you_mean(agent, known)
-            where = "unknown agent" if agent not in self.agents else "agent not in this mission:"
-            self.fail(path, f"{where} '{agent}'{hint}", at_key)
+            hint = did_you_mean(agent, self.mission.agents)
+            listed = ", ".join(self.mission.agents)
+            message = f"agent not in this mission: '{agent}'{hint}; its agents: {listed}"
+            self.fail(path, message, at_key)
             return None
         spec = ACTIONS.get(skill)
         if spec is None:
@@ -223,6 +312,10 @@ class _Expander:
         name: str = (rename or getattr(node, kind)) + suffix
         if isinstance(node, TaskNode):
             return self.task(node, path, scope, parent_id, name)
+        if isinstance(node, ConditionNode):
+            return self.condition(node, path, scope, parent_id, name)
+        if isinstance(node, _DECORATOR_NODES):
+            return self.decorator(node, kind, name, path, scope, parent_id, stack)
         if isinstance(node, RepeatNode):
             node_id = f"{parent_id}/{name}" if parent_id else name
             children: list[PlanNode | None] = []
@@ -230,6 +323,7 @@ class _Expander:
                 inner = dict(scope)
                 if node.var:
                     inner[node.var] = i
+                    inner["@" + node.var] = (*path, "count")
                 child = self.expand(node.child, (*path, "child"), inner, node_id, stack, f"[{i}]")
                 children.append(child)
             return self.composite("sequence", name, node_id, path, children)
@@ -239,8 +333,15 @@ class _Expander:
             for i, child in enumerate(node.children)
         ]
         self.unique_names(node.children, path)
-        success = node.success if isinstance(node, ParallelNode) else "all"
-        return self.composite(kind, name, node_id, path, children, success)
+        if isinstance(node, ParallelNode):
+            if isinstance(node.success, int) and node.success > len(children):
+                self.fail(
+                    (*path, "success"),
+                    f"`success: {node.success}` of a parallel of {len(children)} children "
+                    "can never be met",
+                )
+            return self.composite(kind, name, node_id, path, children, success=node.success)
+        return self.composite(kind, name, node_id, path, children, memory=node.memory)
 
     @staticmethod
     def composite(
@@ -249,12 +350,59 @@ class _Expander:
         node_id: str,
         path: Path,
         children: Sequence[PlanNode | None],
-        success: str = "all",
+        **settings: object,
     ) -> PlanNode | None:
         built = tuple(c for c in children if c is not None)
         if len(built) < len(children):
             return None
-        return PlanNode(node_id, name, kind, path, built, success=success)
+        return PlanNode(node_id, name, kind, path, built, **settings)  # type: ignore[arg-type]
+
+    def decorator(
+        self,
+        node: DecoratorNode,
+        kind: str,
+        name: str,
+        path: Path,
+        scope: Scope,
+        parent_id: str,
+        stack: tuple[str, ...],
+    ) -> PlanNode | None:
+        """A decorator node of one child: retry, timeout, invert, force_*, once."""
+        node_id = f"{parent_id}/{name}" if parent_id else name
+        child = self.expand(node.child, (*path, "child"), scope, node_id, stack)
+        settings: dict[str, object] = {}
+        if isinstance(node, RetryNode):
+            settings["attempts"] = node.attempts
+        if isinstance(node, TimeoutNode):
+            settings["seconds"] = node.seconds
+        return self.composite(kind, name, node_id, path, [child], **settings)
+
+    def condition(
+        self, node: ConditionNode, path: Path, scope: Scope, parent_id: str, name: str
+    ) -> PlanNode | None:
+        spec = CONDITIONS.get(node.check)
+        if spec is None:
+            hint = did_you_mean(node.check, CONDITIONS)
+            known = ", ".join(CONDITIONS)
+            message = f"unknown condition '{node.check}'{hint}; conditions: {known}"
+            self.fail((*path, "check"), message)
+            for key, raw in node.params.items():  # still report undefined variables
+                self.resolve(raw, (*path, "params", key), scope)
+            return None
+        owner = f"condition '{spec.name}'"
+        params = self.bind(
+            node.params, spec.params, self.allowed(spec.allowed), owner, (*path, "params"), scope
+        )
+        if params is None:
+            return None
+        return PlanNode(
+            f"{parent_id}/{name}",
+            name,
+            "condition",
+            path,
+            skill=spec.name,
+            params=MappingProxyType({key: _param(value) for key, value in params.items()}),
+        )
 
     def name_of(self, node: Node) -> str | None:
         """The name a child will have, known before expanding it."""
@@ -294,11 +442,14 @@ class _Expander:
         owner: str,
         path: Path,
         scope: Scope,
+        defaults: Mapping[str, object] | None = None,
     ) -> dict[str, object] | None:
         """Resolve the values of a task's `params` or a subtree's `args` (at
         `path`) in `scope` and check them against what `owner` expects:
-        no unknown names, none missing, the right types and allowed values.
-        The bound values, or None after reporting every problem."""
+        no unknown names, none missing (but those with `defaults`), the
+        right types and allowed values. The bound values, or None after
+        reporting every problem."""
+        defaults = defaults or {}
         bound: dict[str, object] = {}
         ok = True
         for key, raw in given.items():
@@ -309,15 +460,48 @@ class _Expander:
                 ok = False
                 continue
             resolved, value = self.resolve(raw, where, scope)
-            ok &= resolved and self.check_value(
-                owner, key, value, expected[key], allowed.get(key), where
-            )
+            if resolved and key == "side" and self.side_out_of_range(value, raw, scope):
+                ok = False  # reported at the repeat's count that made it
+            else:
+                ok &= resolved and self.check_value(
+                    owner, key, value, expected[key], allowed.get(key), where
+                )
             bound[key] = value
         for key, kind in expected.items():
-            if key not in given:
-                self.fail(path, f"{owner} needs parameter '{key}' ({kind.__name__})")
-                ok = False
+            if key in given:
+                continue
+            if key in defaults:
+                bound[key] = defaults[key]
+                continue
+            self.fail(path, f"{owner} needs parameter '{key}' ({kind.__name__})")
+            ok = False
         return bound if ok else None
+
+    def side_out_of_range(self, value: object, raw: object, scope: Scope) -> bool:
+        """Is `value`, a loop variable's (`raw` is `$name`), a side the
+        structure lacks? Then it is reported once, at the `count` that made
+        it: "the structure has 4 sides; `count: 6` on line 31 makes side 4"."""
+        if not (isinstance(raw, str) and raw.startswith("$")):
+            return False
+        count_path = scope.get("@" + raw[1:])
+        if not isinstance(count_path, tuple) or not isinstance(value, int):
+            return False
+        if isinstance(value, bool) or 0 <= value < self.sides:
+            return False
+        line, _ = self.located.positions.get(count_path, (0, 0))
+        count = self.mission_value(count_path)
+        self.fail(
+            count_path,
+            f"the structure has {self.sides} sides (world.layout.sides); `count: {count}` on "
+            f"line {line} makes side {value}",
+        )
+        return True
+
+    def mission_value(self, path: Path) -> object:
+        data: object = self.located.data
+        for element in path:
+            data = data[element] if isinstance(data, dict | list) else None  # type: ignore[index]
+        return data
 
     def check_value(
         self,
@@ -333,7 +517,10 @@ class _Expander:
             return False
         if allowed is not None and not isinstance(value, _Typed) and value not in allowed:
             choices = ", ".join(map(repr, allowed))
-            self.fail(path, f"parameter '{key}' of {owner} must be one of {choices}, got {value!r}")
+            sides = f" (the structure has {self.sides} sides)" if key == "side" else ""
+            self.fail(
+                path, f"parameter '{key}' of {owner} must be one of {choices}{sides}, got {value!r}"
+            )
             return False
         return True
 
@@ -346,11 +533,17 @@ class _Expander:
                 self.resolve(raw, (*path, "params", key), scope)
             return None
         params = self.bind(
-            node.params, spec.params, spec.allowed, spec.skill, (*path, "params"), scope
+            node.params, spec.params, self.allowed(spec.allowed), spec.skill, (*path, "params"),
+            scope,
         )
         ok = params is not None
         skill_settings = self.mission.skills.get(spec.skill)
         mode = node.mode or (skill_settings.mode if skill_settings else None)
+        if node.policy is not None:
+            self.check_policy(node.policy, (*path, "policy"))
+        takeover = node.takeover
+        if takeover is None and skill_settings is not None:
+            takeover = skill_settings.takeover
         if mode != "operator" and not spec.autonomous:
             where = (*path, "mode") if node.mode else (*path, "skill")
             self.fail(
@@ -374,6 +567,10 @@ class _Expander:
             context=MappingProxyType(
                 {key: _param(params[key]) for key in sorted(set(names)) if key in params}
             ),
+            attempts=node.attempts or self.mission.attempts,
+            policy=node.policy,
+            operator_prior=node.operator_prior,
+            takeover=takeover,
         )
 
     def subtree(
@@ -396,12 +593,20 @@ class _Expander:
         if node.subtree in stack:
             self.fail((*path, "subtree"), f"subtree '{node.subtree}' uses itself")
             return None
-        expected = {key: PARAM_TYPES[kind] for key, kind in definition.params.items()}
         inner = self.bind(
-            node.args, expected, {}, f"subtree '{node.subtree}'", (*path, "args"), scope
+            node.args,
+            param_types(definition),
+            {},
+            f"subtree '{node.subtree}'",
+            (*path, "args"),
+            scope,
+            param_defaults(definition),
         )
         if inner is None:
             return None
+        for key, raw in node.args.items():  # where the loop variables passed in come from
+            if isinstance(raw, str) and raw.startswith("$") and "@" + raw[1:] in scope:
+                inner["@" + key] = scope["@" + raw[1:]]
         return self.expand(
             definition.tree,
             ("subtrees", node.subtree, "tree"),
@@ -428,13 +633,21 @@ def _check(
     # Each subtree on its own first, so that mistakes inside it are found
     # even where it is never used, or used wrongly.
     for name, definition in mission.subtrees.items():
-        scope: Scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
+        types = param_types(definition)
+        for key, default in param_defaults(definition).items():
+            if type(default) is not types[key]:
+                expander.fail(
+                    ("subtrees", name, "params", key, "default"),
+                    f"the default of parameter '{key}' must be {types[key].__name__}, "
+                    f"got {default!r}",
+                )
+        scope: Scope = {p: _Typed(t) for p, t in types.items()}
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
     if mission.tree is None:  # it did not fit the schema: reported already
         return expander.errors, None
     root = expander.expand(mission.tree, ("tree",), {}, "", ())
-    if root is not None and root.kind == "task":
-        expander.fail(("tree",), "the root of a mission must be a composite, not a task")
+    if root is not None and root.kind in ("task", "condition"):
+        expander.fail(("tree",), f"the root of a mission must be a composite, not a {root.kind}")
     if expander.errors or root is None:
         return expander.errors, None
     return [], Plan(located.path, mission, root, calibration)

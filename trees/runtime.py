@@ -31,6 +31,7 @@ from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
 from trees.plan import TaskPlan
 from world import TIME_EPS
+from world.conditions import observe
 from world.interface import OperatorLike, RunLike, WorldLike
 
 if TYPE_CHECKING:
@@ -55,8 +56,10 @@ class Runtime:
     events: EventStream
     run_id: str
     priors: dict[str, float] = field(default_factory=dict)  # skill -> operator prior
-    max_attempts: int = 20
-    takeovers: bool = True  # may the operator take control on their own?
+    # May the operator take control on their own? (A task's `takeover`
+    # setting can only forbid it further: `TaskPlan.takeover`.)
+    takeovers: bool = True
+    task_policies: dict[str, Policy] = field(default_factory=dict)  # tasks' own, by name
     _owner: str | None = None  # node id of the task the operator works on
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
@@ -69,6 +72,18 @@ class Runtime:
     @property
     def now(self) -> float:
         return self.world.now
+
+    def policy_for(self, task: TaskPlan) -> Policy:
+        """The policy deciding `task`: its own, if it names one, else the run's."""
+        if task.policy is None:
+            return self.policy
+        if task.policy not in self.task_policies:
+            raise KeyError(f"task {task.id}: policy {task.policy!r} was not prepared for the run")
+        return self.task_policies[task.policy]
+
+    def observe(self, condition: str, params: Mapping[str, ParamValue]) -> bool:
+        """Does the world's `condition` (world.conditions) hold, as the team sees it?"""
+        return observe(self.world, condition, params)
 
     def reached(self, t: float) -> bool:
         """Has the simulated clock reached `t` (within the world's slack)?"""
@@ -197,7 +212,7 @@ class Runtime:
         but are not in the store yet (it gets a task's records at its end)."""
         agent, skill = task.agent, task.skill
         truth = None
-        if with_truth and self.policy.needs_truth:
+        if with_truth and self.policy_for(task).needs_truth:
             truth = self.ground_truth(skill, dict(task.params))
         human = self.human_history(agent, skill)
         if live_trials:
@@ -206,7 +221,9 @@ class Runtime:
             failures=failures,
             system=self.system_model(agent, skill, task.context),
             human=human,
-            prior=self.prior(agent, skill),
+            prior=task.operator_prior
+            if task.operator_prior is not None
+            else self.prior(agent, skill),
             truth=truth,
             switch=self.switch,
             last=self.last_performer(agent),

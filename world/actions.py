@@ -21,7 +21,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 Result = Literal["success", "failure", "catastrophic"]
 AGENTS: tuple[str, ...] = ("manipulator", "crane", "eye")
-SIDES: tuple[int, ...] = (0, 1, 2, 3)
+MAX_SIDES = 8  # the largest structure, `world.layout.sides` (3 to 8; the square is 4)
+SIDES: tuple[int, ...] = tuple(range(MAX_SIDES))  # a world of n sides has 0 .. n-1
 ENDS: tuple[str, ...] = ("first", "second")
 
 # Who made an autonomous attempt, in the house's vocabulary (a performer is
@@ -138,16 +139,17 @@ ACTIONS: MappingProxyType = MappingProxyType(
                 "manipulator",
                 "move",
                 {"side": int},
-                "drive the base from side `side`'s station to side (side+1)%4's",
+                "drive the base from side `side`'s station round the corner to the next side's",
             ),
         )
     }
 )
 
 
-def node_of(side: int, end: str) -> int:
-    """The node a beam end docks into: beam k's first end -> node k, second -> k+1."""
-    return side if end == "first" else (side + 1) % 4
+def node_of(side: int, end: str, sides: int) -> int:
+    """The node a beam end docks into, in a structure of `sides` sides: beam
+    k's first end -> node k, second -> node k+1 (node 0 after the last)."""
+    return side if end == "first" else (side + 1) % sides
 
 
 @dataclass(frozen=True)

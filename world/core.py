@@ -55,6 +55,7 @@ class Anomaly:
     affects: tuple[str, ...]  # agents whose runs it can concern
     detail: str
     nodes: tuple[int, ...] = ()  # nodes it leaves unbraced
+    sides: int = 4  # of the structure it happens in (which node a dock's end goes into)
 
     def concerns(self, skill: str, params: Mapping[str, Any]) -> bool:
         """Does it matter to an attempt of (skill, params)? A stuck crane matters
@@ -63,7 +64,7 @@ class Anomaly:
         if agent not in self.affects:
             return False
         if skill == "manipulator.dock":
-            return node_of(params["side"], params["end"]) in self.nodes
+            return node_of(params["side"], params["end"], self.sides) in self.nodes
         return agent != "manipulator"
 
 
@@ -123,6 +124,7 @@ class World:
         self.seed = int(seed)
         self._seed_streams(np.random.SeedSequence(self.seed))
         s = self.settings
+        self.sides = s.layout.sides  # of the structure: beams, nodes, stations
         self.scene: Scene = build_scene(s, self.rng["layout"])
         self.ticks = 0  # control periods stepped; only ``step`` advances it
         self._dt = s.physics.control_dt
@@ -174,20 +176,20 @@ class World:
         cl = s.clutter
         forced = {(v.side, v.end) for v in cl.occluded_views}
         clear = {(v.side, v.end) for v in cl.clear_views}
-        for side in range(4):
+        for side in range(self.sides):
             for end in ("first", "second"):
                 draw = float(rng.random())
                 jitter = rng.normal(0.0, cl.occluder_jitter, size=2)
                 if (side, end) in clear:
                     continue
                 if (side, end) in forced or draw < cl.occlusion_probability:
-                    node = corners(s)[node_of(side, end)]
+                    node = corners(s)[node_of(side, end, self.sides)]
                     view = self.viewpoint(side, end, 0.0)
                     ray = (view - node).normalized()
                     centre = node + ray * cl.occluder_distance + Vec2d(*jitter)
                     add_clutter(self.scene, "occluder", f"side {side} {end}", centre,
                                 ray.angle, cl.occluder_size, cl.friction)
-        for corner in range(4):
+        for corner in range(self.sides):
             draw = float(rng.random())
             jitter = rng.normal(0.0, cl.clutter_jitter, size=2)
             if corner in cl.clear_corners:
@@ -209,12 +211,12 @@ class World:
     def station(self, side: int) -> Vec2d:
         c = corners(self.settings)
         _, n = side_frame(self.settings, side)
-        return (c[side] + c[(side + 1) % 4]) / 2 + n * self.settings.layout.station_offset
+        return (c[side] + c[(side + 1) % self.sides]) / 2 + n * self.settings.layout.station_offset
 
     def corner_waypoint(self, node: int) -> Vec2d:
         """Where the base turns round node ``node``'s corner, going from side node-1."""
         off = self.settings.layout.station_offset
-        _, n_prev = side_frame(self.settings, (node - 1) % 4)
+        _, n_prev = side_frame(self.settings, (node - 1) % self.sides)
         _, n_next = side_frame(self.settings, node)
         return self.nominal_corner(node) + (n_prev + n_next) * off
 
@@ -222,7 +224,7 @@ class World:
         """The eye's viewpoint for an acquisition, rotated ``angle_deg`` about the node."""
         lay = self.settings.layout
         d, n = side_frame(self.settings, side)
-        node = self.nominal_corner(node_of(side, end))
+        node = self.nominal_corner(node_of(side, end, self.sides))
         toward_tip = d if end == "first" else -d
         v = toward_tip * lay.view_along + n * lay.view_distance
         return node + v.rotated(math.radians(angle_deg))
@@ -252,6 +254,9 @@ class World:
             raise ValueError(f"unknown skill {skill!r} (known: {', '.join(ACTIONS)})")
         spec = ACTIONS[skill]
         params = spec.check(dict(params or {}))
+        if params.get("side", 0) >= self.sides:
+            side = params["side"]
+            raise ValueError(f"{skill}: the structure has {self.sides} sides, no side {side}")
         if operator is None and not spec.autonomous:
             raise ValueError(f"{skill} cannot run autonomously: it needs an operator")
         for run in self._active:
@@ -621,6 +626,7 @@ class World:
                     ("crane", "manipulator"),
                     f"crane hook stopped short of node {jam.target}",
                     tuple(sorted(nodes)),
+                    self.sides,
                 )
             )
         return out

@@ -1,7 +1,9 @@
-"""The Pymunk scene of the square: bodies, shapes, joints, collision callbacks.
+"""The Pymunk scene of the structure (the paper's square, or any regular
+polygon of ``layout.sides`` 3 to 8): bodies, shapes, joints, collision
+callbacks.
 
 Top-down plane, no gravity, SI units, BASELINE solver, bodies added in one
-fixed order (nodes 0-3, beams 0-3, base, arm control body, end effector,
+fixed order (nodes 0..n-1, beams 0..n-1, base, arm control body, end effector,
 hook, eye, clutter). Floor friction is a pivot and a gear joint to the static
 body with ``max_bias = 0``. The collision callback is a module-level function
 with picklable data, so the whole world deep-copies and pickles.
@@ -82,7 +84,7 @@ class Clutter:
 
 @dataclass
 class Scene:
-    """The bodies and shapes of the square, by role."""
+    """The bodies and shapes of the structure, by role."""
 
     space: pymunk.Space
     nodes: list[pymunk.Body]
@@ -101,15 +103,24 @@ class Scene:
 
 
 def corners(settings: WorldSettings) -> list[Vec2d]:
-    o, s = settings.layout.origin, settings.layout.square_side
+    """The nominal corners (node positions) of the structure, counter-clockwise
+    from node 0 at the origin, side 0 along +x."""
+    lay = settings.layout
+    o, s, n = lay.origin, lay.square_side, lay.sides
     base = Vec2d(o.x, o.y)
-    return [base, base + Vec2d(s, 0), base + Vec2d(s, s), base + Vec2d(0, s)]
+    if n == 4:  # the paper's square, exactly: cos(pi/2) is not 0 in floats
+        return [base, base + Vec2d(s, 0), base + Vec2d(s, s), base + Vec2d(0, s)]
+    points = [base]
+    for k in range(n - 1):
+        turn = 2 * math.pi * k / n  # each side turns the exterior angle left
+        points.append(points[-1] + Vec2d(s * math.cos(turn), s * math.sin(turn)))
+    return points
 
 
 def side_frame(settings: WorldSettings, k: int) -> tuple[Vec2d, Vec2d]:
     """(d, n): unit along side k (node k -> k+1) and its outward normal."""
     c = corners(settings)
-    d = (c[(k + 1) % 4] - c[k]).normalized()
+    d = (c[(k + 1) % len(c)] - c[k]).normalized()
     return d, Vec2d(d.y, -d.x)
 
 
@@ -138,7 +149,7 @@ def build_scene(settings: WorldSettings, rng: np.random.Generator) -> Scene:
     beam_shapes: list[pymunk.Poly] = []
     tips: list[dict[str, pymunk.Circle]] = []
     o = lay.origin
-    for i in range(4):
+    for i in range(lay.sides):
         moment = pymunk.moment_for_box(b.beam_mass, (beam_len, b.beam_width))
         body = pymunk.Body(b.beam_mass, moment)
         # the rack: beams lie side by side below side 0, out of everyone's way

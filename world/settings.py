@@ -28,17 +28,23 @@ class Vec(_Model):
 
 
 class ViewRef(_Model):
-    """One of the eight acquisitions of the square: side k, first or second end."""
+    """One of the acquisitions of the structure (eight of the square): side k,
+    first or second end."""
 
-    side: int = Field(ge=0, le=3)
+    side: int = Field(ge=0, le=7, description="0 .. layout.sides - 1")
     end: End
 
 
 class LayoutSettings(_Model):
-    """Where things are. Node k sits at a corner; beam k spans node k to node k+1."""
+    """Where things are. The structure is a regular polygon of ``sides`` sides
+    (the paper's square: 4), counter-clockwise from node 0 at ``origin`` with
+    side 0 along +x. Node k sits at a corner; beam k spans node k to node k+1."""
 
+    sides: int = Field(
+        default=4, ge=3, le=8, description="sides of the structure: beams, nodes and stations"
+    )
     square_side: float = Field(
-        default=1.3, gt=0.5, le=5.0, description="node centre to centre, m"
+        default=1.3, gt=0.5, le=5.0, description="a side's length, node centre to centre, m"
     )
     origin: Vec = Field(default_factory=Vec, description="node 0's nominal position")
     node_jitter: float = Field(
@@ -319,6 +325,16 @@ class WorldSettings(_Model):
             raise ValueError("layout.square_side is too small for the node and tip radii")
         if self.manipulator.standoff >= b.dock_gap - 0.005:
             raise ValueError("manipulator.standoff must be < bodies.dock_gap - 0.005")
+        n, cl = lay.sides, self.clutter
+        views = [*cl.occluded_views, *cl.clear_views]
+        sides = sorted({v.side for v in views if v.side >= n})
+        corners = sorted({c for c in [*cl.cluttered_corners, *cl.clear_corners] if not 0 <= c < n})
+        if sides or corners:
+            named = ", ".join([*(f"side {k}" for k in sides), *(f"corner {c}" for c in corners)])
+            raise ValueError(
+                f"the structure has {n} sides (layout.sides): clutter names {named}; "
+                f"sides and corners are 0 to {n - 1}"
+            )
         return self
 
     @property

@@ -165,7 +165,7 @@ def targets_blocked(world: World, side: int, end: str, eye: tuple[float, float])
     """None when the eye at ``eye``, looking at them, sees both targets: the
     node beam ``side``'s ``end`` docks into and that tip (only their bodies do
     not block the view)."""
-    node = node_of(side, end)
+    node = node_of(side, end, world.sides)
     sc = world.scene
     nx, ny = chipmunk.position(sc.nodes[node])
     tx, ty = world.tip_position(side, end)
@@ -226,7 +226,7 @@ class Acquire(_Paced):
         eye = w.scene.eye
         if self.phase == "travel":
             k, end = self.params["side"], self.params["end"]
-            nx, ny = chipmunk.position(w.scene.nodes[node_of(k, end)])
+            nx, ny = chipmunk.position(w.scene.nodes[node_of(k, end, w.sides)])
             tx, ty = w.tip_position(k, end)
             (x, y), there = _step_toward(chipmunk.position(eye), self.goal, self.speed * dt)
             # looking at the middle of its targets: ((node + tip) / 2 - pos).angle
@@ -246,7 +246,7 @@ class Acquire(_Paced):
                 self.count, self.why = 0, why
             if self.count >= es.frames:
                 k, end = self.params["side"], self.params["end"]
-                node = w.node_position(node_of(k, end))
+                node = w.node_position(node_of(k, end, w.sides))
                 w.record_acquisition(k, end, (node - eye.position).length)
                 return _ok("acquired")
         if self.look + TIME_EPS >= es.timeout:
@@ -262,7 +262,7 @@ class Brace(_Paced):
 
     def on_start(self) -> Verdict | None:
         w = self.world
-        n = self.node = node_of(self.params["side"], self.params["end"])
+        n = self.node = node_of(self.params["side"], self.params["end"], w.sides)
         cr, tele = w.settings.crane, w.settings.teleop
         hook = w.scene.hook
         self.notes["freed"] = False
@@ -352,7 +352,7 @@ class ReleaseBrace(_Paced):
 
     def on_start(self) -> Verdict | None:
         w = self.world
-        n = self.node = node_of(self.params["side"], self.params["end"])
+        n = self.node = node_of(self.params["side"], self.params["end"], w.sides)
         self.notes["freed"] = False
         if self.operator is not None and w.crane_stuck:
             w.free_crane()
@@ -397,7 +397,7 @@ class Dock(_Paced):
         dist = w.acquired.get((k, end))
         if dist is None and self.operator is None:  # an operator sees the workspace
             return _fail(f"no pose estimate: beam {k} {end} end not acquired")
-        self.node = node = node_of(k, end)
+        self.node = node = node_of(k, end, w.sides)
         self.latched = False
         self.peak = 0.0
         self.count = 0
@@ -636,7 +636,7 @@ class Move(_Paced):
         if w.held is not None:
             return _fail(f"still holding beam {w.held}")
         T = self._pace(0.0)
-        nxt = (k + 1) % 4
+        nxt = (k + 1) % w.sides
         start = Vec2d(*w.scene.base.position)
         # After a collision the base first retraces its way back to the
         # station, then plans afresh from there.
@@ -721,7 +721,7 @@ class Move(_Paced):
             return _fail(f"collided with {what}")
         w.place_arm(p, heading)
         if self.seg >= len(self.path) - 1:
-            w.base_arrived((self.params["side"] + 1) % 4)
+            w.base_arrived((self.params["side"] + 1) % w.sides)
             return _ok(f"at side {w.base_side}'s station")
         return None
 

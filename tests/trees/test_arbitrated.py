@@ -2,6 +2,7 @@
 of change, the re-decision after a failure, the take-back, the operator
 queue, and what reaches the store."""
 
+from dataclasses import replace
 from types import MappingProxyType
 
 import pytest
@@ -32,6 +33,14 @@ def task(name, skill=DOCK, mode=None, parent="m"):
     )
 
 
+def with_attempts(node, attempts):
+    """`node` with every task's attempt limit set to `attempts`."""
+    children = tuple(with_attempts(c, attempts) for c in node.children)
+    if node.kind == "task":
+        return replace(node, attempts=attempts)
+    return replace(node, children=children)
+
+
 class FullWalkTracker(StatusTracker):
     """The tracker as it was: every node compared on every tick."""
 
@@ -44,6 +53,7 @@ def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, p
         tracker=StatusTracker):  # fmt: skip
     world = FakeWorld(script)
     recorder = LineRecorder()
+    plan_root = with_attempts(plan_root, max_attempts)
     runtime = Runtime(
         world=world,
         store=store or ModelStore(":memory:"),
@@ -52,7 +62,6 @@ def run(plan_root, script, policy, operator=None, store=None, max_attempts=20, p
         events=EventStream([recorder]),
         run_id="r1",
         priors=priors or {},
-        max_attempts=max_attempts,
     )
     root = compile_node(plan_root)
     setup_tree(root, runtime)

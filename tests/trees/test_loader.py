@@ -55,7 +55,8 @@ tree:
     errors = errors_of(text)
     assert errors[:2] == [
         "m.yaml:5:11: subtrees.look.tree: missing key 'skill'",
-        "m.yaml:5:21: subtrees.look.tree: unknown key 'skil' (did you mean 'skill'?)",
+        "m.yaml:5:21: subtrees.look.tree: unknown key 'skil' (did you mean 'skill'?); valid "
+        "keys: task, skill, params, mode, takeover, policy, operator_prior, attempts",
     ]
     assert errors[2].startswith("m.yaml:10:52: parameter 'side' of eye.acquire must be one of")
     assert len(errors) == 3  # and no "unknown subtree 'look'"
@@ -76,12 +77,15 @@ tree:
       sequence: d
 """
     assert errors_of(text) == [
-        "m.yaml:3:1: unknown key 'skils' (did you mean 'skills'?)",
+        "m.yaml:3:1: unknown key 'skils' (did you mean 'skills'?); valid keys: mission, "
+        "description, world, agents, skills, policy, attempts, calibration, subtrees, tree",
         "m.yaml:4:39: policy.take_back: Input should be a valid number",
         "m.yaml:8:7: tree.children[0]: missing key 'skill'",
-        "m.yaml:9:7: tree.children[0]: unknown key 'skil' (did you mean 'skill'?)",
+        "m.yaml:9:7: tree.children[0]: unknown key 'skil' (did you mean 'skill'?); valid keys: "
+        "task, skill, params, mode, takeover, policy, operator_prior, attempts",
         "m.yaml:10:7: tree.children[1]: a tree node needs exactly one of the keys sequence, "
-        "selector, parallel, repeat, task, subtree (did you mean 'task'?)",
+        "selector, parallel, repeat, task, subtree, condition, retry, timeout, invert, "
+        "force_success, force_failure, once (did you mean 'task'?)",
         "m.yaml:11:7: tree.children[2]: a tree node has one kind, this one has sequence, task",
     ]
 
@@ -103,7 +107,10 @@ tree:
       params: {side: 0}
 """
     errors = errors_of(text)
-    assert "m.yaml:2:30: unknown agent 'eyes' (did you mean 'eye'?)" in errors
+    assert (
+        "m.yaml:2:30: unknown agent 'eyes' (did you mean 'eye'?); the world's agents: "
+        "manipulator, crane, eye" in errors
+    )
     assert any(
         e.startswith("m.yaml:8:22: parameter 'side' of manipulator.dock must be one of")
         for e in errors
@@ -187,7 +194,8 @@ tree:
     assert errors_of(text) == [
         "m.yaml:4:30: world.crane.stuck_probability: Input should be a valid number",
         "m.yaml:5:23: world.physics.substeps: Input should be a valid integer",
-        "m.yaml:5:28: world.physics: unknown key 'substep' (did you mean 'substeps'?)",
+        "m.yaml:5:28: world.physics: unknown key 'substep' (did you mean 'substeps'?); valid "
+        "keys: control_dt, substeps, iterations, settle_speed",
     ]
 
 
