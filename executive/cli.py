@@ -13,10 +13,10 @@ import argparse
 import importlib
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
-from trees.errors import MissionError
+from trees.errors import MissionError, SourceError
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -31,8 +31,20 @@ def cmd_validate(args: argparse.Namespace) -> int:
             print(exc, file=sys.stderr)
             status = EXIT_BAD_INPUT
             continue
-        print(f"{path}: ok ({len(plan.tasks())} tasks)")
+        if args.strict and plan.warnings:
+            print(MissionError(plan.warnings), file=sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        _print_warnings(plan.warnings)
+        warned = f", {len(plan.warnings)} warnings" if plan.warnings else ""
+        print(f"{path}: ok ({len(plan.tasks())} tasks{warned})")
     return status
+
+
+def _print_warnings(warnings: Sequence[SourceError]) -> None:
+    """A mission's static warnings on stderr, `path:line:col: warning: ...`."""
+    for w in warnings:
+        print(f"{w.path}:{w.line}:{w.column}: warning: {w.message}", file=sys.stderr)
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
@@ -147,6 +159,9 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 
     p = command("validate", cmd_validate, "check mission files; errors as path:line:col: message")
     p.add_argument("missions", nargs="+", metavar="MISSION")
+    p.add_argument(
+        "--strict", action="store_true", help="warnings are errors (exit 2 if there are any)"
+    )
     command("schema", cmd_schema, "print the JSON Schema (draft 7) of mission files")
     p = command("show", cmd_show, "print the compiled tree of a mission")
     p.add_argument("mission", metavar="MISSION")

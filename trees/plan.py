@@ -18,6 +18,7 @@ from types import MappingProxyType
 from typing import cast
 
 from arbitration.policies import get_policy
+from trees.checks import check_plan
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.loader import SchemaErrors, load_mission_source
 from trees.schema import (
@@ -650,7 +651,10 @@ def _check(
         expander.fail(("tree",), f"the root of a mission must be a composite, not a {root.kind}")
     if expander.errors or root is None:
         return expander.errors, None
-    return [], Plan(located.path, mission, root, calibration)
+    findings = check_plan(root, mission, located)
+    if findings.errors:
+        return list(findings.errors), None
+    return [], Plan(located.path, mission, root, calibration, findings.warnings)
 
 
 def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
