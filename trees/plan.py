@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import cast
 
-from arbitration.policies import get_policy
+from arbitration.policies import POLICY_NAMES, get_policy
 from trees.checks import check_plan
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.loader import SchemaErrors, load_mission_source
@@ -213,6 +213,7 @@ class _Expander:
         self.errors: list[SourceError] = []
         self.agents = list(AGENTS)
         self.sides = mission.world.layout.sides
+        self.bad_counts: set[object] = set()  # repeats' counts that make a side too many
 
     def fail(self, path: Path, message: str, at_key: bool = False) -> None:
         self.errors.append(self.located.error(path, message, at_key))
@@ -239,7 +240,7 @@ class _Expander:
         try:
             get_policy(name)
         except ValueError as exc:
-            self.fail(path, str(exc))
+            self.fail(path, f"{exc}{did_you_mean(name, POLICY_NAMES)}")
 
     def unknown_agent(self, agent: str) -> str:
         hint = did_you_mean(agent, self.agents)
@@ -489,6 +490,9 @@ class _Expander:
             return False
         if isinstance(value, bool) or 0 <= value < self.sides:
             return False
+        if count_path in self.bad_counts:
+            return True  # its first side out of range is reported already
+        self.bad_counts.add(count_path)
         line, _ = self.located.positions.get(count_path, (0, 0))
         count = self.mission_value(count_path)
         self.fail(

@@ -129,6 +129,12 @@ class _TooLarge(Exception):
         self.node = node
 
 
+def _is_tab(text: str, index: int) -> bool:
+    """Is the character PyYAML stopped at a tab? (It says only "found
+    character that cannot start any token".)"""
+    return 0 <= index < len(text) and text[index] == "\t"
+
+
 def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission") -> Located:
     """Read one YAML document as Located data; raise MissionError with every
     problem found. `text` overrides reading `path` (which then only names
@@ -161,6 +167,8 @@ def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission")
         mark = exc.problem_mark or exc.context_mark
         line, column = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         problem = exc.problem or str(exc)
+        if mark is not None and _is_tab(decoded, mark.index):
+            problem = "a tab character: YAML indents with spaces only (replace the tab with spaces)"
         raise MissionError([SourceError(path, line, column, f"invalid YAML: {problem}")]) from None
     except yaml.YAMLError as exc:
         raise MissionError([SourceError(path, 1, 1, f"invalid YAML: {exc}")]) from None

@@ -1,0 +1,241 @@
+"""Static checks of an expanded plan, before anything runs.
+
+- Error: one agent in two branches of a `parallel`. An agent does one thing
+  at a time: the world refuses the second attempt (`agent ... is busy`), so
+  the mission could not run. Reported at the task in each branch.
+- Warning: an ordering whose preconditions cannot hold. The plan is walked
+  in the order it runs, with an abstract state of what the team can observe
+  (where the base is, what the gripper holds, which ends are latched, which
+  node the crane braces, which ends the eye has acquired), each task assumed
+  to succeed; a task whose precondition does not hold at that point would
+  fail every attempt (e.g. grasping beam 2 while the base is at side 0).
+  The preconditions are those the world's skills check first
+  (`world/skills.py`'s `on_start`); a selector is fine when one branch is,
+  and nothing under a `force_success` is reported (its author expects
+  failure).
+- Warning: no `calibration:` while a model policy (principled, full,
+  lookahead) decides a task: the system model has no data, so that policy
+  never hands a task to the operator.
+- Warning: a skill with no `operator_prior` decided by a model policy: the
+  human model has no estimate before the operator's first trial of it
+  (unless the store has other operators' trials), so it is never handed to
+  them.
+
+`executive validate` prints warnings and exits 0; `--strict` makes them
+errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+from trees.errors import SourceError
+from trees.schema import Mission
+from trees.source import Located, Path
+
+if TYPE_CHECKING:  # trees.plan runs these checks
+    from trees.plan import PlanNode
+
+MODEL_POLICIES = ("principled", "full", "lookahead")  # those that read the models
+
+
+@dataclass(frozen=True)
+class Findings:
+    errors: tuple[SourceError, ...]
+    warnings: tuple[SourceError, ...]
+
+
+def check_plan(root: PlanNode, mission: Mission, located: Located) -> Findings:
+    """The errors and warnings of an expanded plan (each location once)."""
+    errors = list(_parallel_agents(root, located))
+    warnings = [
+        *_Ordering(located, mission.world.layout.sides).walk(root),
+        *_model_inputs(root, mission, located),
+    ]
+    return Findings(tuple(_once(errors)), tuple(_once(warnings)))
+
+
+def _once(found: Iterable[SourceError]) -> list[SourceError]:
+    """The first finding at each location (a subtree used n times is one text)."""
+    seen: dict[tuple[str, int, int], SourceError] = {}
+    for f in found:
+        seen.setdefault((f.path, f.line, f.column), f)
+    return sorted(seen.values())
+
+
+def _tasks(node: PlanNode) -> Iterator[PlanNode]:
+    return (n for n in node.walk() if n.kind == "task")
+
+
+# -- one agent, two branches ----------------------------------------------
+def _parallel_agents(root: PlanNode, located: Located) -> Iterator[SourceError]:
+    for node in root.walk():
+        if node.kind != "parallel":
+            continue
+        first: dict[str, tuple[int, PlanNode]] = {}  # agent -> (branch, its first task there)
+        for branch, child in enumerate(node.children):
+            mine: dict[str, PlanNode] = {}
+            for task in _tasks(child):
+                assert task.agent is not None
+                mine.setdefault(task.agent, task)
+            for agent, task in mine.items():
+                if agent not in first:
+                    first[agent] = (branch, task)
+                    continue
+                _, other = first[agent]
+                message = (
+                    f"agent {agent} is in two branches of parallel '{node.name}': task "
+                    f"'{other.name}' ({other.skill}) and task '{task.name}' ({task.skill}); an "
+                    "agent does one thing at a time, so put them in one branch, in order"
+                )
+                yield located.error(other.source, message)
+                yield located.error(task.source, message)
+
+
+# -- orderings --------------------------------------------------------------
+@dataclass(frozen=True)
+class _State:
+    """What the team can observe, as the walk assumes it."""
+
+    base_side: int = 0
+    held: int | None = None
+    latched: frozenset[tuple[int, str]] = frozenset()
+    acquired: frozenset[tuple[int, str]] = frozenset()
+    braced: int | None = None
+
+
+@dataclass
+class _Ordering:
+    located: Located
+    sides: int
+    quiet: int = 0  # inside a force_success: nothing reported
+    found: list[SourceError] = field(default_factory=list)
+
+    def walk(self, root: PlanNode) -> list[SourceError]:
+        self.run(root, _State())
+        return self.found
+
+    def run(self, node: PlanNode, state: _State) -> _State:
+        """The state after `node`, reporting its tasks that cannot start."""
+        if node.kind == "task":
+            return self.task(node, state)
+        if node.kind == "selector":
+            return self.selector(node, state)
+        if node.kind == "force_success":
+            self.quiet += 1
+            try:
+                return self.run(node.children[0], state)
+            finally:
+                self.quiet -= 1
+        for child in node.children:  # sequences, parallels in order, decorators
+            state = self.run(child, state)
+        return state
+
+    def selector(self, node: PlanNode, state: _State) -> _State:
+        """Fine if some branch is: then its state follows; else the first
+        branch's problems are reported."""
+        tried = []
+        for child in node.children:
+            branch = _Ordering(self.located, self.sides, self.quiet)
+            after = branch.run(child, state)
+            if not branch.found:
+                return after
+            tried.append((branch.found, after))
+        found, after = tried[0]
+        self.found += found
+        return after
+
+    def node_of(self, side: int, end: str) -> int:
+        return side if end == "first" else (side + 1) % self.sides
+
+    def task(self, node: PlanNode, s: _State) -> _State:
+        p, skill = node.params, node.skill
+        side = p.get("side")
+        end = str(p.get("end", ""))
+        assert isinstance(side, int)
+        why: str | None = None
+        after = s
+        if skill == "manipulator.grasp":
+            if s.base_side != side:
+                why = f"the manipulator is at side {s.base_side}'s station, not side {side}'s"
+            elif s.held is not None:
+                why = f"the gripper holds beam {s.held} still"
+            after = replace(s, held=side)
+        elif skill == "eye.acquire":
+            after = replace(s, acquired=s.acquired | {(side, end)})
+        elif skill == "crane.brace":
+            after = replace(s, braced=self.node_of(side, end))
+        elif skill == "crane.release":
+            node_index = self.node_of(side, end)
+            if s.braced != node_index:
+                why = f"the crane is not bracing node {node_index}"
+            after = replace(s, braced=None)
+        elif skill == "manipulator.dock":
+            if s.held != side:
+                why = f"the gripper holds {_beam(s.held)}, not beam {side}"
+            elif end == "second" and (side, "first") not in s.latched:
+                why = f"beam {side}'s first end is not docked yet"
+            elif node.mode == "autonomous" and (side, end) not in s.acquired:
+                why = f"no pose estimate of beam {side}'s {end} end (acquire it first)"
+            after = replace(s, latched=s.latched | {(side, end)})
+        elif skill == "manipulator.release":
+            if s.held != side:
+                why = f"the gripper holds {_beam(s.held)}, not beam {side}"
+            after = replace(s, held=None)
+        elif skill == "manipulator.move":
+            if s.base_side != side:
+                why = f"the base is at side {s.base_side}'s station, not side {side}'s"
+            elif s.held is not None:
+                why = f"the gripper holds beam {s.held} still"
+            after = replace(s, base_side=(side + 1) % self.sides)
+        if why is not None and not self.quiet:
+            message = (
+                f"task '{node.name}' ({skill} {_params(node)}) cannot succeed where it runs: "
+                f"by then {why}, so every attempt would fail"
+            )
+            self.found.append(self.located.error(node.source, message))
+        return after  # as if it had succeeded: later tasks are judged on their own
+
+
+def _beam(held: int | None) -> str:
+    return "nothing" if held is None else f"beam {held}"
+
+
+def _params(node: PlanNode) -> str:
+    return " ".join(f"{k}={v}" for k, v in node.params.items())
+
+
+# -- what the models need ---------------------------------------------------
+def _model_inputs(root: PlanNode, mission: Mission, located: Located) -> Iterator[SourceError]:
+    modelled = [
+        t
+        for t in _tasks(root)
+        if t.mode is None and (t.policy or mission.policy.name) in MODEL_POLICIES
+    ]
+    if not modelled:
+        return
+    if mission.calibration is None:
+        names = sorted({t.policy or mission.policy.name for t in modelled})
+        yield located.error(
+            ("mission",),
+            f"no `calibration:`: the system model has no data, so the {' and '.join(names)} "
+            "policy never hands a task to the operator (each fails its attempts with 'no "
+            "system data'); make the data with `executive calibrate` and name the file here",
+            at_key=True,
+        )
+    priors = {k for k, s in mission.skills.items() if s.operator_prior is not None}
+    reported: set[str] = set()
+    for task in modelled:
+        assert task.skill is not None
+        if task.operator_prior is not None or task.skill in priors or task.skill in reported:
+            continue
+        reported.add(task.skill)
+        path: Path = (*task.source, "skill")
+        yield located.error(
+            path,
+            f"{task.skill} has no operator_prior (in `skills:` or on the task): before the "
+            "operator's first trial of it the policy has no estimate of their time, so it never "
+            "hands them the task (unless the model store has other operators' trials)",
+        )
