@@ -32,7 +32,7 @@ def test_five_mistakes_are_all_reported_at_their_lines():
     assert [str(e) for e in info.value.errors] == [
         f"{path}:4:30: world.crane.stuck_probability: Input should be less than or equal to 1",
         f"{path}:8:9: unknown policy 'principal'; valid policies: principled, full, "
-        "autonomous, operator, threshold:K, oracle",
+        "autonomous, operator, threshold:K, oracle (did you mean 'principled'?)",
         f"{path}:17:26: undefined variable '$sied' (did you mean '$side'?)",
         f"{path}:19:18: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: "
         "grasp, dock, release, move",
