@@ -134,15 +134,20 @@ class _Ordering:
         return state
 
     def selector(self, node: PlanNode, state: _State) -> _State:
-        """Fine if some branch is: then its state follows; else the first
-        branch's problems are reported."""
+        """Fine if some branch with tasks is: then its state follows (a
+        branch of conditions only, such as a skip, changes nothing the walk
+        knows of); else the first such branch's problems are reported."""
         tried = []
         for child in node.children:
+            if not any(True for _ in _tasks(child)):
+                continue
             branch = _Ordering(self.located, self.sides, self.quiet)
             after = branch.run(child, state)
             if not branch.found:
                 return after
             tried.append((branch.found, after))
+        if not tried:
+            return state
         found, after = tried[0]
         self.found += found
         return after

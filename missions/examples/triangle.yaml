@@ -1,0 +1,44 @@
+# A triangle: `world.layout.sides: 3` builds the structure from three beams
+# and three nodes (the square is 4). The side parameter's values follow it:
+# 0, 1 and 2 here, and `count: 3` makes one copy of the steps per side.
+mission: triangle
+description: The paper's nine steps for each side of a triangle.
+
+world:
+  layout: {sides: 3}
+
+agents: [manipulator, crane, eye]
+
+skills:
+  manipulator.grasp: {mode: operator}
+  manipulator.dock: {operator_prior: 60.0, context: [end]}
+  eye.acquire: {operator_prior: 20.0}
+  crane.brace: {operator_prior: 40.0}
+  manipulator.release: {operator_prior: 8.0}
+  manipulator.move: {operator_prior: 45.0}
+
+calibration: ../calibration/square.jsonl
+
+subtrees:
+  one_side:
+    params: {side: int}
+    tree:
+      sequence: side
+      children:
+        - {task: grasp, skill: manipulator.grasp, params: {side: $side}}
+        - {task: acquire_first, skill: eye.acquire, params: {side: $side, end: first}}
+        - {task: brace_first, skill: crane.brace, params: {side: $side, end: first}}
+        - {task: dock_first, skill: manipulator.dock, params: {side: $side, end: first}}
+        - {task: acquire_second, skill: eye.acquire, params: {side: $side, end: second}}
+        - {task: brace_second, skill: crane.brace, params: {side: $side, end: second}}
+        - {task: dock_second, skill: manipulator.dock, params: {side: $side, end: second}}
+        - {task: release_beam, skill: manipulator.release, params: {side: $side}}
+        - {task: move_on, skill: manipulator.move, params: {side: $side}}
+
+tree:
+  repeat: triangle
+  count: 3
+  var: k
+  child:
+    subtree: one_side
+    args: {side: $k}
