@@ -1,0 +1,228 @@
+"""Static checks before a run (trees.checks) and the JSON Schema's registry:
+what `validate` and an editor report, at which lines."""
+
+import copy
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from tests.trees.test_language import CALIBRATION, HEADER, errors_of, line_of, warnings_of
+from trees.jsonschema import mission_schema
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+NO_CALIBRATION = HEADER.replace(f"calibration: {CALIBRATION}\n", "")
+
+SAME_AGENT = """
+tree:
+  sequence: s
+  children:
+    - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+    - parallel: both
+      children:
+        - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+        - sequence: other
+          children:
+            - {task: look, skill: eye.acquire, params: {side: 0, end: first}}
+            - {task: move, skill: manipulator.move, params: {side: 0}}
+"""
+
+
+def test_one_agent_in_two_branches_of_a_parallel_is_an_error_at_both():
+    message = (
+        "agent manipulator is in two branches of parallel 'both': task 'dock' "
+        "(manipulator.dock) and task 'move' (manipulator.move); an agent does one thing at a "
+        "time, so put them in one branch, in order"
+    )
+    assert errors_of(SAME_AGENT) == [
+        f"m.yaml:{line_of(SAME_AGENT, 'task: dock')}:11: {message}",
+        f"m.yaml:{line_of(SAME_AGENT, 'task: move')}:15: {message}",
+    ]
+
+
+def test_agents_in_branches_of_their_own_are_fine():
+    apart = SAME_AGENT.replace(
+        "manipulator.move, params: {side: 0}", "crane.brace, params: {side: 0, end: first}"
+    )
+    assert warnings_of(apart) == []
+
+
+IMPOSSIBLE = """
+tree:
+  sequence: s
+  children:
+    - {task: grasp, skill: manipulator.grasp, params: {side: 2}}
+    - {task: dock, skill: manipulator.dock, params: {side: 2, end: second}}
+    - {task: move, skill: manipulator.move, params: {side: 0}}
+"""
+
+
+def test_an_ordering_whose_preconditions_cannot_hold_is_a_warning_at_its_task():
+    line = line_of(IMPOSSIBLE, "task: grasp")
+    assert warnings_of(IMPOSSIBLE) == [
+        f"m.yaml:{line}:7: task 'grasp' (manipulator.grasp side=2) cannot succeed where it "
+        "runs: by then the manipulator is at side 0's station, not side 2's, so every attempt "
+        "would fail",
+        f"m.yaml:{line + 1}:7: task 'dock' (manipulator.dock side=2 end=second) cannot succeed "
+        "where it runs: by then beam 2's first end is not docked yet, so every attempt would "
+        "fail",
+        f"m.yaml:{line + 2}:7: task 'move' (manipulator.move side=0) cannot succeed where it "
+        "runs: by then the gripper holds beam 2 still, so every attempt would fail",
+    ]
+
+
+def test_a_selector_is_fine_when_one_branch_is_and_force_success_is_quiet():
+    tree = """
+    tree:
+      sequence: s
+      children:
+        - selector: either
+          children:
+            - {task: wrong, skill: manipulator.grasp, params: {side: 1}}
+            - {task: right, skill: manipulator.grasp, params: {side: 0}}
+        - force_success: try
+          child: {task: move_wrong, skill: manipulator.move, params: {side: 3}}
+    """
+    assert warnings_of(tree) == []
+
+
+def test_the_bundled_missions_and_examples_have_no_warnings():
+    from trees.plan import load_plan
+
+    for path in [*ROOT.glob("missions/*.yaml"), *ROOT.glob("missions/examples/*.yaml")]:
+        if path.name != "operators.yaml":
+            assert load_plan(str(path)).warnings == (), path
+
+
+def test_a_missing_calibration_and_a_missing_prior_are_warnings():
+    header = NO_CALIBRATION.replace("  manipulator.dock: {operator_prior: 60.0}\n", "")
+    tree = """
+    tree:
+      sequence: s
+      children:
+        - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+        - {task: look, skill: eye.acquire, params: {side: 0, end: first}}
+        - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+        - {task: dock2, skill: manipulator.dock, params: {side: 0, end: first}}
+    """
+    line = line_of(tree, "task: dock,", header)
+    assert warnings_of(tree, header) == [
+        "m.yaml:1:1: no `calibration:`: the system model has no data, so the principled policy "
+        "never hands a task to the operator (each fails its attempts with 'no system data'); "
+        "make the data with `executive calibrate` and name the file here",
+        f"m.yaml:{line}:27: manipulator.dock has no operator_prior (in `skills:` or on the "
+        "task): before the operator's first trial of it the policy has no estimate of their "
+        "time, so it never hands them the task (unless the model store has other operators' "
+        "trials)",
+    ]
+
+
+def test_the_model_warnings_concern_only_tasks_a_model_policy_decides():
+    header = NO_CALIBRATION
+    tree = """
+    policy: {name: autonomous}
+    tree:
+      sequence: s
+      children:
+        - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+        - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}, mode: operator}
+    """
+    assert warnings_of(tree, header) == []
+
+
+def executive(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "executive", *args], cwd=cwd,
+                          capture_output=True, text=True)  # fmt: skip
+
+
+def test_validate_prints_warnings_and_exits_0_and_strict_makes_them_errors(tmp_path):
+    path = tmp_path / "order.yaml"
+    path.write_text(HEADER + textwrap.dedent(IMPOSSIBLE))
+    loose = executive("validate", "order.yaml", cwd=tmp_path)
+    assert loose.returncode == 0
+    assert loose.stdout == "order.yaml: ok (3 tasks, 3 warnings)\n"
+    lines = loose.stderr.splitlines()
+    assert len(lines) == 3 and all(": warning: task '" in line for line in lines)
+    strict = executive("validate", "--strict", "order.yaml", cwd=tmp_path)
+    assert strict.returncode == 2 and strict.stdout == ""
+    assert strict.stderr.splitlines() == [line.replace("warning: ", "") for line in lines]
+
+
+def test_validate_reports_the_same_agent_parallel_with_exit_2(tmp_path):
+    (tmp_path / "par.yaml").write_text(HEADER + textwrap.dedent(SAME_AGENT))
+    result = executive("validate", "par.yaml", cwd=tmp_path)
+    assert result.returncode == 2
+    assert [line.split(":")[1] for line in result.stderr.splitlines()] == [
+        str(line_of(SAME_AGENT, "task: dock")),
+        str(line_of(SAME_AGENT, "task: move")),
+    ]
+
+
+# -- the JSON Schema ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def validator():
+    command = [sys.executable, "-m", "executive", "schema"]
+    schema = json.loads(subprocess.run(command, capture_output=True, text=True, check=True).stdout)
+    jsonschema.Draft7Validator.check_schema(schema)
+    assert schema == json.loads(json.dumps(mission_schema()))
+    return jsonschema.Draft7Validator(schema)
+
+
+def square():
+    return yaml.safe_load((ROOT / "missions" / "square.yaml").read_text())
+
+
+def errors(validator, data):
+    return [(list(e.absolute_path), e.message) for e in validator.iter_errors(data)]
+
+
+def test_the_schema_accepts_every_bundled_mission_and_example(validator):
+    for path in [*ROOT.glob("missions/*.yaml"), *ROOT.glob("missions/examples/*.yaml")]:
+        if path.name != "operators.yaml":
+            assert errors(validator, yaml.safe_load(path.read_text())) == [], path
+
+
+def test_the_schema_rejects_an_unknown_policy_skill_and_agent_at_their_keys(validator):
+    data = square()
+    data["policy"]["name"] = "principal"
+    assert [p for p, _ in errors(validator, data)] == [["policy", "name"]]
+    data = square()
+    data["subtrees"]["side_of_square"]["tree"]["children"][3]["skill"] = "manipulator.dokc"
+    ((path, message),) = errors(validator, data)
+    assert path == ["subtrees", "side_of_square", "tree", "children", 3, "skill"]
+    assert "'manipulator.dokc' is not one of" in message
+    data = square()
+    data["agents"] = ["drone"]
+    assert errors(validator, data) == [
+        (["agents", 0], "'drone' is not one of ['manipulator', 'crane', 'eye']")
+    ]
+    data = square()
+    data["skills"]["manipulator.dokc"] = {}
+    assert [p for p, _ in errors(validator, data)] == [["skills"]]
+
+
+def test_the_schema_points_at_a_bad_key_inside_a_node_and_at_bad_values(validator):
+    data = square()
+    tree = data["subtrees"]["side_of_square"]["tree"]
+    tree["children"][3]["parms"] = {}
+    assert errors(validator, data) == [
+        (["subtrees", "side_of_square", "tree", "children", 3],
+         "Additional properties are not allowed ('parms' was unexpected)")
+    ]  # fmt: skip
+    data = square()
+    data["subtrees"]["side_of_square"]["tree"]["children"][1]["params"]["end"] = "middle"
+    assert [p for p, _ in errors(validator, data)] == [
+        ["subtrees", "side_of_square", "tree", "children", 1, "params", "end"]
+    ]
+    data = square()
+    data["subtrees"]["side_of_square"]["tree"]["children"][7]["params"]["end"] = "first"
+    ((path, message),) = errors(validator, data)
+    assert path[-1] == "params" and "'end' was unexpected" in message  # release has no end
+    data = copy.deepcopy(square())
+    data["tree"] = {"condition": "c", "check": "dockd", "params": {"side": 0, "end": "first"}}
+    assert [p for p, _ in errors(validator, data)] == [["tree", "check"]]
