@@ -34,7 +34,10 @@ tree:
       children:
         - {condition: crane_on_node, check: braced, params: {side: 0, end: first}}
         - {task: dock_first, skill: manipulator.dock, params: {side: 0, end: first}}
-    - {task: acquire_second, skill: eye.acquire, params: {side: 0, end: second}}
+    - selector: look_unless_seen      # the eye may hold the estimate already
+      children:
+        - {condition: second_seen, check: acquired, params: {side: 0, end: second}}
+        - {task: acquire_second, skill: eye.acquire, params: {side: 0, end: second}}
     - {task: brace_second, skill: crane.brace, params: {side: 0, end: second}}
     - selector: dock_second_unless_done
       memory: false

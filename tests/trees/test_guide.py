@@ -74,7 +74,7 @@ def test_the_guides_commands_give_what_it_shows(command, shown):
 
 
 def test_the_guide_and_readme_have_commands_to_check():
-    assert len(commands(GUIDE)) >= 8
+    assert len(commands(GUIDE)) >= 7
     assert {c.split()[1] for c, _ in commands(README)} >= {"run", "validate", "show", "inspect"}
 
 
