@@ -150,7 +150,6 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     """Decides, for each attempt of its task, who makes it."""
 
     runtime: Runtime  # given by setup(runtime=...)
-    policy: Policy  # the task's own or the run's, given by setup
 
     def __init__(self, plan: TaskPlan):
         self._autonomous = AutonomousTask(plan)
@@ -191,7 +190,13 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
     # -- py_trees lifecycle ------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
         self.runtime = kwargs["runtime"]
-        self.policy = self.runtime.policy_for(self.plan)
+        self.runtime.policy_for(self.plan)  # a task's own policy is prepared: fail now if not
+
+    @property
+    def policy(self) -> Policy:
+        """The task's own policy or the run's (asked each time: a benchmark
+        may wrap the run's after setup)."""
+        return self.runtime.policy_for(self.plan)
 
     def initialise(self) -> None:
         self._reset()
