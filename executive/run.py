@@ -312,6 +312,7 @@ class MissionSession:
                 },
                 takeovers=spec.takeovers and policy.operator_watches,
                 tasks=tuple(plan.tasks()),
+                task_policies={name: policy_for(plan, name) for name in plan.task_policies()},
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,
