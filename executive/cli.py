@@ -14,9 +14,13 @@ import importlib
 import os
 import sys
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from trees.errors import MissionError
+
+if TYPE_CHECKING:
+    from arbitration.store import ModelStore
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -80,9 +84,56 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     if args.plot:
         inspection.plot_timeline(log, args.plot)
         print(f"timeline written to {args.plot}")
-    if args.decisions or (args.at is None and not args.plot):
+    if args.attempts:
+        print(inspection.attempts_json(log) if args.json else inspection.attempts_table(log))
+    if args.decisions or (args.at is None and not args.plot and not args.attempts):
         print(inspection.decisions_json(log) if args.json else inspection.decisions_table(log))
     return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from executive import inspection
+    from executive.log import read_log
+    from executive.progress import Stages
+    from executive.report_html import write_report
+
+    stages = Stages("executive report")
+    try:
+        with stages.stage(f"reading {args.log}", size=_size(args.log)):
+            log = read_log(args.log)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    if log.damage:
+        print(f"{log.damage}: read up to here", file=sys.stderr)
+    store = _open_store(args.store) if args.store is not None else None
+    try:
+        with stages.stage(f"writing {args.out}", size=_size(args.log)):
+            size = write_report(log, args.out, store, inspection.mission_prices(log))
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    finally:
+        if store is not None:
+            store.close()
+    print(f"report of {len(log.events)} events written to {args.out} ({size / 1e6:.1f} MB)")
+    return EXIT_OK
+
+
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+def _open_store(path: str) -> ModelStore:
+    from arbitration.store import ModelStore
+
+    if not os.path.exists(path):
+        raise BadInput(f"{path}: no such model store")
+    try:
+        return ModelStore(path)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _inspect_learning(args: argparse.Namespace) -> int:
@@ -173,12 +224,21 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
     p.add_argument("log", nargs="?", metavar="LOG")
     p.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
+    p.add_argument(
+        "--attempts",
+        action="store_true",
+        help="every attempt with its performer, outcome and cause",
+    )
     p.add_argument("--at", type=float, metavar="T", help="the tree's state at simulated time T")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", metavar="FILE.png", help="a timeline of who did each task when")
     p.add_argument("--store", metavar="PATH", help="with --operator: plot a learning curve")
     p.add_argument("--operator", help="the operator whose learning curve to plot")
     p.add_argument("--skill", default="manipulator.dock", help="skill of the learning curve")
+    p = command("report", cmd_report, "one self-contained HTML page of a run, for a browser")
+    p.add_argument("log", metavar="LOG")
+    p.add_argument("-o", "--out", required=True, metavar="FILE.html", help="the page to write")
+    p.add_argument("--store", metavar="PATH", help="a model store: the operator's learning curves")
     p = command(
         "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
     )

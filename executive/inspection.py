@@ -1,18 +1,32 @@
-"""Reading a run afterwards: the decisions as a table, the tree's state at
-any simulated time (rebuilt from the log alone), a timeline of who did each
-task, and an operator's learning curve from a model store."""
+"""Reading a run afterwards: the decisions and the attempts as tables (each
+attempt with its performer, outcome and cause), the tree's state at any
+simulated time (rebuilt from the log alone), the run's summary replayed from
+the log, a timeline of who did each task, and an operator's learning curve
+from a model store."""
 
 from __future__ import annotations
 
 import json
 import math
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
+from arbitration.cost import DecisionKind
 from arbitration.performer import Performer
+from executive.errors import BadInput
 from executive.log import LogContents
-from trees.events import AttemptEvent, DecisionEvent, HeaderEvent, StatusEvent
+from executive.summary import Summary
+from trees.events import (
+    AttemptEvent,
+    DecisionEvent,
+    GrantedEvent,
+    HeaderEvent,
+    QueuedEvent,
+    StatusEvent,
+)
 
 if TYPE_CHECKING:
+    from arbitration.cost import Prices
     from arbitration.store import ModelStore
 
 STATUS_MARK = {"INVALID": "-", "RUNNING": "*", "SUCCESS": "o", "FAILURE": "x"}
@@ -62,6 +76,135 @@ def decisions_table(log: LogContents) -> str:
     return "\n".join(rows)
 
 
+ATTEMPT_COLUMNS = [  # (title, width, right-aligned)
+    ("t_start", 8, True),
+    ("t_end", 8, True),
+    ("node", 34, False),
+    ("skill", 19, False),
+    ("by", 10, False),
+    ("performer", 9, False),
+    ("F", 2, True),
+    ("outcome", 12, False),
+    ("cause", 0, False),
+]
+
+
+ABORTED_BY = {  # a decision that cuts an attempt short, in words
+    DecisionKind.TAKEOVER: "the operator took over",
+    DecisionKind.TAKE_BACK: "the system took control back",
+}
+
+
+def attempts_with_causes(log: LogContents) -> list[tuple[AttemptEvent, str | None]]:
+    """Every attempt with why it did not succeed (the world's words; for an
+    aborted attempt, the takeover or take-back that cut it short), None for
+    a success."""
+    cut_by = {
+        (e.task.node, e.t): ABORTED_BY[e.decision.kind]
+        for e in log.of(DecisionEvent)
+        if e.decision.kind in ABORTED_BY
+    }
+    found = []
+    for a in log.of(AttemptEvent):
+        cause = None
+        if a.outcome == "aborted":
+            cause = cut_by.get((a.task.node, a.t_end), a.detail)
+        elif a.outcome != "success":
+            cause = a.detail
+        found.append((a, cause))
+    return found
+
+
+def attempt_json(attempt: AttemptEvent, cause: str | None) -> dict[str, object]:
+    """An attempt's log line with its performer and cause."""
+    return {**attempt.to_json(), "performer": attempt.performer.value, "cause": cause}
+
+
+def attempts_table(log: LogContents) -> str:
+    """Every attempt: when, which task, who (the operator's name or the
+    system, and the performer), failures before it, outcome and cause."""
+
+    def row(cells: list[str]) -> str:
+        return " ".join(
+            f"{c:>{w}}" if right else f"{c:<{w}}"
+            for c, (_, w, right) in zip(cells, ATTEMPT_COLUMNS, strict=True)
+        ).rstrip()
+
+    rows = [row([title for title, _, _ in ATTEMPT_COLUMNS])]
+    for a, cause in attempts_with_causes(log):
+        rows.append(
+            row(
+                [
+                    _number(a.t_start),
+                    _number(a.t_end),
+                    a.task.node,
+                    a.task.skill,
+                    a.by,
+                    a.performer.value,
+                    str(a.failures_before),
+                    a.outcome,
+                    cause or "",
+                ]
+            )
+        )
+    return "\n".join(rows)
+
+
+def attempts_json(log: LogContents) -> str:
+    return json.dumps([attempt_json(a, c) for a, c in attempts_with_causes(log)], indent=1)
+
+
+@dataclass(frozen=True)
+class QueueWait:
+    """A task waited for the one operator from `t_queued` to `t_granted`
+    (None: still waiting when the log ends)."""
+
+    node: str
+    agent: str
+    skill: str
+    t_queued: float
+    t_granted: float | None
+    waiting_for: str | None
+
+
+def queue_waits(log: LogContents) -> list[QueueWait]:
+    """Every wait for the operator, in the order the waits began."""
+    open_waits: dict[str, QueuedEvent] = {}
+    waits: list[tuple[QueuedEvent, float | None]] = []
+    for event in log.events:
+        if isinstance(event, QueuedEvent):
+            open_waits[event.task.node] = event
+        elif isinstance(event, GrantedEvent) and event.task.node in open_waits:
+            waits.append((open_waits.pop(event.task.node), event.t))
+    waits += [(q, None) for q in open_waits.values()]
+    waits.sort(key=lambda w: w[0].t)
+    return [
+        QueueWait(q.task.node, q.task.agent, q.task.skill, q.t, granted, q.waiting_for)
+        for q, granted in waits
+    ]
+
+
+def mission_prices(log: LogContents) -> Prices | None:
+    """The prices of the log's mission file, if it can still be read (its
+    path is relative to where the run was started), else None."""
+    from executive.run import chosen_prices
+    from trees.errors import MissionError
+    from trees.plan import load_plan
+
+    try:
+        return chosen_prices(load_plan(_header(log).mission_file, need_calibration=False))
+    except (MissionError, OSError, ValueError):
+        return None
+
+
+def replayed_summary(log: LogContents, prices: Prices | None = None) -> Summary:
+    """The run's summary, as the run printed it, from its log alone."""
+    summary = Summary(prices)
+    for event in log.events:
+        summary.callback(event)
+    return summary
+
+
 def state_at(log: LogContents, t: float) -> dict[str, str]:
     """Each node's status at simulated time t: the last status event at or
     before t, INVALID before any."""
@@ -104,65 +247,180 @@ def state_json(log: LogContents, t: float) -> str:
     return json.dumps({"t": t, "status": state_at(log, t)}, indent=1)
 
 
+def task_label(node: str) -> str:
+    """A task's short name for a bar: the last part of its node id."""
+    return node.rsplit("/", 1)[-1]
+
+
+PERFORMER_COLOURS = {Performer.SYSTEM: "tab:blue", Performer.OPERATOR: "tab:orange"}
+MAX_LABELLED_BARS = 400  # past this many attempts, names would be unreadable anyway
+
+
 def plot_timeline(log: LogContents, path: str) -> None:
-    """Who did each task when: a bar per attempt, one row per agent."""
+    """Who did each task when: a bar per attempt (named by its task when it
+    is wide enough), one row per agent, failed attempts hatched, repairs
+    marked, and under each row the waits for the operator."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.artist import Artist
+    from matplotlib.patches import Patch
 
     attempts = log.of(AttemptEvent)
-    agents = sorted({a.task.agent for a in attempts})
-    colours = {Performer.SYSTEM: "tab:blue", Performer.OPERATOR: "tab:orange"}
-    fig, ax = plt.subplots(figsize=(12, 1 + 0.8 * len(agents)))
+    waits = queue_waits(log)
+    agents = sorted({a.task.agent for a in attempts} | {w.agent for w in waits})
+    row_of = {agent: i for i, agent in enumerate(agents)}
+    end = max([a.t_end for a in attempts] + [0.0])
+    fig, ax = plt.subplots(figsize=(14, 1.5 + 0.9 * len(agents)))
+    # one broken_barh call per (agent, performer, failed): fast for long logs
+    groups: dict[tuple[str, Performer, bool], list[tuple[float, float]]] = {}
     for a in attempts:
-        row = agents.index(a.task.agent)
-        hatch = None if a.outcome == "success" else "xx"
-        ax.barh(
-            row,
-            a.duration,
-            left=a.t_start,
-            color=colours[a.performer],
+        key = (a.task.agent, a.performer, a.outcome != "success")
+        groups.setdefault(key, []).append((a.t_start, a.duration))
+    for (agent, performer, failed), spans in groups.items():
+        ax.broken_barh(
+            spans,
+            (row_of[agent] - 0.3, 0.6),
+            facecolors=PERFORMER_COLOURS[performer],
             edgecolor="black",
             linewidth=0.3,
-            hatch=hatch,
+            hatch="xx" if failed else None,
         )
+    for agent in agents:
+        spans = [
+            (w.t_queued, (w.t_granted if w.t_granted is not None else end) - w.t_queued)
+            for w in waits
+            if w.agent == agent
+        ]
+        if spans:
+            ax.broken_barh(spans, (row_of[agent] + 0.32, 0.12), facecolors="tab:gray")
+    repairs = [(a.t_end, row_of[a.task.agent]) for a in attempts if a.outcome == "catastrophic"]
+    if repairs:
+        ax.scatter(*zip(*repairs, strict=True), marker="v", color="tab:red", zorder=3)
+    if len(attempts) <= MAX_LABELLED_BARS:
+        min_width = end / 40 if end else 0.0  # about one label's width
+        for a in attempts:
+            if a.duration >= min_width:
+                ax.text(
+                    a.t_start + a.duration / 2,
+                    row_of[a.task.agent],
+                    task_label(a.task.node),
+                    ha="center",
+                    va="center",
+                    fontsize=6,
+                    rotation=90 if a.duration < 2.5 * min_width else 0,
+                    clip_on=True,
+                )
     ax.set_yticks(range(len(agents)), agents)
+    ax.set_ylim(-0.6, len(agents) - 0.4)
+    ax.invert_yaxis()
+    ax.set_xlim(0, end * 1.01 or 1.0)
     ax.set_xlabel("simulated time (s)")
     header = _header(log)
     ax.set_title(
-        f"{header.mission}: seed {header.seed}, policy {header.policy}, "
-        f"operator {header.operator} (blue system, orange operator, hatched failed)"
+        f"{header.mission}: seed {header.seed}, policy {header.policy}, operator {header.operator}"
     )
+    legend: list[Artist] = [
+        Patch(facecolor=PERFORMER_COLOURS[Performer.SYSTEM], label="system"),
+        Patch(facecolor=PERFORMER_COLOURS[Performer.OPERATOR], label="operator"),
+        Patch(facecolor="white", edgecolor="black", hatch="xx", label="failed attempt"),
+        Patch(facecolor="tab:gray", label="waiting for the operator"),
+    ]
+    if repairs:
+        legend.append(
+            plt.Line2D([], [], marker="v", color="tab:red", linestyle="", label="repair")
+        )
+    ax.legend(handles=legend, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
+@dataclass(frozen=True)
+class LearningCurve:
+    """An operator's completed trials of a skill: observed times, the
+    prediction N(j) made before each (None where none was), and the fit
+    t = a ln k + b over them (None with fewer than two trials)."""
+
+    operator: str
+    agent: str
+    skill: str
+    times: list[float]
+    predictions: list[float | None]
+    fit: tuple[float, float] | None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "operator": self.operator,
+            "agent": self.agent,
+            "skill": self.skill,
+            "times": self.times,
+            "predictions": self.predictions,
+            "fit": list(self.fit) if self.fit else None,
+        }
+
+    @property
+    def fit_note(self) -> str:
+        """What the fit says, in words; a rising fit is called out, since a
+        learning curve is expected to fall."""
+        if self.fit is None:
+            return "no fit (fewer than two trials)"
+        a, b = self.fit
+        text = f"fit {a:.1f} ln k + {b:.1f}"
+        if a > 0:
+            text += ": rising, these trials got slower (noise, or few trials)"
+        return text
+
+
+def learning_curve(store: ModelStore, operator: str, agent: str, skill: str) -> LearningCurve:
+    from arbitration.learning import fit_log_curve
+
+    completed = [t for t in store.human_history(operator, agent, skill).trials if t.completed]
+    times = [t.time for t in completed]
+    return LearningCurve(
+        operator,
+        agent,
+        skill,
+        times,
+        [t.prediction for t in completed],
+        fit_log_curve(times) if len(times) >= 2 else None,
+    )
+
+
+def check_operator(store: ModelStore, operator: str) -> None:
+    """A BadInput naming the store's operators if `operator` has no trial there."""
+    known = store.operators()
+    if operator not in known:
+        held = ", ".join(known) if known else "none"
+        raise BadInput(f"{store.path}: no trials of operator '{operator}' (operators: {held})")
+
+
 def plot_learning(store: ModelStore, operator: str, agent: str, skill: str, path: str) -> int:
     """Observed trial times, the fitted curve over them, and the prediction
-    that was made before each trial. Returns the number of trials."""
+    that was made before each trial. Returns the number of trials. Raises
+    BadInput naming the store's operators if `operator` is not one."""
+    check_operator(store, operator)
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.ticker import MaxNLocator
 
-    from arbitration.learning import fit_log_curve
-
-    history = store.human_history(operator, agent, skill)
-    completed = [t for t in history.trials if t.completed]
-    times = [t.time for t in completed]
+    curve = learning_curve(store, operator, agent, skill)
+    times = curve.times
     fig, ax = plt.subplots(figsize=(8, 4.5))
     k = np.arange(1, len(times) + 1)
     ax.plot(k, times, "o-", label="observed trial time")
-    predicted = [(i + 1, t.prediction) for i, t in enumerate(completed) if t.prediction is not None]
+    predicted = [(i + 1, p) for i, p in enumerate(curve.predictions) if p is not None]
     if predicted:
         ax.plot(*zip(*predicted, strict=True), "s--", label="prediction N(j) before the trial")
-    if len(times) >= 2:
-        a, b = fit_log_curve(times)
+    if curve.fit is not None:
+        a, b = curve.fit
         grid = np.linspace(1, len(times) + 1, 200)
-        ax.plot(grid, a * np.log(grid) + b, "-", alpha=0.6, label=f"fit {a:.1f} ln k + {b:.1f}")
+        ax.plot(grid, a * np.log(grid) + b, "-", alpha=0.6, label=curve.fit_note)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # trials are whole
     ax.set_xlabel("trial k")
     ax.set_ylabel("time (s)")
     ax.set_title(f"{operator}: {skill}")

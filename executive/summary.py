@@ -8,7 +8,15 @@ from dataclasses import dataclass, field
 
 from arbitration.cost import DecisionKind, Prices
 from arbitration.performer import Performer
-from trees.events import AttemptEvent, DecisionEvent, EndEvent, Event, HeaderEvent
+from trees.events import (
+    AttemptEvent,
+    DecisionEvent,
+    EndEvent,
+    Event,
+    GiveUpEvent,
+    HeaderEvent,
+    StalledEvent,
+)
 
 
 @dataclass
@@ -32,6 +40,9 @@ class Summary:
         self.repairs: dict[Performer, int] = {p: 0 for p in Performer}
         self.end: EndEvent | None = None
         self.header: HeaderEvent | None = None
+        self.gave_up: GiveUpEvent | None = None  # the first task that reached the attempt limit
+        self.stalled: StalledEvent | None = None
+        self._last_failure: dict[str, AttemptEvent] = {}  # node -> its last failed attempt
 
     def callback(self, event: Event) -> None:
         if isinstance(event, AttemptEvent):
@@ -46,6 +57,10 @@ class Summary:
                 self.take_backs += 1
         elif isinstance(event, HeaderEvent):
             self.header = event
+        elif isinstance(event, GiveUpEvent):
+            self.gave_up = self.gave_up or event
+        elif isinstance(event, StalledEvent):
+            self.stalled = event
         elif isinstance(event, EndEvent):
             self.end = event
 
@@ -57,6 +72,8 @@ class Summary:
             counts.completed_by[event.performer] += 1
         else:
             counts.failures += 1
+            if event.outcome != "aborted":
+                self._last_failure[event.task.node] = event
             if event.outcome == "catastrophic":
                 counts.catastrophic += 1
                 self.repairs[event.performer] += 1
@@ -81,6 +98,27 @@ class Summary:
         """The mission ended and did not succeed (an interrupted run is no
         outcome of the mission)."""
         return self.end is not None and self.end.status == "FAILURE"
+
+    @property
+    def cause(self) -> str | None:
+        """Why the mission failed, in words, or None if it did not fail: the
+        first task that gave up, with the reason its last attempt failed, or
+        why the run stalled."""
+        if not self.failed:
+            return None
+        if self.gave_up is not None:
+            task = self.gave_up.task
+            text = (
+                f"{task.node} ({task.skill}) gave up after {self.gave_up.attempts} attempts "
+                f"at t = {self.gave_up.t:.1f} s"
+            )
+            last = self._last_failure.get(task.node)
+            if last is not None:
+                text += f"; its last attempt ({last.by}, {last.outcome}): {last.detail}"
+            return text
+        if self.stalled is not None:
+            return f"stalled at t = {self.stalled.t:.1f} s: {self.stalled.reason}"
+        return "the tree's root failed"
 
     def spent_cost(self) -> float | None:
         """Eq 1's prices applied to what the run spent (time and repairs)."""
@@ -109,6 +147,7 @@ class Summary:
             f"operator time {self.operator_time:.1f} s",
             f"requests {self.requests}  operator takeovers {self.takeovers}  "
             f"take-backs {self.take_backs}  attempts {self.attempts}",
+            *([f"cause {self.cause}"] if self.cause else []),
             "",
             f"{'skill':22s} {'by system':>9s} {'by operator':>11s} {'failures':>8s} "
             f"{'catastrophic':>12s}",
