@@ -1,0 +1,235 @@
+"""`executive report`: the page holds everything inline and loads nothing;
+in a real browser (headless Chromium) its scrubber shows the tree state
+`executive inspect --at` prints, a decision's click shows every input, the
+filters filter, and the timeline is drawn (its screenshot in docs/ comes
+from here: UPDATE_DOCS_SCREENSHOT=1)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from executive import inspection
+from executive.log import read_log
+from executive.report_html import render_report, report_data
+from tests.executive.browser import headless_chromium
+from tests.executive.long_log import write_long_log
+from tests.executive.test_cli import ROOT, SQUARE, executive
+
+SCREENSHOT = ROOT / "docs" / "report.png"
+SYSTEM_BLUE, OPERATOR_ORANGE = (0x1F, 0x77, 0xB4), (0xFF, 0x7F, 0x0E)
+
+
+@pytest.fixture(scope="module")
+def square_run(tmp_path_factory):
+    """A square run with a store, and its report (with learning curves)."""
+    folder = tmp_path_factory.mktemp("square")
+    log, store, page = folder / "run.jsonl", folder / "models.sqlite", folder / "run.html"
+    assert executive("run", SQUARE, "--log", log, "--store", store).returncode == 0
+    made = executive("report", log, "--store", store, "-o", page)
+    assert made.returncode == 0, made.stderr
+    assert f"written to {page}" in made.stdout
+    return log, store, page
+
+
+def test_the_page_is_self_contained(square_run):
+    _, _, page = square_run
+    text = page.read_text(encoding="utf-8")
+    assert "<script src" not in text and "<link" not in text and "@import" not in text
+    # the one address in the page is SVG's namespace name, which nothing fetches
+    assert set(re.findall(r"https?://[^\s\"')]+", text)) == {"http://www.w3.org/2000/svg"}
+    data = json.loads(re.search(r'id="run-data">(.*?)</script>', text, re.S).group(1))
+    assert data["attempts"] and data["decisions"] and data["curves"]
+    assert all(c["operator"] == "novice" for c in data["curves"])
+
+
+def test_log_text_cannot_end_the_pages_script(square_run):
+    log = read_log(str(square_run[0]))
+    data = report_data(log)
+    data["summary"] += "</script><script>alert(1)</script>"
+    data["decisions"][0]["reason"] = "</script><b>not markup</b>"
+    page = render_report(data)
+    assert page.count("</script>") == 2  # the data's and the code's, nothing else
+    assert "<b>not markup</b>" not in page
+
+
+def test_a_store_without_the_runs_operator_is_refused_naming_its_operators(square_run, tmp_path):
+    log, store, _ = square_run
+    other = tmp_path / "other.jsonl"
+    assert executive("run", SQUARE, "--operator", "expert", "--log", other).returncode == 0
+    done = executive("report", other, "--store", store, "-o", tmp_path / "x.html")
+    assert done.returncode == 2 and "operator 'expert'" in done.stderr
+    assert "(operators: novice)" in done.stderr and not (tmp_path / "x.html").exists()
+    missing = executive("report", log, "--store", tmp_path / "none.sqlite", "-o", tmp_path / "y.html")
+    assert missing.returncode == 2 and "no such model store" in missing.stderr
+
+
+def _tree_shown(driver) -> str:
+    return driver.execute_script("return document.getElementById('tree-state').textContent")
+
+
+def _inspect_at(log: Path, t: str) -> str:
+    done = executive("inspect", log, "--at", t)
+    assert done.returncode == 0, done.stderr
+    first, _, tree = done.stdout.partition("\n")
+    assert first == f"tree at t = {float(t):g} s"
+    return tree.rstrip("\n")
+
+
+def _detail(driver, panel: str) -> dict[str, object]:
+    """A detail panel's rows as the log's values (numbers read back as numbers)."""
+    rows = driver.execute_script(
+        "return [...document.querySelectorAll(`#${arguments[0]} tr`)]"
+        ".map(tr => [...tr.children].map(td => td.textContent))",
+        panel,
+    )
+
+    def value(text: str) -> object:
+        if text == "null":
+            return None
+        return float(text) if re.fullmatch(r"-?\d+(\.\d+)?(e[-+]?\d+)?", text) else text
+
+    return {key: value(text) for key, text in rows}
+
+
+def _open(driver, page: Path) -> None:
+    driver.get(page.as_uri())
+    assert driver.execute_script("return document.body.dataset.ready") == "true"
+    assert driver.execute_script("return performance.getEntriesByType('resource').length") == 0
+
+
+def _has_colour(png: Path, rgb: tuple[int, int, int]) -> bool:
+    import matplotlib.image
+    import numpy as np
+
+    pixels = (matplotlib.image.imread(png)[:, :, :3] * 255).round().astype(int)
+    return bool(np.all(np.abs(pixels - np.array(rgb)) <= 2, axis=-1).any())
+
+
+@pytest.mark.slow
+def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    log, _, page = square_run
+    with headless_chromium() as driver:
+        _open(driver, page)
+        scrubber = driver.find_element(By.ID, "scrubber")
+        width = scrubber.size["width"]
+        seen = []
+        # three times, reached as a person would: two clicks on the slider, then keys
+        for offset in (-0.3 * width, 0.15 * width):
+            ActionChains(driver).move_to_element_with_offset(scrubber, int(offset), 0).click().perform()
+            seen.append(scrubber.get_attribute("value"))
+        scrubber.send_keys(Keys.PAGE_UP)  # a tenth of the run on
+        for _ in range(3):
+            scrubber.send_keys(Keys.ARROW_RIGHT)
+        seen.append(scrubber.get_attribute("value"))
+        assert len(set(seen)) == 3, seen
+        for t in seen:
+            driver.execute_script(
+                "const s = document.getElementById('scrubber');"
+                "s.value = arguments[0]; s.dispatchEvent(new Event('input'));",
+                t,
+            )
+            assert driver.find_element(By.ID, "scrub-time").text == f"t = {float(t):g} s"
+            assert _tree_shown(driver) == _inspect_at(log, t)
+        # the running parts differ between the three times: the check has teeth
+        assert len({_inspect_at(log, t) for t in seen}) == 3
+
+        # a decision's click shows every input and reason, and moves the time to it
+        decisions = json.loads(executive("inspect", log, "--json").stdout)
+        rows = driver.find_elements(By.CSS_SELECTOR, "#decisions tbody tr")
+        assert len(rows) == len(decisions)
+        chosen = next(i for i, d in enumerate(decisions) if d["kind"] == "policy" and d["t"] > 100)
+        rows[chosen].click()
+        shown = _detail(driver, "decision-detail")
+        assert set(shown) == set(decisions[chosen])  # every input, each with its value
+        for key, value in decisions[chosen].items():
+            assert shown[key] == value, key
+        assert scrubber.get_attribute("value") == f"{decisions[chosen]['t']:g}"
+        assert _tree_shown(driver) == _inspect_at(log, f"{decisions[chosen]['t']:g}")
+
+        # filters: by initiator, then by skill too
+        from selenium.webdriver.support.ui import Select
+
+        Select(driver.find_element(By.ID, "filter-initiator")).select_by_value("script")
+        shown = driver.find_elements(By.CSS_SELECTOR, "#decisions tbody tr")
+        scripted = [d for d in decisions if d["initiator"] == "script"]
+        assert len(shown) == len(scripted) and 0 < len(scripted) < len(decisions)
+        assert all(r.find_elements(By.TAG_NAME, "td")[5].text == "script" for r in shown)
+        Select(driver.find_element(By.ID, "filter-skill")).select_by_value("eye.acquire")
+        assert driver.find_elements(By.CSS_SELECTOR, "#decisions tbody tr") == []
+
+        # a bar of the timeline: the attempt with its performer, outcome and cause
+        failed = driver.execute_script(
+            "return DATA.attempts.findIndex(a => a.outcome === 'failure')"
+        )
+        bar = driver.find_element(By.CSS_SELECTOR, f"#timeline rect.bar[data-attempt='{failed}']")
+        ActionChains(driver).move_to_element(bar).click().perform()
+        attempts = json.loads(executive("inspect", log, "--attempts", "--json").stdout)
+        assert _detail(driver, "attempt-detail") == attempts[failed]
+        assert attempts[failed]["cause"] and attempts[failed]["performer"] in ("system", "operator")
+
+        # the learning curves of the store's operator are drawn
+        assert len(driver.find_elements(By.CSS_SELECTOR, "#curves .curve svg")) >= 3
+
+        timeline = tmp_path / "timeline.png"
+        driver.find_element(By.ID, "timeline-box").screenshot(str(timeline))
+        assert _has_colour(timeline, SYSTEM_BLUE) and _has_colour(timeline, OPERATOR_ORANGE)
+        whole = tmp_path / "report.png"
+        driver.execute_script("window.scrollTo(0, 0)")
+        driver.save_screenshot(str(whole))
+        assert _has_colour(whole, SYSTEM_BLUE)
+        if os.environ.get("UPDATE_DOCS_SCREENSHOT"):
+            shutil.copy(whole, SCREENSHOT)
+
+
+@pytest.mark.slow
+def test_a_failed_missions_page_names_the_cause(tmp_path):
+    from selenium.webdriver.common.by import By
+
+    log, page = tmp_path / "failed.jsonl", tmp_path / "failed.html"
+    run = executive("run", SQUARE, "--policy", "autonomous", "--seed", 4, "--log", log)
+    assert run.returncode == 1
+    assert executive("report", log, "-o", page).returncode == 0
+    with headless_chromium() as driver:
+        _open(driver, page)
+        cause = driver.find_element(By.ID, "cause").text
+    assert cause.startswith("cause: square/side[1]/dock_first (manipulator.dock) gave up")
+    assert "latch did not engage" in cause
+
+
+@pytest.mark.slow
+def test_a_log_of_100000_events_stays_usable(tmp_path):
+    from selenium.webdriver.common.by import By
+
+    source, log, page = tmp_path / "one.jsonl", tmp_path / "long.jsonl", tmp_path / "long.html"
+    assert executive("run", SQUARE, "--log", source).returncode == 0
+    assert write_long_log(source, log, 100_000) >= 100_000
+    made = executive("report", log, "-o", page)
+    assert made.returncode == 0, made.stderr
+    contents = read_log(str(log))
+    end = contents.events[-1].sim_time
+    with headless_chromium() as driver:
+        _open(driver, page)
+        counted = driver.find_element(By.ID, "decisions-count").text
+        assert counted.startswith("300 of ") and len(contents.events) > 100_000
+        driver.find_element(By.ID, "decisions-more").click()
+        assert driver.find_element(By.ID, "decisions-count").text.startswith("600 of ")
+        for t in (f"{end * 0.25:.1f}", f"{end * 0.5:.1f}", f"{end - 1:.1f}"):
+            driver.execute_script(
+                "const s = document.getElementById('scrubber');"
+                "s.value = arguments[0]; s.dispatchEvent(new Event('input'));",
+                t,
+            )
+            expected = inspection.tree_text(contents, inspection.state_at(contents, float(t)))
+            assert _tree_shown(driver) == expected
+        bars = driver.execute_script("return document.querySelectorAll('#timeline rect.bar').length")
+        assert bars == len(contents.of(inspection.AttemptEvent))
