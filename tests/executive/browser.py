@@ -19,16 +19,19 @@ DRIVER = ("chromedriver",)
 
 def _find(names: tuple[str, ...]) -> str | None:
     for name in names:
-        found = shutil.which(name) or (f"/usr/bin/{name}" if Path(f"/usr/bin/{name}").exists() else None)
+        found = shutil.which(name)
         if found:
             return found
+        if Path("/usr/bin", name).exists():  # a PATH without /usr/bin
+            return f"/usr/bin/{name}"
     return None
 
 
 def browser_or_skip() -> tuple[str, str]:
     """The paths of chromium and chromedriver, or a skip (a failure in CI)."""
     chromium, driver = _find(CHROMIUM), _find(DRIVER)
-    missing = [name for name, path in (("chromium", chromium), ("chromedriver", driver)) if not path]
+    found = {"chromium": chromium, "chromedriver": driver}
+    missing = [name for name, path in found.items() if not path]
     if missing:
         reason = (
             f"no {' or '.join(missing)} on this machine: "

@@ -65,7 +65,8 @@ def test_a_store_without_the_runs_operator_is_refused_naming_its_operators(squar
     done = executive("report", other, "--store", store, "-o", tmp_path / "x.html")
     assert done.returncode == 2 and "operator 'expert'" in done.stderr
     assert "(operators: novice)" in done.stderr and not (tmp_path / "x.html").exists()
-    missing = executive("report", log, "--store", tmp_path / "none.sqlite", "-o", tmp_path / "y.html")
+    none = tmp_path / "none.sqlite"
+    missing = executive("report", log, "--store", none, "-o", tmp_path / "y.html")
     assert missing.returncode == 2 and "no such model store" in missing.stderr
 
 
@@ -125,7 +126,8 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
         seen = []
         # three times, reached as a person would: two clicks on the slider, then keys
         for offset in (-0.3 * width, 0.15 * width):
-            ActionChains(driver).move_to_element_with_offset(scrubber, int(offset), 0).click().perform()
+            ActionChains(driver).move_to_element_with_offset(scrubber, int(offset), 0).click()\
+                .perform()
             seen.append(scrubber.get_attribute("value"))
         scrubber.send_keys(Keys.PAGE_UP)  # a tenth of the run on
         for _ in range(3):
@@ -231,5 +233,7 @@ def test_a_log_of_100000_events_stays_usable(tmp_path):
             )
             expected = inspection.tree_text(contents, inspection.state_at(contents, float(t)))
             assert _tree_shown(driver) == expected
-        bars = driver.execute_script("return document.querySelectorAll('#timeline rect.bar').length")
+        bars = driver.execute_script(
+            "return document.querySelectorAll('#timeline rect.bar').length"
+        )
         assert bars == len(contents.of(inspection.AttemptEvent))
