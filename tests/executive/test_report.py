@@ -126,8 +126,8 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
         seen = []
         # three times, reached as a person would: two clicks on the slider, then keys
         for offset in (-0.3 * width, 0.15 * width):
-            ActionChains(driver).move_to_element_with_offset(scrubber, int(offset), 0).click()\
-                .perform()
+            chain = ActionChains(driver).move_to_element_with_offset(scrubber, int(offset), 0)
+            chain.click().perform()
             seen.append(scrubber.get_attribute("value"))
         scrubber.send_keys(Keys.PAGE_UP)  # a tenth of the run on
         for _ in range(3):
