@@ -53,7 +53,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = RunSpec(
         resolve_mission(args.mission), seed=args.seed, operator=args.operator, policy=args.policy
     )
-    result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
+    seams: dict[str, object] = {"progress": sys.stderr.isatty()}
+    if args.speed is not None and not args.watch:
+        raise BadInput("--speed paces the live view: give it with --watch")
+    if args.watch:
+        from executive.watch import PacedRunner, WatchView
+
+        try:
+            runner = PacedRunner(args.speed)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
+        seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
+    result = run_once(spec, store=args.store, log_path=args.log, **seams)
     print(result.summary.text())
     if result.status == "INTERRUPTED":
         print("interrupted: the log and the store are intact", file=sys.stderr)
@@ -220,6 +231,17 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         "--store",
         metavar="PATH",
         help="a model store file kept across runs (default: fresh, in memory)",
+    )
+    p.add_argument(
+        "--watch",
+        action="store_true",
+        help="the tree, the latest decisions and attempts, redrawn live as the mission runs",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        metavar="X",
+        help="with --watch: X times real time (default: as fast as it runs)",
     )
     p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
     p.add_argument("log", nargs="?", metavar="LOG")

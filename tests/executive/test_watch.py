@@ -1,0 +1,112 @@
+"""`executive run --watch [--speed X]`: the live view draws the tree and the
+latest decisions and attempts in a terminal, leaves the log as it is, and
+paces simulated time at X times real time."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import pty
+import subprocess
+import sys
+
+import pytest
+from rich.console import Console
+
+from executive.run import RunSpec, run_once
+from executive.watch import PacedRunner, WatchView
+from tests.executive.test_cli import ROOT, SQUARE, executive
+from trees.events import Recorder
+
+
+class FakeTime:
+    """A wall clock that moves only when slept on."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+        self.slept = 0.0
+
+    def clock(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        assert seconds > 0
+        self.now += seconds
+        self.slept += seconds
+
+
+def test_paced_runner_keeps_sim_time_at_speed_times_real_time():
+    fake = FakeTime()
+    result = run_once(RunSpec(SQUARE), tree_runner=PacedRunner(4.0, fake.clock, fake.sleep))
+    assert result.status == "SUCCESS"
+    # the wall clock only moved by sleeping: it slept exactly a quarter of the sim time
+    assert fake.slept == pytest.approx(result.sim_time / 4.0, abs=1e-6)
+
+
+def _without_wall_clock(recorder: Recorder) -> list[dict[str, object]]:
+    return [
+        {k: v for k, v in e.to_json().items() if not k.startswith("wall_") and k != "started_at"}
+        for e in recorder.events
+    ]
+
+
+def test_unpaced_runner_never_sleeps_and_the_view_changes_no_event():
+    fake = FakeTime()
+    watched, plain = Recorder(), Recorder()
+    view = WatchView(console=Console(file=io.StringIO(), force_terminal=True))
+    runner = PacedRunner(None, fake.clock, fake.sleep)
+    run_once(RunSpec(SQUARE), observers=[watched, view], tree_runner=runner)
+    run_once(RunSpec(SQUARE), observers=[plain])
+    assert fake.slept == 0.0
+    assert _without_wall_clock(watched) == _without_wall_clock(plain)
+
+
+def test_the_view_shows_tree_decisions_and_attempts():
+    console = Console(record=True, width=200, file=io.StringIO())
+    result = run_once(RunSpec(SQUARE), observers=[WatchView(console=console)])
+    shown = console.export_text()
+    assert f"sim {result.sim_time:7.1f} s  SUCCESS" in shown
+    assert "square [✓]" in shown and "latest decisions" in shown and "latest attempts" in shown
+    assert "square/side[3]/move_on" in shown  # the last attempts are the latest ones
+
+
+def test_watch_in_a_terminal(tmp_path):
+    log = tmp_path / "watched.jsonl"
+    controller, terminal = pty.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "executive", "run", SQUARE, "--watch", "--log", str(log)],
+        cwd=ROOT,
+        stdout=terminal,
+        stderr=terminal,
+        env={**os.environ, "COLUMNS": "180", "LINES": "60"},
+    )
+    os.close(terminal)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(controller, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        shown += chunk
+    process.wait(timeout=120)
+    os.close(controller)
+    text = shown.decode("utf-8", "replace")
+    assert process.returncode == 0, text[-2000:]
+    assert "latest decisions" in text and "side[0]" in text and "status SUCCESS" in text
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert events[-1]["event"] == "end" and events[-1]["status"] == "SUCCESS"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--speed", "2"], "--speed paces the live view: give it with --watch"),
+        (["--watch", "--speed", "0"], "the speed must be more than 0"),
+    ],
+)
+def test_a_speed_without_watch_or_not_positive_is_bad_input(args, message):
+    done = executive("run", SQUARE, *args)
+    assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
