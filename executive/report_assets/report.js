@@ -193,7 +193,7 @@ const Timeline = (() => {
         parts.appendChild(svg("path", { d: `M${cx - 5},${y - 7} L${cx + 5},${y - 7} L${cx},${y}`,
           fill: "var(--repair)" }, undefined));
       }
-      if (labelled && w > 46) {
+      if (labelled && a.label.length * 6 + 6 < w) { // only a name that fits
         const label = svg("text", { class: "label", x: x0 + 3, y: y + BAR / 2 + 4 }, a.label);
         parts.appendChild(label);
       }

@@ -68,3 +68,28 @@ def test_a_failed_mission_adds_the_failure_price(status, cost):
     assert summary.spent_cost() == pytest.approx(20.0)
     assert summary.cost() == pytest.approx(cost)
     assert ("failed mission 500.0" in summary.text()) is (status == "FAILURE")
+
+
+def test_a_failed_missions_summary_names_the_task_that_gave_up_and_why():
+    from trees.events import GiveUpEvent, StalledEvent
+
+    summary = Summary()
+    system = Performer.SYSTEM
+    summary.callback(AttemptEvent(0.0, 9.0, DOCK, system, None, 0, "failure", "misaligned"))
+    summary.callback(AttemptEvent(9.0, 12.0, DOCK, system, None, 1, "aborted", "aborted"))
+    assert summary.cause is None  # no end yet: nothing failed
+    summary.callback(GiveUpEvent(12.0, DOCK, 2))
+    summary.callback(EndEvent("FAILURE", 12.0, 0.0, 0, 2, 0.0))
+    expected = (
+        "m/dock (manipulator.dock) gave up after 2 attempts at t = 12.0 s; "
+        "its last attempt (system, failure): misaligned"
+    )
+    assert summary.cause == expected and f"cause {expected}" in summary.text()
+    stalled = Summary()
+    stalled.callback(StalledEvent(30.0, "nothing can change"))
+    stalled.callback(EndEvent("FAILURE", 30.0, 0.0, 0, 0, 0.0))
+    assert stalled.cause == "stalled at t = 30.0 s: nothing can change"
+    succeeded = Summary()
+    succeeded.callback(GiveUpEvent(12.0, DOCK, 2))  # a selector's failed branch
+    succeeded.callback(EndEvent("SUCCESS", 20.0, 0.0, 0, 2, 0.0))
+    assert succeeded.cause is None and "cause" not in succeeded.text()

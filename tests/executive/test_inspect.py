@@ -1,0 +1,97 @@
+"""`executive inspect`: attempts with performer, outcome and cause (table and
+JSON), the run's failure cause, a learning curve refused for an operator
+the store does not hold, the timeline plot of a log with queue waits, and
+progress lines for a non-terminal."""
+
+from __future__ import annotations
+
+import io
+import json
+
+from executive import inspection
+from executive.log import read_log
+from executive.progress import ProgressLines, Stages
+from tests.executive.test_cli import ROOT, SQUARE, executive
+
+PARALLEL = str(ROOT / "missions" / "square_parallel.yaml")
+
+
+def test_a_failed_mission_names_its_cause_in_the_summary_and_the_attempts(tmp_path):
+    log = tmp_path / "failed.jsonl"
+    run = executive("run", SQUARE, "--policy", "autonomous", "--seed", 4, "--log", log)
+    assert run.returncode == 1
+    cause = next(line for line in run.stdout.splitlines() if line.startswith("cause "))
+    assert "square/side[1]/dock_first (manipulator.dock) gave up after 20 attempts" in cause
+    table = executive("inspect", log, "--attempts")
+    assert table.returncode == 0
+    header, *rows = table.stdout.splitlines()
+    assert header.split() == [
+        "t_start", "t_end", "node", "skill", "by", "performer", "F", "outcome", "cause"
+    ]  # fmt: skip
+    last = rows[-1]
+    assert "square/side[1]/dock_first" in last and "failure" in last
+    assert cause.endswith(last.split("failure", 1)[1].strip())  # the same words
+    attempts = json.loads(executive("inspect", log, "--attempts", "--json").stdout)
+    assert len(attempts) == len(rows)
+    assert all(a["performer"] in ("system", "operator") for a in attempts)
+    assert all((a["cause"] is None) == (a["outcome"] == "success") for a in attempts)
+
+
+def test_an_aborted_attempts_cause_is_the_takeover_that_cut_it(tmp_path):
+    log = tmp_path / "run.jsonl"
+    assert executive("run", SQUARE, "--log", log).returncode == 0
+    attempts = json.loads(executive("inspect", log, "--attempts", "--json").stdout)
+    aborted = [a for a in attempts if a["outcome"] == "aborted"]
+    assert aborted and {a["cause"] for a in aborted} <= {
+        "the operator took over",
+        "the system took control back",
+    }
+
+
+def test_a_learning_curve_of_an_unknown_operator_names_the_stores_operators(tmp_path):
+    store = tmp_path / "models.sqlite"
+    assert executive("run", SQUARE, "--store", store).returncode == 0
+    png = tmp_path / "curve.png"
+    done = executive("inspect", "--store", store, "--operator", "nobody", "--plot", png)
+    assert done.returncode == 2 and not png.exists()
+    assert "no trials of operator 'nobody' (operators: novice)" in done.stderr
+
+
+def test_queue_waits_and_the_timeline_of_a_parallel_run(tmp_path):
+    log = tmp_path / "parallel.jsonl"
+    # everything asked of the one operator: the eye and the crane queue for them
+    assert executive("run", PARALLEL, "--policy", "operator", "--log", log).returncode == 0
+    contents = read_log(str(log))
+    waits = inspection.queue_waits(contents)
+    queued = [e for e in contents.events if e.to_json()["event"] == "queued"]
+    assert len(waits) == len(queued) > 0
+    assert all(w.t_granted is None or w.t_granted >= w.t_queued for w in waits)
+    png = tmp_path / "timeline.png"
+    inspection.plot_timeline(contents, str(png))
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_progress_on_a_non_terminal_is_plain_lines_at_a_low_rate():
+    out = io.StringIO()
+    now = [0.0]
+    lines = ProgressLines(out, interval=10.0, clock=lambda: now[0])
+    for done in range(1, 101):
+        now[0] = done * 0.5  # one unit every half second: 50 s in all
+        lines.update(done, 100, "units")
+    written = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert written[0] == "1/100 units" and written[-1] == "100/100 units"
+    assert 5 <= len(written) <= 7  # one line per 10 s, and the last
+
+
+def test_a_large_input_announces_its_stages():
+    out = io.StringIO()
+    stages = Stages("executive inspect", out)
+    with stages.stage("reading x.jsonl", size=10):
+        pass
+    assert out.getvalue() == ""  # small: quiet
+    with stages.stage("reading x.jsonl", size=92_000_000):
+        pass
+    started, ended = out.getvalue().splitlines()
+    assert started == "executive inspect: reading x.jsonl (92 MB)..."
+    assert ended.startswith("executive inspect: reading x.jsonl: done in ")
