@@ -20,8 +20,20 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
 
+# `make run` keeps its log at $(RUN_DIR)/square.jsonl and says what to do with it.
+RUN_DIR ?= runs
 run: $(STAMP)
-	$(BIN)/executive run missions/square.yaml --operator novice
+	@mkdir -p $(RUN_DIR)
+	@$(BIN)/executive run missions/square.yaml --operator novice --log $(RUN_DIR)/square.jsonl; \
+	status=$$?; \
+	echo; \
+	echo "The run's log is $(RUN_DIR)/square.jsonl. Next:"; \
+	echo "  $(BIN)/executive inspect $(RUN_DIR)/square.jsonl"; \
+	echo "  $(BIN)/executive inspect $(RUN_DIR)/square.jsonl --attempts"; \
+	echo "  $(BIN)/executive inspect $(RUN_DIR)/square.jsonl --at 120"; \
+	echo "  $(BIN)/executive report $(RUN_DIR)/square.jsonl -o $(RUN_DIR)/square.html"; \
+	echo "(or 'source $(BIN)/activate' once, then 'executive ...')"; \
+	exit $$status
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -80,8 +80,12 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         return _inspect_learning(args)
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
+    from executive.progress import Stages
+
+    stages, size = Stages("executive inspect"), _size(args.log)
     try:
-        log = read_log(args.log)
+        with stages.stage(f"reading {args.log}", size):
+            log = read_log(args.log)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     if log.damage:
@@ -93,7 +97,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"tree at t = {args.at:g} s")
             print(inspection.tree_text(log, inspection.state_at(log, args.at)))
     if args.plot:
-        inspection.plot_timeline(log, args.plot)
+        with stages.stage(f"drawing {args.plot}", size):
+            inspection.plot_timeline(log, args.plot)
         print(f"timeline written to {args.plot}")
     if args.attempts:
         print(inspection.attempts_json(log) if args.json else inspection.attempts_table(log))
@@ -108,9 +113,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     from executive.progress import Stages
     from executive.report_html import write_report
 
-    stages = Stages("executive report")
+    stages, size = Stages("executive report"), _size(args.log)
     try:
-        with stages.stage(f"reading {args.log}", size=_size(args.log)):
+        with stages.stage(f"reading {args.log}", size):
             log = read_log(args.log)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
@@ -118,7 +123,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"{log.damage}: read up to here", file=sys.stderr)
     store = _open_store(args.store) if args.store is not None else None
     try:
-        with stages.stage(f"writing {args.out}", size=_size(args.log)):
+        with stages.stage(f"writing {args.out}", size):
             size = write_report(log, args.out, store, inspection.mission_prices(log))
     except ValueError as exc:
         raise BadInput(str(exc)) from None
