@@ -25,6 +25,12 @@ def test_make_run_then_each_printed_command_works(tmp_path):
     assert "status SUCCESS" in done.stdout
     assert (runs / "square.jsonl").exists()
     assert f"The run's log is {runs}/square.jsonl. Next:" in done.stdout
+    # the README shows these last lines as they are, with the default RUN_DIR
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    shown = readme.split("ends by printing\nthe commands that read it:\n\n```\n", 1)[1]
+    shown = shown.split("```", 1)[0].rstrip("\n").splitlines()
+    tail = done.stdout.rstrip("\n").splitlines()[-len(shown) :]
+    assert [line.replace(str(runs), "runs") for line in tail] == shown
     printed = [line.strip() for line in done.stdout.splitlines() if line.startswith("  .venv/bin/")]
     assert [shlex.split(c)[1] for c in printed] == ["inspect", "inspect", "inspect", "report"]
     for command in printed:

@@ -76,7 +76,11 @@ def test_the_installed_wheel_runs_a_copied_and_a_bundled_mission(tmp_path):
     done = _run([executive, "run", "square", "--operator", "operators.yaml:intermediate"],
                 work, env)
     assert "status SUCCESS" in done.stdout
-    done = _run([executive, "run", "square"], work, env)
+    done = _run([executive, "run", "square", "--log", "square.jsonl"], work, env)
     assert "status SUCCESS" in done.stdout
+    # the report's script and styles come with the wheel, inlined into the page
+    _run([executive, "report", "square.jsonl", "-o", "square.html"], work, env)
+    page = (work / "square.html").read_text(encoding="utf-8")
+    assert "const DATA = JSON.parse" in page and "--system:" in page
     # the world's own plain-script driver finds the bundled profiles too
     assert "digest" in _run([python, "-m", "world", "demo", "--sides", "1"], work, env).stdout

@@ -1,0 +1,82 @@
+"""Every sample output in the README is the real output of its command:
+each block under an `<!-- output of: COMMAND -->` line is compared with what
+COMMAND prints now (a block ending in `...` with the first lines only), and
+every `pycon` block runs as a doctest. The README's paths for a run's log
+(`runs/`) and a sweep's folder (`/tmp/sw`) become the test's own folders."""
+
+from __future__ import annotations
+
+import doctest
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+SAMPLE = re.compile(r"<!-- output of: (.+?) -->\n```\n(.*?)```", re.S)
+SAMPLES = SAMPLE.findall(README)
+WALL_CLOCK = re.compile(r" in \d+(\.\d+)? s;")  # how long a sweep took varies
+
+
+def test_the_readme_has_its_samples_marked():
+    commands = [command.split()[1] for command, _ in SAMPLES]
+    assert {"run", "inspect", "show", "validate", "sweep"} <= set(commands)
+    assert len(SAMPLES) == README.count("<!-- output of:")  # none malformed
+
+
+@pytest.fixture(scope="module")
+def folders(tmp_path_factory) -> dict[str, str]:
+    base = tmp_path_factory.mktemp("readme")
+    runs = base / "runs"
+    runs.mkdir()
+    return {"runs/": f"{runs}/", "/tmp/sw": str(base / "sw")}
+
+
+def _localised(text: str, folders: dict[str, str]) -> str:
+    for readme_path, here in folders.items():
+        text = text.replace(readme_path, here)
+    return text
+
+
+@pytest.mark.parametrize(
+    "command, expected", SAMPLES, ids=[" ".join(c.split()[1:3]) for c, _ in SAMPLES]
+)
+def test_a_sample_is_the_real_output(command, expected, folders):
+    log = Path(folders["runs/"]) / "square.jsonl"
+    if "runs/square.jsonl" in command and command.split()[1] != "run" and not log.exists():
+        made = _run(f"executive run missions/square.yaml --log {log}")
+        assert made.returncode == 0, made.stderr
+    done = _run(_localised(command, folders))
+    shown = WALL_CLOCK.sub(" in N s;", done.stdout + done.stderr).rstrip("\n").splitlines()
+    lines = expected.rstrip("\n").splitlines()
+    if lines and lines[0].startswith("$ "):
+        assert lines[0] == f"$ {command}"
+        lines = lines[1:]
+    lines = [WALL_CLOCK.sub(" in N s;", _localised(line, folders)) for line in lines]
+    if lines[-1] == "...":
+        lines = lines[:-1]
+        shown = shown[: len(lines)]
+    assert shown == lines
+
+
+def _run(command: str) -> subprocess.CompletedProcess[str]:
+    words = shlex.split(command)
+    assert words[0] == "executive"
+    return subprocess.run(
+        [sys.executable, "-m", "executive", *words[1:]],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+
+
+def test_the_readmes_python_session_runs_as_shown():
+    blocks = re.findall(r"```pycon\n(.*?)```", README, re.S)
+    assert blocks
+    parser, runner = doctest.DocTestParser(), doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    for i, block in enumerate(blocks):
+        test = parser.get_doctest(block, {}, f"README.md pycon block {i + 1}", "README.md", 0)
+        runner.run(test)
+    assert runner.summarize(verbose=False).failed == 0
