@@ -95,3 +95,35 @@ def test_a_large_input_announces_its_stages():
     started, ended = out.getvalue().splitlines()
     assert started == "executive inspect: reading x.jsonl (92 MB)..."
     assert ended.startswith("executive inspect: reading x.jsonl: done in ")
+
+
+def test_a_rising_fit_is_called_out_and_trials_are_whole_numbers(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from arbitration.store import ModelStore
+
+    falling = inspection.LearningCurve("ann", "m", "m.dock", [90, 70, 60], [None, 90, 80],
+                                       (-27.0, 89.0))  # fmt: skip
+    rising = inspection.LearningCurve("ann", "m", "m.dock", [60, 70, 90], [None, 60, 65],
+                                      (27.0, 58.0))  # fmt: skip
+    assert falling.fit_note == "fit -27.0 ln k + 89.0"
+    assert rising.fit_note.startswith("fit 27.0 ln k + 58.0: rising")
+    store_path = tmp_path / "models.sqlite"
+    assert executive("run", SQUARE, "--store", store_path).returncode == 0
+    ticks: list[list[float]] = []
+    original = plt.Figure.savefig
+
+    def keep_ticks(fig, *args, **kwargs):
+        ticks.append([float(t) for t in fig.axes[0].get_xticks()])
+        return original(fig, *args, **kwargs)
+
+    monkeypatch.setattr(plt.Figure, "savefig", keep_ticks)
+    with ModelStore(store_path) as store:
+        n = inspection.plot_learning(store, "novice", "manipulator", "manipulator.dock",
+                                     str(tmp_path / "curve.png"))  # fmt: skip
+    assert n >= 2 and (tmp_path / "curve.png").exists()
+    (shown,) = ticks
+    assert shown and all(t.is_integer() for t in shown)
