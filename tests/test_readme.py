@@ -80,3 +80,36 @@ def test_the_readmes_python_session_runs_as_shown():
         test = parser.get_doctest(block, {}, f"README.md pycon block {i + 1}", "README.md", 0)
         runner.run(test)
     assert runner.summarize(verbose=False).failed == 0
+
+
+def update_readme() -> None:
+    """Rewrite each marked sample with its command's output now, keeping a
+    `$ command` line and a cut-off (`...`) block's length. For a change that
+    changes outputs on purpose: `python -m tests.test_readme`."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as base:
+        runs = Path(base) / "runs"
+        runs.mkdir()
+        folders = {"runs/": f"{runs}/", "/tmp/sw": f"{base}/sw"}
+        made = _run(f"executive run missions/square.yaml --log {runs}/square.jsonl")
+        assert made.returncode == 0, made.stderr
+
+        def sample(match: re.Match[str]) -> str:
+            command, old = match.group(1), match.group(2).rstrip("\n").splitlines()
+            done = _run(_localised(command, folders))
+            new = (done.stdout + done.stderr).rstrip("\n").splitlines()
+            for readme_path, here in folders.items():
+                new = [line.replace(here, readme_path) for line in new]
+            if old[-1] == "...":
+                new = [*new[: len(old) - 1 - (old[0].startswith("$ "))], "..."]
+            if old[0].startswith("$ "):
+                new = [old[0], *new]
+            return f"<!-- output of: {command} -->\n```\n" + "\n".join(new) + "\n```"
+
+        text = SAMPLE.sub(sample, README)
+    (ROOT / "README.md").write_text(text, encoding="utf-8")
+
+
+if __name__ == "__main__":
+    update_readme()
