@@ -22,6 +22,7 @@ from trees.events import (
     GrantedEvent,
     HeaderEvent,
     QueuedEvent,
+    RepairEvent,
     StatusEvent,
 )
 
@@ -258,8 +259,9 @@ MAX_LABELLED_BARS = 400  # past this many attempts, names would be unreadable an
 
 def plot_timeline(log: LogContents, path: str) -> None:
     """Who did each task when: a bar per attempt (named by its task when it
-    is wide enough), one row per agent, failed attempts hatched, repairs
-    marked, and under each row the waits for the operator."""
+    is wide enough), one row per agent, failed attempts hatched, repairs and
+    catastrophic failures marked, and under each row the waits for the
+    operator."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -295,9 +297,13 @@ def plot_timeline(log: LogContents, path: str) -> None:
         ]
         if spans:
             ax.broken_barh(spans, (row_of[agent] + 0.32, 0.12), facecolors="tab:gray")
-    repairs = [(a.t_end, row_of[a.task.agent]) for a in attempts if a.outcome == "catastrophic"]
-    if repairs:
-        ax.scatter(*zip(*repairs, strict=True), marker="v", color="tab:red", zorder=3)
+    for agent in agents:
+        mending = [(r.t_start, r.duration) for r in log.of(RepairEvent) if r.task.agent == agent]
+        if mending:  # a red strip along the top of the attempt that began with it
+            ax.broken_barh(mending, (row_of[agent] - 0.3, 0.14), facecolors="tab:red")
+    broke = [(a.t_end, row_of[a.task.agent]) for a in attempts if a.outcome == "catastrophic"]
+    if broke:
+        ax.scatter(*zip(*broke, strict=True), marker="v", color="tab:red", zorder=3)
     if len(attempts) <= MAX_LABELLED_BARS:
         min_width = end / 40 if end else 0.0  # about one label's width
         for a in attempts:
@@ -327,9 +333,12 @@ def plot_timeline(log: LogContents, path: str) -> None:
         Patch(facecolor="white", edgecolor="black", hatch="xx", label="failed attempt"),
         Patch(facecolor="tab:gray", label="waiting for the operator"),
     ]
-    if repairs:
+    legend.append(Patch(facecolor="tab:red", label="repair (mending an earlier break)"))
+    if broke:
         legend.append(
-            plt.Line2D([], [], marker="v", color="tab:red", linestyle="", label="repair")
+            plt.Line2D(
+                [], [], marker="v", color="tab:red", linestyle="", label="catastrophic failure"
+            )
         )
     ax.legend(handles=legend, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.tight_layout()

@@ -2,7 +2,7 @@
 with any browser. The page holds its script, its styles and the run's data
 inline and loads nothing: the run's summary (with the cause of a failed
 mission), a timeline per agent of every attempt (performer, outcome, cause,
-hand-off waits, waits for the operator, repairs), a time scrubber showing the
+hand-off waits, repairs, waits for the operator), a time scrubber showing the
 tree's state at that moment by the same rule as `inspect --at`, the
 decisions with every input and reason (filterable by node, skill and
 initiator), the attempts, and, given a model store, the operator's learning
@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 from executive import inspection
 from executive.log import LogContents
-from trees.events import DecisionEvent, StatusEvent
+from trees.events import DecisionEvent, RepairEvent, StatusEvent
 
 if TYPE_CHECKING:
     from arbitration.cost import Prices
@@ -85,6 +85,7 @@ def report_data(
         attempts.append(row)
     decisions = [{**e.to_json(), "index": i} for i, e in enumerate(log.of(DecisionEvent))]
     waits = [vars(w) for w in inspection.queue_waits(log)]
+    repairs = [r.to_json() for r in log.of(RepairEvent)]
     sim_time = summary.end.sim_time if summary.end else max([*times, 0.0])
     curves: list[dict[str, Any]] = []
     if store is not None:
@@ -112,6 +113,7 @@ def report_data(
         "agents": sorted({a["agent"] for a in attempts} | {w["agent"] for w in waits}),
         "attempts": attempts,
         "waits": waits,
+        "repairs": repairs,
         "decisions": decisions,
         "decision_columns": DECISION_COLUMNS,
         "attempt_columns": ATTEMPT_COLUMNS,
@@ -182,7 +184,8 @@ def render_report(data: dict[str, Any]) -> str:
 <span><i style="background:repeating-linear-gradient(45deg,#999 0 2px,#fff 2px 5px)"></i>
 failed, aborted or catastrophic</span>
 <span><i style="background:var(--wait);height:5px"></i>waiting for the operator</span>
-<span style="color:var(--repair)">&#9660; repair</span>
+<span><i style="background:var(--repair);height:5px"></i>repair (mending an earlier
+break)</span><span style="color:var(--repair)">&#9660; catastrophic failure</span>
 <span>pale foot: hand-off (switch-in or re-engage)</span></div>
 <div class="controls"><button id="zoom-in" type="button">zoom in</button>
 <button id="zoom-out" type="button">zoom out</button>

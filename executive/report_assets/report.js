@@ -210,6 +210,15 @@ const Timeline = (() => {
         (wt.waiting_for ? ` (busy with ${wt.waiting_for})` : "")));
       parts.appendChild(rect);
     }
+    for (const r of DATA.repairs) {
+      if (r.t_end < view[0] || r.t_start > view[1] || !rowOf.has(r.agent)) continue;
+      const x0 = Math.max(x(r.t_start), LEFT);
+      const strip = svg("rect", { class: "repair", x: x0, y: TOP + rowOf.get(r.agent) * ROW,
+        width: Math.max(Math.min(x(r.t_end), width - RIGHT) - x0, 0.8), height: 5, fill: "var(--repair)" });
+      strip.appendChild(svg("title", {}, `repair by the ${r.by}, ` +
+        `${fmt("t", r.t_start)}\u2013${fmt("t", r.t_end)} s: ${r.detail}`));
+      parts.appendChild(strip);
+    }
     cursorLine = svg("line", { id: "cursor", y1: TOP - 6, y2: height });
     parts.appendChild(cursorLine);
     root.replaceChildren(parts);

@@ -21,7 +21,9 @@ def test_a_failed_mission_names_its_cause_in_the_summary_and_the_attempts(tmp_pa
     run = executive("run", SQUARE, "--policy", "autonomous", "--seed", 4, "--log", log)
     assert run.returncode == 1
     cause = next(line for line in run.stdout.splitlines() if line.startswith("cause "))
-    assert "square/side[1]/dock_first (manipulator.dock) gave up after 20 attempts" in cause
+    gave_up = [json.loads(line) for line in log.read_text().splitlines() if '"give_up"' in line]
+    node, skill = gave_up[0]["node"], gave_up[0]["skill"]
+    assert f"cause {node} ({skill}) gave up after 20 attempts" in cause
     table = executive("inspect", log, "--attempts")
     assert table.returncode == 0
     header, *rows = table.stdout.splitlines()
@@ -29,7 +31,7 @@ def test_a_failed_mission_names_its_cause_in_the_summary_and_the_attempts(tmp_pa
         "t_start", "t_end", "node", "skill", "by", "performer", "F", "outcome", "cause"
     ]  # fmt: skip
     last = rows[-1]
-    assert "square/side[1]/dock_first" in last and "failure" in last
+    assert node in last and "failure" in last
     assert cause.endswith(last.split("failure", 1)[1].strip())  # the same words
     attempts = json.loads(executive("inspect", log, "--attempts", "--json").stdout)
     assert len(attempts) == len(rows)

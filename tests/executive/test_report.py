@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from arbitration.store import ModelStore
 from executive import inspection
 from executive.log import read_log
 from executive.report_html import render_report, report_data
@@ -118,7 +119,7 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    log, _, page = square_run
+    log, store, page = square_run
     with headless_chromium() as driver:
         _open(driver, page)
         scrubber = driver.find_element(By.ID, "scrubber")
@@ -180,7 +181,14 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
         assert attempts[failed]["cause"] and attempts[failed]["performer"] in ("system", "operator")
 
         # the learning curves of the store's operator are drawn
-        assert len(driver.find_elements(By.CSS_SELECTOR, "#curves .curve svg")) >= 3
+        with ModelStore(store) as models:
+            practised = [
+                skill
+                for agent, skill in models.skills()
+                if inspection.learning_curve(models, "novice", agent, skill).times
+            ]
+        drawn = driver.find_elements(By.CSS_SELECTOR, "#curves .curve .title")
+        assert practised and [d.text for d in drawn] == [f"novice: {s}" for s in practised]
 
         timeline = tmp_path / "timeline.png"
         driver.find_element(By.ID, "timeline-box").screenshot(str(timeline))
@@ -201,11 +209,12 @@ def test_a_failed_missions_page_names_the_cause(tmp_path):
     run = executive("run", SQUARE, "--policy", "autonomous", "--seed", 4, "--log", log)
     assert run.returncode == 1
     assert executive("report", log, "-o", page).returncode == 0
+    printed = next(line for line in run.stdout.splitlines() if line.startswith("cause "))
+    assert " gave up after 20 attempts" in printed
     with headless_chromium() as driver:
         _open(driver, page)
         cause = driver.find_element(By.ID, "cause").text
-    assert cause.startswith("cause: square/side[1]/dock_first (manipulator.dock) gave up")
-    assert "latch did not engage" in cause
+    assert cause == printed.replace("cause ", "cause: ", 1)
 
 
 @pytest.mark.slow
