@@ -105,6 +105,11 @@ def update_readme() -> None:
                 new = [*new[: len(old) - 1 - (old[0].startswith("$ "))], "..."]
             if old[0].startswith("$ "):
                 new = [old[0], *new]
+            # a line that differs only in how long a command took stays as it was
+            new = [
+                o if WALL_CLOCK.sub("", o) == WALL_CLOCK.sub("", n) else n
+                for o, n in zip(old, new, strict=False)
+            ] + new[len(old) :]
             return f"<!-- output of: {command} -->\n```\n" + "\n".join(new) + "\n```"
 
         text = SAMPLE.sub(sample, README)
