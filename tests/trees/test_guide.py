@@ -1,7 +1,8 @@
-"""docs/missions.md and the README hold what the program does: every
-command in their console blocks gives the output shown, every YAML excerpt
-is in the file it names, the world's settings tables are the models', and
-every example mission validates without warnings and runs to success with
+"""docs/missions.md holds what the program does (the README's samples are
+tests/test_readme.py's): every command in its console blocks gives the
+output shown, every YAML excerpt is in the file it names, the world's
+settings tables are the models', and every example mission validates
+without warnings and runs to success with
 the default operator."""
 
 import re
@@ -18,7 +19,6 @@ from trees.settings_doc import BEGIN, END, world_settings_markdown
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 GUIDE = ROOT / "docs" / "missions.md"
-README = ROOT / "README.md"
 EXAMPLES = sorted((ROOT / "missions" / "examples").glob("*.yaml"))
 WALL_CLOCK = re.compile(r"in \d+(\.\d+)? s;")  # a sweep's wall time, the one thing that varies
 
@@ -73,18 +73,8 @@ def test_the_guides_commands_give_what_it_shows(command, shown):
     check(command, shown)
 
 
-def test_the_guide_and_readme_have_commands_to_check():
+def test_the_guide_has_commands_to_check():
     assert len(commands(GUIDE)) >= 7
-    assert {c.split()[1] for c, _ in commands(README)} >= {"run", "validate", "show", "inspect"}
-
-
-@pytest.mark.parametrize(("command", "shown"), cases(README))
-def test_the_readmes_commands_give_what_it_shows(command, shown, tmp_path_factory):
-    if " inspect " in f" {command} ":  # it reads the log of the README's run
-        log = "/tmp/square.jsonl"
-        assert log in command
-        real_output(f"executive run missions/square.yaml --log {log}")
-    check(command, shown)
 
 
 def test_the_guides_yaml_excerpts_are_in_the_files_they_name():
@@ -164,6 +154,5 @@ def regenerate_settings() -> None:
 
 
 if __name__ == "__main__":  # python -m tests.trees.test_guide: the outputs regenerated
-    for document in (GUIDE, README):
-        regenerate(document)
+    regenerate(GUIDE)
     regenerate_settings()
