@@ -342,15 +342,9 @@ class World:
         return trial
 
     def _reestimate(self, trial: Trial) -> None:
-        """After an autonomous miss the system looks again: the persistent part
-        of its estimation error keeps ``bias_persistence`` of the old bias, the
-        rest is a fresh draw of the same spread (so the bias keeps its sd)."""
-        arm = self.settings.manipulator
-        rho = arm.bias_persistence
-        fresh = self.substream("bias", *trial.key, trial.ordinal, trial.failures).normal(
-            0.0, arm.bias_scale, size=2
-        )
-        trial.bias = rho * trial.bias + math.sqrt(1.0 - rho * rho) * fresh
+        """After an autonomous miss the system corrects its estimate: where the
+        contact was tells it a share (``bias_correction``) of its error."""
+        trial.bias = (1.0 - self.settings.manipulator.bias_correction) * trial.bias
 
     def new_trial(self, skill: str, params: dict[str, Any] | None = None) -> None:
         """Begin a new trial of (skill, params): the next attempt redraws the bias.

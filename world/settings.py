@@ -145,10 +145,10 @@ class ManipulatorSettings(_Model):
     press_timeout: float = Field(default=2.0, gt=0, description="s pressing without a latch")
     backoff: float = Field(default=0.06, ge=0, description="retreat after a failed attempt, m")
     bias_scale: float = Field(default=0.008, ge=0, description="per-trial estimation bias sd, m")
-    bias_persistence: float = Field(
-        default=0.5, ge=0, le=1,
-        description="share of the estimation bias an autonomous miss leaves: the system "
-        "looks again and the rest is drawn anew (1: the bias never changes)",
+    bias_correction: float = Field(
+        default=0.1, ge=0, le=1,
+        description="share of its estimation bias the system corrects after an autonomous "
+        "miss, from where the contact was (0: the bias never changes)",
     )
     noise_scale: float = Field(
         default=0.004, ge=0, description="per-attempt estimation noise sd, m"

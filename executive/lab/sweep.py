@@ -289,7 +289,7 @@ def execute(
 # -- the `executive sweep` command ---------------------------------------------
 
 DEFAULT_POLICIES = (
-    "principled,full,autonomous,operator,threshold:1,threshold:2,threshold:3,oracle"
+    "principled,lookahead,full,autonomous,operator,threshold:1,threshold:2,threshold:3,oracle"
 )
 DEFAULT_OPERATORS = "novice,intermediate,expert"
 

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import pytest
 
+from arbitration.performer import Performer
 from arbitration.store import ModelStore
 from executive import inspection
 from executive.calibrate import calibrate
 from executive.errors import BadInput
 from executive.log import read_log
 from executive.run import MissionSession, RunSpec, calibration_trials, open_store, run_once
-from trees.events import DecisionEvent, StatusEvent
+from trees.events import AttemptEvent, DecisionEvent, StatusEvent
 from trees.plan import load_plan
 from trees.runtime import TreeRunner
 from world import World
@@ -92,11 +93,13 @@ def first_dock_predictions(log):
 
 def test_an_operator_learns_across_missions_sharing_a_store(tmp_path):
     store = str(tmp_path / "models.sqlite")
-    predictions, shares = [], []
+    predictions, shares, completed = [], [], 0
     for i in range(5):
         path = tmp_path / f"{i}.jsonl"
         run_mission(SQUARE, seed=10 + i, operator="novice", store=store, log_path=str(path))
         log = read_log(str(path))
+        completed += sum(a.performer is Performer.OPERATOR and a.outcome == "success"
+                         for a in log.of(AttemptEvent) if a.task.skill == "manipulator.dock")
         predictions.append(first_dock_predictions(log))
         docks = [d.decision for d in log.of(DecisionEvent) if d.task.skill == "manipulator.dock"]
         shares.append(sum(d.choice == "operator" for d in docks) / len(docks))
@@ -107,7 +110,7 @@ def test_an_operator_learns_across_missions_sharing_a_store(tmp_path):
     assert len(set(shares)) > 1  # the share of dockings given to the operator changes
     with ModelStore(store) as models:
         trials = models.human_history("novice", "manipulator", "manipulator.dock").j
-        assert trials >= 5
+        assert trials == completed >= 1  # every completed operator dock, kept across runs
         assert len([r for r in models.runs() if not r.startswith("calibration:")]) == 5
 
 

@@ -31,7 +31,8 @@ def test_success_rate_falls_with_preceding_failures():
     p = {i: ok / n for i, (n, ok) in tally.items()}
     assert tally[0][0] == 200
     assert tally[1][0] >= 40 and tally[2][0] >= 40, tally
-    assert p[0] > p[1] + 0.15, p  # a first failure predicts the next
+    # a first failure predicts the next (a large bias; each miss corrects a tenth)
+    assert p[0] > p[1] + 0.05, p
     assert p[1] > p[2], p
     assert 0.3 < p[0] < 0.9, p  # docking often fails once or more first
     assert catastrophic > 0  # and sometimes drops the beam

@@ -1,12 +1,10 @@
 """The world's randomness for a faithful comparison: every attempt draws from
 its own substream (the same attempt of the same task draws the same, whatever
-ran before), an autonomous miss re-estimates the bias so docking chains end,
+ran before), an autonomous miss corrects part of the bias so docking chains end,
 operators drop beams at their profile's rate, repairs and no-ops are told
 apart from the skill's own time."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -40,16 +38,13 @@ def test_substreams_are_keyed_by_seed_and_key():
     assert World(settings(), 2).substream("bias", "x", 0).random() not in draws
 
 
-@pytest.mark.parametrize("rho", [0.0, 0.5, 1.0])
-def test_a_miss_reestimates_the_bias_keeping_its_spread(rho):
-    w = World(settings(manipulator={"bias_persistence": rho}), 0)
+@pytest.mark.parametrize("share", [0.0, 0.1, 1.0])
+def test_a_miss_corrects_a_share_of_the_bias(share):
+    w = World(settings(manipulator={"bias_correction": share}), 0)
     trial = w._trial(*DOCK)
     old = trial.bias.copy()
-    trial.failures = 1
-    fresh = w.substream("bias", *trial.key, trial.ordinal, 1).normal(
-        0.0, w.settings.manipulator.bias_scale, size=2)
     w._reestimate(trial)
-    assert np.allclose(trial.bias, rho * old + math.sqrt(1 - rho * rho) * fresh)
+    assert np.allclose(trial.bias, (1 - share) * old)
 
 
 def test_autonomous_docking_chains_end_in_a_success_or_a_drop():
