@@ -17,15 +17,16 @@ agents: [manipulator, crane, eye]
 # `mode` fixes who performs every task of the skill (a pre-scripted task);
 # `context` names the task parameters that key the system model (a task's
 # model is made of the attempts of tasks with the same values, borrowing
-# from the skill's other attempts where those are few). Docking the first
-# end takes the system about twice as long as the second (18 s against 10 s
-# a success in the calibration data), so the dock is keyed by `end`; by
-# side, its success rates differ no more than chance would make them.
+# from the skill's other attempts where those are few). In the calibration
+# data a successful dock of the first end takes the system longer than one
+# of the second, and a brace for the second end (the crane lets go of the
+# first node before it moves) longer than one for the first, so both are
+# keyed by `end`; by side they differ no more than chance would make them.
 skills:
   manipulator.grasp: {mode: operator}
   manipulator.dock: {operator_prior: 60.0, context: [end]}
   eye.acquire: {operator_prior: 20.0}
-  crane.brace: {operator_prior: 40.0}
+  crane.brace: {operator_prior: 40.0, context: [end]}
   manipulator.release: {operator_prior: 8.0}
   manipulator.move: {operator_prior: 45.0}
 

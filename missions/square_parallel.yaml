@@ -8,16 +8,19 @@ description: The square with steps 5 and 6 in parallel, sharing one operator.
 
 agents: [manipulator, crane, eye]
 
+# The square's skills, keyed and priced as missions/square.yaml says why.
 skills:
   manipulator.grasp: {mode: operator}
-  manipulator.dock: {operator_prior: 60.0}
+  manipulator.dock: {operator_prior: 60.0, context: [end]}
   eye.acquire: {operator_prior: 20.0}
-  crane.brace: {operator_prior: 40.0}
+  crane.brace: {operator_prior: 40.0, context: [end]}
   manipulator.release: {operator_prior: 8.0}
   manipulator.move: {operator_prior: 45.0}
 
 policy:
   name: principled
+  take_back: 2.5
+  prices: {operator: 1.0, teleoperated: 0.0, autonomous: 1.0, repair: 0.0, failure: 900.0}
 
 # The same agents doing the same skills: the square's calibration serves.
 calibration: calibration/square.jsonl
