@@ -748,6 +748,8 @@ class World:
         times = []
         for i in range(trials):
             w, person = pickle.loads(frozen)
+            if operator.clocked:  # fatigue reads the copy's clock
+                person.attach_clock(lambda clone=w: clone.now)
             w.reseed([int(seed), i])
             total = 0.0
             for _ in range(max_attempts):

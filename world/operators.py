@@ -306,6 +306,17 @@ class SimulatedOperator:
         """The simulated clock fatigue reads (the run's world's ``now``)."""
         self._clock = clock
 
+    @property
+    def clocked(self) -> bool:
+        return self._clock is not None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A copy (the oracle's truth simulations pickle the operator) reads
+        no clock until its world attaches one: the clock is the run's."""
+        state = dict(self.__dict__)
+        state["_clock"] = None
+        return state
+
     def recent_work(self) -> float:
         """W now: the discounted share of the recent past spent working."""
         fatigue = self.profile.fatigue

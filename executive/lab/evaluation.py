@@ -159,9 +159,31 @@ def reading(summary: dict) -> str:
                     f"({_rate(r)} succeed), and a failed mission stops early."
                 )
         lines.append(f"- **{operator}.** " + " ".join(parts))
-    for paragraph in _reference_reading(summary):
+    for paragraph in [*_autonomy_reading(summary), *_reference_reading(summary)]:
         lines += ["", paragraph]
     return "\n".join(lines)
+
+
+def _autonomy_reading(summary: dict) -> list[str]:
+    """Why pure autonomy fails, from the ground truth the sweep records."""
+    rows = [r for r in summary["rows"] if r["policy"] == report.AUTONOMOUS]
+    if not rows or any(r.get("failures_with_crane_jam") is None for r in rows):
+        return []  # not in the sweep, or a sweep that predates the record
+    failed = sum(r["failures"] for r in rows)
+    jammed = sum(r["failures_with_crane_jam"] for r in rows)
+    runs = sum(r["n"] for r in rows)
+    if not failed:
+        return [f"`autonomous` completes all {runs} of its missions."]
+    other = failed - jammed
+    return [
+        f"`autonomous` (no human at all) fails {failed} of its {runs} missions; in {jammed} of "
+        "them a crane stuck, which the system cannot detect and nobody frees"
+        + (
+            ", and none failed otherwise."
+            if not other
+            else f"; {other} failed with no crane stuck (the attempt limit on another task)."
+        )
+    ]
 
 
 def _reference_reading(summary: dict) -> list[str]:
@@ -195,8 +217,15 @@ def _reference_reading(summary: dict) -> list[str]:
         )
     if summary["bound"]:
         gaps = [r for r in summary["rows"] if r["gap_to_bound"] is not None]
+        bounds = {r["operator"]: r["mean_time_bound"] for r in gaps}
         lines.append(
-            "Regret, the gap to the lower bound on mission time (s): "
+            "Regret is the gap of a run's cost to a bound no policy can beat on its seed: the "
+            "lower bound on the mission's time (the critical path of every task's floor, the "
+            "least time a successful attempt of it can take), priced at the cheaper "
+            "performer's rate, or the failure price if less. The bound is loose (a mean of "
+            + ", ".join(f"{b:.0f} s for the {op}" for op, b in bounds.items() if b is not None)
+            + "), so regret says how far above a floor a policy is, not how far from the best "
+            "achievable: "
             + "; ".join(
                 f"{r['operator']} {_named([r], 'gap_to_bound', 'gap_to_bound_ci')}" for r in gaps
             )
@@ -300,7 +329,8 @@ def square_section(summary: dict) -> str:
                 else "The myopic reference is not in this sweep."
             )
             + (
-                " Regret is the gap to the lower bound on mission time."
+                " Regret is the gap of a run's cost to a bound no policy beats on its seed "
+                "(below)."
                 if summary["bound"]
                 else " Regret is reported only against a lower bound on mission time; this "
                 "sweep records none yet."

@@ -20,8 +20,12 @@ Statistics, per policy and operator, over the campaigns of the sweep:
 - the difference in time to the myopic reference (`oracle`, DESIGN.md):
   not regret, because the reference is no bound (other policies beat it);
   mean with its interval, and by position in the campaign;
-- the gap to a lower bound on mission time, the only difference called
-  regret: computed where rows carry a bound (`BOUND`), absent until then;
+- regret, the only difference so called: the gap of each run's cost to a
+  bound no policy can beat on its seed (`cost_bound`: the lower bound on
+  the mission's time, `executive/lab/bound.py`, at the cheaper performer's
+  price per second, or the failure price if that is less: a run either
+  succeeds and spends at least that time, or fails and pays the failure);
+  computed where rows carry the time bound (`BOUND`);
 - cost saved per extra operator minute: (autonomous's mean cost - this
   mean cost) / ((this mean operator time - autonomous's) / 60), where this
   policy used the operator more than `autonomous` did. On cost, so a
@@ -70,9 +74,9 @@ N_RESAMPLES = 9999
 PRINCIPLED = "principled"
 AUTONOMOUS = "autonomous"
 REFERENCE = "oracle"  # the myopic reference: decides on ground truth, is no bound
-# The place of the bound: a row carrying a lower bound on its mission's time
-# (same seed and operator; no policy can beat it) under this key gets a gap
-# to it, reported as regret. No sweep records one yet.
+# A row's lower bound on its mission's time (same seed and operator; no
+# policy's successful mission is shorter): the sweep writes it, the gap of
+# the row's cost to `cost_bound` is its regret.
 BOUND = "time_bound"
 SUCCESS = "SUCCESS"
 CSV_FIELDS = (
@@ -113,6 +117,16 @@ def priced(row: dict, prices: Prices) -> float:
     were priced carry no `failure_cost`: their `cost` is what they spent."""
     spent = float(row["cost"]) - float(row.get("failure_cost") or 0.0)
     return spent + prices.of_outcome(row["status"] != SUCCESS)
+
+
+def cost_bound(row: dict, prices: Prices) -> float:
+    """The least cost any policy could have had on `row`'s seed (module
+    docstring): a successful mission spends at least its time bound in
+    attempts (each task's successful attempt lasts at least its floor), each
+    second priced at least at the cheaper performer's price; a failed one
+    pays the failure price."""
+    per_second = min(prices.of_operator(1.0, 0.0), prices.of_system(1.0, 0.0))
+    return min(float(row[BOUND]) * per_second, prices.of_outcome(True))
 
 
 # -- intervals ----------------------------------------------------------------
@@ -260,6 +274,15 @@ def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -
                 "mean_takeovers": float(np.mean([r["takeovers"] for r in mine])),
                 "catastrophic": int(sum(r["catastrophic"] for r in mine)),
                 "catastrophic_per_run": float(np.mean([r["catastrophic"] for r in mine])),
+                # failed missions in which a crane stuck (ground truth no robot sees)
+                "failures_with_crane_jam": (
+                    sum(r["status"] != SUCCESS and r["crane_jams"] > 0 for r in mine)
+                    if all("crane_jams" in r for r in mine) else None  # older sweeps
+                ),
+                "mean_time_bound": (
+                    float(np.mean([r[BOUND] for r in mine])) if all(BOUND in r for r in mine)
+                    else None
+                ),
             }
             base = (PRINCIPLED, operator)
             compare = policy != PRINCIPLED and base in cell
@@ -277,7 +300,7 @@ def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -
             )
             entry.update(_fields("vs_reference", "vs_reference_ci", interval(to_reference)))
             vs_reference_by_position += _by_position(policy, operator, to_reference, spec.campaign)
-            gaps = {k: float(r["sim_time"]) - float(r[BOUND]) for k, r in cell[key].items()
+            gaps = {k: priced(r, prices) - cost_bound(r, prices) for k, r in cell[key].items()
                     if r.get(BOUND) is not None}  # fmt: skip
             entry.update(_fields("gap_to_bound", "gap_to_bound_ci", interval(gaps)))
             gap_to_bound_by_position += _by_position(policy, operator, gaps, spec.campaign)
@@ -368,7 +391,7 @@ INTERVALS = (
     ("vs_principled", "vs_principled_ci", "time - principled"),
     ("cost_vs_principled", "cost_vs_principled_ci", "cost - principled"),
     ("vs_reference", "vs_reference_ci", "time - myopic reference"),
-    ("gap_to_bound", "gap_to_bound_ci", "gap to the bound"),
+    ("gap_to_bound", "gap_to_bound_ci", "regret: cost minus the bound"),
 )
 
 
@@ -445,7 +468,7 @@ def markdown_table(summary: dict) -> str:
         "operator", "policy", "runs", "missions succeeded", f"mean time (s) {ci}",
         f"mean cost {ci}", "operator time (s)", "requests",
         "catastrophic failures (dropped beams) per run", f"time − myopic reference (s) {ci}",
-        *([f"regret: gap to the bound (s) {ci}"] if bound else []),
+        *([f"regret: cost − bound {ci}"] if bound else []),
         "cost saved per operator minute beyond `autonomous`'s",
     ]  # fmt: skip
     lines = ["| " + " | ".join(heads) + " |", "|---|---|" + "---:|" * (len(heads) - 2)]

@@ -4,6 +4,7 @@ differences to the myopic reference (not regret) and to a bound."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -189,8 +190,17 @@ def test_regret_is_the_gap_to_a_bound_where_rows_carry_one():
     assert summary["bound"] is True
     assert by["principled"]["gap_to_bound"] == pytest.approx(20.0)
     assert by["oracle"]["gap_to_bound"] == pytest.approx(10.0)
-    assert "regret: gap to the bound" in report.markdown_table(summary)
+    assert "regret: cost − bound" in report.markdown_table(summary)
     assert "regret" not in report.markdown_table(report.summarize(spec, rows, PRICES))
+
+
+def test_the_cost_bound_holds_for_a_failed_run_too():
+    ok = {"status": "SUCCESS", report.BOUND: 300.0}
+    failed = {"status": "FAILURE", report.BOUND: 300.0}
+    assert report.cost_bound(ok, PRICES) == 300.0 * min(PRICES.operator, PRICES.autonomous)
+    cheap_failure = dataclasses.replace(PRICES, failure=100.0)
+    # a failed run pays the failure price and nothing says it spent more
+    assert report.cost_bound(failed, cheap_failure) == 100.0
 
 
 # -- the tables ---------------------------------------------------------------------

@@ -84,3 +84,12 @@ def test_an_oracle_mission_decides_on_the_truth(tmp_path):
     # the same seed reproduces the same run, truth simulations and all
     again = run_once(spec)
     assert again.sim_time == result.sim_time
+
+
+def test_an_oracle_run_through_the_executive_ends_with_a_tired_operator_too():
+    # the executive attaches the sim clock to the operator (fatigue), and the
+    # oracle's truth simulations copy that operator
+    for operator in ("novice", "tired"):
+        result = run_once(RunSpec(SQUARE, seed=1, operator=operator, policy="oracle"))
+        assert result.status in ("SUCCESS", "FAILURE")
+        assert result.summary.attempts > 0
