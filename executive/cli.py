@@ -21,6 +21,8 @@ from trees.errors import MissionError, SourceError
 
 if TYPE_CHECKING:
     from arbitration.store import ModelStore
+    from executive.log import LogContents
+    from executive.progress import Stages
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -86,22 +88,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     from executive import inspection
-    from executive.log import read_log
 
     if args.store is not None:
         return _inspect_learning(args)
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
-    from executive.progress import Stages
-
-    stages, size = Stages("executive inspect"), _size(args.log)
-    try:
-        with stages.stage(f"reading {args.log}", size):
-            log = read_log(args.log)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
-    if log.damage:
-        print(f"{log.damage}: read up to here", file=sys.stderr)
+    stages, log = _read_log_in_stages("executive inspect", args.log)
+    size = _size(args.log)
     if args.at is not None:
         if args.json:
             print(inspection.state_json(log, args.at))
@@ -119,20 +112,28 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def cmd_report(args: argparse.Namespace) -> int:
-    from executive import inspection
+def _read_log_in_stages(command: str, path: str) -> tuple[Stages, LogContents]:
+    """(the command's Stages, the log read up to any damage, which is said)."""
     from executive.log import read_log
     from executive.progress import Stages
-    from executive.report_html import write_report
 
-    stages, size = Stages("executive report"), _size(args.log)
+    stages = Stages(command)
     try:
-        with stages.stage(f"reading {args.log}", size):
-            log = read_log(args.log)
+        with stages.stage(f"reading {path}", _size(path)):
+            log = read_log(path)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     if log.damage:
         print(f"{log.damage}: read up to here", file=sys.stderr)
+    return stages, log
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from executive import inspection
+    from executive.report_html import write_report
+
+    stages, log = _read_log_in_stages("executive report", args.log)
+    size = _size(args.log)
     store = _open_store(args.store) if args.store is not None else None
     try:
         with stages.stage(f"writing {args.out}", size):
