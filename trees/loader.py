@@ -3,6 +3,7 @@ the pydantic schema, every error mapped back to its line and column."""
 
 from __future__ import annotations
 
+import re
 import types
 from collections.abc import Iterable
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -113,11 +114,26 @@ def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]
             real = path[: _exists(located.data, path)]
             alternatives.setdefault(real, []).append(str(path[len(real)]))
         else:
-            errors.append(located.error(path, f"{_where(path)}{error['msg']}"))
+            message = f"{_where(path)}{error['msg']}{_yaml11_hint(error)}"
+            errors.append(located.error(path, message))
     for path, kinds in alternatives.items():
         message = f"{_where(path)}expected a value of type {' or '.join(kinds)}"
         errors.append(located.error(path, message))
     return errors
+
+
+def _yaml11_hint(error: ErrorDetails) -> str:
+    """YAML 1.1 reads `1.0e300` as text (its floats need the exponent's
+    sign): say so when a number was wanted and such text was given."""
+    value = error.get("input")
+    if not (isinstance(value, str) and error["type"].startswith(("float", "int"))):
+        return ""
+    try:
+        float(value)
+    except ValueError:
+        return ""
+    signed = re.sub(r"([eE])(\d)", r"\1+\2", value.strip())
+    return f" (YAML 1.1 reads {value} as text: write {signed}, the exponent with a sign)"
 
 
 def _node_kind_message(error: ErrorDetails) -> str:

@@ -5,7 +5,8 @@ they stand; we build plain data from those nodes ourselves, so every value
 keeps its line and column, duplicate keys are caught, and nothing outside
 plain YAML data (Python tags, aliases, merge keys) is ever constructed or
 expanded. Refusals are fast: a size limit before parsing, a node budget
-while walking.
+and a nesting limit while walking. An explicit tag (`!!float abc`) is
+converted as YAML says, and a value it cannot convert is a located error.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from trees.errors import MissionError, SourceError
 
 MAX_BYTES = 1 << 20  # a file larger than 1 MiB is refused unread
 MAX_NODES = 100_000
+MAX_DEPTH = 64  # nesting of mappings and sequences; a mission needs a dozen
 
 Path = tuple[str | int, ...]
 
@@ -76,7 +78,9 @@ class _Builder:
 
     def build(self, node: yaml.Node, path: Path) -> object:
         if len(self.seen) >= MAX_NODES:
-            raise _TooLarge(node)
+            raise _TooLarge(node, f"more than {MAX_NODES} YAML nodes: refused")
+        if len(path) > MAX_DEPTH:
+            raise _TooLarge(node, f"nested more than {MAX_DEPTH} levels deep: refused")
         if id(node) in self.seen:
             # The composer shares one node for an anchor and its aliases.
             message = f"anchors and aliases (&name, *name) are not allowed in {self.what} files"
@@ -98,7 +102,11 @@ class _Builder:
             return self.loader.construct_object(node)
         except yaml.YAMLError as exc:
             self.fail(node, f"cannot read value: {exc}")
-            return None
+        except Exception:  # noqa: BLE001 (PyYAML's converters raise anything)
+            # An explicit tag the text does not fit: `!!float abc`, `!!bool ""`.
+            kind = node.tag.rsplit(":", 1)[-1]
+            self.fail(node, f"cannot read {node.value!r} as {kind} (tag !!{kind})")
+        return None
 
     def _mapping(self, node: yaml.MappingNode, path: Path) -> dict | None:
         if node.tag != _MAP_TAG:
@@ -125,8 +133,15 @@ class _Builder:
 
 
 class _TooLarge(Exception):
-    def __init__(self, node: yaml.Node):
+    def __init__(self, node: yaml.Node, message: str):
         self.node = node
+        self.message = message
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    """The (line, column), 1-based, of character `offset` of `text`."""
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
 
 
 def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission") -> Located:
@@ -157,6 +172,13 @@ def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission")
             raise MissionError([SourceError(path, 1, 1, f"the file is empty: no {what} in it")])
         builder = _Builder(loader, located, what)
         located.data = builder.build(root, ())
+    except yaml.reader.ReaderError as exc:
+        # A NUL or control character: PyYAML gives its offset, not a mark.
+        line, column = _position(decoded, exc.position)
+        char = exc.character
+        code = char if isinstance(char, int) else ord(char[:1] or b"\0")
+        message = f"invalid YAML: character #x{code:04x} is not allowed ({exc.reason})"
+        raise MissionError([SourceError(path, line, column, message)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, column = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -166,8 +188,7 @@ def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission")
         raise MissionError([SourceError(path, 1, 1, f"invalid YAML: {exc}")]) from None
     except _TooLarge as exc:
         line, column = _mark(exc.node)
-        message = f"more than {MAX_NODES} YAML nodes: refused"
-        raise MissionError([SourceError(path, line, column, message)]) from None
+        raise MissionError([SourceError(path, line, column, exc.message)]) from None
     finally:
         loader.dispose()
     if builder.errors:
