@@ -128,9 +128,7 @@ def _yaml11_hint(error: ErrorDetails) -> str:
     value = error.get("input")
     if not (isinstance(value, str) and error["type"].startswith(("float", "int"))):
         return ""
-    try:
-        float(value)
-    except ValueError:
+    if not re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
         return ""
     signed = re.sub(r"([eE])(\d)", r"\1+\2", value.strip())
     return f" (YAML 1.1 reads {value} as text: write {signed}, the exponent with a sign)"

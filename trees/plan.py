@@ -7,6 +7,12 @@ expects. The same walk expands repeats and subtrees into a concrete tree of
 `PlanNode`s with stable ids (`square/side[2]/dock_first`), since checking a
 use of a subtree means knowing its arguments. Every problem is collected and
 located; nothing is built unless there are none.
+
+Unrolling is budgeted: the size of the expanded tree (the product of nested
+repeats' counts and subtrees' uses) is computed from the mission before
+anything is expanded, and a mission over `MAX_PLAN_NODES` is refused at the
+count that makes it too big. A subtree's definition is checked once, on its
+own; a use inside another subtree's check is bound, not expanded again.
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ _KINDS: dict[type[Strict], str] = {
 }
 Scope = dict[str, object]  # the values of loop variables and subtree parameters
 PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
+MAX_PLAN_NODES = 20_000  # of the unrolled tree; the square has about a hundred
 
 
 @dataclass(frozen=True)
@@ -139,6 +146,7 @@ class _Expander:
         self.broken = broken  # subtrees that did not fit the schema
         self.errors: list[SourceError] = []
         self.agents = {spec.agent for spec in ACTIONS.values()}
+        self.definition_only = False  # checking a subtree on its own: uses are bound only
 
     def fail(self, path: Path, message: str, at_key: bool = False) -> None:
         self.errors.append(self.located.error(path, message, at_key))
@@ -393,7 +401,9 @@ class _Expander:
             hint = did_you_mean(node.subtree, self.mission.subtrees)
             self.fail((*path, "subtree"), f"unknown subtree '{node.subtree}'{hint}")
             return None
-        if node.subtree in stack:
+        if node.subtree in stack or (
+            self.definition_only and stack[0] in _used_by(self.mission, node.subtree)
+        ):
             self.fail((*path, "subtree"), f"subtree '{node.subtree}' uses itself")
             return None
         expected = {key: PARAM_TYPES[kind] for key, kind in definition.params.items()}
@@ -402,6 +412,9 @@ class _Expander:
         )
         if inner is None:
             return None
+        if self.definition_only:  # its own check covers its inside; a stand-in
+            name = (rename or node.name or node.subtree) + suffix
+            return PlanNode(f"{parent_id}/{name}", name, "sequence", path)
         return self.expand(
             definition.tree,
             ("subtrees", node.subtree, "tree"),
@@ -425,11 +438,16 @@ def _check(
         calibration = os.path.normpath(os.path.join(base, mission.calibration))
         if need_calibration and not os.path.isfile(calibration):
             expander.fail(("calibration",), f"calibration file not found: {calibration}")
+    too_big = _Budget(mission, located).errors()
+    if too_big:  # nothing is unrolled
+        return expander.errors + too_big, None
     # Each subtree on its own first, so that mistakes inside it are found
     # even where it is never used, or used wrongly.
+    expander.definition_only = True
     for name, definition in mission.subtrees.items():
         scope: Scope = {p: _Typed(PARAM_TYPES[t]) for p, t in definition.params.items()}
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
+    expander.definition_only = False
     if mission.tree is None:  # it did not fit the schema: reported already
         return expander.errors, None
     root = expander.expand(mission.tree, ("tree",), {}, "", ())
@@ -438,6 +456,94 @@ def _check(
     if expander.errors or root is None:
         return expander.errors, None
     return [], Plan(located.path, mission, root, calibration)
+
+
+def _inner(node: Node) -> list[tuple[Path, Node]]:
+    """The nodes written inside `node`, with their path below it."""
+    inner: list[tuple[Path, Node]] = [
+        (("children", i), child) for i, child in enumerate(getattr(node, "children", None) or ())
+    ]
+    child = getattr(node, "child", None)
+    if child is not None:
+        inner.append((("child",), child))
+    return inner
+
+
+def _used_by(mission: Mission, name: str) -> set[str]:
+    """The subtrees that subtree `name` uses, directly or through others."""
+    found: set[str] = set()
+    todo = [name]
+    while todo:
+        definition = mission.subtrees.get(todo.pop())
+        nodes: list[Node] = [definition.tree] if definition else []
+        while nodes:
+            node = nodes.pop()
+            if isinstance(node, SubtreeNode) and node.subtree not in found:
+                found.add(node.subtree)
+                todo.append(node.subtree)
+            nodes.extend(child for _, child in _inner(node))
+    return found
+
+
+class _Budget:
+    """The unrolled size of every node, from the mission alone (each
+    subtree's size computed once), and the node whose count or fan-out
+    takes a tree over MAX_PLAN_NODES."""
+
+    def __init__(self, mission: Mission, located: Located):
+        self.mission = mission
+        self.located = located
+        self.definitions: dict[str, int] = {}
+
+    def definition(self, name: str) -> int:
+        if name not in self.definitions:
+            self.definitions[name] = 1  # a subtree that uses itself: reported by the checks
+            definition = self.mission.subtrees.get(name)
+            if definition is not None:
+                self.definitions[name] = self.size(definition.tree)
+        return self.definitions[name]
+
+    def size(self, node: Node) -> int:
+        if isinstance(node, SubtreeNode):
+            return self.definition(node.subtree)
+        inside = sum(self.size(child) for _, child in _inner(node))
+        return 1 + (node.count * inside if isinstance(node, RepeatNode) else inside)
+
+    def errors(self) -> list[SourceError]:
+        tops: list[tuple[Path, Node]] = [
+            (("subtrees", name, "tree"), d.tree) for name, d in self.mission.subtrees.items()
+        ]
+        if self.mission.tree is not None:
+            tops.append((("tree",), self.mission.tree))
+        return [self.culprit(node, path) for path, node in tops if self.size(node) > MAX_PLAN_NODES]
+
+    def culprit(self, node: Node, path: Path) -> SourceError:
+        """The error at the innermost node over the budget: the one whose own
+        count or number of children makes it too big."""
+        while True:
+            if isinstance(node, SubtreeNode):
+                node, path = self.mission.subtrees[node.subtree].tree, (
+                    "subtrees", node.subtree, "tree"
+                )
+                continue
+            bigger = [(p, c) for p, c in _inner(node) if self.size(c) > MAX_PLAN_NODES]
+            if not bigger:
+                break
+            step, node = bigger[0]
+            path = (*path, *step)
+        total = self.size(node)
+        limit = f"more than the limit of {MAX_PLAN_NODES:,} nodes of an unrolled tree"
+        if isinstance(node, RepeatNode):
+            each = self.size(node.child)
+            message = (
+                f"repeat '{node.repeat}': count {node.count} x {each:,} nodes each unrolls to "
+                f"{total:,} nodes, {limit}"
+            )
+            return self.located.error((*path, "count"), message)
+        kind = _KINDS.get(type(node), "node")
+        name = getattr(node, kind, "?")
+        message = f"{kind} '{name}': its children unroll to {total:,} nodes, {limit}"
+        return self.located.error(path, message)
 
 
 def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
