@@ -102,7 +102,7 @@ class _Builder:
             return self.loader.construct_object(node)
         except yaml.YAMLError as exc:
             self.fail(node, f"cannot read value: {exc}")
-        except Exception:  # noqa: BLE001 (PyYAML's converters raise anything)
+        except Exception:  # PyYAML's converters raise anything
             # An explicit tag the text does not fit: `!!float abc`, `!!bool ""`.
             kind = node.tag.rsplit(":", 1)[-1]
             self.fail(node, f"cannot read {node.value!r} as {kind} (tag !!{kind})")
