@@ -522,9 +522,8 @@ class _Budget:
         count or number of children makes it too big."""
         while True:
             if isinstance(node, SubtreeNode):
-                node, path = self.mission.subtrees[node.subtree].tree, (
-                    "subtrees", node.subtree, "tree"
-                )
+                name = node.subtree
+                node, path = self.mission.subtrees[name].tree, ("subtrees", name, "tree")
                 continue
             bigger = [(p, c) for p, c in _inner(node) if self.size(c) > MAX_PLAN_NODES]
             if not bigger:
