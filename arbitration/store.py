@@ -20,9 +20,14 @@ Guarantees:
 - The schema version is `PRAGMA user_version` (`SCHEMA_VERSION`). A store
   of an older version is migrated when opened, in one transaction (version
   1 had no task parameters: its trials keep none, so they belong to no
-  context). A store written by a newer version, or a file that is not a
-  store, is refused with a `ValueError` at open, as is a path that cannot
-  be written.
+  context; version 2 had no table of run ids). A store written by a newer
+  version, or a file that is not a store, is refused with a `ValueError` at
+  open, as is a path that cannot be written, a file that fails SQLite's
+  `quick_check` (cut off, overwritten) and one holding a row no model could
+  come from (a negative, infinite or text duration...): the message names
+  the path and the first bad row.
+- `new_run_id` hands out run ids in a write transaction: two runs on one
+  store, in two processes at once, never get the same one.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
 
 `import_jsonl` / `export_jsonl` exchange calibration data in the JSON-lines
@@ -50,7 +55,7 @@ from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.system import Attempt, SystemModel
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 APPLICATION_ID = 0x534C4154  # "SLAT": marks an SQLite file as a model store
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock
 
@@ -102,12 +107,39 @@ _SCHEMA = (
     "CREATE INDEX trials_by_skill ON trials (agent, skill, operator, id)",
     "CREATE INDEX trials_by_operator ON trials (operator)",
     "CREATE INDEX trials_by_run ON trials (run_id)",
+    # every run id handed out by new_run_id, so two runs never share one
+    "CREATE TABLE runs (run_id TEXT PRIMARY KEY)",
 )
 _TABLES = ("attempts", "trials")
 _MIGRATIONS: dict[int, tuple[str, ...]] = {
     # version -> the statements that make it the next version
     1: ("ALTER TABLE trials ADD COLUMN params TEXT",),
+    2: ("CREATE TABLE runs (run_id TEXT PRIMARY KEY)",),
 }
+# The first row no model could come from, per table: what the CHECK
+# constraints say, for a file written around them (or by another program).
+_IMPOSSIBLE_ROWS = (
+    (
+        "trials",
+        "SELECT id, duration, t_start, prediction, completed FROM trials WHERE NOT ("
+        " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
+        " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
+        " AND (prediction IS NULL OR (typeof(prediction) IN ('real', 'integer')"
+        "  AND prediction >= 0 AND prediction < 1e308))"
+        " AND completed IN (0, 1) AND typeof(completed) = 'integer'"
+        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text')"
+        " ORDER BY id LIMIT 1",
+    ),
+    (
+        "attempts",
+        "SELECT id, duration, t_start, failures_before, outcome FROM attempts WHERE NOT ("
+        " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
+        " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
+        " AND typeof(failures_before) = 'integer' AND failures_before >= 0"
+        " AND outcome IN ('success', 'failure', 'catastrophic'))"
+        " ORDER BY id LIMIT 1",
+    ),
+)
 
 
 class ModelStore:
@@ -168,7 +200,8 @@ class ModelStore:
         # another process is creating the same store.
         self._retry_busy(lambda: conn.execute("BEGIN"))
         try:
-            self._check_header(conn)
+            if self._check_header(conn) and self.path != ":memory:":
+                self._check_rows(conn)
         finally:
             _rollback(conn)
         if self.path != ":memory:":
@@ -231,6 +264,23 @@ class ModelStore:
                 f"{self.path}: damaged model store: missing table(s) {', '.join(missing)}"
             )
         return version
+
+    def _check_rows(self, conn: sqlite3.Connection) -> None:
+        """Refuse a damaged file: SQLite's quick check, then the first row
+        of each table that breaks what the schema's CHECKs say."""
+        problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
+        if problems != ["ok"]:
+            raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
+        for table, query in _IMPOSSIBLE_ROWS:
+            cursor = conn.execute(query)
+            row = cursor.fetchone()
+            if row is not None:
+                names = [d[0] for d in cursor.description]
+                values = ", ".join(f"{n}={v!r}" for n, v in zip(names[1:], row[1:], strict=True))
+                raise ValueError(
+                    f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
+                    f"({values})"
+                )
 
     def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting
@@ -307,6 +357,22 @@ class ModelStore:
         self._writes += 1
         self._append_to_cache(records)
         return len(records)
+
+    def new_run_id(self, name: str, *, not_counting: str = "") -> str:
+        """A run id no run of this store has had: `name#k`, k one more than
+        the runs known (those whose id starts with `not_counting` aside), or
+        the next free k. Taken in one write transaction and kept, so runs in
+        other processes on the same file get other ids."""
+        with self._writing() as conn:
+            known = {
+                r[0]
+                for r in conn.execute("SELECT run_id FROM runs UNION SELECT run_id FROM trials")
+            }
+            k = 1 + sum(1 for r in known if not (not_counting and r.startswith(not_counting)))
+            while f"{name}#{k}" in known:
+                k += 1
+            conn.execute("INSERT INTO runs (run_id) VALUES (?)", (f"{name}#{k}",))
+        return f"{name}#{k}"
 
     def record_trial(self, record: TrialRecord) -> None:
         self.record_trials([record])

@@ -1,18 +1,37 @@
 """The JSON-lines run log: one event a line (its `to_json()`), flushed as
 it happens, so a crash or Ctrl-C leaves a valid prefix; and a reader that
 gives the typed events back and stops at damage with a message naming the
-line."""
+line. The reader has limits: a line longer than `MAX_LINE` bytes or nested
+too deeply, a file of more than `MAX_EVENTS` events, or a header whose tree
+is deeper than `MAX_TREE_DEPTH` is damage too, read up to, never a crash
+or an exhausted memory."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from typing import TypeVar
 
-from trees.events import Event, HeaderEvent, from_json
+from trees.events import (
+    AttemptEvent,
+    DecisionEvent,
+    Event,
+    HeaderEvent,
+    StatusEvent,
+    from_json,
+)
 
 E = TypeVar("E", bound=Event)
+MAX_LINE = 1 << 20  # bytes; a header with a tree of thousands of nodes is ~1 MB
+MAX_TREE_DEPTH = 200  # of a header's tree; a mission file's nesting limit gives ~30
+MAX_EVENTS = 5_000_000
+
+
+class LogWriteError(ValueError):
+    """The log could not be written (a full disk, a closed device)."""
 
 
 def encode(event: Event) -> str:
@@ -30,17 +49,26 @@ class JsonlLog:
             raise ValueError(f"{path}: cannot write the log: {exc.strerror}") from None
 
     def callback(self, event: Event) -> None:
-        self._file.write(encode(event) + "\n")
-        self._file.flush()
+        try:
+            self._file.write(encode(event) + "\n")
+            self._file.flush()
+        except OSError as exc:
+            raise LogWriteError(f"{self.path}: cannot write the log: {exc.strerror}") from None
 
     def flush(self) -> None:
-        self._file.flush()
-        os.fsync(self._file.fileno())
+        try:
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        except OSError as exc:
+            raise LogWriteError(f"{self.path}: cannot write the log: {exc.strerror}") from None
 
     def close(self) -> None:
         if not self._file.closed:
-            self.flush()
-            self._file.close()
+            try:
+                self.flush()
+            finally:
+                with contextlib.suppress(OSError):  # the error was reported by flush
+                    self._file.close()
 
 
 @dataclass
@@ -63,28 +91,117 @@ def read_log(path: str) -> LogContents:
     file cannot be read or does not start with a header."""
     contents = LogContents(path)
     try:
-        handle = open(path, encoding="utf-8", errors="strict")  # noqa: SIM115
+        handle = open(path, "rb")  # noqa: SIM115 (closed below)
     except OSError as exc:
         raise ValueError(f"{path}: cannot read the log: {exc.strerror}") from None
+    shape = _Shape()
     with handle:
-        try:
-            for number, line in enumerate(handle, start=1):
-                if not line.endswith("\n"):
-                    contents.damage = f"{path}:{number}: the last line is cut off"
-                    break
-                try:
-                    obj = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    contents.damage = f"{path}:{number}: damaged line ({exc.msg})"
-                    break
-                try:
-                    contents.events.append(from_json(obj))
-                except ValueError as exc:
-                    contents.damage = f"{path}:{number}: {exc}"
-                    break
-        except UnicodeDecodeError:
-            contents.damage = f"{path}:{len(contents.events) + 1}: not UTF-8 text"
+        number = 0
+        while contents.damage is None:
+            number += 1
+            try:
+                raw = handle.readline(MAX_LINE + 1)
+            except OSError as exc:
+                contents.damage = f"{path}:{number}: cannot read: {exc.strerror}"
+                break
+            if not raw:
+                break
+            where = f"{path}:{number}"
+            if number > MAX_EVENTS:
+                contents.damage = f"{where}: more than {MAX_EVENTS:,} events"
+                break
+            event, contents.damage = _event_of_line(raw, where)
+            if event is not None:
+                problem = shape.problem(event, first=number == 1)
+                if problem:
+                    contents.damage = f"{where}: {problem}"
+                else:
+                    contents.events.append(event)
     if contents.header is None:
         where = contents.damage or f"{path}:1: no header"
         raise ValueError(f"{where}: not a run log (the first line must be the header)")
     return contents
+
+
+def _event_of_line(raw: bytes, where: str) -> tuple[Event | None, str | None]:
+    """The event of one line, or what is wrong with it (`where: ...`)."""
+    if len(raw) > MAX_LINE:
+        return None, f"{where}: a line longer than {MAX_LINE:,} bytes"
+    if not raw.endswith(b"\n"):
+        return None, f"{where}: the last line is cut off"
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return None, f"{where}: not UTF-8 text"
+    try:
+        obj = json.loads(text, parse_constant=_no_constant)
+    except RecursionError:
+        return None, f"{where}: damaged line (nested too deeply)"
+    except (json.JSONDecodeError, ValueError) as exc:
+        reason = exc.msg if isinstance(exc, json.JSONDecodeError) else str(exc)
+        return None, f"{where}: damaged line ({reason})"
+    try:
+        return from_json(obj), None
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        return None, f"{where}: {exc}"
+
+
+STATUSES = frozenset({"INVALID", "RUNNING", "SUCCESS", "FAILURE"})
+
+
+def _is_time(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class _Shape:
+    """What a reader of the events relies on, checked line by line: one
+    header first, its tree a forest of known parents no deeper than
+    MAX_TREE_DEPTH, times finite numbers, status events of the tree's nodes."""
+
+    def __init__(self) -> None:
+        self.depth: dict[str, int] = {}
+
+    def problem(self, event: Event, first: bool) -> str | None:
+        if isinstance(event, HeaderEvent):
+            return self.header(event) if first else "a second header"
+        if first:
+            return None  # not a run log: said by read_log
+        if isinstance(event, StatusEvent):
+            if not _is_time(event.t):
+                return f"status event with t = {event.t!r}, not a time"
+            if event.node not in self.depth:
+                return f"status event of node {event.node!r}, which the header's tree lacks"
+            if event.to not in STATUSES or event.from_ not in STATUSES:
+                return f"status event with a status not of {', '.join(sorted(STATUSES))}"
+        elif isinstance(event, AttemptEvent):
+            if not (_is_time(event.t_start) and _is_time(event.t_end)):
+                return "attempt event whose t_start or t_end is not a time"
+        elif isinstance(event, DecisionEvent) and not _is_time(event.t):
+            return f"decision event with t = {event.t!r}, not a time"
+        return None
+
+    def header(self, event: HeaderEvent) -> str | None:
+        if not isinstance(event.tree, list):
+            return "the header's tree is not a list of nodes"
+        for i, node in enumerate(event.tree):
+            if not (
+                isinstance(node, dict)
+                and isinstance(node.get("id"), str)
+                and isinstance(node.get("name"), str)
+                and isinstance(node.get("kind"), str)
+                and (node.get("parent") is None or isinstance(node.get("parent"), str))
+            ):
+                return f"node {i} of the header's tree lacks a string id, name or kind"
+            parent, node_id = node["parent"], node["id"]
+            if node_id in self.depth:
+                return f"node {node_id!r} is twice in the header's tree"
+            if parent is not None and parent not in self.depth:
+                return f"node {node_id!r} of the header's tree comes before its parent"
+            self.depth[node_id] = 0 if parent is None else self.depth[parent] + 1
+            if self.depth[node_id] > MAX_TREE_DEPTH:
+                return f"the header's tree is deeper than {MAX_TREE_DEPTH} levels"
+        return None
+
+
+def _no_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number a log holds")

@@ -40,7 +40,8 @@ from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
 from executive.errors import BadInput
 from executive.examples import default_profiles
-from executive.log import JsonlLog
+from executive.log import JsonlLog, LogWriteError
+from executive.outputs import check_output, starts_with
 from executive.summary import Summary
 from trees.compiler import StatusTracker, compile_plan, describe, setup_tree
 from trees.events import EndEvent, EventStream, HeaderEvent, Observer, StalledEvent
@@ -55,6 +56,44 @@ MAX_SIM_TIME = 6 * 3600.0  # a square takes minutes; hours means something is st
 
 class Interrupted(Exception):
     """Ctrl-C, taken at a safe point between two steps of the world."""
+
+
+class RunCrashed(Exception):
+    """The run stopped on an error of the program or of its surroundings
+    (a full disk); the log, if any, ends `crashed` with the error. `cause`
+    is the error, `bad_input` whether the user's arguments were the cause."""
+
+    def __init__(self, message: str, cause: BaseException, bad_input: bool = False):
+        super().__init__(message)
+        self.cause = cause
+        self.bad_input = bad_input
+
+
+def crash_text(exc: BaseException) -> str:
+    """`Type: message (file.py:line)`: the error and where it was raised."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    where = f" ({os.path.basename(tb.tb_frame.f_code.co_filename)}:{tb.tb_lineno})" if tb else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def step_guard(world: World, max_sim_time: float) -> Callable[[], None]:
+    """A check after each world step: the simulated clock must advance, and
+    the steps stay within what `max_sim_time` needs (a clock stepping by
+    less than its float resolution never reaches the time cap)."""
+    budget = math.ceil(max_sim_time / world.dt) + 1 if math.isfinite(max_sim_time) else math.inf
+    state = {"steps": 0, "now": world.now}
+
+    def check() -> None:
+        state["steps"] += 1
+        if world.now <= state["now"]:
+            raise Stalled(f"the simulated clock does not advance (stuck at {world.now:g} s)")
+        state["now"] = world.now
+        if state["steps"] > budget:
+            raise Stalled(f"the mission took more than {budget:,} world steps")
+
+    return check
 
 
 @contextlib.contextmanager
@@ -83,7 +122,7 @@ def interrupt_between_steps() -> Iterator[Callable[[], None]]:
 
 @dataclass
 class RunResult:
-    status: str  # SUCCESS, FAILURE, INTERRUPTED
+    status: str  # SUCCESS, FAILURE, INTERRUPTED (a crash raises RunCrashed)
     sim_time: float
     run_id: str
     summary: Summary
@@ -128,6 +167,25 @@ def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> Simulated
     return SimulatedOperator(profiles[name], name, np.random.default_rng(seed_sequence))
 
 
+def operator_file(spec: str) -> str:
+    """The profile file an `--operator` spec reads."""
+    return spec.rsplit(":", 1)[0] if ":" in spec else default_profiles()
+
+
+def check_operator_skills(operator: SimulatedOperator, spec: str, plan: Plan) -> None:
+    """Every skill an operator may be asked to do must be in their profile."""
+    missing = sorted(
+        {t.skill for t in plan.tasks() if t.mode != "autonomous"}
+        - {f"{agent}.{action}" for agent, actions in operator.profile.skills.items()
+           for action in actions}
+    )  # fmt: skip
+    if missing:
+        raise BadInput(
+            f"{operator_file(spec)}: operator profile '{operator.name}' has no "
+            f"{', '.join(missing)}, which the mission {plan.path} uses"
+        )
+
+
 def chosen_prices(plan: Plan) -> Prices:
     return Prices(**plan.mission.policy.prices.model_dump())
 
@@ -151,7 +209,7 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
     if path is None and calibrate and plan.calibration:
         return _calibrated(plan, plan.calibration).copy_in_memory()
     try:
-        store = ModelStore(path or ":memory:")
+        store = ModelStore(":memory:" if path is None else path)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     calibrated = any(r.startswith(CALIBRATION_PREFIX) for r in store.runs())
@@ -265,6 +323,19 @@ class MissionSession:
         policy = policy_for(plan, spec.policy)
         world_seed, operator_seed = np.random.SeedSequence(spec.seed).spawn(2)
         operator = load_operator(spec.operator, operator_seed)
+        check_operator_skills(operator, spec.operator, plan)
+        if log_path is not None:
+            check_output(
+                log_path,
+                "run log",
+                {
+                    "store": store.path if isinstance(store, ModelStore) else store,
+                    "mission": plan.path,
+                    "calibration": plan.calibration,
+                    "operator profile": operator_file(spec.operator),
+                },
+                is_own_kind=starts_with(b'{"event":"header"'),
+            )
         owned: list[Any] = []
         try:
             if isinstance(store, ModelStore):
@@ -286,9 +357,6 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
-            missions_before = [
-                r for r in model_store.runs() if not r.startswith(CALIBRATION_PREFIX)
-            ]
             summary = Summary(chosen_prices(plan))
             if progress:  # rich is imported only for a person at a terminal
                 from executive.progress import ProgressDisplay
@@ -300,7 +368,9 @@ class MissionSession:
                 policy=policy,
                 operator=operator,
                 events=EventStream([summary, *sinks, *observers]),
-                run_id=f"{plan.mission.mission}#{len(missions_before) + 1}",
+                run_id=model_store.new_run_id(
+                    plan.mission.mission, not_counting=CALIBRATION_PREFIX
+                ),
                 priors={
                     skill: s.operator_prior
                     for skill, s in plan.mission.skills.items()
@@ -337,13 +407,20 @@ class MissionSession:
 
     def run(self) -> RunResult:
         """Tick the tree to its end (or Ctrl-C, or a stall); every event is
-        delivered, the last one `end`, and the observers flushed."""
+        delivered, the last one `end`, and the observers flushed. An error
+        ends the log `crashed` with the error, and raises RunCrashed."""
         events, world, root = self.runtime.events, self.world, self.root
-        events.emit(self.header())
         wall_start = time.perf_counter()
-        status = "INTERRUPTED"
+        status, crash = "INTERRUPTED", None
         try:
-            with interrupt_between_steps() as check:
+            events.emit(self.header())
+            guard = step_guard(world, self.spec.max_sim_time)
+            with interrupt_between_steps() as interrupted:
+
+                def check() -> None:
+                    interrupted()
+                    guard()
+
                 tracker = StatusTracker(root, self.runtime)
                 self.tree_runner.run(
                     root, self.runtime, tracker, self.spec.max_sim_time, on_step=check
@@ -355,20 +432,38 @@ class MissionSession:
             events.emit(StalledEvent(world.now, str(exc)))
         except (Interrupted, KeyboardInterrupt):
             root.stop(Status.INVALID)  # aborts the runs; unfinished trials are not saved
-        finally:
-            summary = self.summary
-            events.emit(
-                EndEvent(
-                    status=status,
-                    sim_time=world.now,
-                    operator_time=summary.operator_time,
-                    requests=summary.requests,
-                    attempts=summary.attempts,
-                    wall_seconds=time.perf_counter() - wall_start,
-                )
-            )
+        except Exception as exc:
+            status, crash = "CRASHED", exc
+            with contextlib.suppress(Exception):
+                root.stop(Status.INVALID)
+        summary = self.summary
+        end = EndEvent(
+            status=status,
+            sim_time=world.now,
+            operator_time=summary.operator_time,
+            requests=summary.requests,
+            attempts=summary.attempts,
+            wall_seconds=time.perf_counter() - wall_start,
+            error=None if crash is None else crash_text(crash),
+        )
+        try:
+            events.emit(end)
             events.flush()
+        except Exception as exc:
+            if crash is None:  # the run went well, its end could not be written
+                status, crash = "CRASHED", exc
+        if crash is not None:
+            raise self.crashed(crash) from crash
         return RunResult(status, world.now, self.runtime.run_id, self.summary)
+
+    def crashed(self, exc: Exception) -> RunCrashed:
+        logs = [r for r in self.owned if isinstance(r, JsonlLog)]
+        if isinstance(exc, LogWriteError):
+            return RunCrashed(str(exc), exc, bad_input=True)
+        where = f"; the log {logs[0].path} ends 'crashed' with it" if logs else ""
+        return RunCrashed(
+            f"the run crashed at t = {self.world.now:g} s: {crash_text(exc)}{where}", exc
+        )
 
     def close(self) -> None:
         while self.owned:

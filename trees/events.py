@@ -270,12 +270,25 @@ class StalledEvent(Event):
 @dataclass(frozen=True)
 class EndEvent(Event):
     EVENT = "end"
-    status: str  # SUCCESS, FAILURE or INTERRUPTED
+    status: str  # SUCCESS, FAILURE, INTERRUPTED or CRASHED
     sim_time: float
     operator_time: float
     requests: int
     attempts: int
     wall_seconds: float
+    error: str | None = None  # a crash's error; the key is in the log only then
+
+    def log_fields(self) -> Iterator[tuple[str, object]]:
+        for key, value in super().log_fields():
+            if key != "error" or value is not None:
+                yield key, value
+
+    @classmethod
+    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
+        return cls(
+            **{f.name: obj[f.name] for f in dataclasses.fields(cls) if f.name != "error"},
+            error=obj.get("error"),
+        )
 
 
 EVENT_TYPES: dict[str, type[Event]] = {

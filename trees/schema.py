@@ -36,7 +36,8 @@ TAG_PREFIX = "node:"  # union tags in error locations; never a key of the data
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    # allow_inf_nan: no number of a mission is infinite (a price, a prior, a param)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class TaskNode(Strict):
@@ -102,7 +103,7 @@ Node = Annotated[
 
 class SkillSettings(Strict):
     operator_prior: float | None = Field(
-        None, gt=0, description="expected seconds of an operator's first trial"
+        None, gt=0, le=1e5, description="expected seconds of an operator's first trial"
     )
     mode: Mode | None = Field(None, description="fix the mode of every task of this skill")
     context: list[Name] = Field(
@@ -122,7 +123,10 @@ else:
         "Prices",
         __base__=Strict,
         __doc__=cost.Prices.__doc__,
-        **{f.name: (float, Field(f.default, ge=0)) for f in dataclasses.fields(cost.Prices)},
+        **{
+            f.name: (float, Field(f.default, ge=0, le=1e6))
+            for f in dataclasses.fields(cost.Prices)
+        },
     )
 
 
@@ -130,7 +134,7 @@ class PolicySettings(Strict):
     name: str = Field("principled", description="principled, full, autonomous, operator, ...")
     prices: PricesSettings = Field(default_factory=PricesSettings)
     take_back: float | None = Field(
-        None, gt=1, description="take-back constant c; leave out for infinity (never)"
+        None, gt=1, le=1e6, description="take-back constant c; leave out for infinity (never)"
     )
 
 

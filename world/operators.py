@@ -35,14 +35,14 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class LogCurve(_Model):
     family: Literal["log"]
-    a: float = Field(le=0, description="slope per ln(trial); <= 0, operators learn")
-    b: float = Field(gt=0, description="first-trial time, s")
-    floor: float = Field(gt=0, description="the curve never goes below this, s")
+    a: float = Field(le=0, description="slope per ln(trial); <= 0, operators learn", ge=-1e5)
+    b: float = Field(gt=0, description="first-trial time, s", le=1e5)
+    floor: float = Field(gt=0, description="the curve never goes below this, s", le=1e5)
 
     def __call__(self, k: int) -> float:
         return max(self.floor, self.a * math.log(k) + self.b)
@@ -51,9 +51,9 @@ class LogCurve(_Model):
 class _AsymptoticCurve(_Model):
     """A curve that falls from `first` at trial 1 towards `asymptote`."""
 
-    first: float = Field(gt=0)
-    asymptote: float = Field(gt=0)
-    rate: float = Field(gt=0)
+    first: float = Field(gt=0, le=1e5)
+    asymptote: float = Field(gt=0, le=1e5)
+    rate: float = Field(gt=0, le=100)
 
     @model_validator(mode="after")
     def _order(self):
@@ -98,19 +98,22 @@ class OperatorProfile(_Model):
     description: str = ""
     noise: float = Field(0.2, ge=0, le=2, description="trial-to-trial lognormal sd")
     failure_rate: float = Field(0.03, ge=0, lt=1, description="chance of a slip per attempt")
-    precision: float = Field(0.003, gt=0, description="placement sd when teleoperating, m")
+    precision: float = Field(0.003, gt=0, description="placement sd when teleoperating, m", le=1)
     hand_mass: float = Field(
-        5.0, gt=0, description="effective mass of the arm under teleoperation, kg"
+        5.0, ge=0.01, description="effective mass of the arm under teleoperation, kg", le=1000
     )
     notice_delay: float | None = Field(
-        10.0, ge=0, description="s until a watching operator notices a stuck crane; null: never"
+        10.0,
+        ge=0,
+        le=3600,
+        description="s until a watching operator notices a stuck crane; null: never",
     )
     takeover_rate: float = Field(
-        0.0, ge=0, description="human-initiated takeovers per minute of watching"
+        0.0, ge=0, description="human-initiated takeovers per minute of watching", le=60
     )
     switch_in_time: float = Field(
         5.0, ge=0, description="s to take over an agent the system had: situational "
-        "awareness, grabbing the interface"
+        "awareness, grabbing the interface", le=3600
     )
     skills: dict[str, dict[str, SkillProfile]]
 

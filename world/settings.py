@@ -9,7 +9,7 @@ Positions are ``Vec`` objects ``{x, y}`` in metres; angles are in degrees.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -17,14 +17,16 @@ End = Literal["first", "second"]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    # Every number finite and within the bounds its Field states (shown in
+    # the schema): an infinite mass aborts Chipmunk, a huge one overflows.
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Vec(_Model):
     """A point or offset on the plane, metres."""
 
-    x: float = 0.0
-    y: float = 0.0
+    x: float = Field(default=0.0, ge=-100, le=100)
+    y: float = Field(default=0.0, ge=-100, le=100)
 
 
 class ViewRef(_Model):
@@ -37,68 +39,88 @@ class ViewRef(_Model):
 class LayoutSettings(_Model):
     """Where things are. Node k sits at a corner; beam k spans node k to node k+1."""
 
-    square_side: float = Field(
-        default=1.3, gt=0.5, le=5.0, description="node centre to centre, m"
-    )
+    square_side: float = Field(default=1.3, gt=0.5, le=5.0, description="node centre to centre, m")
     origin: Vec = Field(default_factory=Vec, description="node 0's nominal position")
     node_jitter: float = Field(
         default=0.004, ge=0, le=0.05, description="seeded placement noise, m"
     )
     station_offset: float = Field(
-        default=0.9, gt=0, description="base station distance out of a side"
+        default=0.9, gt=0, description="base station distance out of a side", le=10
     )
     carry_offset: float = Field(
-        default=0.3, ge=0, description="beam held this far out of its side"
+        default=0.3, ge=0, description="beam held this far out of its side", le=10
     )
     view_distance: float = Field(
-        default=1.4, gt=0.3, description="eye viewpoint distance from its node"
+        default=1.4, gt=0.3, description="eye viewpoint distance from its node", le=10
     )
-    view_along: float = Field(default=0.3, description="eye viewpoint offset along the side, m")
+    view_along: float = Field(
+        default=0.3, description="eye viewpoint offset along the side, m", ge=-10, le=10
+    )
     park_crane: Vec = Field(default_factory=lambda: Vec(x=0.65, y=0.65))
     rack_start: float = Field(
-        default=0.2, description="the beam rack's first slot, along side 0 from node 0, m"
+        default=0.2,
+        description="the beam rack's first slot, along side 0 from node 0, m",
+        ge=-10,
+        le=10,
     )
-    rack_spacing: float = Field(default=0.3, gt=0, description="between beams on the rack, m")
+    rack_spacing: float = Field(
+        default=0.3, gt=0, description="between beams on the rack, m", le=10
+    )
     rack_depth: float = Field(
-        default=1.0, ge=0, description="the rack lies this far beyond side 0's station, m"
+        default=1.0, ge=0, description="the rack lies this far beyond side 0's station, m", le=10
     )
     eye_start: float = Field(
-        default=0.6, ge=0, description="the eye starts this far behind the base, looking in, m"
+        default=0.6,
+        ge=0,
+        description="the eye starts this far behind the base, looking in, m",
+        le=10,
     )
 
 
 class BodySettings(_Model):
     """Masses, sizes and friction of the bodies."""
 
-    node_mass: float = Field(default=4.0, gt=0)
-    node_radius: float = Field(default=0.10, gt=0)
-    node_floor_friction: float = Field(default=0.5, ge=0, description="N, sliding friction")
-    node_floor_torque: float = Field(default=0.05, ge=0, description="N m")
-    beam_mass: float = Field(default=2.0, gt=0)
-    beam_width: float = Field(default=0.05, gt=0)
-    tip_radius: float = Field(default=0.025, gt=0)
+    node_mass: float = Field(default=4.0, ge=0.01, le=1000)
+    node_radius: float = Field(default=0.10, ge=0.01, le=1)
+    node_floor_friction: float = Field(default=0.5, ge=0, description="N, sliding friction", le=1e4)
+    node_floor_torque: float = Field(default=0.05, ge=0, description="N m", le=1e4)
+    beam_mass: float = Field(default=2.0, ge=0.01, le=1000)
+    beam_width: float = Field(default=0.05, ge=0.005, le=1)
+    tip_radius: float = Field(default=0.025, ge=0.005, le=1)
     dock_gap: float = Field(
-        default=0.08, gt=0, description="beam shorter than the side by this: the second end's gap"
+        default=0.08,
+        gt=0,
+        description="beam shorter than the side by this: the second end's gap",
+        le=1,
     )
-    beam_floor_friction: float = Field(default=1.0, ge=0)
-    beam_floor_torque: float = Field(default=0.2, ge=0)
-    ee_mass: float = Field(default=5.0, gt=0, description="end effector (arm wrist) mass, kg")
+    beam_floor_friction: float = Field(default=1.0, ge=0, le=1e4)
+    beam_floor_torque: float = Field(default=0.2, ge=0, le=1e4)
+    ee_mass: float = Field(
+        default=5.0, ge=0.01, description="end effector (arm wrist) mass, kg", le=1000
+    )
     ee_size: float = Field(
-        default=0.2, gt=0, description="side of the end effector's box (its inertia), m"
+        default=0.2, ge=0.01, description="side of the end effector's box (its inertia), m", le=1
     )
-    node_friction: float = Field(default=0.4, ge=0, description="contact friction coefficient")
-    beam_friction: float = Field(default=0.3, ge=0, description="contact friction coefficient")
-    tip_friction: float = Field(default=0.2, ge=0, description="contact friction coefficient")
+    node_friction: float = Field(
+        default=0.4, ge=0, description="contact friction coefficient", le=10
+    )
+    beam_friction: float = Field(
+        default=0.3, ge=0, description="contact friction coefficient", le=10
+    )
+    tip_friction: float = Field(
+        default=0.2, ge=0, description="contact friction coefficient", le=10
+    )
 
 
 class PhysicsSettings(_Model):
-    control_dt: float = Field(default=0.1, gt=0, le=1.0, description="control period, s")
-    substeps: int = Field(
-        default=6, ge=1, le=100, description="physics steps per control period"
-    )
+    control_dt: float = Field(default=0.1, ge=0.001, le=1.0, description="control period, s")
+    substeps: int = Field(default=6, ge=1, le=100, description="physics steps per control period")
     iterations: int = Field(default=10, ge=1, le=100)
     settle_speed: float = Field(
-        default=1e-3, gt=0, description="physics keeps stepping while a body moves faster (m/s)"
+        default=1e-3,
+        gt=0,
+        description="physics keeps stepping while a body moves faster (m/s)",
+        le=10,
     )
 
     @property
@@ -109,62 +131,81 @@ class PhysicsSettings(_Model):
 class ManipulatorSettings(_Model):
     """Arm impedance, grip, latch, visual servoing and its estimation errors."""
 
-    stiffness: float = Field(default=1500.0, gt=0, description="arm impedance, N/m")
-    damping: float = Field(default=150.0, ge=0, description="N s/m")
-    rot_stiffness: float = Field(default=200.0, gt=0)
-    rot_damping: float = Field(default=20.0, ge=0)
-    grip_force: float = Field(default=38.0, gt=0, description="N before the grip slips")
+    stiffness: float = Field(default=1500.0, gt=0, description="arm impedance, N/m", le=1e5)
+    damping: float = Field(default=150.0, ge=0, description="N s/m", le=1e4)
+    rot_stiffness: float = Field(default=200.0, gt=0, le=1e5)
+    rot_damping: float = Field(default=20.0, ge=0, le=1e4)
+    grip_force: float = Field(default=38.0, gt=0, description="N before the grip slips", le=1e4)
     lateral_damping: float = Field(
-        default=3.0, ge=0, description="N, Coulomb-like lateral damping of the wrist"
+        default=3.0, ge=0, description="N, Coulomb-like lateral damping of the wrist", le=1e4
     )
-    grip_torque: float = Field(default=20.0, gt=0)
+    grip_torque: float = Field(default=20.0, gt=0, le=1e4)
     drop_distance: float = Field(
-        default=0.01, gt=0, description="grip slip that loses the beam, m"
+        default=0.01, gt=0, description="grip slip that loses the beam, m", le=1
     )
     seat_tolerance: float = Field(
-        default=0.015, gt=0, description="grasp offset that fails a grasp"
+        default=0.015, gt=0, description="grasp offset that fails a grasp", le=1
     )
-    latch_force: float = Field(default=15.0, gt=0, description="N sustained to engage the latch")
-    latch_frames: int = Field(default=6, ge=1, description="physics steps the force must hold")
+    latch_force: float = Field(
+        default=15.0, gt=0, description="N sustained to engage the latch", le=1e4
+    )
+    latch_frames: int = Field(
+        default=6, ge=1, description="physics steps the force must hold", le=1000
+    )
     lateral_tolerance: float = Field(
-        default=0.008, gt=0, description="latch alignment tolerance, m"
+        default=0.008, gt=0, description="latch alignment tolerance, m", le=1
     )
-    press_depth: float = Field(default=0.02, ge=0, description="commanded insertion past contact")
-    standoff: float = Field(default=0.06, gt=0, description="pre-contact distance, m")
-    transport_speed: float = Field(default=0.03, gt=0, description="m/s, kinematic approach")
-    insert_speed: float = Field(default=0.03, gt=0, description="m/s, insertion")
+    press_depth: float = Field(
+        default=0.02, ge=0, description="commanded insertion past contact", le=1
+    )
+    standoff: float = Field(default=0.06, gt=0, description="pre-contact distance, m", le=1)
+    transport_speed: float = Field(
+        default=0.03, ge=0.001, description="m/s, kinematic approach", le=10
+    )
+    insert_speed: float = Field(default=0.03, ge=0.001, description="m/s, insertion", le=10)
     servo_time: float = Field(
-        default=6.0, ge=0, description="visual servo settling per attempt, s"
+        default=6.0, ge=0, description="visual servo settling per attempt, s", le=3600
     )
-    press_timeout: float = Field(default=2.0, gt=0, description="s pressing without a latch")
-    backoff: float = Field(default=0.06, ge=0, description="retreat after a failed attempt, m")
-    bias_scale: float = Field(default=0.008, ge=0, description="per-trial estimation bias sd, m")
+    press_timeout: float = Field(
+        default=2.0, gt=0, description="s pressing without a latch", le=3600
+    )
+    backoff: float = Field(
+        default=0.06, ge=0, description="retreat after a failed attempt, m", le=1
+    )
+    bias_scale: float = Field(
+        default=0.008, ge=0, description="per-trial estimation bias sd, m", le=1
+    )
     noise_scale: float = Field(
-        default=0.004, ge=0, description="per-attempt estimation noise sd, m"
+        default=0.004, ge=0, description="per-attempt estimation noise sd, m", le=1
     )
-    release_time: float = Field(default=3.0, gt=0)
+    release_time: float = Field(default=3.0, gt=0, le=3600)
     repair_time: float = Field(
-        default=60.0, ge=0, description="s to recover a dropped beam into the grip (a repair)"
+        default=60.0,
+        ge=0,
+        description="s to recover a dropped beam into the grip (a repair)",
+        le=3600,
     )
     rolled_distance: float = Field(
-        default=0.01, gt=0, description="an unbraced node moved this far has rolled away, m"
+        default=0.01, gt=0, description="an unbraced node moved this far has rolled away, m", le=1
     )
 
 
 class CraneSettings(_Model):
-    speed: float = Field(default=0.15, gt=0, description="hook speed, m/s")
-    grasp_time: float = Field(default=4.0, ge=0, description="lower and close on the node, s")
-    release_time: float = Field(default=3.0, ge=0)
-    brace_force: float = Field(default=150.0, gt=0)
-    brace_bias: float = Field(default=0.5, ge=0)
+    speed: float = Field(default=0.15, ge=0.001, description="hook speed, m/s", le=10)
+    grasp_time: float = Field(
+        default=4.0, ge=0, description="lower and close on the node, s", le=3600
+    )
+    release_time: float = Field(default=3.0, ge=0, le=3600)
+    brace_force: float = Field(default=150.0, gt=0, le=1e5)
+    brace_bias: float = Field(default=0.5, ge=0, le=10)
     hook_tolerance: float = Field(
-        default=0.02, gt=0, description="hook offset that misses a node, m"
+        default=0.02, gt=0, description="hook offset that misses a node, m", le=1
     )
     goal_noise: float = Field(
-        default=0.002, ge=0, description="sd of the autonomous hook's goal about the node, m"
+        default=0.002, ge=0, description="sd of the autonomous hook's goal about the node, m", le=1
     )
     check_time: float = Field(
-        default=1.0, ge=0, description="s to confirm a brace that is in place already"
+        default=1.0, ge=0, description="s to confirm a brace that is in place already", le=3600
     )
     stuck_probability: float = Field(
         default=0.15, ge=0, le=1, description="chance an autonomous brace sticks"
@@ -184,14 +225,14 @@ class CraneSettings(_Model):
 
 
 class EyeSettings(_Model):
-    speed: float = Field(default=0.25, gt=0)
+    speed: float = Field(default=0.25, ge=0.001, le=10)
     fov_deg: float = Field(default=70.0, gt=0, lt=180, description="full field of view")
-    range: float = Field(default=3.5, gt=0)
-    frames: int = Field(default=5, ge=1, description="consecutive clear frames to acquire")
-    frame_time: float = Field(default=0.4, gt=0, description="s per processed frame")
-    timeout: float = Field(default=4.0, gt=0, description="s of looking before giving up")
-    jitter: float = Field(default=0.01, ge=0, description="per-frame pose jitter, m")
-    retry_angles_deg: list[float] = Field(
+    range: float = Field(default=3.5, gt=0, le=100)
+    frames: int = Field(default=5, ge=1, description="consecutive clear frames to acquire", le=1000)
+    frame_time: float = Field(default=0.4, gt=0, description="s per processed frame", le=3600)
+    timeout: float = Field(default=4.0, gt=0, description="s of looking before giving up", le=3600)
+    jitter: float = Field(default=0.01, ge=0, description="per-frame pose jitter, m", le=1)
+    retry_angles_deg: list[Annotated[float, Field(ge=-180, le=180)]] = Field(
         default_factory=lambda: [0.0, 45.0, -45.0, 80.0, -80.0],
         min_length=1,
         description="autonomous viewpoint per attempt of a trial (cycled); + is away "
@@ -205,41 +246,47 @@ class ClutterSettings(_Model):
     occlusion_probability: float = Field(default=0.25, ge=0, le=1, description="per view, seeded")
     occluded_views: list[ViewRef] = Field(default_factory=list, description="always occluded")
     clear_views: list[ViewRef] = Field(default_factory=list, description="never occluded")
-    occluder_size: float = Field(default=0.25, gt=0)
+    occluder_size: float = Field(default=0.25, gt=0, le=10)
     occluder_distance: float = Field(
-        default=0.55, gt=0, description="from the node along the view"
+        default=0.55, gt=0, description="from the node along the view", le=10
     )
-    occluder_jitter: float = Field(default=0.03, ge=0, description="occluder position sd, m")
+    occluder_jitter: float = Field(default=0.03, ge=0, description="occluder position sd, m", le=1)
     corner_clutter_probability: float = Field(default=0.5, ge=0, le=1, description="per corner")
-    cluttered_corners: list[int] = Field(default_factory=list, description="always cluttered")
-    clear_corners: list[int] = Field(default_factory=list)
-    clutter_size: float = Field(default=0.35, gt=0)
-    clutter_jitter: float = Field(default=0.08, ge=0)
-    friction: float = Field(default=0.5, ge=0, description="contact friction coefficient")
+    cluttered_corners: list[Annotated[int, Field(ge=0, le=7)]] = Field(
+        default_factory=list, description="always cluttered"
+    )
+    clear_corners: list[Annotated[int, Field(ge=0, le=7)]] = Field(default_factory=list)
+    clutter_size: float = Field(default=0.35, gt=0, le=10)
+    clutter_jitter: float = Field(default=0.08, ge=0, le=1)
+    friction: float = Field(default=0.5, ge=0, description="contact friction coefficient", le=10)
 
 
 class MoveSettings(_Model):
-    open_speed: float = Field(default=0.25, gt=0)
-    clutter_speed: float = Field(default=0.06, gt=0, description="autonomous speed near clutter")
+    open_speed: float = Field(default=0.25, ge=0.001, le=10)
+    clutter_speed: float = Field(
+        default=0.06, ge=0.001, description="autonomous speed near clutter", le=10
+    )
     clutter_zone: float = Field(
-        default=0.8, gt=0, description="distance counted as near clutter"
+        default=0.8, gt=0, description="distance counted as near clutter", le=10
     )
     clearance: float = Field(
-        default=0.04, ge=0, description="planned margin from perceived clutter"
+        default=0.04, ge=0, description="planned margin from perceived clutter", le=1
     )
     clutter_radius: float = Field(
-        default=0.6, gt=0, description="the planner's radius of a clutter box, x its size"
+        default=0.6, gt=0, description="the planner's radius of a clutter box, x its size", le=10
     )
     plan_step: float = Field(
-        default=0.05, gt=0, description="between candidate corner waypoints, out along the "
-        "corner's diagonal, m"
+        default=0.05,
+        ge=0.001,
+        description="between candidate corner waypoints, out along the corner's diagonal, m",
+        le=1,
     )
     plan_steps: int = Field(
-        default=40, ge=0, description="candidate waypoints beyond the corner waypoint"
+        default=40, ge=0, description="candidate waypoints beyond the corner waypoint", le=1000
     )
-    perception_noise: float = Field(default=0.07, ge=0, description="clutter position sd, m")
-    base_length: float = Field(default=0.5, gt=0)
-    base_width: float = Field(default=0.4, gt=0)
+    perception_noise: float = Field(default=0.07, ge=0, description="clutter position sd, m", le=1)
+    base_length: float = Field(default=0.5, gt=0, le=5)
+    base_width: float = Field(default=0.4, gt=0, le=5)
 
 
 class TeleopSettings(_Model):
@@ -247,42 +294,54 @@ class TeleopSettings(_Model):
     normal with sd = the operator profile's ``precision`` x a skill's scale; a
     slip (the profile's ``failure_rate``) adds a gross error of a skill's size."""
 
-    grasp_scale: float = Field(default=1.5, ge=0, description="grip offset error scale")
-    grasp_slip: float = Field(default=0.03, ge=0, description="grip offset of a slip, m")
-    acquire_scale: float = Field(default=20.0, ge=0, description="viewpoint error scale")
+    grasp_scale: float = Field(default=1.5, ge=0, description="grip offset error scale", le=1000)
+    grasp_slip: float = Field(default=0.03, ge=0, description="grip offset of a slip, m", le=10)
+    acquire_scale: float = Field(default=20.0, ge=0, description="viewpoint error scale", le=1000)
     acquire_slip: float = Field(
-        default=0.4, ge=0, description="a slip's viewpoint this far off the default one, m"
+        default=0.4, ge=0, description="a slip's viewpoint this far off the default one, m", le=10
     )
     view_limit_deg: int = Field(
-        default=90, ge=0, le=180, description="an operator looks for a clear view within "
-        "this angle of the default one ..."
+        default=90,
+        ge=0,
+        le=180,
+        description="an operator looks for a clear view within this angle of the default one ...",
     )
-    view_step_deg: int = Field(default=10, ge=1, description="... in steps of this angle")
+    view_step_deg: int = Field(default=10, ge=1, description="... in steps of this angle", le=180)
     eye_travel_time: float = Field(
-        default=0.2, gt=0, description="shortest time an operator drives the eye, s"
+        default=0.2, gt=0, description="shortest time an operator drives the eye, s", le=3600
     )
-    brace_scale: float = Field(default=3.0, ge=0, description="hook placement error scale")
-    brace_slip: float = Field(default=0.05, ge=0, description="hook offset of a slip, m")
+    brace_scale: float = Field(default=3.0, ge=0, description="hook placement error scale", le=1000)
+    brace_slip: float = Field(default=0.05, ge=0, description="hook offset of a slip, m", le=10)
     brace_release_share: float = Field(
-        default=0.2, ge=0, le=1, description="most of a brace's time spent releasing "
-        "another node first"
+        default=0.2,
+        ge=0,
+        le=1,
+        description="most of a brace's time spent releasing another node first",
     )
     brace_grasp_share: float = Field(
         default=0.4, ge=0, le=1, description="most of a brace's time spent grasping the node"
     )
-    dock_scale: float = Field(default=1.0, ge=0, description="tip placement error scale")
+    dock_scale: float = Field(default=1.0, ge=0, description="tip placement error scale", le=1000)
     dock_slip: float = Field(
-        default=2.5, ge=0, description="lateral error of a slip, in latch lateral tolerances"
+        default=2.5,
+        ge=0,
+        description="lateral error of a slip, in latch lateral tolerances",
+        le=100,
     )
     dock_press_time: float = Field(
-        default=0.3, ge=0, description="s of a dock's time kept for pressing home"
+        default=0.3, ge=0, description="s of a dock's time kept for pressing home", le=3600
     )
     dock_transport_time: float = Field(
-        default=0.5, gt=0, description="shortest time an operator transports the beam, s"
+        default=0.5, gt=0, description="shortest time an operator transports the beam, s", le=3600
     )
-    move_scale: float = Field(default=10.0, ge=0, description="clutter perception error scale")
+    move_scale: float = Field(
+        default=10.0, ge=0, description="clutter perception error scale", le=1000
+    )
     move_slip: float = Field(
-        default=0.3, ge=0, description="a slip's waypoint this far toward the nearest clutter, m"
+        default=0.3,
+        ge=0,
+        description="a slip's waypoint this far toward the nearest clutter, m",
+        le=10,
     )
 
 
@@ -291,9 +350,12 @@ class HandoffSettings(_Model):
     switch-in, is the operator profile's ``switch_in_time``.)"""
 
     re_engage_time: float = Field(
-        default=3.0, ge=0, description="s the robot takes, after the operator had an agent, to "
+        default=3.0,
+        ge=0,
+        description="s the robot takes, after the operator had an agent, to "
         "re-localise and re-plan before it acts autonomously again: the eye's five 0.4 s frames "
-        "to re-estimate what the operator moved, and a second to re-plan and confirm"
+        "to re-estimate what the operator moved, and a second to re-plan and confirm",
+        le=3600,
     )
 
 

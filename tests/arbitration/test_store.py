@@ -337,9 +337,9 @@ def test_file_store_keeps_its_data_when_reopened(tmp_path):
         assert s.integrity_check() == "ok"
     raw = sqlite3.connect(path)
     assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 2
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 3
     tables = {r[0] for r in raw.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-    assert tables == {"trials", "attempts"}
+    assert tables == {"trials", "attempts", "runs"}
     raw.close()
 
 

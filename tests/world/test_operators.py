@@ -68,7 +68,7 @@ def test_unknown_skill_is_refused_naming_the_field():
 def test_negative_mass_is_refused_naming_the_field():
     data = yaml.safe_load(yaml.safe_dump(GOOD))
     data["novice"]["hand_mass"] = -2.0
-    assert _errors(data) == ["novice.hand_mass: must be > 0"]
+    assert _errors(data) == ["novice.hand_mass: must be >= 0.01"]
 
 
 @pytest.mark.parametrize(
