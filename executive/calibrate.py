@@ -13,6 +13,8 @@ from __future__ import annotations
 import os
 
 from executive.errors import BadInput
+from executive.examples import default_profiles
+from executive.outputs import check_output, starts_with
 from executive.run import RunSpec, open_store, run_once
 from trees.plan import load_plan
 
@@ -28,6 +30,14 @@ def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
     directory = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
         raise BadInput(f"{out}: cannot write there")
+    # The data is written aside and renamed into place (export_jsonl), over
+    # nothing the command reads and over no file of another kind.
+    check_output(
+        out,
+        "calibration data",
+        {"mission": plan.path, "operator profile": default_profiles()},
+        is_own_kind=starts_with(b"{"),
+    )
     statuses: dict[str, int] = {}
     with open_store(None, plan, calibrate=False) as store:
         for i in range(runs):

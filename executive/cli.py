@@ -4,7 +4,8 @@ Each product command is a small function from parsed arguments to an exit
 status; the lab's commands (sweep, study, bench) keep their arguments and
 handlers beside their code in executive/lab/, and are imported only when
 named. Bad input is reported as located messages on stderr with exit 2,
-never as a traceback; Ctrl-C exits 130.
+never as a traceback; Ctrl-C exits 130 wherever it comes; a closed pipe
+(`executive ... | head`) ends quietly with exit 0.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import os
 import sys
 from collections.abc import Callable
 
+from executive import argtypes
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from trees.errors import MissionError
 
@@ -44,12 +46,18 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from executive.examples import resolve_mission
-    from executive.run import RunSpec, run_once
+    from executive.run import RunCrashed, RunSpec, run_once
 
     spec = RunSpec(
         resolve_mission(args.mission), seed=args.seed, operator=args.operator, policy=args.policy
     )
-    result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
+    try:
+        result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
+    except RunCrashed as exc:
+        if exc.bad_input:
+            raise BadInput(str(exc)) from None
+        print(f"executive run: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     print(result.summary.text())
     if result.status == "INTERRUPTED":
         print("interrupted: the log and the store are intact", file=sys.stderr)
@@ -71,6 +79,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         raise BadInput(str(exc)) from None
     if log.damage:
         print(f"{log.damage}: read up to here", file=sys.stderr)
+    if args.plot:
+        check_plot_path(args.plot, inputs={"log": args.log})
     if args.at is not None:
         if args.json:
             print(inspection.state_json(log, args.at))
@@ -91,6 +101,9 @@ def _inspect_learning(args: argparse.Namespace) -> int:
 
     if not (args.operator and args.plot):
         raise BadInput("a learning curve needs --store, --operator and --plot FILE.png")
+    if not os.path.isfile(args.store):  # opening would create an empty store
+        raise BadInput(f"{args.store}: no such model store")
+    check_plot_path(args.plot, inputs={"store": args.store})
     agent = args.skill.split(".", 1)[0]
     try:
         store = ModelStore(args.store)
@@ -100,6 +113,22 @@ def _inspect_learning(args: argparse.Namespace) -> int:
         n = inspection.plot_learning(store, args.operator, agent, args.skill, args.plot)
     print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
     return EXIT_OK
+
+
+PLOT_FORMATS = (".png", ".svg", ".pdf")
+
+
+def check_plot_path(path: str, inputs: dict[str, str | None]) -> None:
+    """A plot goes to a file of a format we write, in a folder that exists,
+    never over a file the command reads."""
+    from executive.outputs import check_output
+
+    if os.path.splitext(path)[1].lower() not in PLOT_FORMATS:
+        raise BadInput(f"{path}: a plot is written as {', '.join(PLOT_FORMATS)}: name the file so")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise BadInput(f"{path}: the folder {folder} does not exist")
+    check_output(path, "plot", inputs)
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
@@ -123,6 +152,8 @@ def cmd_show(args: argparse.Namespace) -> int:
     print(render_plan(load_plan(resolve_mission(args.mission)), args.format), end="")
     return EXIT_OK
 
+
+MAX_CALIBRATION_RUNS = 100_000
 
 LAB_COMMANDS = {  # executive/lab/NAME.py has add_arguments(parser) and command(args)
     "sweep": "Monte Carlo comparison of policies on common seeds",
@@ -153,7 +184,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("unicode", "ascii", "dot"), default="unicode")
     p = command("run", cmd_run, "run one mission headless and print a summary")
     p.add_argument("mission", metavar="MISSION")
-    p.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="the run's seed (default 0)")
     p.add_argument(
         "--operator",
         default="novice",
@@ -164,28 +195,47 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         default=None,
         help="principled, full, autonomous, operator, threshold:K, oracle (default: the mission's)",
     )
-    p.add_argument("--log", metavar="PATH", help="write the JSON-lines log here")
+    p.add_argument(
+        "--log", type=argtypes.path, metavar="PATH", help="write the JSON-lines log here"
+    )
     p.add_argument(
         "--store",
+        type=argtypes.path,
         metavar="PATH",
         help="a model store file kept across runs (default: fresh, in memory)",
     )
     p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
     p.add_argument("log", nargs="?", metavar="LOG")
     p.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
-    p.add_argument("--at", type=float, metavar="T", help="the tree's state at simulated time T")
+    p.add_argument(
+        "--at", type=argtypes.finite, metavar="T", help="the tree's state at simulated time T"
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.add_argument("--plot", metavar="FILE.png", help="a timeline of who did each task when")
-    p.add_argument("--store", metavar="PATH", help="with --operator: plot a learning curve")
+    p.add_argument(
+        "--plot",
+        type=argtypes.path,
+        metavar="FILE.png",
+        help="a timeline of who did each task when (.png, .svg or .pdf)",
+    )
+    p.add_argument(
+        "--store", type=argtypes.path, metavar="PATH", help="with --operator: plot a learning curve"
+    )
     p.add_argument("--operator", help="the operator whose learning curve to plot")
     p.add_argument("--skill", default="manipulator.dock", help="skill of the learning curve")
     p = command(
         "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
     )
     p.add_argument("mission", metavar="MISSION")
-    p.add_argument("--runs", type=int, required=True, help="how many autonomous missions")
-    p.add_argument("--out", required=True, metavar="FILE", help="JSON-lines output")
-    p.add_argument("--seed", type=int, default=1000, help="first seed (default 1000)")
+    p.add_argument(
+        "--runs",
+        type=argtypes.count(MAX_CALIBRATION_RUNS),
+        required=True,
+        help=f"how many autonomous missions (at most {MAX_CALIBRATION_RUNS:,})",
+    )
+    p.add_argument(
+        "--out", type=argtypes.path, required=True, metavar="FILE", help="JSON-lines output"
+    )
+    p.add_argument("--seed", type=argtypes.seed, default=1000, help="first seed (default 1000)")
     from executive import examples
 
     examples.add_arguments(
@@ -202,21 +252,24 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    parser = build_parser(selected=argv[0] if argv else None)
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_OK
+    command = argv[0] if argv else None
     try:
-        return args.handler(args)
+        parser = build_parser(selected=command)
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_OK
+        status: int = args.handler(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
+        return status
     except MissionError as exc:
         print(exc, file=sys.stderr)
         return EXIT_BAD_INPUT
     except BadInput as exc:
-        print(f"executive {args.command}: {exc}", file=sys.stderr)
+        print(f"executive {command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"executive {args.command}: interrupted", file=sys.stderr)
+        print(f"executive{' ' + command if command else ''}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         # The reader went away (`executive ... | head`): nothing more to say to
