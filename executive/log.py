@@ -43,6 +43,7 @@ class JsonlLog:
 
     def __init__(self, path: str):
         self.path = path
+        self.failure: LogWriteError | None = None
         try:
             self._file = open(path, "w", encoding="utf-8")  # noqa: SIM115 (closed in close())
         except OSError as exc:
@@ -53,22 +54,30 @@ class JsonlLog:
             self._file.write(encode(event) + "\n")
             self._file.flush()
         except OSError as exc:
-            raise LogWriteError(f"{self.path}: cannot write the log: {exc.strerror}") from None
+            raise self._failed(exc) from None
 
     def flush(self) -> None:
         try:
             self._file.flush()
             os.fsync(self._file.fileno())
         except OSError as exc:
-            raise LogWriteError(f"{self.path}: cannot write the log: {exc.strerror}") from None
+            raise self._failed(exc) from None
+
+    def _failed(self, exc: OSError) -> LogWriteError:
+        self.failure = LogWriteError(f"{self.path}: cannot write the log: {exc.strerror}")
+        return self.failure
 
     def close(self) -> None:
-        if not self._file.closed:
-            try:
+        """Flush and close; a log whose writing failed already (and said
+        so) is closed without trying again."""
+        if self._file.closed:
+            return
+        try:
+            if self.failure is None:
                 self.flush()
-            finally:
-                with contextlib.suppress(OSError):  # the error was reported by flush
-                    self._file.close()
+        finally:
+            with contextlib.suppress(OSError):
+                self._file.close()
 
 
 @dataclass

@@ -3,6 +3,10 @@ distributed cluster. Both take chunks of work units and yield each chunk's
 result as it finishes, in completion order, keeping only a bounded number
 of chunks in flight so the driver's memory does not grow with the sweep.
 
+A local worker dies with its driver, even a driver killed with `kill -9`:
+the kernel signals it when its parent dies (Linux's PR_SET_PDEATHSIG), and
+a watchdog thread ends it when its parent process changes (elsewhere).
+
 An engine never decides what a result is: the worker function is a plain
 module-level function of its chunk, so the same chunk gives the same result
 on either engine and with any number of workers.
@@ -11,8 +15,13 @@ on either engine and with any number of workers.
 from __future__ import annotations
 
 import concurrent.futures
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
@@ -45,6 +54,30 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
 
 
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+WATCHDOG_SECONDS = 1.0
+
+
+def die_with_parent(parent: int) -> None:
+    """Worker initializer: end this process when `parent` is gone."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # the watchdog below still ends it
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(WATCHDOG_SECONDS)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
 class LocalEngine:
     """A process pool on this machine."""
 
@@ -53,7 +86,10 @@ class LocalEngine:
     def __init__(self, workers: int | None = None):
         self.workers = workers or default_workers()
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context("fork")
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("fork"),
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
         )
 
     def map_unordered(self, fn: Callable[[Any], Any], chunks: Iterable[Any]) -> Iterator[Any]:

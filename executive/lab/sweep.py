@@ -14,6 +14,11 @@ chunk's rows are appended to `DIR/runs.jsonl` at once and flushed to disk,
 so a killed sweep keeps every unit it finished. `resume` reads that file,
 drops a unit cut short by the kill, and runs only the units that are
 missing. The aggregation (executive/lab/report.py) reads the file back.
+
+A damaged results file (a garbage, blank or NUL line, a row missing a key)
+is read up to the damage by --resume, which says where it is and keeps the
+damaged file aside; a damaged `sweep.json` is refused with its place. A sweep
+has limits (`MAX_RUNS`, `MAX_CAMPAIGN`, `MAX_MISSIONS`), named when refused.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from executive import argtypes
 from executive.errors import EXIT_OK, BadInput
 
 if TYPE_CHECKING:
@@ -41,6 +47,11 @@ SPEC_FILE = "sweep.json"
 # What must agree for --resume to extend an existing sweep. The mission is
 # pinned by its content, not its path, so a sweep resumes in another checkout.
 PINNED = ("mission_sha256", "seed", "campaign")
+MAX_RUNS = 100_000  # campaigns per (policy, operator)
+MAX_CAMPAIGN = 1_000  # missions per campaign
+MAX_MISSIONS = 10_000_000  # of the whole sweep
+MAX_ROW_BYTES = 64 * 1024  # a row is ~500 bytes
+ROW_KEYS = {"campaign": int, "mission": int, "policy": str, "operator": str, "status": str}
 
 
 @dataclass(frozen=True)
@@ -138,10 +149,20 @@ def check_spec(spec: SweepSpec) -> None:
     from executive.run import load_operator, policy_for
     from trees.plan import load_plan
 
-    if spec.runs < 1:
-        raise BadInput(f"--runs must be at least 1, got {spec.runs}")
-    if spec.campaign < 1:
-        raise BadInput(f"--campaign must be at least 1, got {spec.campaign}")
+    for option, value, limit in (
+        ("runs", spec.runs, MAX_RUNS),
+        ("campaign", spec.campaign, MAX_CAMPAIGN),
+    ):
+        if not 1 <= value <= limit:
+            raise BadInput(
+                f"--{option} must be at least 1 and at most {limit:,} (the limit), got {value}"
+            )
+    missions = spec.runs * spec.campaign * len(spec.policies) * len(spec.operators)
+    if missions > MAX_MISSIONS:
+        raise BadInput(
+            f"the sweep would run {missions:,} missions (runs x campaign x policies x "
+            f"operators), more than the limit of {MAX_MISSIONS:,}"
+        )
     if not spec.policies:
         raise BadInput("--policies needs at least one policy")
     if not spec.operators:
@@ -159,23 +180,78 @@ def check_spec(spec: SweepSpec) -> None:
 # -- the results file -------------------------------------------------------
 
 
+class DamagedRows(ValueError):
+    """A results file with a damaged line; `rows` are the whole ones before it."""
+
+    def __init__(self, message: str, rows: list[dict], lines: int):
+        super().__init__(message)
+        self.rows = rows
+        self.lines = lines  # how many lines the rows came from
+
+
 def read_rows(path: str) -> Iterator[dict]:
-    """The rows of a results file; a last line cut short by a kill is skipped."""
+    """The rows of a results file; a last line cut short by a kill is
+    skipped. DamagedRows at a damaged line."""
+    yield from _rows(path)[0]
+
+
+def _rows(path: str) -> tuple[list[dict], int]:
+    """The whole rows of a results file and how many lines they took (a
+    cut-off last line is not counted); DamagedRows at a damaged line."""
+    rows: list[dict] = []
     if not os.path.exists(path):
-        return
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            if not line.endswith("\n"):
-                return  # the write in progress when the sweep was killed
-            yield json.loads(line)
+        return rows, 0
+    with open(path, "rb") as f:
+        number = 0
+        while True:
+            raw = f.readline(MAX_ROW_BYTES + 1)
+            if not raw:
+                return rows, number
+            number += 1
+            if not raw.endswith(b"\n") and len(raw) <= MAX_ROW_BYTES:
+                return rows, number - 1  # the write in progress when the sweep was killed
+            problem = _row_problem(raw)
+            if problem is None:
+                rows.append(json.loads(raw))
+                continue
+            raise DamagedRows(f"{path}:{number}: {problem}", rows, number - 1)
+
+
+def _row_problem(raw: bytes) -> str | None:
+    if len(raw) > MAX_ROW_BYTES:
+        return f"a line longer than {MAX_ROW_BYTES:,} bytes"
+    try:
+        row = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        return "damaged line (nested too deeply)"
+    except (UnicodeDecodeError, ValueError):
+        return "damaged line (not a JSON row)" if raw.strip() else "a blank line"
+    if not isinstance(row, dict):
+        return "damaged line (not a JSON object)"
+    for key, kind in ROW_KEYS.items():
+        value = row.get(key)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            return f"a row whose {key!r} is missing or not {kind.__name__}"
+    return None
 
 
 def _repair(path: str, spec: SweepSpec) -> set[tuple[int, str, str]]:
     """Make the file hold whole units only, each run once (a kill can cut a
-    chunk's write short); return the whole units."""
-    with open(path, encoding="utf-8") as f:
-        lines = f.readlines()
-    rows = [json.loads(line) for line in lines if line.endswith("\n")]
+    chunk's write short); return the whole units. A damaged line ends the
+    reading: the file as it was is kept beside as `runs.jsonl.damaged`
+    (nothing is lost), the whole units before the damage stay, and stderr
+    says where the damage is."""
+    try:
+        rows, _ = _rows(path)
+    except DamagedRows as exc:
+        rows = exc.rows
+        kept_aside = _keep_aside(path)
+        print(
+            f"{exc}: read up to here; the file as it was is kept as {kept_aside}",
+            file=sys.stderr,
+        )
+    with open(path, "rb") as f:
+        total = sum(1 for _ in f)
     missions: dict[tuple, set[int]] = {}
     for row in rows:
         missions.setdefault(unit_key(row), set()).add(int(row["mission"]))
@@ -186,14 +262,53 @@ def _repair(path: str, spec: SweepSpec) -> set[tuple[int, str, str]]:
         if key[:3] in whole and key not in seen:
             seen.add(key)
             kept.append(row)
-    if len(kept) != len(lines):
-        temporary = path + ".repair"
-        with open(temporary, "w", encoding="utf-8") as out:
-            out.write("".join(json.dumps(row) + "\n" for row in kept))
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(temporary, path)
+    if len(kept) != total:
+        _write_atomically(path, "".join(json.dumps(row) + "\n" for row in kept))
     return whole
+
+
+def _keep_aside(path: str) -> str:
+    """A copy of `path` at the first free `path.damaged[.N]`."""
+    target, n = path + ".damaged", 1
+    while os.path.exists(target):
+        n += 1
+        target = f"{path}.damaged.{n}"
+    with open(path, "rb") as source, open(target, "xb") as copy:
+        copy.write(source.read())
+    return target
+
+
+def _write_atomically(path: str, text: str) -> None:
+    """Write `text` aside, then rename it over `path`: a kill leaves the old
+    file or the new one, never half of one."""
+    temporary = path + ".tmp"
+    with open(temporary, "w", encoding="utf-8") as out:
+        out.write(text)
+        out.flush()
+        os.fsync(out.fileno())
+    os.replace(temporary, path)
+
+
+def _read_spec(path: str) -> dict:
+    """The sweep.json of an earlier sweep; BadInput where it is damaged."""
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_ROW_BYTES + 1)
+    except OSError as exc:
+        raise BadInput(f"{path}: cannot read: {exc.strerror}") from None
+    if len(raw) > MAX_ROW_BYTES:
+        raise BadInput(f"{path}: larger than {MAX_ROW_BYTES:,} bytes: not a sweep's spec")
+    try:
+        before = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        raise BadInput(f"{path}:1: damaged (nested too deeply)") from None
+    except json.JSONDecodeError as exc:
+        raise BadInput(f"{path}:{exc.lineno}:{exc.colno}: damaged ({exc.msg})") from None
+    except (UnicodeDecodeError, ValueError):
+        raise BadInput(f"{path}: damaged (not UTF-8 JSON)") from None
+    if not isinstance(before, dict):
+        raise BadInput(f"{path}: damaged (not a JSON object)")
+    return before
 
 
 def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str]]:
@@ -210,8 +325,7 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
         raise BadInput(f"{out} already holds a sweep: add --resume, or choose another --out")
     done: set = set()
     if resume and os.path.exists(spec_path):
-        with open(spec_path, encoding="utf-8") as f:
-            before = json.load(f)
+        before = _read_spec(spec_path)
         for key in PINNED:
             now = _sha256(spec.mission) if key == "mission_sha256" else getattr(spec, key)
             if before.get(key) != now:
@@ -222,8 +336,8 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
                 )
     if existing:
         done = _repair(runs_path, spec)
-    with open(spec_path, "w", encoding="utf-8") as f:
-        json.dump({**spec.to_json(), "mission_sha256": _sha256(spec.mission)}, f, indent=1)
+    spec_text = json.dumps({**spec.to_json(), "mission_sha256": _sha256(spec.mission)}, indent=1)
+    _write_atomically(spec_path, spec_text)
     return [u for u in spec.units() if u not in done]
 
 
@@ -296,10 +410,15 @@ def _names(text: str, what: str) -> tuple[str, ...]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("mission", metavar="MISSION")
-    p.add_argument("--runs", type=int, required=True, help="campaigns per policy and operator")
+    p.add_argument(
+        "--runs",
+        type=int,
+        required=True,
+        help=f"campaigns per policy and operator (at most {MAX_RUNS:,})",
+    )
     p.add_argument("--policies", default=DEFAULT_POLICIES, help=f"default {DEFAULT_POLICIES}")
     p.add_argument("--operators", default=DEFAULT_OPERATORS, help=f"default {DEFAULT_OPERATORS}")
-    p.add_argument("--seed", type=int, default=0, help="the sweep's seed (default 0)")
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="the sweep's seed (default 0)")
     p.add_argument(
         "--campaign",
         type=int,
@@ -307,7 +426,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="missions in a row sharing a store, so operators learn across them (default 1)",
     )
-    p.add_argument("--out", default="sweep", metavar="DIR", help="output folder (default sweep)")
+    p.add_argument(
+        "--out",
+        type=argtypes.path,
+        default="sweep",
+        metavar="DIR",
+        help="output folder (default sweep)",
+    )
     p.add_argument("--engine", choices=("local", "dask"), default="local")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: local cluster)")
@@ -365,5 +490,3 @@ def command(args: argparse.Namespace) -> int:
         f"in {counts['wall_seconds']:.1f} s; results in {args.out}/"
     )
     return EXIT_OK
-
-
