@@ -21,6 +21,9 @@ from typing import IO, Any
 
 from arbitration.records import TrialRecord
 
+MAX_CHARS = 64 << 20  # characters; the square's calibration is 0.4 MB
+MAX_ERRORS_SHOWN = 50
+
 
 def read_trials(
     source: str | os.PathLike[str] | IO[str], run_id_prefix: str = ""
@@ -41,6 +44,9 @@ def read_trials(
         except json.JSONDecodeError as e:
             errors.append(f"{name}:{lineno}: bad JSON: {e.msg} at column {e.colno}")
             continue
+        except RecursionError:
+            errors.append(f"{name}:{lineno}: bad JSON: nested too deeply")
+            continue
         except ValueError as e:
             errors.append(f"{name}:{lineno}: {e}")
             continue
@@ -50,9 +56,12 @@ def read_trials(
             errors.append(f"{name}:{lineno}: {e}")
     if errors:
         count = len(errors)
+        shown = errors[:MAX_ERRORS_SHOWN]
+        if count > len(shown):
+            shown.append(f"... and {count - len(shown)} more")
         raise ValueError(
             f"{count} bad line{'s' if count > 1 else ''} in {name}; nothing imported:\n"
-            + "\n".join(errors)
+            + "\n".join(shown)
         )
     return records
 
@@ -94,11 +103,14 @@ def _read_lines(source: str | os.PathLike[str] | IO[str]) -> tuple[str, list[str
         name = os.fspath(source)
         try:
             with open(source, encoding="utf-8") as f:
-                return name, f.read().split("\n")
+                text = f.read(MAX_CHARS + 1)
         except OSError as e:
             raise ValueError(f"{name}: cannot read: {e.strerror}") from None
         except UnicodeDecodeError as e:
             raise ValueError(f"{name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+        if len(text) > MAX_CHARS:
+            raise ValueError(f"{name}: larger than {MAX_CHARS:,} characters: refused unread")
+        return name, text.split("\n")
     stream_name = getattr(source, "name", None)
     name = stream_name if isinstance(stream_name, str) else "<stream>"
     if isinstance(source, io.TextIOBase) or hasattr(source, "read"):

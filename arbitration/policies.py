@@ -355,7 +355,7 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
         return OraclePolicy()
     if name.startswith("threshold:"):
         k = name.removeprefix("threshold:")
-        if not k.isdigit():
+        if not (k.isascii() and k.isdigit()):
             raise ValueError(f"policy {name!r}: K in threshold:K must be a whole number >= 0")
         return FixedPolicy(name, int(k))
     raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(POLICY_NAMES)}")
