@@ -176,6 +176,9 @@ class ModelStore:
             raise ValueError(f"{self.path}: cannot open the model store: {e}") from None
         try:
             self._open(conn)
+        except UnicodeDecodeError:  # SQLite's message quotes damaged schema bytes
+            conn.close()
+            raise ValueError(f"{self.path}: damaged model store (its schema is garbled)") from None
         except ValueError:
             conn.close()
             raise
@@ -266,14 +269,15 @@ class ModelStore:
         return version
 
     def _check_rows(self, conn: sqlite3.Connection) -> None:
-        """Refuse a damaged file: SQLite's quick check, then the first row
-        of each table that breaks what the schema's CHECKs say."""
-        problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
-        if problems != ["ok"]:
-            raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
+        """Refuse a damaged file: the first row of each table that breaks
+        what the schema's CHECKs say (named, so it can be mended), then
+        SQLite's quick check of the whole file."""
         for table, query in _IMPOSSIBLE_ROWS:
-            cursor = conn.execute(query)
-            row = cursor.fetchone()
+            try:
+                cursor = conn.execute(query)
+                row = cursor.fetchone()
+            except sqlite3.DatabaseError:
+                break  # the file itself is damaged: the quick check says how
             if row is not None:
                 names = [d[0] for d in cursor.description]
                 values = ", ".join(f"{n}={v!r}" for n, v in zip(names[1:], row[1:], strict=True))
@@ -281,6 +285,12 @@ class ModelStore:
                     f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
                     f"({values})"
                 )
+        try:
+            problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
+        except sqlite3.DatabaseError as exc:
+            problems = [str(exc)]
+        if problems != ["ok"]:
+            raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
 
     def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting

@@ -30,6 +30,8 @@ _PLAIN_TAGS = {
     "tag:yaml.org,2002:bool",
     "tag:yaml.org,2002:null",
 }
+_NULL_TAG = "tag:yaml.org,2002:null"
+_NULLS = {"", "~", "null", "Null", "NULL"}
 _MAP_TAG = "tag:yaml.org,2002:map"
 _SEQ_TAG = "tag:yaml.org,2002:seq"
 
@@ -97,6 +99,9 @@ class _Builder:
             return [self.build(item, (*path, i)) for i, item in enumerate(node.value)]
         if node.tag not in _PLAIN_TAGS:
             self.fail(node, f"tag {node.tag} is not allowed: only plain YAML data")
+            return None
+        if node.tag == _NULL_TAG and node.value not in _NULLS:  # `!!null x` drops the x
+            self.fail(node, f"cannot read {node.value!r} as null (tag !!null)")
             return None
         try:
             return self.loader.construct_object(node)
