@@ -198,9 +198,9 @@ class _Shape:
                 and isinstance(node.get("id"), str)
                 and isinstance(node.get("name"), str)
                 and isinstance(node.get("kind"), str)
-                and (node.get("parent") is None or isinstance(node.get("parent"), str))
+                and (node.get("parent", 0) is None or isinstance(node.get("parent"), str))
             ):
-                return f"node {i} of the header's tree lacks a string id, name or kind"
+                return f"node {i} of the header's tree lacks a string id, parent, name or kind"
             parent, node_id = node["parent"], node["id"]
             if node_id in self.depth:
                 return f"node {node_id!r} is twice in the header's tree"

@@ -1,0 +1,290 @@
+"""Classes of failure the executive once met with data loss, a traceback or
+a hang, each now a clean answer: a write over a file the command reads, a
+crash, a clock that cannot advance, a profile without a skill, bad seeds,
+counts and times, a full disk, and damaged logs read up to the damage."""
+
+from __future__ import annotations
+
+import json
+import random
+import shutil
+from pathlib import Path
+
+import pytest
+
+from executive.cli import main
+from executive.log import MAX_TREE_DEPTH, read_log
+from executive.run import RunCrashed, RunSpec, run_once
+from trees.runtime import TreeRunner
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = ROOT / "missions" / "square.yaml"
+
+
+@pytest.fixture
+def workdir(tmp_path: Path) -> Path:
+    """A copy of the square mission with its calibration data and a store."""
+    shutil.copy(SQUARE, tmp_path / "square.yaml")
+    shutil.copytree(ROOT / "missions" / "calibration", tmp_path / "calibration")
+    shutil.copy(ROOT / "missions" / "operators.yaml", tmp_path / "operators.yaml")
+    return tmp_path
+
+
+@pytest.fixture(scope="module")
+def good_log(tmp_path_factory) -> Path:
+    log = tmp_path_factory.mktemp("log") / "run.jsonl"
+    assert main(["run", str(SQUARE), "--seed", "3", "--log", str(log)]) in (0, 1)
+    return log
+
+
+# -- a write never destroys a file the command reads or keeps ------------------
+
+
+@pytest.mark.parametrize(
+    "target", ["store", "store-wal", "mission", "calibration", "operators", "other"]
+)
+def test_the_log_never_overwrites_an_input_or_another_kind_of_file(workdir, target, capsys):
+    store = workdir / "s.db"
+    assert main(["run", str(workdir / "square.yaml"), "--store", str(store)]) in (0, 1)
+    (workdir / "notes.txt").write_text("precious\n")
+    path = {
+        "store": store,
+        "store-wal": Path(f"{store}-wal"),
+        "mission": workdir / "square.yaml",
+        "calibration": workdir / "calibration" / "square.jsonl",
+        "operators": workdir / "operators.yaml",
+        "other": workdir / "notes.txt",
+    }[target]
+    before = path.read_bytes() if path.exists() else None
+    status = main([
+        "run", str(workdir / "square.yaml"), "--store", str(store), "--log", str(path),
+        "--operator", f"{workdir / 'operators.yaml'}:novice",
+    ])  # fmt: skip
+    assert status == 2
+    assert (path.read_bytes() if path.exists() else None) == before
+    err = capsys.readouterr().err
+    assert f"{path}:" in err and "Traceback" not in err
+
+
+def test_a_log_may_replace_an_earlier_log(workdir, good_log):
+    log = workdir / "again.jsonl"
+    shutil.copy(good_log, log)
+    assert main(["run", str(workdir / "square.yaml"), "--log", str(log)]) in (0, 1)
+    assert read_log(str(log)).damage is None
+
+
+def test_calibrate_never_writes_over_the_mission(workdir, capsys):
+    mission = workdir / "square.yaml"
+    before = mission.read_bytes()
+    assert main(["calibrate", str(mission), "--runs", "1", "--out", str(mission)]) == 2
+    assert mission.read_bytes() == before
+
+
+def test_a_full_disk_is_bad_input_not_a_traceback(capsys):
+    if not Path("/dev/full").exists():
+        pytest.skip("no /dev/full on this system")
+    assert main(["run", str(SQUARE), "--log", "/dev/full"]) == 2
+    assert "/dev/full: cannot write the log: No space left on device" in capsys.readouterr().err
+
+
+# -- how a run ends ------------------------------------------------------------
+
+
+class Exploding(TreeRunner):
+    def __init__(self, after: int):
+        self.steps, self.after = 0, after
+
+    def step(self, world):
+        self.steps += 1
+        if self.steps > self.after:
+            raise RuntimeError("the physics gave up")
+        super().step(world)
+
+
+def test_a_crash_ends_the_log_crashed_with_the_error(tmp_path):
+    log = tmp_path / "run.jsonl"
+    with pytest.raises(RunCrashed) as caught:
+        run_once(RunSpec(str(SQUARE)), log_path=str(log), tree_runner=Exploding(200))
+    assert "RuntimeError: the physics gave up" in str(caught.value)
+    assert str(log) in str(caught.value)
+    end = json.loads(log.read_text().splitlines()[-1])
+    assert end["event"] == "end" and end["status"] == "CRASHED"
+    assert end["error"].startswith("RuntimeError: the physics gave up (test_hardening.py:")
+    assert read_log(str(log)).damage is None
+
+
+def test_a_normal_end_has_no_error_key(good_log):
+    end = json.loads(good_log.read_text().splitlines()[-1])
+    assert end["status"] in ("SUCCESS", "FAILURE") and "error" not in end
+
+
+class Frozen(TreeRunner):
+    """A world whose clock never moves (a step too small for its float)."""
+
+    def step(self, world):
+        pass
+
+
+def test_a_clock_that_cannot_advance_ends_the_run_with_a_clear_error(tmp_path):
+    log = tmp_path / "run.jsonl"
+    result = run_once(RunSpec(str(SQUARE)), log_path=str(log), tree_runner=Frozen())
+    assert result.status == "FAILURE"
+    stalled = [json.loads(x) for x in log.read_text().splitlines() if '"stalled"' in x]
+    assert "the simulated clock does not advance" in stalled[0]["reason"]
+
+
+def test_a_step_budget_ends_a_run_that_outlasts_its_time(tmp_path):
+    result = run_once(RunSpec(str(SQUARE), max_sim_time=5.0))
+    assert result.status == "FAILURE" and result.sim_time <= 5.2
+
+
+def test_an_operator_profile_without_a_skill_of_the_mission_is_refused(tmp_path, capsys):
+    profile = tmp_path / "ops.yaml"
+    profile.write_text(
+        "solo:\n  skills:\n    manipulator:\n      dock:\n"
+        "        curve: {family: log, a: -1.0, b: 30.0, floor: 5.0}\n"
+    )
+    assert main(["run", str(SQUARE), "--operator", f"{profile}:solo"]) == 2
+    err = capsys.readouterr().err
+    assert f"{profile}: operator profile 'solo' has no " in err and "eye.acquire" in err
+
+
+# -- arguments -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", str(SQUARE), "--seed", "-1"],
+        ["run", str(SQUARE), "--seed", "1e3"],
+        ["run", str(SQUARE), "--seed", "٣"],
+        ["run", str(SQUARE), "--seed", str(2**64)],
+        ["calibrate", str(SQUARE), "--runs", "1", "--out", "x.jsonl", "--seed", "-1"],
+        ["sweep", str(SQUARE), "--runs", "1", "--seed", "-1"],
+        ["run", str(SQUARE), "--store", ""],
+        ["run", str(SQUARE), "--log", " "],
+        ["inspect", "x.jsonl", "--at", "nan"],
+        ["inspect", "x.jsonl", "--at", "inf"],
+        ["calibrate", str(SQUARE), "--runs", "100000000", "--out", "x.jsonl"],
+    ],
+)
+def test_bad_arguments_exit_2_naming_the_option(argv, capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(argv)
+    assert caught.value.code == 2
+    err = capsys.readouterr().err
+    option = next(a for a in argv if a.startswith("--") and argv.index(a) >= 2 and a != "--out")
+    assert "Traceback" not in err and "argument" in err
+    assert option in err or "--runs" in err
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--plot", "{dir}/missing/x.png"], "does not exist"),
+        (["--plot", "{dir}/x.gif"], "a plot is written as .png, .svg, .pdf"),
+        (["--plot", "{dir}"], "a plot is written as"),
+        (["--plot", "{log}.png", "--at", "1"], None),
+    ],
+)
+def test_inspect_checks_its_plot_path_before_anything(good_log, tmp_path, extra, message, capsys):
+    argv = ["inspect", str(good_log)] + [
+        e.format(dir=tmp_path, log=tmp_path / "t") for e in extra
+    ]
+    status = main(argv)
+    err = capsys.readouterr().err
+    if message is None:
+        assert status == 0 and (tmp_path / "t.png").exists()
+    else:
+        assert status == 2 and message in err
+
+
+def test_inspect_never_creates_a_store(tmp_path, capsys):
+    missing = tmp_path / "missing.db"
+    argv = ["inspect", "--store", str(missing), "--operator", "novice", "--plot", "x.png"]
+    assert main(argv) == 2
+    assert not missing.exists() and "no such model store" in capsys.readouterr().err
+
+
+# -- damaged logs --------------------------------------------------------------
+
+
+def damaged(lines: list[str], rng: random.Random) -> str:
+    """One seeded damage of a log's text: the kinds a crash, a disk or a
+    hand edit make."""
+    kind = rng.randrange(10)
+    lines = list(lines)
+    i = rng.randrange(len(lines))
+    if kind == 0:  # cut anywhere
+        text = "".join(lines)
+        return text[: rng.randrange(len(text))]
+    if kind == 1:  # flipped bytes
+        text = list("".join(lines))
+        for _ in range(rng.randint(1, 10)):
+            text[rng.randrange(len(text))] = chr(rng.choice([0, 10, 34, 44, 58, 91, 93, 123, 125, 0xFFFD]))
+        return "".join(text)
+    if kind == 2:
+        lines[i] = rng.choice(["\n", "garbage\n", "\x00\x00\n", "[]\n", "null\n", "1e999\n"])
+    elif kind == 3:
+        lines[i] = "[" * 100_000 + "]" * 100_000 + "\n"
+    elif kind == 4:  # an event without one of its keys
+        event = json.loads(lines[i])
+        event.pop(rng.choice(sorted(event)))
+        lines[i] = json.dumps(event) + "\n"
+    elif kind == 5:  # a key of the wrong type or value
+        event = json.loads(lines[i])
+        key = rng.choice(sorted(event))
+        event[key] = rng.choice(["x", None, [], {}, -1, 1e308, True, "NaN"])
+        lines[i] = json.dumps(event) + "\n"
+    elif kind == 6:  # NaN where a number was
+        lines[i] = lines[i].replace('"t":', '"t":NaN,"_":', 1)
+    elif kind == 7:  # a header whose tree is a deep chain
+        header = json.loads(lines[0])
+        header["tree"] = [
+            {"id": f"n{k}", "parent": f"n{k - 1}" if k else None, "kind": "Sequence", "name": "x"}
+            for k in range(5000)
+        ]
+        lines[0] = json.dumps(header) + "\n"
+    elif kind == 8:  # a header without its tree
+        header = json.loads(lines[0])
+        header.pop("tree")
+        lines[0] = json.dumps(header) + "\n"
+    else:  # lines out of order
+        rng.shuffle(lines)
+    return "".join(lines)
+
+
+COMMANDS = [[], ["--at", "150"], ["--at", "150", "--json"], ["--json"], ["--decisions"]]
+
+
+def test_inspect_reads_any_damaged_log_up_to_the_damage(good_log, tmp_path, capsys):
+    """The seeded fuzzer: every damage gives exit 0 (read up to it, said on
+    stderr with its line) or 2 (not a log), never a traceback."""
+    rng = random.Random(1501)
+    lines = good_log.read_text().splitlines(keepends=True)
+    outcomes = {0: 0, 2: 0}
+    for case in range(120):
+        log = tmp_path / f"d{case}.jsonl"
+        log.write_text(damaged(lines, rng), errors="surrogatepass")
+        status = main(["inspect", str(log), *COMMANDS[case % len(COMMANDS)]])
+        captured = capsys.readouterr()
+        assert status in (0, 2), (case, captured.err)
+        outcomes[status] += 1
+        if status == 2:
+            assert captured.err.startswith(f"executive inspect: {log}:"), captured.err
+        elif captured.err:
+            assert captured.err.startswith(f"{log}:") and "read up to here" in captured.err
+        assert "NaN" not in captured.out
+    assert outcomes[0] > 20 and outcomes[2] > 10  # both kinds of answer were met
+
+
+def test_a_tree_deeper_than_the_limit_is_damage(good_log, tmp_path):
+    header = json.loads(good_log.read_text().splitlines()[0])
+    header["tree"] = [
+        {"id": f"n{k}", "parent": f"n{k - 1}" if k else None, "kind": "Sequence", "name": "x"}
+        for k in range(MAX_TREE_DEPTH + 5)
+    ]
+    log = tmp_path / "deep.jsonl"
+    log.write_text(json.dumps(header) + "\n")
+    with pytest.raises(ValueError, match=f"deeper than {MAX_TREE_DEPTH} levels"):
+        read_log(str(log))
