@@ -42,7 +42,7 @@ def test_an_impossible_row_is_refused_with_the_path_and_the_row(
     filled(path, 20)
     raw = sqlite3.connect(path)
     raw.execute("PRAGMA ignore_check_constraints = ON")
-    raw.execute(f"UPDATE {table} SET {column} = {value} WHERE id IN (5, 9)")  # noqa: S608
+    raw.execute(f"UPDATE {table} SET {column} = {value} WHERE id IN (5, 9)")
     raw.commit()
     raw.close()
     with pytest.raises(ValueError) as caught:
@@ -58,9 +58,8 @@ def test_a_cut_off_store_is_refused_at_open(tmp_path, cut):
     filled(path)
     data = path.read_bytes()
     path.write_bytes(data[: int(len(data) * (1 - cut))])
-    with pytest.raises(ValueError, match=f"^{path}: "):
-        with ModelStore(path) as store:  # a store opened must read whole
-            store.trials()
+    with pytest.raises(ValueError, match=f"^{path}: "), ModelStore(path) as store:
+        store.trials()  # a store that opens must read whole
 
 
 def test_a_store_with_random_bytes_overwritten_is_refused_or_reads_whole(tmp_path):

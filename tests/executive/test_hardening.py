@@ -188,9 +188,7 @@ def test_bad_arguments_exit_2_naming_the_option(argv, capsys):
     ],
 )
 def test_inspect_checks_its_plot_path_before_anything(good_log, tmp_path, extra, message, capsys):
-    argv = ["inspect", str(good_log)] + [
-        e.format(dir=tmp_path, log=tmp_path / "t") for e in extra
-    ]
+    argv = ["inspect", str(good_log)] + [e.format(dir=tmp_path, log=tmp_path / "t") for e in extra]
     status = main(argv)
     err = capsys.readouterr().err
     if message is None:
@@ -221,7 +219,9 @@ def damaged(lines: list[str], rng: random.Random) -> str:
     if kind == 1:  # flipped bytes
         text = list("".join(lines))
         for _ in range(rng.randint(1, 10)):
-            text[rng.randrange(len(text))] = chr(rng.choice([0, 10, 34, 44, 58, 91, 93, 123, 125, 0xFFFD]))
+            text[rng.randrange(len(text))] = chr(
+                rng.choice([0, 10, 34, 44, 58, 91, 93, 123, 125, 0xFFFD])
+            )
         return "".join(text)
     if kind == 2:
         lines[i] = rng.choice(["\n", "garbage\n", "\x00\x00\n", "[]\n", "null\n", "1e999\n"])

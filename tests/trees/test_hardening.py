@@ -42,9 +42,11 @@ def test_an_explicit_tag_that_fits_converts():
 def test_nesting_past_the_limit_is_refused_where_it_passes_it(shape):
     deep = shape * (MAX_DEPTH + 20) + "1"
     closing = {"[": "]", "{a: ": "}", "- ": ""}[shape] * (MAX_DEPTH + 20)
-    text = deep + closing if shape != "- " else "\n".join(
-        "  " * i + "- " for i in range(MAX_DEPTH + 20)
-    ) + "1\n"
+    text = (
+        deep + closing
+        if shape != "- "
+        else "\n".join("  " * i + "- " for i in range(MAX_DEPTH + 20)) + "1\n"
+    )
     with pytest.raises(MissionError) as caught:
         read_yaml("m.yaml", text)
     [error] = caught.value.errors
@@ -67,14 +69,21 @@ def test_a_control_character_is_reported_where_it_stands(char):
 
 
 def test_a_yaml_1_1_exponent_is_explained():
-    text = HEAD + "world: {bodies: {node_mass: 1.0e3}}\ntree: {sequence: s, children: [" + DOCK + "]}\n"
+    text = (
+        HEAD
+        + "world: {bodies: {node_mass: 1.0e3}}\ntree: {sequence: s, children: ["
+        + DOCK
+        + "]}\n"
+    )
     [error] = errors_of(text)
     assert error.startswith("m.yaml:3:29: world.bodies.node_mass:")
     assert "write 1.0e+3, the exponent with a sign" in error
 
 
 def test_a_quoted_number_gets_no_exponent_hint():
-    text = HEAD + "world: {physics: {substeps: '6'}}\ntree: {sequence: s, children: [" + DOCK + "]}\n"
+    text = (
+        HEAD + "world: {physics: {substeps: '6'}}\ntree: {sequence: s, children: [" + DOCK + "]}\n"
+    )
     [error] = errors_of(text)
     assert "exponent" not in error
 

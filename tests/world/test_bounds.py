@@ -45,7 +45,10 @@ def test_every_number_has_both_bounds_in_the_schema(model):
     unbounded = [
         path
         for path, s in leaves
-        if not ({"minimum", "exclusiveMinimum"} & s.keys() and {"maximum", "exclusiveMaximum"} & s.keys())
+        if not (
+            {"minimum", "exclusiveMinimum"} & s.keys()
+            and {"maximum", "exclusiveMaximum"} & s.keys()
+        )
     ]
     assert unbounded == []
 
