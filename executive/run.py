@@ -126,6 +126,7 @@ class RunResult:
     sim_time: float
     run_id: str
     summary: Summary
+    crane_jams: int = 0  # ground truth no robot sees: how often the crane stuck
 
 
 def versions() -> dict[str, str]:
@@ -154,7 +155,7 @@ def _installed_versions() -> dict[str, str]:
     return found
 
 
-def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> SimulatedOperator:
+def load_operator(spec: str) -> SimulatedOperator:
     """`NAME` from the bundled operators.yaml, or `FILE.yaml:NAME`; a
     MissionError locates every problem of the file."""
     if ":" in spec:
@@ -164,7 +165,7 @@ def load_operator(spec: str, seed_sequence: np.random.SeedSequence) -> Simulated
     profiles = load_operator_profiles(path)
     if name not in profiles:
         raise BadInput(f"{path}: no operator profile '{name}' (profiles: {', '.join(profiles)})")
-    return SimulatedOperator(profiles[name], name, np.random.default_rng(seed_sequence))
+    return SimulatedOperator(profiles[name], name)
 
 
 def operator_file(spec: str) -> str:
@@ -321,8 +322,10 @@ class MissionSession:
         a store file, or None for a fresh in-memory store."""
         plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
         policy = policy_for(plan, spec.policy)
-        world_seed, operator_seed = np.random.SeedSequence(spec.seed).spawn(2)
-        operator = load_operator(spec.operator, operator_seed)
+        # the world owns every draw; its seed is the first child of the run's
+        # (the operator's draws come from the world's substreams)
+        world_seed = np.random.SeedSequence(spec.seed).spawn(1)[0]
+        operator = load_operator(spec.operator)
         check_operator_skills(operator, spec.operator, plan)
         if log_path is not None:
             check_output(
@@ -376,7 +379,7 @@ class MissionSession:
                     for skill, s in plan.mission.skills.items()
                     if s.operator_prior is not None
                 },
-                takeovers=spec.takeovers,
+                takeovers=spec.takeovers and policy.operator_watches,
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,
@@ -454,7 +457,7 @@ class MissionSession:
                 status, crash = "CRASHED", exc
         if crash is not None:
             raise self.crashed(crash) from crash
-        return RunResult(status, world.now, self.runtime.run_id, self.summary)
+        return RunResult(status, world.now, self.runtime.run_id, self.summary, world.crane_jams)
 
     def crashed(self, exc: Exception) -> RunCrashed:
         logs = [r for r in self.owned if isinstance(r, JsonlLog)]
