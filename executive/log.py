@@ -25,7 +25,7 @@ from trees.events import (
 )
 
 E = TypeVar("E", bound=Event)
-MAX_LINE = 1 << 20  # bytes; a header with a tree of thousands of nodes is ~1 MB
+MAX_LINE = 16 << 20  # bytes; the header of a tree at the plan budget (20,000 nodes) is ~3 MB
 MAX_TREE_DEPTH = 200  # of a header's tree; a mission file's nesting limit gives ~30
 MAX_EVENTS = 5_000_000
 

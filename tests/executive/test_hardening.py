@@ -288,3 +288,23 @@ def test_a_tree_deeper_than_the_limit_is_damage(good_log, tmp_path):
     log.write_text(json.dumps(header) + "\n")
     with pytest.raises(ValueError, match=f"deeper than {MAX_TREE_DEPTH} levels"):
         read_log(str(log))
+
+
+@pytest.mark.slow
+def test_the_log_reader_takes_the_header_of_a_tree_at_the_plan_budget():
+    """The limits agree: the largest tree a mission may unroll to gives a
+    header line the reader takes."""
+    from executive.log import MAX_LINE
+    from trees.compiler import compile_plan, describe
+    from trees.plan import MAX_PLAN_NODES, load_plan
+
+    dock = "{task: dock_the_beam_first, skill: manipulator.dock, params: {side: 0, end: first}}"
+    count = MAX_PLAN_NODES // 1001
+    text = (
+        "mission: a_mission_name_of_some_length\nagents: [manipulator]\ntree:\n"
+        f"  repeat: outer_repeat\n  count: {count}\n  child:\n"
+        f"    repeat: inner_repeat\n    count: 1000\n    child: {dock}\n"
+    )
+    tree = describe(compile_plan(load_plan("big.yaml", text=text)))
+    assert len(tree) > 0.9 * MAX_PLAN_NODES
+    assert len(json.dumps({"event": "header", "tree": tree})) < MAX_LINE / 2

@@ -25,7 +25,7 @@ def take_back_mission(directory: Path, c: float = 1.5) -> Path:
         "manipulator.dock: {operator_prior: 60.0, context: [end]}": (
             "manipulator.dock: {operator_prior: 15.0, context: [end]}"
         ),
-        "  name: principled\n": f"  name: principled\n  take_back: {c}\n",
+        "  take_back: 2.5\n": f"  take_back: {c}\n",
         "calibration: calibration/square.jsonl": (
             f"calibration: {SQUARE.parent / 'calibration' / 'square.jsonl'}"
         ),
