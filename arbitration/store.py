@@ -338,6 +338,9 @@ class ModelStore:
             try:
                 yield conn
                 conn.execute("COMMIT")
+            except sqlite3.DatabaseError as e:
+                _rollback(conn)
+                raise self._damaged(e) from None
             except BaseException:
                 _rollback(conn)
                 raise
@@ -350,8 +353,19 @@ class ModelStore:
             conn.execute("BEGIN")
             try:
                 yield conn
+            except sqlite3.DatabaseError as e:
+                raise self._damaged(e) from None
             finally:
                 _rollback(conn)
+
+    def _damaged(self, error: sqlite3.DatabaseError) -> Exception:
+        """A damaged file found by a read or write after the open checks
+        (pages they did not reach) as a ValueError naming the store; other
+        database errors (a lock held too long) as they are."""
+        text = str(error)
+        if any(sign in text for sign in ("malformed", "corrupt", "not a database", "decode")):
+            return ValueError(f"{self.path}: damaged model store: {text}")
+        return error
 
     # ----------------------------------------------------------------- writing
 
@@ -488,8 +502,20 @@ class ModelStore:
                 self._cache.clear()
                 self._cache_version = version
             if key not in self._cache:
-                self._cache[key] = load()
+                with self._rows_of_records():
+                    self._cache[key] = load()
             return cast(_T, self._cache[key])
+
+    @contextmanager
+    def _rows_of_records(self) -> Iterator[None]:
+        """Rows that make no record (they passed the open checks one by one,
+        not as a trial: failure counts out of step) name the store."""
+        try:
+            yield
+        except ValueError as e:
+            if str(e).startswith(f"{self.path}: "):
+                raise
+            raise ValueError(f"{self.path}: damaged model store: {e}") from None
 
     def _append_to_cache(self, records: list[TrialRecord]) -> None:
         system: dict[tuple[str, str], list[tuple[Params | None, Attempt]]] = {}
@@ -710,6 +736,11 @@ class ModelStore:
                 + " ORDER BY a.trial_id, a.seq",
                 params,
             ).fetchall()
+        with self._rows_of_records():
+            return self._records_of(trial_rows, attempt_rows)
+
+    @staticmethod
+    def _records_of(trial_rows: list[Any], attempt_rows: list[Any]) -> list[TrialRecord]:
         by_trial: dict[int, list[AttemptRecord]] = {}
         for trial_id, failures, outcome, duration, t_start in attempt_rows:
             by_trial.setdefault(trial_id, []).append(

@@ -143,7 +143,7 @@ def _event_of_line(raw: bytes, where: str) -> tuple[Event | None, str | None]:
     except UnicodeDecodeError:
         return None, f"{where}: not UTF-8 text"
     try:
-        obj = json.loads(text, parse_constant=_no_constant)
+        obj = json.loads(text, parse_constant=_no_constant, parse_float=_finite)
     except RecursionError:
         return None, f"{where}: damaged line (nested too deeply)"
     except (json.JSONDecodeError, ValueError) as exc:
@@ -178,6 +178,8 @@ class _Shape:
         if isinstance(event, StatusEvent):
             if not _is_time(event.t):
                 return f"status event with t = {event.t!r}, not a time"
+            if not all(isinstance(v, str) for v in (event.node, event.to, event.from_)):
+                return "status event whose node, from or to is not a string"
             if event.node not in self.depth:
                 return f"status event of node {event.node!r}, which the header's tree lacks"
             if event.to not in STATUSES or event.from_ not in STATUSES:
@@ -185,6 +187,8 @@ class _Shape:
         elif isinstance(event, AttemptEvent):
             if not (_is_time(event.t_start) and _is_time(event.t_end)):
                 return "attempt event whose t_start or t_end is not a time"
+            if not all(isinstance(v, str) for v in (event.task.node, event.task.agent)):
+                return "attempt event whose node or agent is not a string"
         elif isinstance(event, DecisionEvent) and not _is_time(event.t):
             return f"decision event with t = {event.t!r}, not a time"
         return None
@@ -210,6 +214,13 @@ class _Shape:
             if self.depth[node_id] > MAX_TREE_DEPTH:
                 return f"the header's tree is deeper than {MAX_TREE_DEPTH} levels"
         return None
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"{text} is not a number a log holds")
+    return value
 
 
 def _no_constant(name: str) -> float:

@@ -63,8 +63,17 @@ def test_a_cut_off_store_is_refused_at_open(tmp_path, cut):
 
 
 def test_a_store_with_random_bytes_overwritten_is_refused_or_reads_whole(tmp_path):
-    rng = random.Random(15)
-    for case in range(20):
+    overwrite_and_open(tmp_path, cases=20, seed=15)
+
+
+@pytest.mark.fuzz
+def test_hundreds_of_damaged_stores(tmp_path):
+    overwrite_and_open(tmp_path, cases=400, seed=1506)
+
+
+def overwrite_and_open(tmp_path, cases: int, seed: int) -> None:
+    rng = random.Random(seed)
+    for case in range(cases):
         path = tmp_path / f"s{case}.db"
         filled(path, 100)
         data = bytearray(path.read_bytes())
@@ -76,9 +85,12 @@ def test_a_store_with_random_bytes_overwritten_is_refused_or_reads_whole(tmp_pat
         except ValueError as exc:
             assert str(exc).startswith(f"{path}: ")
             continue
-        with store:  # what opens reads without a database error
-            store.trials()
-            store.system_attempts("manipulator", "manipulator.dock")
+        with store:  # what opens reads, or names the damage it meets
+            try:
+                store.trials()
+                store.system_attempts("manipulator", "manipulator.dock")
+            except ValueError as exc:
+                assert str(exc).startswith(f"{path}: damaged model store: ")
 
 
 def test_run_ids_count_runs_and_skip_the_excluded_prefix():

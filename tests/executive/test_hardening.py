@@ -254,16 +254,29 @@ def damaged(lines: list[str], rng: random.Random) -> str:
     return "".join(lines)
 
 
+def no_constant(name: str) -> float:
+    raise AssertionError(f"{name} in --json output: not JSON")
+
+
 COMMANDS = [[], ["--at", "150"], ["--at", "150", "--json"], ["--json"], ["--decisions"]]
 
 
 def test_inspect_reads_any_damaged_log_up_to_the_damage(good_log, tmp_path, capsys):
     """The seeded fuzzer: every damage gives exit 0 (read up to it, said on
     stderr with its line) or 2 (not a log), never a traceback."""
-    rng = random.Random(1501)
+    inspect_damaged_logs(good_log, tmp_path, capsys, cases=120, seed=1501)
+
+
+@pytest.mark.fuzz
+def test_inspect_reads_thousands_of_damaged_logs(good_log, tmp_path, capsys):
+    inspect_damaged_logs(good_log, tmp_path, capsys, cases=3000, seed=15)
+
+
+def inspect_damaged_logs(good_log: Path, tmp_path: Path, capsys, cases: int, seed: int) -> None:
+    rng = random.Random(seed)
     lines = good_log.read_text().splitlines(keepends=True)
     outcomes = {0: 0, 2: 0}
-    for case in range(120):
+    for case in range(cases):
         log = tmp_path / f"d{case}.jsonl"
         log.write_text(damaged(lines, rng), errors="surrogatepass")
         status = main(["inspect", str(log), *COMMANDS[case % len(COMMANDS)]])
@@ -274,7 +287,8 @@ def test_inspect_reads_any_damaged_log_up_to_the_damage(good_log, tmp_path, caps
             assert captured.err.startswith(f"executive inspect: {log}:"), captured.err
         elif captured.err:
             assert captured.err.startswith(f"{log}:") and "read up to here" in captured.err
-        assert "NaN" not in captured.out
+        if status == 0 and "--json" in COMMANDS[case % len(COMMANDS)]:
+            json.loads(captured.out.split("\n\n")[0], parse_constant=no_constant)
     assert outcomes[0] > 20 and outcomes[2] > 10  # both kinds of answer were met
 
 

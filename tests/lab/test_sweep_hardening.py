@@ -73,9 +73,18 @@ def damage(lines: list[str], rng: random.Random) -> str:
 
 
 def test_resume_reads_any_damaged_results_up_to_the_damage(tmp_path, capsys):
-    rng = random.Random(1502)
+    resume_damaged(tmp_path, capsys, cases=80, seed=1502)
+
+
+@pytest.mark.fuzz
+def test_resume_reads_thousands_of_damaged_results(tmp_path, capsys):
+    resume_damaged(tmp_path, capsys, cases=2000, seed=15)
+
+
+def resume_damaged(tmp_path: Path, capsys, cases: int, seed: int) -> None:
+    rng = random.Random(seed)
     lines = rows_text()
-    for case in range(80):
+    for case in range(cases):
         out = tmp_path / f"s{case}"
         out.mkdir()
         (out / RUNS_FILE).write_bytes(damage(lines, rng).encode("utf-8", "surrogatepass"))
