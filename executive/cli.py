@@ -14,11 +14,15 @@ import argparse
 import importlib
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from executive import argtypes
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
-from trees.errors import MissionError
+from trees.errors import MissionError, SourceError
+
+if TYPE_CHECKING:
+    from arbitration.store import ModelStore
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -33,8 +37,20 @@ def cmd_validate(args: argparse.Namespace) -> int:
             print(exc, file=sys.stderr)
             status = EXIT_BAD_INPUT
             continue
-        print(f"{path}: ok ({len(plan.tasks())} tasks)")
+        if args.strict and plan.warnings:
+            print(MissionError(plan.warnings), file=sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        _print_warnings(plan.warnings)
+        warned = f", {len(plan.warnings)} warnings" if plan.warnings else ""
+        print(f"{path}: ok ({len(plan.tasks())} tasks{warned})")
     return status
+
+
+def _print_warnings(warnings: Sequence[SourceError]) -> None:
+    """A mission's static warnings on stderr, `path:line:col: warning: ...`."""
+    for w in warnings:
+        print(f"{w.path}:{w.line}:{w.column}: warning: {w.message}", file=sys.stderr)
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
@@ -51,8 +67,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = RunSpec(
         resolve_mission(args.mission), seed=args.seed, operator=args.operator, policy=args.policy
     )
+    seams: dict[str, object] = {"progress": sys.stderr.isatty()}
+    if args.speed is not None and not args.watch:
+        raise BadInput("--speed paces the live view: give it with --watch")
+    if args.watch:
+        from executive.watch import PacedRunner, WatchView
+
+        try:
+            runner = PacedRunner(args.speed)
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
+        seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
     try:
-        result = run_once(spec, store=args.store, log_path=args.log, progress=sys.stderr.isatty())
+        result = run_once(spec, store=args.store, log_path=args.log, **seams)
     except RunCrashed as exc:
         if exc.bad_input:
             raise BadInput(str(exc)) from None
@@ -73,8 +100,12 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         return _inspect_learning(args)
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
+    from executive.progress import Stages
+
+    stages, size = Stages("executive inspect"), _size(args.log)
     try:
-        log = read_log(args.log)
+        with stages.stage(f"reading {args.log}", size):
+            log = read_log(args.log)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     if log.damage:
@@ -88,11 +119,63 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"tree at t = {args.at:g} s")
             print(inspection.tree_text(log, inspection.state_at(log, args.at)))
     if args.plot:
-        inspection.plot_timeline(log, args.plot)
+        with stages.stage(f"drawing {args.plot}", size):
+            inspection.plot_timeline(log, args.plot)
         print(f"timeline written to {args.plot}")
-    if args.decisions or (args.at is None and not args.plot):
+    if args.attempts:
+        print(inspection.attempts_json(log) if args.json else inspection.attempts_table(log))
+    if args.decisions or (args.at is None and not args.plot and not args.attempts):
         print(inspection.decisions_json(log) if args.json else inspection.decisions_table(log))
     return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from executive import inspection
+    from executive.log import read_log
+    from executive.outputs import check_output, starts_with
+    from executive.progress import Stages
+    from executive.report_html import write_report
+
+    check_output(
+        args.out, "report", {"log": args.log, "store": args.store}, is_own_kind=starts_with(b"<!")
+    )
+    stages, size = Stages("executive report"), _size(args.log)
+    try:
+        with stages.stage(f"reading {args.log}", size):
+            log = read_log(args.log)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    if log.damage:
+        print(f"{log.damage}: read up to here", file=sys.stderr)
+    store = _open_store(args.store) if args.store is not None else None
+    try:
+        with stages.stage(f"writing {args.out}", size):
+            size = write_report(log, args.out, store, inspection.mission_prices(log))
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    finally:
+        if store is not None:
+            store.close()
+    print(f"report of {len(log.events)} events written to {args.out} ({size / 1e6:.1f} MB)")
+    return EXIT_OK
+
+
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+def _open_store(path: str) -> ModelStore:
+    from arbitration.store import ModelStore
+
+    if not os.path.exists(path):
+        raise BadInput(f"{path}: no such model store")
+    try:
+        return ModelStore(path)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _inspect_learning(args: argparse.Namespace) -> int:
@@ -178,6 +261,9 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 
     p = command("validate", cmd_validate, "check mission files; errors as path:line:col: message")
     p.add_argument("missions", nargs="+", metavar="MISSION")
+    p.add_argument(
+        "--strict", action="store_true", help="warnings are errors (exit 2 if there are any)"
+    )
     command("schema", cmd_schema, "print the JSON Schema (draft 7) of mission files")
     p = command("show", cmd_show, "print the compiled tree of a mission")
     p.add_argument("mission", metavar="MISSION")
@@ -204,9 +290,25 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         metavar="PATH",
         help="a model store file kept across runs (default: fresh, in memory)",
     )
+    p.add_argument(
+        "--watch",
+        action="store_true",
+        help="the tree, the latest decisions and attempts, redrawn live as the mission runs",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        metavar="X",
+        help="with --watch: X times real time (default: as fast as it runs)",
+    )
     p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
     p.add_argument("log", nargs="?", metavar="LOG")
     p.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
+    p.add_argument(
+        "--attempts",
+        action="store_true",
+        help="every attempt with its performer, outcome and cause",
+    )
     p.add_argument(
         "--at", type=argtypes.finite, metavar="T", help="the tree's state at simulated time T"
     )
@@ -222,6 +324,10 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     )
     p.add_argument("--operator", help="the operator whose learning curve to plot")
     p.add_argument("--skill", default="manipulator.dock", help="skill of the learning curve")
+    p = command("report", cmd_report, "one self-contained HTML page of a run, for a browser")
+    p.add_argument("log", metavar="LOG")
+    p.add_argument("-o", "--out", required=True, metavar="FILE.html", help="the page to write")
+    p.add_argument("--store", metavar="PATH", help="a model store: the operator's learning curves")
     p = command(
         "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
     )

@@ -360,6 +360,7 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
+            operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             summary = Summary(chosen_prices(plan))
             if progress:  # rich is imported only for a person at a terminal
                 from executive.progress import ProgressDisplay
@@ -380,6 +381,8 @@ class MissionSession:
                     if s.operator_prior is not None
                 },
                 takeovers=spec.takeovers and policy.operator_watches,
+                tasks=tuple(plan.tasks()),
+                task_policies={name: policy_for(plan, name) for name in plan.task_policies()},
                 switch=SwitchCosts(
                     switch_in=operator.profile.switch_in_time,
                     re_engage=plan.mission.world.handoff.re_engage_time,

@@ -23,6 +23,7 @@ from py_trees.common import Status
 from arbitration.context import ParamValue
 from arbitration.handoff import FREE, SwitchCosts
 from arbitration.human import HumanHistory, HumanTrial
+from arbitration.lookahead import Outlook, TaskAhead, WorkSpan
 from arbitration.performer import Performer
 from arbitration.policies import GroundTruth, Policy, Situation
 from arbitration.records import TrialRecord
@@ -31,6 +32,7 @@ from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
 from trees.plan import TaskPlan
 from world import TIME_EPS
+from world.conditions import observe
 from world.interface import OperatorLike, RunLike, WorldLike
 
 if TYPE_CHECKING:
@@ -56,8 +58,10 @@ class Runtime:
     events: EventStream
     run_id: str
     priors: dict[str, float] = field(default_factory=dict)  # skill -> operator prior
-    max_attempts: int = 20
-    takeovers: bool = True  # may the operator take control on their own?
+    # May the operator take control on their own? (A task's `takeover`
+    # setting can only forbid it further: `TaskPlan.takeover`.)
+    takeovers: bool = True
+    task_policies: dict[str, Policy] = field(default_factory=dict)  # tasks' own, by name
     _owner: str | None = None  # node id of the task the operator works on
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
@@ -67,10 +71,33 @@ class Runtime:
     _human_truths: dict[TruthKey, float] = field(default_factory=dict)
     switch: SwitchCosts = FREE  # what a change of an agent's performer costs
     _last: dict[str, Performer] = field(default_factory=dict)  # agent -> its last performer
+    # For a policy that reads the outlook (lookahead): the mission's tasks in
+    # tree order, those that have begun, the operator's trials of this run
+    # and since when the operator's current task has had them.
+    tasks: tuple[TaskPlan, ...] = ()
+    _begun: set[str] = field(default_factory=set)
+    _work: list[WorkSpan] = field(default_factory=list)
+    _owner_since: float = 0.0
+    _others: list[str] | None = None
+    # the system models of the tasks ahead, by (skill, context), until a
+    # system trial of the skill is recorded
+    _ahead_models: dict[tuple[str, str], SystemModel | None] = field(default_factory=dict)
 
     @property
     def now(self) -> float:
         return self.world.now
+
+    def policy_for(self, task: TaskPlan) -> Policy:
+        """The policy deciding `task`: its own, if it names one, else the run's."""
+        if task.policy is None:
+            return self.policy
+        if task.policy not in self.task_policies:
+            raise KeyError(f"task {task.id}: policy {task.policy!r} was not prepared for the run")
+        return self.task_policies[task.policy]
+
+    def observe(self, condition: str, params: Mapping[str, ParamValue]) -> bool:
+        """Does the world's `condition` (world.conditions) hold, as the team sees it?"""
+        return observe(self.world, condition, params)
 
     def reached(self, t: float) -> bool:
         """Has the simulated clock reached `t` (within the world's slack)?"""
@@ -111,6 +138,7 @@ class Runtime:
             if self._queue and self._queue[0] == node_id:
                 self._queue.popleft()
             self._owner = node_id
+            self._owner_since = self.now
             return True
         if node_id not in self._queue:
             self._queue.append(node_id)
@@ -161,6 +189,14 @@ class Runtime:
 
     def record_trials(self, trials: list[TrialRecord]) -> None:
         self.store.record_trials(trials)
+        for t in trials:
+            if t.operator is None:
+                for key in [k for k in self._ahead_models if k[0] == t.skill]:
+                    del self._ahead_models[key]
+            if t.operator is not None and t.attempts:
+                assert t.duration is not None  # filled in when the record is made
+                done = t.attempts[-1].duration if t.completed else None
+                self._work.append(WorkSpan(t.skill, t.t_start, t.duration, done))
 
     def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
@@ -208,20 +244,85 @@ class Runtime:
         but are not in the store yet (it gets a task's records at its end)."""
         agent, skill = task.agent, task.skill
         truth = None
-        if with_truth and self.policy.needs_truth:
+        if with_truth and self.policy_for(task).needs_truth:
             truth = self.ground_truth(skill, dict(task.params))
         human = self.human_history(agent, skill)
         if live_trials:
             human = human.appended(live_trials)
+        outlook = None
+        if self.policy.needs_outlook:
+            outlook = self.outlook(task, human)
         return Situation(
             failures=failures,
             system=self.system_model(agent, skill, task.context),
             human=human,
-            prior=self.prior(agent, skill),
+            prior=task.operator_prior
+            if task.operator_prior is not None
+            else self.prior(agent, skill),
             truth=truth,
             switch=self.switch,
             last=self.last_performer(agent),
+            outlook=outlook,
         )
+
+    def outlook(self, task: TaskPlan, human: HumanHistory) -> Outlook:
+        """What the lookahead reads besides: the arbitrated tasks not begun
+        yet (in tree order) with their system models, the operator's and the
+        other operators' histories of every skill, the mission's priors, the
+        operator's trials of this run and the expected wait for the operator
+        if another task has them (what the paper's N(j) leaves of its trial,
+        and the trials of the tasks queued before this one)."""
+        self._begun.add(task.id)
+        models = self._ahead_models
+        ahead = []
+        for t in self.tasks:
+            if t.mode is not None or t.id in self._begun:
+                continue
+            key = (t.skill, repr(sorted(t.context.items())) if t.context else "")
+            if key not in models:
+                models[key] = self.system_model(t.agent, t.skill, t.context)
+            ahead.append(TaskAhead(t.skill, models[key]))
+        skills = {(t.agent, t.skill) for t in self.tasks} | {(task.agent, task.skill)}
+        name = self.operator.name
+        histories = {s: self.human_history(a, s) for a, s in sorted(skills)}
+        histories[task.skill] = human
+        others = {
+            s: tuple(self.store.human_history(o, a, s) for o in self._other_operators())
+            for a, s in sorted(skills)
+        }
+        return Outlook(
+            skill=task.skill,
+            ahead=tuple(ahead),
+            histories=histories,
+            others={s: hs for s, hs in others.items() if hs},
+            priors=dict(self.priors),
+            now=self.now,
+            work=tuple(self._work),
+            wait=self._expected_wait(task.id, name),
+        )
+
+    def _other_operators(self) -> list[str]:
+        """The store's other operators, read once a run (a run adds only its
+        own operator)."""
+        if self._others is None:
+            self._others = [o for o in self.store.operators() if o != self.operator.name]
+        return self._others
+
+    def _expected_wait(self, node_id: str, operator: str) -> float:
+        if self._owner is None or self._owner == node_id:
+            return 0.0
+        by_id = {t.id: t for t in self.tasks}
+        wait = 0.0
+        for i, waiting in enumerate([self._owner, *self._queue]):
+            if waiting == node_id or waiting not in by_id:
+                break
+            t = by_id[waiting]
+            expected = self.human_history(t.agent, t.skill).prediction(self.prior(t.agent, t.skill))
+            left = expected.value or 0.0
+            if i == 0:
+                left = max(0.0, left - (self.now - self._owner_since))
+            wait += left
+        return wait
 
     def human_history(self, agent: str, skill: str) -> HumanHistory:
         return self.store.human_history(self.operator.name, agent, skill)

@@ -61,7 +61,7 @@ def system_floor(world: World, skill: str, params: dict[str, Any]) -> float:
         return s.manipulator.release_time
     if skill == "manipulator.move":
         side = int(params["side"])
-        here, there = world.station(side), world.station((side + 1) % 4)
+        here, there = world.station(side), world.station((side + 1) % world.sides)
         return (there - here).length / s.move.open_speed
     raise ValueError(f"no floor known for {skill}")
 

@@ -322,3 +322,15 @@ def test_the_log_reader_takes_the_header_of_a_tree_at_the_plan_budget():
     tree = describe(compile_plan(load_plan("big.yaml", text=text)))
     assert len(tree) > 0.9 * MAX_PLAN_NODES
     assert len(json.dumps({"event": "header", "tree": tree})) < MAX_LINE / 2
+
+
+def test_the_report_never_overwrites_its_log_or_another_kind_of_file(good_log, tmp_path, capsys):
+    log = tmp_path / "run.jsonl"
+    shutil.copy(good_log, log)
+    notes = tmp_path / "notes.txt"
+    notes.write_text("precious\n")
+    for target in (log, notes):
+        before = target.read_bytes()
+        assert main(["report", str(log), "-o", str(target)]) == 2
+        assert target.read_bytes() == before
+        assert f"{target}:" in capsys.readouterr().err
