@@ -360,8 +360,7 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
-            # fatigue reads the sim time; a partial, not a lambda: the oracle pickles the world
-            operator.attach_clock(functools.partial(getattr, world, "now"))
+            operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             summary = Summary(chosen_prices(plan))
             if progress:  # rich is imported only for a person at a terminal
                 from executive.progress import ProgressDisplay
