@@ -90,7 +90,7 @@ def test_profile_errors_are_located_and_reported_at_once():
         "  noise: 0.2\n"  # 10: no skills
     )
     errors = errors_of(text)
-    assert errors[0] == "ops.yaml:2:14: novice.hand_mass: must be > 0"
+    assert errors[0] == "ops.yaml:2:14: novice.hand_mass: must be >= 0.01"
     assert errors[1] == "ops.yaml:3:3: novice.noize: unknown field"
     assert errors[2].startswith("ops.yaml:6:7: novice.skills.manipulator.dokc: unknown skill")
     # a missing key is reported at the mapping that lacks it; the curve's
