@@ -15,7 +15,7 @@ import importlib
 import os
 import sys
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from executive import argtypes
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
@@ -45,7 +45,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
             continue
         _print_warnings(plan.warnings)
         warned = f", {len(plan.warnings)} warnings" if plan.warnings else ""
-        print(f"{path}: ok ({len(plan.tasks())} tasks{warned})")
+        count = len(plan.tasks())
+        print(f"{path}: ok ({count} task{'s' if count != 1 else ''}{warned})")
     return status
 
 
@@ -64,12 +65,12 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from executive.examples import resolve_mission
-    from executive.run import RunCrashed, RunSpec, run_once
+    from executive.run import MissionSession, RunCrashed, RunSpec
 
     spec = RunSpec(
         resolve_mission(args.mission), seed=args.seed, operator=args.operator, policy=args.policy
     )
-    seams: dict[str, object] = {"progress": sys.stderr.isatty()}
+    seams: dict[str, Any] = {"progress": sys.stderr.isatty()}
     if args.speed is not None and not args.watch:
         raise BadInput("--speed paces the live view: give it with --watch")
     if args.watch:
@@ -81,7 +82,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(str(exc)) from None
         seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
     try:
-        result = run_once(spec, store=args.store, log_path=args.log, **seams)
+        with MissionSession.prepare(spec, store=args.store, log_path=args.log, **seams) as run:
+            _print_warnings(run.plan.warnings)  # what validate warns of, before it matters
+            result = run.run()
     except RunCrashed as exc:
         if exc.bad_input:
             raise BadInput(str(exc)) from None

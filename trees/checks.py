@@ -226,8 +226,9 @@ def _model_inputs(root: PlanNode, mission: Mission, located: Located) -> Iterato
         yield located.error(
             ("mission",),
             f"no `calibration:`: the system model has no data, so the {' and '.join(names)} "
-            "policy never hands a task to the operator (each fails its attempts with 'no "
-            "system data'); make the data with `executive calibrate` and name the file here",
+            "policy never hands a task to the operator (the system attempts every task, "
+            "failures or not, until its own attempts calibrate it); make the data with "
+            "`executive calibrate` and name the file here",
             at_key=True,
         )
     priors = {k for k, s in mission.skills.items() if s.operator_prior is not None}

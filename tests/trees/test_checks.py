@@ -113,7 +113,8 @@ def test_a_missing_calibration_and_a_missing_prior_are_warnings():
     line = line_of(tree, "task: dock,", header)
     assert warnings_of(tree, header) == [
         "m.yaml:1:1: no `calibration:`: the system model has no data, so the principled policy "
-        "never hands a task to the operator (each fails its attempts with 'no system data'); "
+        "never hands a task to the operator (the system attempts every task, failures or "
+        "not, until its own attempts calibrate it); "
         "make the data with `executive calibrate` and name the file here",
         f"m.yaml:{line}:27: manipulator.dock has no operator_prior (in `skills:` or on the "
         "task): before the operator's first trial of it the policy has no estimate of their "
