@@ -198,20 +198,20 @@ class Runtime:
                 done = t.attempts[-1].duration if t.completed else None
                 self._work.append(WorkSpan(t.skill, t.t_start, t.duration, done))
 
-    def ground_truth(self, skill: str, params: dict[str, Any]) -> GroundTruth:
+    def ground_truth(self, skill: str, params: dict[str, Any], failures: int = 0) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
         trial of (skill, params) and the system model of the world's true
-        statistics for it, both simulated on copies of the world as it is
-        now (the open trial's estimation bias and failures included), cached
-        while that state lasts: per failure count of the trial, and per
-        operator practice (the live world and its generators are untouched)."""
-        failures = self.world.failures_in_trial(skill, params)
+        statistics for it after the system's `failures` in this trial, both
+        simulated on copies of the world as it is now (the open trial's
+        estimation bias included); cached per failure count and per operator
+        practice, the state the truth mostly turns on (it is simulated again
+        when either changes). The live world and its generators are untouched."""
         key: TruthKey = (skill, tuple(sorted(params.items())), failures)
         if key not in self._truths:
             seed = zlib.crc32(repr((self.world.seed, key)).encode())
             try:
                 stats = self.world.true_system_stats(
-                    skill, params, trials=self.truth_trials, seed=seed
+                    skill, params, trials=self.truth_trials, seed=seed, failures=failures
                 )
             except ValueError:  # a skill the system cannot do
                 self._truths[key] = None
@@ -244,13 +244,14 @@ class Runtime:
         but are not in the store yet (it gets a task's records at its end)."""
         agent, skill = task.agent, task.skill
         truth = None
-        if with_truth and self.policy_for(task).needs_truth:
-            truth = self.ground_truth(skill, dict(task.params))
+        policy = self.policy_for(task)
+        if with_truth and policy.needs_truth:
+            truth = self.ground_truth(skill, dict(task.params), failures)
         human = self.human_history(agent, skill)
         if live_trials:
             human = human.appended(live_trials)
         outlook = None
-        if self.policy.needs_outlook:
+        if policy.needs_outlook:
             outlook = self.outlook(task, human)
         return Situation(
             failures=failures,

@@ -204,7 +204,10 @@ class ActionRun:
 
     needs_physics: bool = False  # subclasses set it while contact dynamics matter
     wake_tick: int = 0  # World.step ticks the run from this tick on (``sleep_until``)
-    reestimates_after_failure: bool = False  # an autonomous miss makes the system look again
+    # a failed attempt that ran to its end and so saw how it missed (docking: the
+    # contact, or none where one was expected): the system corrects its estimate
+    # from it (World._reestimate); an abort, or a refusal at the start, sees nothing
+    miss_seen: bool = False
     repair: float = 0.0  # seconds at the start spent mending (ActionOutcome.repair)
     repair_detail: str = ""
 
@@ -228,7 +231,7 @@ class ActionRun:
         # every draw of this attempt comes from its own substream (World.substream),
         # keyed by the performer, the task and that performer's attempts at it so far
         self.stream_key = stream_key
-        self.rng = world.substream("attempt", *stream_key)
+        self.rng = world.substream("attempt", *stream_key)  # World.attempt_stream's
         self._watch_rng: np.random.Generator | None = None
         self.failures_before = trial.failures  # within the trial so far, ground truth
         self.t_start = world.now

@@ -191,6 +191,13 @@ class World:
             for name, child in zip(STREAMS, seq.spawn(len(STREAMS)), strict=True)
         }
 
+    def attempt_stream(
+        self, performer: str, skill: str, params: Mapping[str, Any], n: int
+    ) -> np.random.Generator:
+        """The generator of ``performer``'s ``n``-th attempt (from 0) at (skill,
+        params) in this world: what ``start`` gives that attempt (``ActionRun.rng``)."""
+        return self.substream("attempt", performer, *_key(skill, params), n)
+
     def substream(self, *key: Any) -> np.random.Generator:
         """The generator of one draw site, e.g. ``("attempt", "system", *task, 2)``:
         its own stream of the world's seed, so the same key gives the same draws
@@ -342,8 +349,8 @@ class World:
         return trial
 
     def _reestimate(self, trial: Trial) -> None:
-        """After an autonomous miss the system corrects its estimate: where the
-        contact was tells it a share (``bias_correction``) of its error."""
+        """After an autonomous miss it saw through (``ActionRun.miss_seen``) the
+        system corrects its estimate by a share (``bias_correction``) of its error."""
         trial.bias = (1.0 - self.settings.manipulator.bias_correction) * trial.bias
 
     def new_trial(self, skill: str, params: dict[str, Any] | None = None) -> None:
@@ -376,7 +383,7 @@ class World:
                 run.operator.complete_trial(run.skill)
         else:
             trial.failures += 1
-            if run.operator is None and run.reestimates_after_failure:
+            if run.operator is None and run.miss_seen:
                 self._reestimate(trial)
 
     @property
@@ -767,10 +774,13 @@ class World:
         trials: int = 50,
         seed: int = 0,
         max_attempts: int = 6,
+        failures: int | None = None,
     ) -> SystemStats:
         """Ground truth for the oracle: the autonomous attempts of ``trials`` trials
         of (skill, params) from the world's current state, the open trial's
-        included (its estimation bias and failures so far: ``failures_before``
+        included (its estimation bias, and its failures so far, or ``failures``
+        when the caller counts them otherwise, as the executive counts the
+        system's alone: ``failures_before``
         counts on from them), each until a success, a catastrophic failure or
         ``max_attempts`` more, simulated on copies; the live world (its
         generators included) is not touched. Results are as the system observes
@@ -779,7 +789,7 @@ class World:
         if not ACTIONS[skill].autonomous:
             raise ValueError(f"{skill} cannot run autonomously")
         base = self._copy_at_rest()
-        failed = base.failures_in_trial(skill, params)
+        failed = base.failures_in_trial(skill, params) if failures is None else failures
         frozen = pickle.dumps(base, pickle.HIGHEST_PROTOCOL)
         records: list[SimulatedAttempt] = []
         trial_times, trial_ok = [], 0

@@ -10,12 +10,14 @@ in ``world/skills.py`` and leaves out everything that can only add time
   the crane's brace grasps for ``grasp_time`` (a no-op check takes
   ``check_time``); releases take their ``release_time``; docking servos for
   at least ``servo_time``; the base drives at most at ``open_speed`` over at
-  least the straight line between the two stations.
+  least the straight line between the two stations (at the faster of its
+  two speeds).
 - operator: an attempt paces itself to a target time, the curve's value at
   the operator's practice times the attempt's pace noise. The curve never
   goes below its infimum, and the pace noise of the task's operator attempts
-  is fixed by the world's seed (``World.substream``), so the floor takes the
-  smallest of the first ``OPERATOR_ATTEMPTS`` draws. The controllers end an
+  is fixed by the world's seed (``World.attempt_stream``), so the floor takes
+  the smallest of the draws of as many attempts as the run can give the
+  operator at the task (the lab's bound counts them from the tree). The controllers end an
   attempt no sooner than its target, but for the eye's first frame (one
   ``frame_time``), the base's last period and docking's insertion and press,
   which are counted in the transport's share; a brace of a node braced
@@ -25,7 +27,7 @@ A dock finds its end latched already only after an attempt of the same task
 that latched and was cut short: that attempt took the floor, so the task's
 time still does.
 
-``tests/world/test_floors.py`` holds every controller to its floor.
+``tests/lab/test_bound.py`` holds every controller to its floor in real runs.
 """
 
 from __future__ import annotations
@@ -37,11 +39,6 @@ from world.actions import ACTIONS
 if TYPE_CHECKING:  # pragma: no cover
     from world.core import World
     from world.operators import SimulatedOperator
-
-# The most attempts an operator makes at one task of a mission: two trials'
-# worth of the executive's attempt limit (20) is more than a run can reach.
-OPERATOR_ATTEMPTS = 40
-
 
 def system_floor(world: World, skill: str, params: dict[str, Any]) -> float:
     """The least time of a successful autonomous attempt (inf: the system
@@ -62,19 +59,19 @@ def system_floor(world: World, skill: str, params: dict[str, Any]) -> float:
     if skill == "manipulator.move":
         side = int(params["side"])
         here, there = world.station(side), world.station((side + 1) % world.sides)
-        return (there - here).length / s.move.open_speed
+        return (there - here).length / max(s.move.open_speed, s.move.clutter_speed)
     raise ValueError(f"no floor known for {skill}")
 
 
 def operator_floor(
-    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator
+    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator,
+    attempts: int,
 ) -> float:
     """The least time of a successful attempt of ``operator``'s at (skill,
-    params) in this world (module docstring)."""
-    key = (skill, *sorted(ACTIONS[skill].check(dict(params)).items()))
+    params) in this world, among its first ``attempts`` (module docstring)."""
     pace = min(
-        operator.pace_factor(skill, world.substream("attempt", "operator", *key, n))
-        for n in range(OPERATOR_ATTEMPTS)
+        operator.pace_factor(skill, world.attempt_stream("operator", skill, params, n))
+        for n in range(attempts)
     )
     target = operator.fastest_curve_time(skill) * pace
     s = world.settings
@@ -92,10 +89,12 @@ def operator_floor(
 
 
 def task_floor(
-    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator | None
+    world: World, skill: str, params: dict[str, Any], operator: SimulatedOperator | None,
+    operator_attempts: int = 0,
 ) -> float:
-    """The least time any performer needs for a successful attempt."""
+    """The least time any performer needs for a successful attempt (the
+    operator's among their first ``operator_attempts`` at it)."""
     floor = system_floor(world, skill, params)
-    if operator is not None:
-        floor = min(floor, operator_floor(world, skill, params, operator))
+    if operator is not None and operator_attempts > 0:
+        floor = min(floor, operator_floor(world, skill, params, operator, operator_attempts))
     return floor

@@ -164,16 +164,14 @@ class WorldLike(Protocol[OperatorT]):
         """The next attempt of (skill, params) begins a new trial."""
         ...
 
-    def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
-        """Failed attempts so far in the open trial of (skill, params)."""
-        ...
-
     def true_system_stats(
         self,
         skill: str,
         params: dict[str, Any] | None = None,
         trials: int = ...,
         seed: int = ...,
+        max_attempts: int = ...,
+        failures: int | None = ...,
     ) -> SystemStats:
         """Ground truth (for the oracle): autonomous trials simulated on copies."""
         ...

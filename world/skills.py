@@ -378,7 +378,6 @@ class ReleaseBrace(_Paced):
 class Dock(_Paced):
     """Visual servoing of a beam end into its node; the latch decides."""
 
-    reestimates_after_failure = True
 
     def on_start(self) -> Verdict | None:
         w, k, end = self.world, self.params["side"], self.params["end"]
@@ -599,6 +598,7 @@ class Dock(_Paced):
             return None
         self._stop()
         w.relax_arm()
+        self.miss_seen = True  # pressed and backed off: where it touched, or that it did not
         return _fail(self._why())
 
     def _why(self) -> str:

@@ -61,3 +61,24 @@ def test_the_unseen_profiles_run_under_lookahead():
                               policy="lookahead"))  # fmt: skip
     assert result.sim_time > 0
     assert set(load_operator_profiles(str(profiles))) == {"specialist", "fast_learner", "steady"}
+
+
+def test_a_task_of_its_own_lookahead_policy_runs_under_another_mission_policy(tmp_path):
+    text = Path(SQUARE).read_text(encoding="utf-8")
+    old = "          params: {side: $side, end: first}\n        - task: brace_first"
+    assert text.count(old) == 1
+    new = old.replace("\n", "\n          policy: lookahead\n", 1)
+    mission = tmp_path / "square.yaml"
+    mission.write_text(
+        text.replace(old, new).replace(
+            "calibration: calibration/square.jsonl",
+            f"calibration: {Path(SQUARE).parent / 'calibration' / 'square.jsonl'}",
+        ),
+        encoding="utf-8",
+    )
+    log = tmp_path / "run.jsonl"
+    result = run_once(RunSpec(str(mission), seed=0, policy="principled"), log_path=str(log))
+    assert result.status in ("SUCCESS", "FAILURE")
+    decisions = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"event":"decision"' in line and "acquire_first" in line]
+    assert decisions and all(d["policy"] == "lookahead" for d in decisions if d["kind"] == "policy")

@@ -140,6 +140,8 @@ class FakeWorld:
         params: dict[str, Any] | None = None,
         trials: int = 50,
         seed: int = 0,
+        max_attempts: int = 6,
+        failures: int | None = None,
     ) -> SystemStats:
         raise NotImplementedError("a fake world has no ground truth: test the oracle on World")
 
@@ -147,9 +149,6 @@ class FakeWorld:
         self, skill: str, params: dict[str, Any], operator: Any, trials: int = 8, seed: int = 0
     ) -> float:
         raise NotImplementedError("a fake world has no ground truth: test the oracle on World")
-
-    def failures_in_trial(self, skill: str, params: dict[str, Any]) -> int:
-        return 0
 
     def observable_anomalies(self) -> list[Anomaly]:
         return []

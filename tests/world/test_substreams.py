@@ -82,3 +82,21 @@ def test_an_already_braced_node_is_no_practice():
     out = world.run(*BRACE, op)
     assert (out.detail, out.noop) == ("already braced", True)
     assert op.trials_done("crane.brace") == 1
+
+
+def test_only_a_miss_seen_through_corrects_the_bias():
+    world = World(settings(), 0)
+    ready_to_dock(world, helper_operator())
+    trial = world._trial(*DOCK)
+    before = trial.bias.copy()
+    run = world.start(*DOCK)
+    for _ in range(3):
+        world.step()
+    run.abort()  # cut short: it saw nothing of where it would have touched
+    assert np.array_equal(trial.bias, before)
+    while True:  # a miss it saw through: a tenth of the error corrected
+        out = world.run(*DOCK)
+        if out.result != "failure" or "aborted" in out.detail:
+            break
+        assert np.allclose(trial.bias, (1 - world.settings.manipulator.bias_correction) * before)
+        before = trial.bias.copy()
