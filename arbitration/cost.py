@@ -128,10 +128,11 @@ class Decision:
     switch_in: float | None = field(default=None, metadata={"after_initiator": True})
     re_engage: float | None = field(default=None, metadata={"after_initiator": True})
     prediction: float | None = field(default=None, metadata={"logged": False})
-    # The lookahead policy's terms (arbitration.lookahead), by name; None for
-    # every other policy's decision, whose log line then has no such key.
+    # The lookahead policy's terms (arbitration.lookahead), by name; None (a
+    # null in the log, so every decision line has the same keys) for every
+    # other policy's decision.
     lookahead: Mapping[str, float] | None = field(
-        default=None, metadata={"after_initiator": True, "omitted_if_none": True}
+        default=None, metadata={"after_initiator": True}
     )
 
     def __post_init__(self) -> None:

@@ -14,7 +14,7 @@ import os
 
 from executive.errors import BadInput
 from executive.examples import default_profiles
-from executive.outputs import check_output, starts_with
+from executive.outputs import check_output, first_line_has
 from executive.run import RunSpec, open_store, run_once
 from trees.plan import load_plan
 
@@ -34,9 +34,9 @@ def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
     # nothing the command reads and over no file of another kind.
     check_output(
         out,
-        "calibration data",
+        "calibration file",
         {"mission": plan.path, "operator profile": default_profiles()},
-        is_own_kind=starts_with(b"{"),
+        is_own_kind=first_line_has(("skill", "attempts")),  # a trial, not a run log
     )
     statuses: dict[str, int] = {}
     with open_store(None, plan, calibrate=False) as store:

@@ -156,6 +156,8 @@ def _event_of_line(raw: bytes, where: str) -> tuple[Event | None, str | None]:
 
 
 STATUSES = frozenset({"INVALID", "RUNNING", "SUCCESS", "FAILURE"})
+TIME_KEYS = ("t", "t_start", "t_end", "sim_time", "operator_time", "waited", "switch_wait",
+             "repair")
 
 
 def _is_time(value: object) -> bool:
@@ -191,6 +193,20 @@ class _Shape:
                 return "attempt event whose node or agent is not a string"
         elif isinstance(event, DecisionEvent) and not _is_time(event.t):
             return f"decision event with t = {event.t!r}, not a time"
+        return self.times(event)
+
+    @staticmethod
+    def times(event: Event) -> str | None:
+        """Every event kind's times and node names, in one check."""
+        for key in TIME_KEYS:
+            value = getattr(event, key, None)
+            if value is not None and not _is_time(value):
+                return f"{event.EVENT} event with {key} = {value!r}, not a time"
+        task = getattr(event, "task", None)
+        if task is not None and not all(
+            isinstance(v, str) for v in (task.node, task.agent, task.skill)
+        ):
+            return f"{event.EVENT} event whose node, agent or skill is not a string"
         return None
 
     def header(self, event: HeaderEvent) -> str | None:

@@ -7,6 +7,7 @@ log). Every refusal is a BadInput naming both paths; nothing is written.
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Callable, Mapping
 
@@ -50,6 +51,22 @@ def check_output(
             f"{path}: exists and is not a {what}: refusing to overwrite it (remove it first, "
             "or choose another path)"
         )
+
+
+def first_line_has(keys: tuple[str, ...]) -> Callable[[str], bool]:
+    """A kind test for JSON lines: the first line is an object with `keys`
+    (a calibration file's trial, say, not a run log's header)."""
+
+    def test(path: str) -> bool:
+        try:
+            with open(path, "rb") as handle:
+                line = handle.readline(1 << 20)
+            obj = json.loads(line)
+        except (OSError, ValueError):
+            return False
+        return isinstance(obj, dict) and all(k in obj for k in keys)
+
+    return test
 
 
 def starts_with(prefix: bytes) -> Callable[[str], bool]:

@@ -417,7 +417,7 @@ class MissionSession:
         ends the log `crashed` with the error, and raises RunCrashed."""
         events, world, root = self.runtime.events, self.world, self.root
         wall_start = time.perf_counter()
-        status, crash = "INTERRUPTED", None
+        status, crash, stalled = "INTERRUPTED", None, None
         try:
             events.emit(self.header())
             guard = step_guard(world, self.spec.max_sim_time)
@@ -433,15 +433,23 @@ class MissionSession:
                 )
             status = root.status.name
         except Stalled as exc:
-            root.stop(Status.INVALID)
-            status = "FAILURE"
-            events.emit(StalledEvent(world.now, str(exc)))
+            status, stalled = "FAILURE", str(exc)
         except (Interrupted, KeyboardInterrupt):
-            root.stop(Status.INVALID)  # aborts the runs; unfinished trials are not saved
+            pass  # INTERRUPTED: the runs are aborted below; unfinished trials are not saved
         except Exception as exc:
             status, crash = "CRASHED", exc
-            with contextlib.suppress(Exception):
+        if status not in ("SUCCESS", "FAILURE") or stalled is not None:
+            # Stop the tree (aborting its runs), and say why it stalled: an error
+            # here is the run's crash too, and the log still gets its end.
+            try:
                 root.stop(Status.INVALID)
+                if stalled is not None:
+                    events.emit(StalledEvent(world.now, stalled))
+            except Exception as exc:
+                if crash is None:
+                    status, crash = "CRASHED", exc
+            except KeyboardInterrupt:
+                status = "INTERRUPTED" if crash is None else status
         summary = self.summary
         end = EndEvent(
             status=status,

@@ -103,7 +103,9 @@ class Summary:
     def cause(self) -> str | None:
         """Why the mission failed, in words, or None if it did not fail: the
         first task that gave up, with the reason its last attempt failed, or
-        why the run stalled."""
+        why the run stalled; for a crashed run, the error."""
+        if self.end is not None and self.end.status == "CRASHED":
+            return f"the run crashed at t = {self.end.sim_time:.1f} s: {self.end.error}"
         if not self.failed:
             return None
         if self.gave_up is not None:

@@ -137,10 +137,7 @@ class DecisionEvent(Event):
             yield f.name, value.mode if isinstance(value, Performer) else value
         yield "initiator", self.decision.initiator
         for f in _LATER_DECISION_FIELDS:
-            value = getattr(self.decision, f.name)
-            if value is None and f.metadata.get("omitted_if_none", False):
-                continue
-            yield f.name, value
+            yield f.name, getattr(self.decision, f.name)
 
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:

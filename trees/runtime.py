@@ -257,9 +257,7 @@ class Runtime:
             failures=failures,
             system=self.system_model(agent, skill, task.context),
             human=human,
-            prior=task.operator_prior
-            if task.operator_prior is not None
-            else self.prior(agent, skill),
+            prior=self.prior_for(task),
             truth=truth,
             switch=self.switch,
             last=self.last_performer(agent),
@@ -284,7 +282,6 @@ class Runtime:
                 models[key] = self.system_model(t.agent, t.skill, t.context)
             ahead.append(TaskAhead(t.skill, models[key]))
         skills = {(t.agent, t.skill) for t in self.tasks} | {(task.agent, task.skill)}
-        name = self.operator.name
         histories = {s: self.human_history(a, s) for a, s in sorted(skills)}
         histories[task.skill] = human
         others = {
@@ -296,11 +293,18 @@ class Runtime:
             ahead=tuple(ahead),
             histories=histories,
             others={s: hs for s, hs in others.items() if hs},
-            priors=dict(self.priors),
+            priors=self._priors_for(task),
             now=self.now,
             work=tuple(self._work),
-            wait=self._expected_wait(task.id, name),
+            wait=self._expected_wait(task.id),
         )
+
+    def _priors_for(self, task: TaskPlan) -> dict[str, float]:
+        """The mission's operator priors by skill, with `task`'s own for its skill."""
+        priors = dict(self.priors)
+        if task.operator_prior is not None:
+            priors[task.skill] = task.operator_prior
+        return priors
 
     def _other_operators(self) -> list[str]:
         """The store's other operators, read once a run (a run adds only its
@@ -309,7 +313,9 @@ class Runtime:
             self._others = [o for o in self.store.operators() if o != self.operator.name]
         return self._others
 
-    def _expected_wait(self, node_id: str, operator: str) -> float:
+    def _expected_wait(self, node_id: str) -> float:
+        """How long the operator is busy with the tasks ahead of `node_id`
+        (the one they work on, then the queue), by their predictions."""
         if self._owner is None or self._owner == node_id:
             return 0.0
         by_id = {t.id: t for t in self.tasks}
@@ -318,7 +324,7 @@ class Runtime:
             if waiting == node_id or waiting not in by_id:
                 break
             t = by_id[waiting]
-            expected = self.human_history(t.agent, t.skill).prediction(self.prior(t.agent, t.skill))
+            expected = self.human_history(t.agent, t.skill).prediction(self.prior_for(t))
             left = expected.value or 0.0
             if i == 0:
                 left = max(0.0, left - (self.now - self._owner_since))
@@ -327,6 +333,12 @@ class Runtime:
 
     def human_history(self, agent: str, skill: str) -> HumanHistory:
         return self.store.human_history(self.operator.name, agent, skill)
+
+    def prior_for(self, task: TaskPlan) -> float | None:
+        """The operator prior of `task`: its own, else its skill's (`prior`)."""
+        return task.operator_prior if task.operator_prior is not None else self.prior(
+            task.agent, task.skill
+        )
 
     def prior(self, agent: str, skill: str) -> float | None:
         if skill in self.priors:

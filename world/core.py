@@ -92,7 +92,6 @@ class Trial:
 
     skill: str
     key: TrialKey
-    ordinal: int  # trials of this task opened before it in this world
     bias: np.ndarray
     failures: int = 0
     attempts: int = 0
@@ -345,7 +344,7 @@ class World:
             self._trials_opened[key] = ordinal + 1
             scale = self.settings.manipulator.bias_scale
             bias = self.substream("bias", *key, ordinal).normal(0.0, scale, size=2)
-            trial = self.trials[key] = Trial(skill, key, ordinal, bias)
+            trial = self.trials[key] = Trial(skill, key, bias)
         return trial
 
     def _reestimate(self, trial: Trial) -> None:

@@ -18,8 +18,9 @@ in ``world/skills.py`` and leaves out everything that can only add time
   is fixed by the world's seed (``World.attempt_stream``), so the floor takes
   the smallest of the draws of as many attempts as the run can give the
   operator at the task (the lab's bound counts them from the tree). The controllers end an
-  attempt no sooner than its target, but for the eye's first frame (one
-  ``frame_time``), the base's last period and docking's insertion and press,
+  attempt no sooner than its target, but for the eye (an eye already near
+  its view arrives early: only its frames are certain), the base's last
+  period and docking's insertion and press,
   which are counted in the transport's share; a brace of a node braced
   already is a ``check_time`` check, for anyone.
 
@@ -75,8 +76,8 @@ def operator_floor(
     )
     target = operator.fastest_curve_time(skill) * pace
     s = world.settings
-    if skill == "eye.acquire":
-        return max(0.0, target - s.eye.frame_time)
+    if skill == "eye.acquire":  # an eye already at its view drives no travel of the target's
+        return (s.eye.frames - 1) * s.eye.frame_time
     if skill == "crane.brace":  # a node braced already is checked, not braced again
         return min(target, s.crane.check_time)
     if skill == "manipulator.dock":

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from executive import inspection
 from executive.cli import main
 from executive.log import MAX_TREE_DEPTH, read_log
 from executive.run import RunCrashed, RunSpec, run_once
@@ -80,6 +81,15 @@ def test_calibrate_never_writes_over_the_mission(workdir, capsys):
     assert mission.read_bytes() == before
 
 
+def test_calibrate_never_writes_over_a_run_log(workdir, good_log, capsys):
+    log = workdir / "run.jsonl"  # JSON lines too, but no calibration trials
+    shutil.copy(good_log, log)
+    before = log.read_bytes()
+    assert main(["calibrate", str(workdir / "square.yaml"), "--runs", "1", "--out", str(log)]) == 2
+    assert log.read_bytes() == before
+    assert "is not a calibration file" in capsys.readouterr().err
+
+
 def test_a_full_disk_is_bad_input_not_a_traceback(capsys):
     if not Path("/dev/full").exists():
         pytest.skip("no /dev/full on this system")
@@ -111,11 +121,59 @@ def test_a_crash_ends_the_log_crashed_with_the_error(tmp_path):
     assert end["event"] == "end" and end["status"] == "CRASHED"
     assert end["error"].startswith("RuntimeError: the physics gave up (test_hardening.py:")
     assert read_log(str(log)).damage is None
+    # what inspect and the report say of the run names the error
+    cause = inspection.replayed_summary(read_log(str(log))).cause
+    assert cause is not None and "RuntimeError: the physics gave up" in cause
 
 
 def test_a_normal_end_has_no_error_key(good_log):
     end = json.loads(good_log.read_text().splitlines()[-1])
     assert end["status"] in ("SUCCESS", "FAILURE") and "error" not in end
+
+
+class StallsThenBreaks(TreeRunner):
+    """A run that stalls, and whose stalled event cannot be written."""
+
+    def run(self, root, runtime, tracker, max_sim_time, on_step=None):
+        from trees.runtime import Stalled
+
+        raise Stalled("nothing can change")
+
+
+class BrokenSink:
+    def callback(self, event):
+        if event.EVENT == "stalled":
+            raise OSError("no space left on the device")
+
+    def flush(self):
+        pass
+
+
+def test_an_error_while_ending_a_stalled_run_is_its_crash_and_the_log_still_ends(tmp_path):
+    log = tmp_path / "run.jsonl"
+    with pytest.raises(RunCrashed, match="no space left"):
+        run_once(RunSpec(str(SQUARE)), log_path=str(log), tree_runner=StallsThenBreaks(),
+                 observers=[BrokenSink()])  # fmt: skip
+    end = json.loads(log.read_text().splitlines()[-1])
+    assert end["event"] == "end" and end["status"] == "CRASHED"
+
+
+@pytest.mark.parametrize("kind", ["repair", "queued", "granted", "give_up", "stalled"])
+def test_every_event_kind_with_a_time_that_is_not_one_is_damage(good_log, tmp_path, kind):
+    lines = good_log.read_text().splitlines()
+    attempt = next(json.loads(x) for x in lines if '"event":"attempt"' in x)
+    task = {k: attempt[k] for k in ("node", "agent", "skill")}
+    bad = {
+        "repair": {"t_start": "soon", "t_end": 5.0, **task, "by": "system", "detail": ""},
+        "queued": {"t": "soon", **task, "waiting_for": None, "queue_position": 1},
+        "granted": {"t": "soon", **task, "waited": 1.0},
+        "give_up": {"t": "soon", **task, "attempts": 20},
+        "stalled": {"t": "soon", "reason": "x"},
+    }[kind]
+    path = tmp_path / "bad.jsonl"
+    path.write_text("\n".join([*lines[:3], json.dumps({"event": kind, **bad}), *lines[3:]]))
+    log = read_log(str(path))
+    assert log.damage is not None and "not a time" in log.damage and f"{kind} event" in log.damage
 
 
 class Frozen(TreeRunner):

@@ -30,8 +30,11 @@ def test_lookahead_logs_every_term_and_other_policies_none(tmp_path):
     look = _decisions(tmp_path / "look.jsonl")
     by_policy = [d for d in look if d["kind"] == "policy"]
     assert by_policy and all(set(d["lookahead"]) == TERMS for d in by_policy)
-    assert all("lookahead" not in d for d in look if d["kind"] != "policy")
-    assert all("lookahead" not in d for d in _decisions(tmp_path / "paper.jsonl"))
+    # every decision line has the same keys (DESIGN.md): the others' terms are null
+    assert all(d["lookahead"] is None for d in look if d["kind"] != "policy")
+    paper = _decisions(tmp_path / "paper.jsonl")
+    assert all(d["lookahead"] is None for d in paper)
+    assert {tuple(d) for d in [*look, *paper]} == {tuple(look[0])}
     # the square has eight docks: the first one's decision sees seven ahead
     docks = [d for d in by_policy if d["skill"] == "manipulator.dock"]
     assert docks[0]["lookahead"]["tasks_ahead"] == 7.0
@@ -49,9 +52,14 @@ def test_a_tired_operators_lookahead_run_reproduces(tmp_path):
         path = tmp_path / f"{name}.jsonl"
         run_once(RunSpec(SQUARE, seed=5, operator="tired", policy="lookahead:no-practice"),
                  log_path=str(path))  # fmt: skip
-        logs.append(_decisions(path))
+        logs.append([json.loads(line) for line in path.read_text().splitlines()])
+    for log in logs:  # wall-clock keys aside, the whole log is the same
+        for event in log:
+            for key in [k for k in event if k.startswith("wall_") or k == "started_at"]:
+                del event[key]
     assert logs[0] == logs[1]
-    assert any(d["lookahead"]["recent_work"] > 0.2 for d in logs[0] if "lookahead" in d)
+    decisions = [e for e in logs[0] if e["event"] == "decision" and e["lookahead"]]
+    assert any(d["lookahead"]["recent_work"] > 0.2 for d in decisions)
 
 
 def test_the_unseen_profiles_run_under_lookahead():

@@ -52,7 +52,7 @@ def test_decisions_log_the_costs_they_included(tmp_path):
     policy = [d for d in decisions if d["kind"] == "policy" and d["e_t_r"] is not None]
     assert policy
     for d in decisions:  # the new keys come after the fixed ones
-        assert list(d)[-3:] == ["initiator", "switch_in", "re_engage"]
+        assert list(d)[-4:] == ["initiator", "switch_in", "re_engage", "lookahead"]
     # Asking the operator after the system costs the novice's 8 s; going on
     # after the operator costs the robot's 3 s: never both.
     assert {(d["switch_in"], d["re_engage"]) for d in policy} == {(8.0, 0.0), (0.0, 3.0)}

@@ -30,7 +30,7 @@ DOCK = TaskRef("square/side[0]/dock_first", "manipulator", "manipulator.dock")
 DECISION_KEYS = [
     "event", "t", "node", "agent", "skill", "policy", "kind", "choice", "reason", "failures",
     "trials", "e_t_r", "handoff_at", "e_t_h", "predictor", "cost", "benefit", "system_repair",
-    "human_repair", "initiator", "switch_in", "re_engage",
+    "human_repair", "initiator", "switch_in", "re_engage", "lookahead",
 ]  # fmt: skip
 
 
