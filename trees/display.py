@@ -5,8 +5,8 @@ from __future__ import annotations
 import py_trees
 
 from trees import nodes
-from trees.compiler import compile_plan
-from trees.node_ids import Selector, Sequence
+from trees.compiler import compile_plan, walk
+from trees.node_ids import Selector, Sequence, node_id_of
 from trees.plan import Plan
 
 
@@ -24,8 +24,50 @@ def render(
     if fmt == "ascii":
         return py_trees.display.ascii_tree(root, show_status=show_status)
     if fmt == "dot":
-        return py_trees.display.dot_tree(root).to_string()
+        return dot(root)
     raise ValueError(f"unknown format {fmt!r}: unicode, ascii or dot")
+
+
+# Graphviz shapes by what a node is; labels in plain ASCII (py_trees' dot
+# uses glyphs that common fonts lack, and names for node ids, so the tasks of
+# two sides, which share names, would be drawn as one)
+_DOT_STYLE = {
+    "composite": 'shape=box, style="rounded,filled", fillcolor="#f4c27a"',
+    "decorator": 'shape=hexagon, style=filled, fillcolor="#d7e3f4"',
+    "leaf": 'shape=ellipse, style=filled, fillcolor="#e8e8e8"',
+}
+
+
+def dot(root: py_trees.behaviour.Behaviour) -> str:
+    """Graphviz dot of the tree: one graph node per behaviour, keyed by its
+    stable id, children in running order."""
+    lines = [
+        "digraph mission {",
+        # left to right: a mission's many leaves stack down the page, not across it
+        "  rankdir=LR; ordering=out; ranksep=0.3; nodesep=0.1;",
+        '  node [fontname="Helvetica", fontsize=9, margin="0.05,0.02"];',
+    ]
+    for behaviour in walk(root):
+        kind = (
+            "decorator" if isinstance(behaviour, py_trees.decorators.Decorator)
+            else "composite" if behaviour.children else "leaf"
+        )
+        word = type(behaviour).__name__.lower() if kind == "composite" else ""
+        label = f"{word}\n{behaviour.name}" if word else behaviour.name
+        lines.append(f"  {_quoted(node_id_of(behaviour))} [label={_quoted(label)}, "
+                     f"{_DOT_STYLE[kind]}];")  # fmt: skip
+        if behaviour.parent is not None:
+            lines.append(f"  {_quoted(node_id_of(behaviour.parent))} -> "
+                         f"{_quoted(node_id_of(behaviour))};")  # fmt: skip
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _quoted(text: str) -> str:
+    """`text` as a dot string: backslashes, quotes and newlines escaped."""
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{escaped}"'
+
 
 
 def annotation(behaviour: py_trees.behaviour.Behaviour) -> str:

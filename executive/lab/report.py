@@ -94,10 +94,18 @@ CSV_FIELDS = (
     "take_backs",
     "attempts",
     "catastrophic",
+    "crane_jams",
+    "time_bound",
     "cost",
     "failure_cost",
     "wall_seconds",
 )
+CSV_DIGITS = 6  # decimals a CSV number keeps: sums of 0.1 s periods are not exact
+
+
+def _csv_row(row: dict) -> dict:
+    """A row as a person reads it in a spreadsheet: 308.0, not 308.00000000000006."""
+    return {k: round(v, CSV_DIGITS) if isinstance(v, float) else v for k, v in row.items()}
 
 Key = tuple[int, int]  # (campaign, mission)
 
@@ -351,8 +359,8 @@ def write_outputs(
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(
-            {**r, "cost": priced(r, prices),
-             "failure_cost": prices.of_outcome(r["status"] != SUCCESS)}
+            _csv_row({**r, "cost": priced(r, prices),
+                      "failure_cost": prices.of_outcome(r["status"] != SUCCESS)})
             for r in rows
         )  # fmt: skip
     if plots and rows:
@@ -555,9 +563,11 @@ def plot_vs_reference(summary: dict, path: str) -> None:
         ax.set_xlabel("mission in campaign")
         ax.set_xticks(range(1, summary["spec"]["campaign"] + 1))
     axes[0][0].set_ylabel(f"time − myopic reference ({summary['reference']}) (s)")
-    axes[0][-1].legend(fontsize=7)
+    handles, labels = axes[0][-1].get_legend_handles_labels()
+    # beside the panels, never over their data
+    fig.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 

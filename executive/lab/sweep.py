@@ -473,9 +473,13 @@ def command(args: argparse.Namespace) -> int:
     )
     check_spec(spec)
 
+    from executive.progress import ProgressLines
+
+    lines = ProgressLines(sys.stderr)  # in place on a terminal, plain lines elsewhere
+
     def progress(done: int, total: int, seconds: float) -> None:
         if not args.quiet:
-            print(f"\r{done}/{total} units, {seconds:.0f} s", end="", file=sys.stderr, flush=True)
+            lines.update(done, total, f"units, {seconds:.0f} s")
 
     engine = make_engine(args.engine, args.workers, args.scheduler)
     try:
@@ -483,12 +487,10 @@ def command(args: argparse.Namespace) -> int:
                          progress=progress)  # fmt: skip
     except BaseException:
         engine.abort()
-        if not args.quiet:
+        if not args.quiet and lines.terminal:
             print(file=sys.stderr)
         raise
     engine.close()
-    if not args.quiet:
-        print(file=sys.stderr)
     summary = report.write_outputs(spec, args.out, plots=not args.no_plots)
     print(report.table_text(summary))
     print(

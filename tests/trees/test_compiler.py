@@ -52,8 +52,21 @@ def test_unicode_rendering_shows_every_task_inside_its_decorator():
         decorators = [line for line in lines[i + 1 : i + 1 + 18] if line.strip().startswith("-^-")]
         assert [d.split()[-1] for d in decorators] == STEPS  # -^- is py_trees' decorator
     assert "manipulator.dock side=2 end=second" in text
-    assert "digraph" in render(root, "dot")
     assert "square" in render(root, "ascii")
+
+
+def test_the_dot_drawing_has_one_node_per_behaviour_keyed_by_its_id():
+    import pydot
+
+    root = structure(load_plan(str(ROOT / "missions" / "square.yaml")))
+    text = render(root, "dot")
+    assert text.isascii()  # no glyph a font may lack
+    (graph,) = pydot.graph_from_dot_data(text)
+    ids = [n.get_name().strip('"') for n in graph.get_nodes() if n.get_name() != "node"]
+    behaviours = list(root.iterate())
+    assert len(ids) == len(set(ids)) == len(behaviours)
+    assert "square/side[3]/grasp" in ids and "square/side[0]/grasp" in ids  # not merged by name
+    assert len(graph.get_edges()) == len(behaviours) - 1
 
 
 def test_the_parallel_variant_shares_the_operator_between_two_agents():
