@@ -166,15 +166,13 @@ def reading(summary: dict) -> str:
 
 def _autonomy_reading(summary: dict) -> list[str]:
     """Why pure autonomy fails, from the ground truth the sweep records."""
-    rows = [r for r in summary["rows"] if r["policy"] == report.AUTONOMOUS]
-    if not rows or any(r.get("failures_with_crane_jam") is None for r in rows):
+    autonomy = summary.get("autonomy")
+    if autonomy is None:
         return []  # not in the sweep, or a sweep that predates the record
-    failed = sum(r["failures"] for r in rows)
-    jammed = sum(r["failures_with_crane_jam"] for r in rows)
-    runs = sum(r["n"] for r in rows)
+    failed, jammed, runs = autonomy["failed"], autonomy["failed_with_crane_jam"], autonomy["runs"]
+    other = autonomy["failed_without_crane_jam"]
     if not failed:
         return [f"`autonomous` completes all {runs} of its missions."]
-    other = failed - jammed
     return [
         f"`autonomous` (no human at all) fails {failed} of its {runs} missions; in {jammed} of "
         "them a crane stuck, which the system cannot detect and nobody frees"
@@ -223,7 +221,7 @@ def _reference_reading(summary: dict) -> list[str]:
             "lower bound on the mission's time (the critical path of every task's floor, the "
             "least time a successful attempt of it can take), priced at the cheaper "
             "performer's rate, or the failure price if less. The bound is loose (a mean of "
-            + ", ".join(f"{b:.0f} s for the {op}" for op, b in bounds.items() if b is not None)
+            + ", ".join(f"{b:.1f} s for the {op}" for op, b in bounds.items() if b is not None)
             + "), so regret says how far above a floor a policy is, not how far from the best "
             "achievable: "
             + "; ".join(

@@ -314,7 +314,17 @@ def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -
             gap_to_bound_by_position += _by_position(policy, operator, gaps, spec.campaign)
             table.append(entry)
     _add_savings(table)
+    autonomy = [r for r in table if r["policy"] == AUTONOMOUS]
+    jams = [r["failures_with_crane_jam"] for r in autonomy]
     return {
+        # pure autonomy over all operators: why it fails (None: not in the sweep,
+        # or a sweep that predates the crane's ground truth)
+        "autonomy": (
+            {"runs": sum(r["n"] for r in autonomy), "failed": sum(r["failures"] for r in autonomy),
+             "failed_with_crane_jam": sum(jams),
+             "failed_without_crane_jam": sum(r["failures"] for r in autonomy) - sum(jams)}
+            if autonomy and None not in jams else None
+        ),
         "spec": spec.to_json(),
         "runs": len(rows),
         "prices": dataclasses.asdict(prices),

@@ -101,3 +101,20 @@ def test_decorators_that_can_succeed_without_their_child_bound_nothing(tmp_path)
     for seed in (0, 1):
         result, bound, *_ = run_with_log(tmp_path, str(mission), seed, "novice", "principled")
         assert result.status == "SUCCESS" and result.sim_time >= bound
+
+
+def test_no_run_of_the_evaluation_sweep_beats_its_bound():
+    """Every campaign of the committed sweep: no successful mission is shorter
+    than its bound, and no run's cost is below its cost bound (the report's
+    regret is never negative)."""
+    from arbitration.cost import Prices
+    from executive.lab import report
+
+    rows = [json.loads(line) for line in SWEEP.read_text().splitlines() if line.strip()]
+    assert len(rows) >= 1000 and all(report.BOUND in r for r in rows)
+    prices = report.mission_prices(str(SQUARE))
+    assert isinstance(prices, Prices)
+    for r in rows:
+        if r["status"] == "SUCCESS":
+            assert r["sim_time"] >= r[report.BOUND], r
+        assert report.priced(r, prices) >= report.cost_bound(r, prices), r
