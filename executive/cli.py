@@ -17,6 +17,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
+from arbitration.policies import POLICY_NAMES
 from executive import argtypes
 from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from trees.errors import MissionError, SourceError
@@ -283,7 +284,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p.add_argument(
         "--policy",
         default=None,
-        help="principled, full, autonomous, operator, threshold:K, oracle (default: the mission's)",
+        help=f"{', '.join(POLICY_NAMES)} (default: the mission's)",
     )
     p.add_argument(
         "--log", type=argtypes.path, metavar="PATH", help="write the JSON-lines log here"

@@ -179,7 +179,7 @@ class _Ordering:
             after = replace(s, braced=None)
         elif skill == "manipulator.dock":
             if s.held != side:
-                why = f"the gripper holds {_beam(s.held)}, not beam {side}"
+                why = _not_holding(s.held, side)
             elif end == "second" and (side, "first") not in s.latched:
                 why = f"beam {side}'s first end is not docked yet"
             elif node.mode == "autonomous" and (side, end) not in s.acquired:
@@ -187,7 +187,7 @@ class _Ordering:
             after = replace(s, latched=s.latched | {(side, end)})
         elif skill == "manipulator.release":
             if s.held != side:
-                why = f"the gripper holds {_beam(s.held)}, not beam {side}"
+                why = _not_holding(s.held, side)
             after = replace(s, held=None)
         elif skill == "manipulator.move":
             if s.base_side != side:
@@ -206,6 +206,10 @@ class _Ordering:
 
 def _beam(held: int | None) -> str:
     return "nothing" if held is None else f"beam {held}"
+
+
+def _not_holding(held: int | None, side: int) -> str:
+    return f"the gripper holds {_beam(held)}, not beam {side}"
 
 
 def _params(node: PlanNode) -> str:

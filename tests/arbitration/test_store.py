@@ -701,14 +701,20 @@ def test_two_processes_writing_at_once_lose_no_row(tmp_path, pause):
     assert switches >= (10 if pause else 1)
 
 
-def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
+def _open_all_at_once(tmp_path, paths, processes: int) -> None:
+    """`processes` workers, all ready, open (and write to) every store of
+    `paths` at the same moment."""
     go = tmp_path / "go"
-    paths = [tmp_path / f"fresh{n}.db" for n in range(30)]
-    procs = [_start("open", tmp_path / f"ready{k}", go, *paths) for k in range(6)]
+    procs = [_start("open", tmp_path / f"ready{k}", go, *paths) for k in range(processes)]
     for k, proc in enumerate(procs):
         _wait_for(tmp_path / f"ready{k}", proc)
     go.touch()
     _finish(procs)
+
+
+def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
+    paths = [tmp_path / f"fresh{n}.db" for n in range(30)]
+    _open_all_at_once(tmp_path, paths, 6)
     (task,) = store_worker.make_tasks(9, 1)
     for path in paths:
         with ModelStore(path) as s:
@@ -717,15 +723,10 @@ def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
 
 
 def test_many_processes_opening_the_same_version_1_stores_migrate_each_once(tmp_path):
-    go = tmp_path / "go"
     paths = [tmp_path / f"old{n}.db" for n in range(10)]
     for path in paths:
         _version_1_store(path)
-    procs = [_start("open", tmp_path / f"ready{k}", go, *paths) for k in range(4)]
-    for k, proc in enumerate(procs):
-        _wait_for(tmp_path / f"ready{k}", proc)
-    go.touch()
-    _finish(procs)
+    _open_all_at_once(tmp_path, paths, 4)
     (task,) = store_worker.make_tasks(9, 1)
     for path in paths:
         with ModelStore(path) as s:
