@@ -147,12 +147,14 @@ RETRY_PRIOR = (0.2, 1.8)  # failed / successful attempts a skill starts with
 class SkillRecord:
     """What the model reads of one operator on one skill: the duration of
     the successful attempt of each completed trial (the operator's speed;
-    failed attempts, often the world's doing, are counted apart) and the
-    counts of failed and successful attempts."""
+    failed attempts, often the world's doing, are counted apart), the
+    counts of failed and successful attempts and the trials they were made
+    in (None: one per successful attempt)."""
 
     times: tuple[float, ...]
     failed: int = 0
     succeeded: int = 0
+    trials: int | None = None
 
     @classmethod
     def of(cls, history: HumanHistory) -> SkillRecord:
@@ -162,27 +164,44 @@ class SkillRecord:
         successes = [a.duration for a in history.attempts if a.success]
         failed = sum(1 for a in history.attempts if not a.success)
         times = history.times
+        trials = max(len(history.trials), 1)
         if len(successes) >= len(times):
-            return cls(tuple(successes[: len(times)]), failed, len(times))
+            return cls(tuple(successes[: len(times)]), failed, len(times), trials)
         # a trial without its attempts counts as one successful attempt
-        return cls(tuple(successes) + times[len(successes) :], failed, len(times))
+        return cls(tuple(successes) + times[len(successes) :], failed, len(times), trials)
+
+    def evidence(self) -> tuple[float, float]:
+        """(failed, successful) attempts as evidence of the retry rate. The
+        attempts of one trial share its context (the layout: an occluder
+        fails every view near it), so they are not independent draws: each
+        trial counts as one observation, the counts scaled by trials per
+        attempt (their ratio, what the rate is, unchanged)."""
+        attempts = self.failed + self.succeeded
+        trials = self.succeeded if self.trials is None else self.trials
+        if attempts <= trials:
+            return float(self.failed), float(self.succeeded)
+        scale = trials / attempts
+        return self.failed * scale, self.succeeded * scale
 
     def attempts_per_trial(self) -> float:
-        """Expected attempts of a trial, 1 / P(success), the counts shrunk
-        toward RETRY_PRIOR."""
+        """Expected attempts of a trial, 1 / P(success), the evidence
+        shrunk toward RETRY_PRIOR."""
         a, b = RETRY_PRIOR
-        return (self.failed + a + self.succeeded + b) / (self.succeeded + b)
+        failed, succeeded = self.evidence()
+        return (failed + a + succeeded + b) / (succeeded + b)
 
     def retry_uncertainty(self) -> tuple[float, float]:
         """The variance of ln(attempts per trial) now and after one more
-        trial (the failure chance q ~ Beta(failed + a, succeeded + b), by
-        the delta method: var q / (1 - q)^2; the trial adds its expected
-        failures and one success). A few attempts that failed, often the
-        world's doing, say little, and the information value knows it."""
+        trial (the failure chance q ~ Beta(failed + a, succeeded + b) on the
+        evidence, by the delta method: var q / (1 - q)^2; the trial, one
+        more observation, adds q failed and 1 - q successful). A trial whose
+        attempts failed, often the world's doing, says little, and the
+        information value knows it."""
         a, b = RETRY_PRIOR
-        fails, wins = self.failed + a, self.succeeded + b
+        failed, succeeded = self.evidence()
+        fails, wins = failed + a, succeeded + b
         q = fails / (fails + wins)
-        return _log_attempts_var(fails, wins), _log_attempts_var(fails + q / (1.0 - q), wins + 1.0)
+        return _log_attempts_var(fails, wins), _log_attempts_var(fails + q, wins + 1.0 - q)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@ settings, the trial-time model with skill transfer, practice, information,
 hand-off costs and the queue, fatigue, and the worked example of the docs."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -93,9 +94,9 @@ def test_the_worked_example_of_the_docs():
     assert model.predict(DOCK, 2).time == pytest.approx(42.04, abs=0.01)
     assert model.predict(DOCK, 3).time == pytest.approx(37.51, abs=0.01)
     assert terms["practice_value"] == pytest.approx(108.56 - 94.75, abs=0.01)
-    assert terms["information_value"] == pytest.approx(13.04, abs=0.01)
+    assert terms["information_value"] == pytest.approx(13.01, abs=0.01)
     assert terms["tasks_ahead"] == 3.0
-    assert d.cost == pytest.approx(56.09 + 94.75 - 13.04, abs=0.01)
+    assert d.cost == pytest.approx(56.09 + 94.75 - 13.01, abs=0.01)
     assert d.benefit == pytest.approx(46.67 + 108.56, abs=0.01)
     myopic = example(name="lookahead:no-practice+no-information")
     assert myopic.choice == "system"  # 56.09 > 46.67: the paper's comparison on the new model
@@ -325,6 +326,29 @@ def test_a_missions_prior_is_less_sure_than_other_operators_data():
     assert alone.skill_var[DOCK] == pytest.approx(SKILL_SD**2 + PRIOR_SD**2)
     assert crowd.skill_var[DOCK] == pytest.approx(SKILL_SD**2)
     assert crowd.predict(DOCK, 1).level_var < alone.predict(DOCK, 1).level_var
+
+
+def test_the_attempts_of_one_trial_are_one_observation_of_the_retry_rate():
+    # one trial: five failed attempts (an occluded layout), then the success
+    blocked = SkillRecord((11.4,), failed=5, succeeded=1, trials=1)
+    assert blocked.evidence() == pytest.approx((5 / 6, 1 / 6))
+    # (5/6 + 0.2 + 1/6 + 1.8) / (1/6 + 1.8) = 1.53, where six independent attempts
+    # would say (5 + 0.2 + 1 + 1.8) / (1 + 1.8) = 2.86
+    assert blocked.attempts_per_trial() == pytest.approx(3.0 / (1 / 6 + 1.8))
+    # without the trials, each success ends one
+    assert replace(blocked, trials=None).attempts_per_trial() == blocked.attempts_per_trial()
+    # clean trials are counted as they are; the rate is the same at any scale
+    clean = SkillRecord((10.0,) * 4, failed=0, succeeded=4, trials=4)
+    assert clean.evidence() == (0.0, 4.0)
+    long = SkillRecord((10.0,) * 400, failed=100, succeeded=400, trials=400)
+    failed, succeeded = long.evidence()
+    assert failed / succeeded == pytest.approx(100 / 400)
+    assert long.attempts_per_trial() == pytest.approx(500 / 400, rel=0.01)  # the data's
+    # the more a trial's attempts failed, the more attempts are expected, but never as
+    # many as independent attempts would say
+    one = SkillRecord((9.0,), succeeded=1, trials=1)
+    rates = [replace(one, failed=f).attempts_per_trial() for f in range(6)]
+    assert rates == sorted(rates) and rates[-1] < 2.0
 
 
 def test_a_few_failed_attempts_leave_the_retry_rate_uncertain():
