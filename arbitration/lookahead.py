@@ -31,8 +31,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Generic, TypeVar
 
 from arbitration import checks
 from arbitration.cost import Decision, ask_operator
@@ -67,6 +68,32 @@ FATIGUE_SLOPE_SD = 0.5  # prior sd of ln(1 + alpha): most operators barely tire
 def agent_of(skill: str) -> str:
     """The agent of a skill key `agent.action`."""
     return skill.partition(".")[0]
+
+
+_V = TypeVar("_V")
+
+
+class _Memo(Generic[_V]):
+    """What a decision derives from immutable objects (a history, a system
+    model, the outlook's task tuples), kept for the next decisions, which
+    mostly read the same objects: keyed on the objects themselves, each
+    held so that no other object can take its id while the entry lives.
+    Cleared whole at `size` entries, so a worker running many missions
+    holds only the recent ones."""
+
+    def __init__(self, size: int):
+        self._size = size
+        self._items: dict[int, tuple[object, _V]] = {}
+
+    def get(self, obj: object, make: Callable[[], _V]) -> _V:
+        hit = self._items.get(id(obj))
+        if hit is not None and hit[0] is obj:
+            return hit[1]
+        value = make()
+        if len(self._items) >= self._size:
+            self._items.clear()
+        self._items[id(obj)] = (obj, value)
+        return value
 
 
 @dataclass(frozen=True)
@@ -234,13 +261,13 @@ class TrialTimeModel:
         # power law fits the first trials of practice, and the plateau of a
         # long series would bias a level fitted on all of it upward.
         self.start_levels = {
-            s: (_level(ts[:FIRST_TRIALS], beta), min(len(ts), FIRST_TRIALS))
+            s: (_level(ts, beta, FIRST_TRIALS), min(len(ts), FIRST_TRIALS))
             for s, ts in own.items()
             if ts
         }
         self.population: dict[str, float] = {}
         for skill in others:
-            levels = [_level(ts[:FIRST_TRIALS], beta) for ts in others[skill] if ts]
+            levels = [_level(ts, beta, FIRST_TRIALS) for ts in others[skill] if ts]
             if levels:
                 self.population[skill] = math.fsum(levels) / len(levels)
         self.operator_var = _operator_var(others, self.population, beta)
@@ -343,8 +370,42 @@ def _log_attempts_var(fails: float, wins: float) -> float:
 _NO_RETRY_DATA = SkillRecord(()).retry_uncertainty()
 
 
-def _level(times: Sequence[float], beta: float) -> float:
-    return math.fsum(math.log(t) - beta * math.log(k) for k, t in enumerate(times, 1)) / len(times)
+_LOG_K: list[float] = [math.log(k) for k in range(1, 65)]  # ln k, k = 1.., grown as needed
+
+
+def _log_k(n: int) -> list[float]:
+    """ln k for k = 1..n (at least; a table shared by every sequence)."""
+    while len(_LOG_K) < n:
+        _LOG_K.append(math.log(len(_LOG_K) + 1))
+    return _LOG_K
+
+
+@functools.lru_cache(maxsize=1024)
+def _logs(times: tuple[float, ...]) -> tuple[float, ...]:
+    """ln x of each time (cached on the exact times: the store's sequences
+    change only when a trial is recorded, and every decision reads them)."""
+    return tuple(math.log(t) for t in times)
+
+
+def _level(times: Sequence[float], beta: float, first: int | None = None) -> float:
+    """mean(ln x_k - beta*ln k) over the sequence, or its `first` trials."""
+    logs = _logs(tuple(times))[:first]
+    lk = _log_k(len(logs))
+    return math.fsum(y - beta * a for y, a in zip(logs, lk, strict=False)) / len(logs)
+
+
+@functools.lru_cache(maxsize=1024)
+def _sequence_stats(times: tuple[float, ...]) -> tuple[int, float, float, float]:
+    """A sequence's n and centred sums of squares and products of ln k and
+    ln x (its part of the pooled slope; cached on the exact times)."""
+    n = len(times)
+    lk = _log_k(n)[:n]
+    y = _logs(times)
+    mk, my = math.fsum(lk) / n, math.fsum(y) / n
+    gxx = math.fsum((a - mk) ** 2 for a in lk)
+    gxy = math.fsum((a - mk) * (b - my) for a, b in zip(lk, y, strict=True))
+    gyy = math.fsum((b - my) ** 2 for b in y)
+    return n, gxx, gxy, gyy
 
 
 def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
@@ -354,15 +415,9 @@ def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
     sxx = sxy = 0.0
     stats = []
     for ts in groups:
-        n = len(ts)
-        if n < 2:
+        if len(ts) < 2:
             continue
-        lk = [math.log(k) for k in range(1, n + 1)]
-        y = [math.log(t) for t in ts]
-        mk, my = math.fsum(lk) / n, math.fsum(y) / n
-        gxx = math.fsum((a - mk) ** 2 for a in lk)
-        gxy = math.fsum((a - mk) * (b - my) for a, b in zip(lk, y, strict=True))
-        gyy = math.fsum((b - my) ** 2 for b in y)
+        n, gxx, gxy, gyy = _sequence_stats(tuple(ts))
         sxx, sxy = sxx + gxx, sxy + gxy
         stats.append((n, gxx, gxy, gyy))
     beta = (sxy + SLOPE_PRIOR * SLOPE_PRIOR_WEIGHT) / (sxx + SLOPE_PRIOR_WEIGHT)
@@ -381,7 +436,7 @@ def _operator_var(
     operators); the prior alone with fewer than two others."""
     squares, count = 0.0, 0
     for skill, seqs in others.items():
-        levels = [_level(ts[:FIRST_TRIALS], beta) for ts in seqs if ts]
+        levels = [_level(ts, beta, FIRST_TRIALS) for ts in seqs if ts]
         if len(levels) < 2 or skill not in population:
             continue
         squares += math.fsum((v - population[skill]) ** 2 for v in levels)
@@ -560,20 +615,19 @@ class LookaheadSettings:
         return cls(**off)
 
 
+_Lines = tuple[tuple[float, float], ...]
+_ENVELOPES: _Memo[_Lines] = _Memo(256)
+
+
 class _SystemTimes:
     """E(t_r | 0) of each task's system model at any operator time H, from
     the lower envelope of its Eq 2 lines (SystemModel.time_lines), made
-    once per model and decision: the rollout and the information value
-    evaluate it often."""
+    once per model (a model is a value: a new trial makes a new one): the
+    rollout and the information value evaluate it often."""
 
-    def __init__(self) -> None:
-        self._lines: dict[int, tuple[tuple[float, float], ...]] = {}
-
-    def lines(self, system: SystemModel) -> tuple[tuple[float, float], ...]:
-        lines = self._lines.get(id(system))
-        if lines is None:
-            lines = self._lines[id(system)] = _envelope(system.time_lines(0))
-        return lines
+    def lines(self, system: SystemModel) -> _Lines:
+        # keyed on the model's groups (a tuple of frozen statistics), all its lines read
+        return _ENVELOPES.get(system.groups, lambda: _envelope(system.time_lines(0)))
 
     def __call__(self, system: SystemModel | None, human: float) -> float:
         if system is None:
@@ -731,6 +785,21 @@ class _Rollout:
         return total
 
 
+_RECORDS: _Memo[tuple[SkillRecord, float, tuple[float, float]]] = _Memo(1024)
+
+
+def _read(history: HumanHistory) -> tuple[SkillRecord, float, tuple[float, float]]:
+    """A history's SkillRecord, attempts per trial and retry uncertainty,
+    derived once per history (a value: the store makes a new one when a
+    trial is recorded)."""
+
+    def read() -> tuple[SkillRecord, float, tuple[float, float]]:
+        record = SkillRecord.of(history)
+        return record, record.attempts_per_trial(), record.retry_uncertainty()
+
+    return _RECORDS.get(history, read)
+
+
 def decide_lookahead(
     settings: LookaheadSettings,
     decision: Decision,
@@ -745,11 +814,11 @@ def decide_lookahead(
     """The lookahead's choice, filled into `decision` (the paper's estimates
     already blank): every term in `decision.lookahead`."""
     skill = outlook.skill
-    records = {s: SkillRecord.of(h) for s, h in outlook.histories.items()}
-    own = {s: r.times for s, r in records.items()}
-    retries = {s: r.attempts_per_trial() for s, r in records.items()}
-    retry_uncertainty = {s: r.retry_uncertainty() for s, r in records.items()}
-    others = {s: tuple(SkillRecord.of(h).times for h in hs) for s, hs in outlook.others.items()}
+    records = {s: _read(h) for s, h in outlook.histories.items()}
+    own = {s: r.times for s, (r, _, _) in records.items()}
+    retries = {s: a for s, (_, a, _) in records.items()}
+    retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
+    others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in outlook.others.items()}
     model = TrialTimeModel(
         own, others, outlook.priors, settings.transfer, retries, retry_uncertainty
     )

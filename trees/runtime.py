@@ -79,10 +79,19 @@ class Runtime:
     _work: list[WorkSpan] = field(default_factory=list)
     _owner_since: float = 0.0
     _others: list[str] | None = None
-    # the system models of the tasks ahead, by (skill, context), until a
-    # system trial of the skill is recorded
-    _ahead_models: dict[tuple[str, str], SystemModel | None] = field(default_factory=dict)
+    # the tasks ahead with the system models of their contexts, by (skill,
+    # context), until a system trial of the skill is recorded
+    _ahead_models: dict[tuple[str, str], TaskAhead] = field(default_factory=dict)
     missions_ahead: int = 0  # missions the operator is scheduled for after this one
+    # The outlook's parts kept between decisions, each rebuilt only when
+    # what it is made of changes (the same objects also let the lookahead
+    # keep what it derives from them): every task as a TaskAhead (until a
+    # system model of one changes), the tasks not begun (until one begins:
+    # `_begun` only grows, so its size says) and the operator's work.
+    _every: tuple[tuple[TaskPlan, ...], tuple[TaskAhead, ...]] | None = None
+    _task_keys: tuple[tuple[TaskPlan, ...], list[tuple[str, str] | None]] | None = None
+    _ahead: tuple[tuple[TaskAhead, ...], int, tuple[TaskAhead, ...]] | None = None
+    _work_seen: tuple[WorkSpan, ...] | None = None
 
     @property
     def now(self) -> float:
@@ -195,10 +204,12 @@ class Runtime:
             if t.operator is None:
                 for key in [k for k in self._ahead_models if k[0] == t.skill]:
                     del self._ahead_models[key]
+                    self._every = None
             if t.operator is not None and t.attempts:
                 assert t.duration is not None  # filled in when the record is made
                 done = t.attempts[-1].duration if t.completed else None
                 self._work.append(WorkSpan(t.skill, t.t_start, t.duration, done))
+                self._work_seen = None
 
     def ground_truth(self, skill: str, params: dict[str, Any], failures: int = 0) -> GroundTruth:
         """For the oracle: the operator's true expected time for their next
@@ -276,17 +287,7 @@ class Runtime:
         agent's last performer, and the missions scheduled after this one
         (each the whole tree's tasks)."""
         self._begun.add(task.id)
-        models = self._ahead_models
-        every = []
-        for t in self.tasks:
-            if t.mode is not None:
-                every.append(TaskAhead(t.skill, None, Performer.from_mode(t.mode)))
-                continue
-            key = (t.skill, repr(sorted(t.context.items())) if t.context else "")
-            if key not in models:
-                models[key] = self.system_model(t.agent, t.skill, t.context)
-            every.append(TaskAhead(t.skill, models[key]))
-        ahead = [a for t, a in zip(self.tasks, every, strict=True) if t.id not in self._begun]
+        every = self._tasks_ahead()
         skills = {(t.agent, t.skill) for t in self.tasks} | {(task.agent, task.skill)}
         histories = {s: self.human_history(a, s) for a, s in sorted(skills)}
         histories[task.skill] = human
@@ -294,19 +295,58 @@ class Runtime:
             s: tuple(self.store.human_history(o, a, s) for o in self._other_operators())
             for a, s in sorted(skills)
         }
+        if self._work_seen is None:
+            self._work_seen = tuple(self._work)
         return Outlook(
             skill=task.skill,
-            ahead=tuple(ahead),
+            ahead=self._not_begun(every),
             histories=histories,
             others={s: hs for s, hs in others.items() if hs},
             priors=self._priors_for(task),
             now=self.now,
-            work=tuple(self._work),
+            work=self._work_seen,
             wait=self._expected_wait(task.id),
             lasts=dict(self._last),
-            later=tuple(every) if self.missions_ahead else (),
+            later=every if self.missions_ahead else (),
             missions_ahead=self.missions_ahead,
         )
+
+    def _tasks_ahead(self) -> tuple[TaskAhead, ...]:
+        """Every task of the tree as a TaskAhead (in tree order): its skill
+        with the system model of its context, or its fixed mode. Kept until
+        a system trial changes a model (`record_trials`)."""
+        tasks = self.tasks
+        if self._every is not None and self._every[0] is tasks:
+            return self._every[1]
+        if self._task_keys is None or self._task_keys[0] is not tasks:
+            keys = [
+                None if t.mode is not None else
+                (t.skill, repr(sorted(t.context.items())) if t.context else "")
+                for t in tasks
+            ]  # fmt: skip
+            self._task_keys = (tasks, keys)
+        models = self._ahead_models
+        every = []
+        for t, key in zip(tasks, self._task_keys[1], strict=True):
+            if key is None:
+                assert t.mode is not None
+                every.append(TaskAhead(t.skill, None, Performer.from_mode(t.mode)))
+                continue
+            if key not in models:
+                models[key] = TaskAhead(t.skill, self.system_model(t.agent, t.skill, t.context))
+            every.append(models[key])
+        self._every = (tasks, tuple(every))
+        return self._every[1]
+
+    def _not_begun(self, every: tuple[TaskAhead, ...]) -> tuple[TaskAhead, ...]:
+        """The tasks of `every` not begun yet, kept until one begins."""
+        kept = self._ahead
+        if kept is not None and kept[0] is every and kept[1] == len(self._begun):
+            return kept[2]
+        begun = self._begun
+        ahead = tuple(a for t, a in zip(self.tasks, every, strict=True) if t.id not in begun)
+        self._ahead = (every, len(begun), ahead)
+        return ahead
 
     def _priors_for(self, task: TaskPlan) -> dict[str, float]:
         """The mission's operator priors by skill, with `task`'s own for its skill."""
