@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import functools
 import math
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from arbitration import checks
 from arbitration.cost import Decision, ask_operator
@@ -284,6 +285,9 @@ class TrialTimeModel:
                 self.population[skill] = math.log(prior / retry) - spread / 2.0
         self.transfer = transfer
         self.factor, self.factor_var = self._operator_factor()
+        # what the decisions ask of a model, kept: it does not change once made
+        self._predictions: dict[tuple[str, int], TimePrediction | None] = {}
+        self._learned: dict[tuple[str, str], float] = {}
 
     def _weight(self, skill: str, n: int) -> float:
         return 1.0 / (self.skill_var[skill] + self.noise_var / n)
@@ -325,6 +329,12 @@ class TrialTimeModel:
 
     def predict(self, skill: str, k: int) -> TimePrediction | None:
         """Trial `k` (1-based) of `skill`; None with no level to start from."""
+        key = (skill, k)
+        if key not in self._predictions:
+            self._predictions[key] = self._predict(skill, k)
+        return self._predictions[key]
+
+    def _predict(self, skill: str, k: int) -> TimePrediction | None:
         mean, var = self._level(skill, (self.factor, self.factor_var))
         if math.isinf(var):
             return None
@@ -348,6 +358,12 @@ class TrialTimeModel:
         """How much one more observed trial of `about` lowers the variance
         of the operator's log time on `skill` (the preposterior variance):
         of their level, and, of `about` itself, of its attempts per trial."""
+        key = (skill, about)
+        if key not in self._learned:
+            self._learned[key] = self._learned_var(skill, about)
+        return self._learned[key]
+
+    def _learned_var(self, skill: str, about: str) -> float:
         now = self._level(skill, (self.factor, self.factor_var))[1]
         if math.isinf(now):
             return 0.0
@@ -672,10 +688,13 @@ class _Costs:
         return math.inf if first is None else first * k**self.slope * self.factor
 
 
-# A task ahead as the rollout reads it: agent and skill numbers, the fixed
-# performer (None: arbitrated) and the lower envelope of its system model's
-# lines (None: no autonomous data, or a fixed task).
-_Step = tuple[int, int, Performer | None, tuple[tuple[float, float], ...] | None]
+# A task ahead as the rollout reads it, one of three kinds (a task nobody
+# can price, with no level and a plan that hands off, is the same in every
+# branch and left out):
+_FIXED = 0  # pre-scripted: (_FIXED, agent, skill, its performer, None)
+_PRICED = 1  # (_PRICED, agent, skill, first trial's time, envelope lines)
+_SYSTEM_ONLY = 2  # no level, never hands off: (_SYSTEM_ONLY, agent, skill, E(t_r), None)
+_Step = tuple[int, int, int, Any, Any]  # (kind, agent, skill, value, lines)
 
 
 class _Rollout:
@@ -685,7 +704,9 @@ class _Rollout:
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
     time is the same whatever is decided now). Built once per decision: its
-    `run` is the lookahead's hot loop, on plain lists."""
+    `run` is the lookahead's hot loop, on plain lists, each task priced as
+    far as the decision allows before it starts (its kind, its first
+    trial's time and its system model's envelope)."""
 
     def __init__(self, costs: _Costs, outlook: Outlook, trials: Mapping[str, int]):
         """`trials`: the operator's trials so far of every skill the
@@ -695,21 +716,36 @@ class _Rollout:
         self.agents = sorted({agent_of(s) for s in self.skills} | set(outlook.lasts))
         skill_no = {s: i for i, s in enumerate(self.skills)}
         agent_no = {a: i for i, a in enumerate(self.agents)}
+        first = costs.first
 
-        def lines(t: TaskAhead) -> tuple[tuple[float, float], ...] | None:
-            return None if t.mode is not None or t.system is None else costs.system.lines(t.system)
+        def step(t: TaskAhead) -> _Step | None:
+            agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
+            if t.mode is not None:
+                return (_FIXED, agent, skill, t.mode, None)
+            lines = None if t.system is None else costs.system.lines(t.system)
+            base = first.get(t.skill)
+            if base is not None:
+                return (_PRICED, agent, skill, base, lines or ())
+            if lines is not None and lines[-1][1] == 0.0:
+                return (_SYSTEM_ONLY, agent, skill, lines[-1][0], None)  # never hands off
+            return None  # nobody can be priced: the same in every branch
 
-        def steps(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
-            return tuple((agent_no[t.agent], skill_no[t.skill], t.mode, lines(t)) for t in mission)
+        # The tree hands the same TaskAhead for the tasks of one skill and
+        # context, so each is priced once.
+        distinct = {id(t): t for t in (*outlook.ahead, *outlook.later)}
+        steps = {i: step(t) for i, t in distinct.items()}
 
-        later = steps(outlook.later)
-        self.plan = (steps(outlook.ahead), *(later,) * outlook.missions_ahead)
-        self.first = [costs.first.get(s) for s in self.skills]
+        def plan(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
+            return tuple(s for s in map(steps.__getitem__, map(id, mission)) if s is not None)
+
+        later = plan(outlook.later)
+        self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
+        self.first = [first.get(s) for s in self.skills]
         self.trials = [trials[s] for s in self.skills]
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
         most = max(self.trials, default=0) + sum(len(m) for m in self.plan) + 2
         # k**slope * fatigue for every trial number k the rollout can reach
-        self.speed = [0.0, *(k**costs.slope * costs.factor for k in range(1, most + 1))]
+        self.speed = _speeds(costs.slope, costs.factor, most)
         self.skill_no, self.agent_no = skill_no, agent_no
 
     def future(self, skill: str, performer: Performer) -> float:
@@ -732,57 +768,65 @@ class _Rollout:
         lasts[self.agent_no[agent_of(skill)]] = performer
         if performer is OPERATOR:
             trials[me] += 1
-        total, kept = 0.0, [False]
+        trained = me if train else -1
+        speed, inf = self.speed, math.inf
+        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        total, kept = 0.0, False
         for n, mission in enumerate(self.plan):
             if n:
                 lasts = [SYSTEM] * len(lasts)
-            total += self._mission(mission, trials, lasts, me, train, kept)
-        return total, kept[0]
+            # one mission's sum, then added to the run's (as the logs were made)
+            subtotal = 0.0
+            for kind, agent, task_skill, value, lines in mission:
+                last = lasts[agent]
+                if kind == _PRICED:
+                    human = value * speed[trials[task_skill] + 1]
+                    h, system = human + switch_in, inf
+                    for a, b in lines:
+                        at = a + b * h
+                        if at < system:
+                            system = at
+                    if last is SYSTEM:
+                        operator = human + switch_in
+                    else:
+                        operator = human + 0.0
+                        system += re_engage
+                elif kind == _FIXED:
+                    if value is not last:
+                        subtotal += switch_in if value is OPERATOR else re_engage
+                    if value is OPERATOR:
+                        trials[task_skill] += 1
+                    lasts[agent] = value
+                    continue
+                else:  # _SYSTEM_ONLY
+                    operator = inf
+                    system = value + re_engage if last is OPERATOR else value
+                if task_skill == trained or operator < system:
+                    subtotal += operator
+                    trials[task_skill] += 1
+                    lasts[agent] = OPERATOR
+                else:
+                    subtotal += system
+                    lasts[agent] = SYSTEM
+                    if task_skill == me:
+                        kept = True
+            total += subtotal
+        return total, kept
 
-    def _mission(
-        self,
-        steps: Sequence[_Step],
-        trials: list[int],
-        lasts: list[Performer],
-        me: int,
-        train: bool,
-        kept: list[bool],
-    ) -> float:
-        first, speed = self.first, self.speed
-        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
-        total = 0.0
-        for agent, skill, mode, lines in steps:
-            last = lasts[agent]
-            if mode is not None:
-                if mode is not last:
-                    total += switch_in if mode is OPERATOR else re_engage
-                if mode is OPERATOR:
-                    trials[skill] += 1
-                lasts[agent] = mode
-                continue
-            base = first[skill]
-            if base is not None:
-                human = base * speed[trials[skill] + 1]
-                h, system = human + switch_in, math.inf
-                for a, b in lines or ():
-                    if a + b * h < system:
-                        system = a + b * h
-            elif lines is not None and lines[-1][1] == 0.0:
-                human, system = math.inf, lines[-1][0]  # a plan that never hands off
-            else:
-                continue  # nobody can be priced: the same in every branch
-            operator = human + (switch_in if last is SYSTEM else 0.0)
-            if last is OPERATOR:
-                system += re_engage
-            if (train and skill == me) or operator < system:
-                total += operator
-                trials[skill] += 1
-                lasts[agent] = OPERATOR
-            else:
-                total += system
-                lasts[agent] = SYSTEM
-                kept[0] = kept[0] or skill == me
-        return total
+
+@functools.lru_cache(maxsize=64)
+def _speed_table(slope: float, factor: float) -> list[float]:
+    return [0.0]
+
+
+def _speeds(slope: float, factor: float, most: int) -> list[float]:
+    """[0, k**slope * factor for k = 1..most (at least)]: one table per
+    (slope, factor), grown as needed (a decision whose model and fatigue
+    are the previous one's reads the same)."""
+    table = _speed_table(slope, factor)
+    for k in range(len(table), most + 1):
+        table.append(k**slope * factor)
+    return table
 
 
 _RECORDS: _Memo[tuple[SkillRecord, float, tuple[float, float]]] = _Memo(1024)
@@ -798,6 +842,39 @@ def _read(history: HumanHistory) -> tuple[SkillRecord, float, tuple[float, float
         return record, record.attempts_per_trial(), record.retry_uncertainty()
 
     return _RECORDS.get(history, read)
+
+
+_MODELS: dict[tuple[object, ...], TrialTimeModel] = {}
+_MODELS_KEPT = 64
+
+
+def _model(
+    own: Mapping[str, tuple[float, ...]],
+    others: Mapping[str, tuple[tuple[float, ...], ...]],
+    priors: Mapping[str, float],
+    transfer: bool,
+    retries: Mapping[str, float],
+    retry_uncertainty: Mapping[str, tuple[float, float]],
+) -> TrialTimeModel:
+    """The TrialTimeModel of these data, kept on their exact values (in
+    order: the fits sum in it), as the decisions until the operator's next
+    trial read the same."""
+    key = (
+        transfer,
+        tuple(own.items()),
+        tuple(others.items()),
+        tuple(priors.items()),
+        tuple(retries.items()),
+        tuple(retry_uncertainty.items()),
+    )
+    model = _MODELS.get(key)
+    if model is None:
+        if len(_MODELS) >= _MODELS_KEPT:
+            _MODELS.clear()
+        model = _MODELS[key] = TrialTimeModel(
+            own, others, priors, transfer, retries, retry_uncertainty
+        )
+    return model
 
 
 def decide_lookahead(
@@ -819,9 +896,7 @@ def decide_lookahead(
     retries = {s: a for s, (_, a, _) in records.items()}
     retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
     others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in outlook.others.items()}
-    model = TrialTimeModel(
-        own, others, outlook.priors, settings.transfer, retries, retry_uncertainty
-    )
+    model = _model(own, others, outlook.priors, settings.transfer, retries, retry_uncertainty)
     j = len(own.get(skill, ()))
     pred = model.predict(skill, j + 1)
     if pred is None:
@@ -838,10 +913,16 @@ def decide_lookahead(
     now_re_engage = re_engage if last is OPERATOR else 0.0
     e_t_h = human + now_switch_in + wait
     e_t_r = system_now + now_re_engage
-    # the scheduled missions are `later` again and again: counted, not walked
+    # the scheduled missions are `later` again and again: counted, not walked;
+    # the tree hands one TaskAhead for the tasks of a skill and context, so
+    # the tasks are read by how often each one is there (in order of first)
     repeats = ((outlook.ahead, 1), (outlook.later, outlook.missions_ahead))
-    arbitrated = sum(n * sum(t.arbitrated for t in tasks) for tasks, n in repeats)
-    skills = {skill} | {t.skill for t in (*outlook.ahead, *outlook.later)}
+    counted = [(Counter(map(id, tasks)), {id(t): t for t in tasks}, n) for tasks, n in repeats]
+    arbitrated = sum(
+        n * sum(c for i, c in counts.items() if tasks[i].mode is None)
+        for counts, tasks, n in counted
+    )
+    skills = {skill} | {t.skill for _, tasks, _ in counted for t in tasks.values()}
     first = {}
     for s in sorted(skills):
         p = model.predict(s, 1)
@@ -859,11 +940,12 @@ def decide_lookahead(
     if settings.information:
         # Tasks of one skill and system model gain alike: each is done once.
         alike: dict[tuple[str, int], tuple[TaskAhead, int]] = {}
-        for tasks, n in repeats:
-            for task in tasks if n else ():
+        for counts, tasks, n in counted:
+            for i, c in counts.items() if n else ():
+                task = tasks[i]
                 if task.arbitrated:
                     key = (task.skill, id(task.system))
-                    alike[key] = (task, alike[key][1] + n if key in alike else n)
+                    alike[key] = (task, alike[key][1] + c * n if key in alike else c * n)
         learned_of: dict[str, float] = {}
         for task, count in alike.values():
             if task.skill not in learned_of:
@@ -890,8 +972,16 @@ def decide_lookahead(
         "expected_wait": wait,
         "tasks_ahead": float(arbitrated),
     }
-    decided = replace(
+    if math.isinf(e_t_r):
+        choice, reason = OPERATOR, "lookahead: the system has no attempt left"
+    elif ask_operator(cost, benefit):
+        choice, reason = OPERATOR, f"lookahead: benefit {benefit:.2f} > cost {cost:.2f}"
+    else:
+        choice, reason = SYSTEM, f"lookahead: benefit {benefit:.2f} <= cost {cost:.2f}"
+    return replace(
         decision,
+        choice=choice,
+        reason=reason,
         e_t_r=e_t_r,
         handoff_at=handoff_at,
         e_t_h=e_t_h,
@@ -904,13 +994,4 @@ def decide_lookahead(
         re_engage=now_re_engage,
         prediction=pred.time,
         lookahead=terms,
-    )
-    if math.isinf(e_t_r):
-        return replace(decided, choice=OPERATOR, reason="lookahead: the system has no attempt left")
-    if ask_operator(cost, benefit):
-        return replace(
-            decided, choice=OPERATOR, reason=f"lookahead: benefit {benefit:.2f} > cost {cost:.2f}"
-        )
-    return replace(
-        decided, choice=SYSTEM, reason=f"lookahead: benefit {benefit:.2f} <= cost {cost:.2f}"
     )

@@ -89,7 +89,7 @@ class Runtime:
     # system model of one changes), the tasks not begun (until one begins:
     # `_begun` only grows, so its size says) and the operator's work.
     _every: tuple[tuple[TaskPlan, ...], tuple[TaskAhead, ...]] | None = None
-    _task_keys: tuple[tuple[TaskPlan, ...], list[tuple[str, str] | None]] | None = None
+    _tree_index: _TreeIndex | None = None
     _ahead: tuple[tuple[TaskAhead, ...], int, tuple[TaskAhead, ...]] | None = None
     _work_seen: tuple[WorkSpan, ...] | None = None
 
@@ -288,12 +288,14 @@ class Runtime:
         (each the whole tree's tasks)."""
         self._begun.add(task.id)
         every = self._tasks_ahead()
-        skills = {(t.agent, t.skill) for t in self.tasks} | {(task.agent, task.skill)}
-        histories = {s: self.human_history(a, s) for a, s in sorted(skills)}
+        skills = self._index().skills
+        if (task.agent, task.skill) not in skills:
+            skills = sorted({*skills, (task.agent, task.skill)})
+        histories = {s: self.human_history(a, s) for a, s in skills}
         histories[task.skill] = human
         others = {
             s: tuple(self.store.human_history(o, a, s) for o in self._other_operators())
-            for a, s in sorted(skills)
+            for a, s in skills
         }
         if self._work_seen is None:
             self._work_seen = tuple(self._work)
@@ -318,16 +320,9 @@ class Runtime:
         tasks = self.tasks
         if self._every is not None and self._every[0] is tasks:
             return self._every[1]
-        if self._task_keys is None or self._task_keys[0] is not tasks:
-            keys = [
-                None if t.mode is not None else
-                (t.skill, repr(sorted(t.context.items())) if t.context else "")
-                for t in tasks
-            ]  # fmt: skip
-            self._task_keys = (tasks, keys)
         models = self._ahead_models
         every = []
-        for t, key in zip(tasks, self._task_keys[1], strict=True):
+        for t, key in zip(tasks, self._index().keys, strict=True):
             if key is None:
                 assert t.mode is not None
                 every.append(TaskAhead(t.skill, None, Performer.from_mode(t.mode)))
@@ -337,6 +332,12 @@ class Runtime:
             every.append(models[key])
         self._every = (tasks, tuple(every))
         return self._every[1]
+
+    def _index(self) -> _TreeIndex:
+        """The tasks' model keys and skills, made once for the tree's tasks."""
+        if self._tree_index is None or self._tree_index.tasks is not self.tasks:
+            self._tree_index = _TreeIndex.of(self.tasks)
+        return self._tree_index
 
     def _not_begun(self, every: tuple[TaskAhead, ...]) -> tuple[TaskAhead, ...]:
         """The tasks of `every` not begun yet, kept until one begins."""
@@ -393,6 +394,26 @@ class Runtime:
         if skill in self.priors:
             return self.priors[skill]
         return self.store.first_trial_mean(agent, skill, excluding=self.operator.name)
+
+
+@dataclass(frozen=True)
+class _TreeIndex:
+    """What the outlook reads of the tree's tasks, which do not change: the
+    key of each task's system model, (skill, its context's text; None for a
+    pre-scripted task), and every (agent, skill), sorted."""
+
+    tasks: tuple[TaskPlan, ...]
+    keys: tuple[tuple[str, str] | None, ...]
+    skills: list[tuple[str, str]]
+
+    @classmethod
+    def of(cls, tasks: tuple[TaskPlan, ...]) -> _TreeIndex:
+        keys = tuple(
+            None if t.mode is not None else
+            (t.skill, repr(sorted(t.context.items())) if t.context else "")
+            for t in tasks
+        )  # fmt: skip
+        return cls(tasks, keys, sorted({(t.agent, t.skill) for t in tasks}))
 
 
 class Stalled(RuntimeError):
