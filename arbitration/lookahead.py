@@ -164,6 +164,10 @@ class Outlook:
         object.__setattr__(self, "wait", checks.non_negative(self.wait, "wait"))
         ahead = checks.count(self.missions_ahead, "missions_ahead")
         object.__setattr__(self, "missions_ahead", ahead)
+        # tuples (a tuple is kept as it is): the decision keeps what it
+        # derives from them on the tuples themselves
+        for name in ("ahead", "work", "later"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
 
 # -- the trial-time model ---------------------------------------------------
@@ -877,6 +881,58 @@ def _model(
     return model
 
 
+_Tally = tuple[Counter[int], dict[int, TaskAhead], int]
+_TALLIES: _Memo[_Tally] = _Memo(64)
+
+
+def _tally(tasks: tuple[TaskAhead, ...]) -> _Tally:
+    """How often each TaskAhead is in `tasks` (by id, in order of first),
+    each by id, and the arbitrated tasks' count: kept per tuple (the tree
+    hands the same `later` to every decision of a run)."""
+
+    def tally() -> _Tally:
+        counts = Counter(map(id, tasks))
+        by_id = {id(t): t for t in tasks}
+        return counts, by_id, sum(c for i, c in counts.items() if by_id[i].mode is None)
+
+    return _TALLIES.get(tasks, tally)
+
+
+_FITTED: dict[tuple[object, ...], tuple[tuple[object, ...], dict, TrialTimeModel]] = {}
+
+
+def _fitted(
+    outlook: Outlook, transfer: bool
+) -> tuple[Mapping[str, tuple[float, ...]], TrialTimeModel]:
+    """The operator's trial times by skill and the trial-time model of the
+    outlook's histories and priors: kept on the histories themselves (the
+    store hands the same ones until a trial of theirs is recorded; held, so
+    their ids stay theirs) and the priors' values, then on the data's
+    exact values (`_model`)."""
+    histories, others = outlook.histories, outlook.others
+    held = (*histories.values(), *(h for hs in others.values() for h in hs))
+    key = (
+        transfer,
+        tuple(histories),
+        tuple((s, len(hs)) for s, hs in others.items()),
+        tuple(map(id, held)),
+        tuple(outlook.priors.items()),
+    )
+    hit = _FITTED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], held, strict=True)):
+        return hit[1], hit[2]
+    records = {s: _read(h) for s, h in histories.items()}
+    own = {s: r.times for s, (r, _, _) in records.items()}
+    retries = {s: a for s, (_, a, _) in records.items()}
+    retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
+    times_of_others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in others.items()}
+    model = _model(own, times_of_others, outlook.priors, transfer, retries, retry_uncertainty)
+    if len(_FITTED) >= _MODELS_KEPT:
+        _FITTED.clear()
+    _FITTED[key] = (held, own, model)
+    return own, model
+
+
 def decide_lookahead(
     settings: LookaheadSettings,
     decision: Decision,
@@ -891,12 +947,7 @@ def decide_lookahead(
     """The lookahead's choice, filled into `decision` (the paper's estimates
     already blank): every term in `decision.lookahead`."""
     skill = outlook.skill
-    records = {s: _read(h) for s, h in outlook.histories.items()}
-    own = {s: r.times for s, (r, _, _) in records.items()}
-    retries = {s: a for s, (_, a, _) in records.items()}
-    retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
-    others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in outlook.others.items()}
-    model = _model(own, others, outlook.priors, settings.transfer, retries, retry_uncertainty)
+    own, model = _fitted(outlook, settings.transfer)
     j = len(own.get(skill, ()))
     pred = model.predict(skill, j + 1)
     if pred is None:
@@ -917,12 +968,9 @@ def decide_lookahead(
     # the tree hands one TaskAhead for the tasks of a skill and context, so
     # the tasks are read by how often each one is there (in order of first)
     repeats = ((outlook.ahead, 1), (outlook.later, outlook.missions_ahead))
-    counted = [(Counter(map(id, tasks)), {id(t): t for t in tasks}, n) for tasks, n in repeats]
-    arbitrated = sum(
-        n * sum(c for i, c in counts.items() if tasks[i].mode is None)
-        for counts, tasks, n in counted
-    )
-    skills = {skill} | {t.skill for _, tasks, _ in counted for t in tasks.values()}
+    counted = [(*_tally(tasks), n) for tasks, n in repeats]
+    arbitrated = sum(n * arbitrated for _, _, arbitrated, n in counted)
+    skills = {skill} | {t.skill for _, tasks, _, _ in counted for t in tasks.values()}
     first = {}
     for s in sorted(skills):
         p = model.predict(s, 1)
@@ -940,7 +988,7 @@ def decide_lookahead(
     if settings.information:
         # Tasks of one skill and system model gain alike: each is done once.
         alike: dict[tuple[str, int], tuple[TaskAhead, int]] = {}
-        for counts, tasks, n in counted:
+        for counts, tasks, _, n in counted:
             for i, c in counts.items() if n else ():
                 task = tasks[i]
                 if task.arbitrated:
