@@ -31,8 +31,10 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any, Generic, TypeVar
 
 from arbitration import checks
 from arbitration.cost import Decision, ask_operator
@@ -67,6 +69,32 @@ FATIGUE_SLOPE_SD = 0.5  # prior sd of ln(1 + alpha): most operators barely tire
 def agent_of(skill: str) -> str:
     """The agent of a skill key `agent.action`."""
     return skill.partition(".")[0]
+
+
+_V = TypeVar("_V")
+
+
+class _Memo(Generic[_V]):
+    """What a decision derives from immutable objects (a history, a system
+    model, the outlook's task tuples), kept for the next decisions, which
+    mostly read the same objects: keyed on the objects themselves, each
+    held so that no other object can take its id while the entry lives.
+    Cleared whole at `size` entries, so a worker running many missions
+    holds only the recent ones."""
+
+    def __init__(self, size: int):
+        self._size = size
+        self._items: dict[int, tuple[object, _V]] = {}
+
+    def get(self, obj: object, make: Callable[[], _V]) -> _V:
+        hit = self._items.get(id(obj))
+        if hit is not None and hit[0] is obj:
+            return hit[1]
+        value = make()
+        if len(self._items) >= self._size:
+            self._items.clear()
+        self._items[id(obj)] = (obj, value)
+        return value
 
 
 @dataclass(frozen=True)
@@ -136,6 +164,10 @@ class Outlook:
         object.__setattr__(self, "wait", checks.non_negative(self.wait, "wait"))
         ahead = checks.count(self.missions_ahead, "missions_ahead")
         object.__setattr__(self, "missions_ahead", ahead)
+        # tuples (a tuple is kept as it is): the decision keeps what it
+        # derives from them on the tuples themselves
+        for name in ("ahead", "work", "later"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
 
 
 # -- the trial-time model ---------------------------------------------------
@@ -253,13 +285,13 @@ class TrialTimeModel:
         # power law fits the first trials of practice, and the plateau of a
         # long series would bias a level fitted on all of it upward.
         self.start_levels = {
-            s: (_level(ts[:FIRST_TRIALS], beta), min(len(ts), FIRST_TRIALS))
+            s: (_level(ts, beta, FIRST_TRIALS), min(len(ts), FIRST_TRIALS))
             for s, ts in own.items()
             if ts
         }
         self.population: dict[str, float] = {}
         for skill in others:
-            levels = [_level(ts[:FIRST_TRIALS], beta) for ts in others[skill] if ts]
+            levels = [_level(ts, beta, FIRST_TRIALS) for ts in others[skill] if ts]
             if levels:
                 self.population[skill] = math.fsum(levels) / len(levels)
         self.operator_var = _operator_var(others, self.population, beta)
@@ -276,6 +308,9 @@ class TrialTimeModel:
                 self.population[skill] = math.log(prior / retry) - spread / 2.0
         self.transfer = transfer
         self.factor, self.factor_var = self._operator_factor()
+        # what the decisions ask of a model, kept: it does not change once made
+        self._predictions: dict[tuple[str, int], TimePrediction | None] = {}
+        self._learned: dict[tuple[str, str], float] = {}
 
     def _weight(self, skill: str, n: int) -> float:
         return 1.0 / (self.skill_var[skill] + self.noise_var / n)
@@ -317,6 +352,12 @@ class TrialTimeModel:
 
     def predict(self, skill: str, k: int) -> TimePrediction | None:
         """Trial `k` (1-based) of `skill`; None with no level to start from."""
+        key = (skill, k)
+        if key not in self._predictions:
+            self._predictions[key] = self._predict(skill, k)
+        return self._predictions[key]
+
+    def _predict(self, skill: str, k: int) -> TimePrediction | None:
         mean, var = self._level(skill, (self.factor, self.factor_var))
         if math.isinf(var):
             return None
@@ -340,6 +381,12 @@ class TrialTimeModel:
         """How much one more observed trial of `about` lowers the variance
         of the operator's log time on `skill` (the preposterior variance):
         of their level, and, of `about` itself, of its attempts per trial."""
+        key = (skill, about)
+        if key not in self._learned:
+            self._learned[key] = self._learned_var(skill, about)
+        return self._learned[key]
+
+    def _learned_var(self, skill: str, about: str) -> float:
         now = self._level(skill, (self.factor, self.factor_var))[1]
         if math.isinf(now):
             return 0.0
@@ -362,8 +409,42 @@ def _log_attempts_var(fails: float, wins: float) -> float:
 _NO_RETRY_DATA = SkillRecord(()).retry_uncertainty()
 
 
-def _level(times: Sequence[float], beta: float) -> float:
-    return math.fsum(math.log(t) - beta * math.log(k) for k, t in enumerate(times, 1)) / len(times)
+_LOG_K: list[float] = [math.log(k) for k in range(1, 65)]  # ln k, k = 1.., grown as needed
+
+
+def _log_k(n: int) -> list[float]:
+    """ln k for k = 1..n (at least; a table shared by every sequence)."""
+    while len(_LOG_K) < n:
+        _LOG_K.append(math.log(len(_LOG_K) + 1))
+    return _LOG_K
+
+
+@functools.lru_cache(maxsize=1024)
+def _logs(times: tuple[float, ...]) -> tuple[float, ...]:
+    """ln x of each time (cached on the exact times: the store's sequences
+    change only when a trial is recorded, and every decision reads them)."""
+    return tuple(math.log(t) for t in times)
+
+
+def _level(times: Sequence[float], beta: float, first: int | None = None) -> float:
+    """mean(ln x_k - beta*ln k) over the sequence, or its `first` trials."""
+    logs = _logs(tuple(times))[:first]
+    lk = _log_k(len(logs))
+    return math.fsum(y - beta * a for y, a in zip(logs, lk, strict=False)) / len(logs)
+
+
+@functools.lru_cache(maxsize=1024)
+def _sequence_stats(times: tuple[float, ...]) -> tuple[int, float, float, float]:
+    """A sequence's n and centred sums of squares and products of ln k and
+    ln x (its part of the pooled slope; cached on the exact times)."""
+    n = len(times)
+    lk = _log_k(n)[:n]
+    y = _logs(times)
+    mk, my = math.fsum(lk) / n, math.fsum(y) / n
+    gxx = math.fsum((a - mk) ** 2 for a in lk)
+    gxy = math.fsum((a - mk) * (b - my) for a, b in zip(lk, y, strict=True))
+    gyy = math.fsum((b - my) ** 2 for b in y)
+    return n, gxx, gxy, gyy
 
 
 def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
@@ -373,15 +454,9 @@ def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
     sxx = sxy = 0.0
     stats = []
     for ts in groups:
-        n = len(ts)
-        if n < 2:
+        if len(ts) < 2:
             continue
-        lk = [math.log(k) for k in range(1, n + 1)]
-        y = [math.log(t) for t in ts]
-        mk, my = math.fsum(lk) / n, math.fsum(y) / n
-        gxx = math.fsum((a - mk) ** 2 for a in lk)
-        gxy = math.fsum((a - mk) * (b - my) for a, b in zip(lk, y, strict=True))
-        gyy = math.fsum((b - my) ** 2 for b in y)
+        n, gxx, gxy, gyy = _sequence_stats(tuple(ts))
         sxx, sxy = sxx + gxx, sxy + gxy
         stats.append((n, gxx, gxy, gyy))
     beta = (sxy + SLOPE_PRIOR * SLOPE_PRIOR_WEIGHT) / (sxx + SLOPE_PRIOR_WEIGHT)
@@ -400,7 +475,7 @@ def _operator_var(
     operators); the prior alone with fewer than two others."""
     squares, count = 0.0, 0
     for skill, seqs in others.items():
-        levels = [_level(ts[:FIRST_TRIALS], beta) for ts in seqs if ts]
+        levels = [_level(ts, beta, FIRST_TRIALS) for ts in seqs if ts]
         if len(levels) < 2 or skill not in population:
             continue
         squares += math.fsum((v - population[skill]) ** 2 for v in levels)
@@ -579,20 +654,19 @@ class LookaheadSettings:
         return cls(**off)
 
 
+_Lines = tuple[tuple[float, float], ...]
+_ENVELOPES: _Memo[_Lines] = _Memo(256)
+
+
 class _SystemTimes:
     """E(t_r | 0) of each task's system model at any operator time H, from
     the lower envelope of its Eq 2 lines (SystemModel.time_lines), made
-    once per model and decision: the rollout and the information value
-    evaluate it often."""
+    once per model (a model is a value: a new trial makes a new one): the
+    rollout and the information value evaluate it often."""
 
-    def __init__(self) -> None:
-        self._lines: dict[int, tuple[tuple[float, float], ...]] = {}
-
-    def lines(self, system: SystemModel) -> tuple[tuple[float, float], ...]:
-        lines = self._lines.get(id(system))
-        if lines is None:
-            lines = self._lines[id(system)] = _envelope(system.time_lines(0))
-        return lines
+    def lines(self, system: SystemModel) -> _Lines:
+        # keyed on the model's groups (a tuple of frozen statistics), all its lines read
+        return _ENVELOPES.get(system.groups, lambda: _envelope(system.time_lines(0)))
 
     def __call__(self, system: SystemModel | None, human: float) -> float:
         if system is None:
@@ -637,10 +711,13 @@ class _Costs:
         return math.inf if first is None else first * k**self.slope * self.factor
 
 
-# A task ahead as the rollout reads it: agent and skill numbers, the fixed
-# performer (None: arbitrated) and the lower envelope of its system model's
-# lines (None: no autonomous data, or a fixed task).
-_Step = tuple[int, int, Performer | None, tuple[tuple[float, float], ...] | None]
+# A task ahead as the rollout reads it, one of three kinds (a task nobody
+# can price, with no level and a plan that hands off, is the same in every
+# branch and left out):
+_FIXED = 0  # pre-scripted: (_FIXED, agent, skill, its performer, None)
+_PRICED = 1  # (_PRICED, agent, skill, first trial's time, envelope lines)
+_SYSTEM_ONLY = 2  # no level, never hands off: (_SYSTEM_ONLY, agent, skill, E(t_r), None)
+_Step = tuple[int, int, int, Any, Any]  # (kind, agent, skill, value, lines)
 
 
 class _Rollout:
@@ -650,7 +727,9 @@ class _Rollout:
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
     time is the same whatever is decided now). Built once per decision: its
-    `run` is the lookahead's hot loop, on plain lists."""
+    `run` is the lookahead's hot loop, on plain lists, each task priced as
+    far as the decision allows before it starts (its kind, its first
+    trial's time and its system model's envelope)."""
 
     def __init__(self, costs: _Costs, outlook: Outlook, trials: Mapping[str, int]):
         """`trials`: the operator's trials so far of every skill the
@@ -660,21 +739,36 @@ class _Rollout:
         self.agents = sorted({agent_of(s) for s in self.skills} | set(outlook.lasts))
         skill_no = {s: i for i, s in enumerate(self.skills)}
         agent_no = {a: i for i, a in enumerate(self.agents)}
+        first = costs.first
 
-        def lines(t: TaskAhead) -> tuple[tuple[float, float], ...] | None:
-            return None if t.mode is not None or t.system is None else costs.system.lines(t.system)
+        def step(t: TaskAhead) -> _Step | None:
+            agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
+            if t.mode is not None:
+                return (_FIXED, agent, skill, t.mode, None)
+            lines = None if t.system is None else costs.system.lines(t.system)
+            base = first.get(t.skill)
+            if base is not None:
+                return (_PRICED, agent, skill, base, lines or ())
+            if lines is not None and lines[-1][1] == 0.0:
+                return (_SYSTEM_ONLY, agent, skill, lines[-1][0], None)  # never hands off
+            return None  # nobody can be priced: the same in every branch
 
-        def steps(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
-            return tuple((agent_no[t.agent], skill_no[t.skill], t.mode, lines(t)) for t in mission)
+        # The tree hands the same TaskAhead for the tasks of one skill and
+        # context, so each is priced once.
+        distinct = {id(t): t for t in (*outlook.ahead, *outlook.later)}
+        steps = {i: step(t) for i, t in distinct.items()}
 
-        later = steps(outlook.later)
-        self.plan = (steps(outlook.ahead), *(later,) * outlook.missions_ahead)
-        self.first = [costs.first.get(s) for s in self.skills]
+        def plan(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
+            return tuple(s for s in map(steps.__getitem__, map(id, mission)) if s is not None)
+
+        later = plan(outlook.later)
+        self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
+        self.first = [first.get(s) for s in self.skills]
         self.trials = [trials[s] for s in self.skills]
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
         most = max(self.trials, default=0) + sum(len(m) for m in self.plan) + 2
         # k**slope * fatigue for every trial number k the rollout can reach
-        self.speed = [0.0, *(k**costs.slope * costs.factor for k in range(1, most + 1))]
+        self.speed = _speeds(costs.slope, costs.factor, most)
         self.skill_no, self.agent_no = skill_no, agent_no
 
     def future(self, skill: str, performer: Performer) -> float:
@@ -697,57 +791,165 @@ class _Rollout:
         lasts[self.agent_no[agent_of(skill)]] = performer
         if performer is OPERATOR:
             trials[me] += 1
-        total, kept = 0.0, [False]
+        trained = me if train else -1
+        speed, inf = self.speed, math.inf
+        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        total, kept = 0.0, False
         for n, mission in enumerate(self.plan):
             if n:
                 lasts = [SYSTEM] * len(lasts)
-            total += self._mission(mission, trials, lasts, me, train, kept)
-        return total, kept[0]
+            # one mission's sum, then added to the run's (as the logs were made)
+            subtotal = 0.0
+            for kind, agent, task_skill, value, lines in mission:
+                last = lasts[agent]
+                if kind == _PRICED:
+                    human = value * speed[trials[task_skill] + 1]
+                    h, system = human + switch_in, inf
+                    for a, b in lines:
+                        at = a + b * h
+                        if at < system:
+                            system = at
+                    if last is SYSTEM:
+                        operator = human + switch_in
+                    else:
+                        operator = human + 0.0
+                        system += re_engage
+                elif kind == _FIXED:
+                    if value is not last:
+                        subtotal += switch_in if value is OPERATOR else re_engage
+                    if value is OPERATOR:
+                        trials[task_skill] += 1
+                    lasts[agent] = value
+                    continue
+                else:  # _SYSTEM_ONLY
+                    operator = inf
+                    system = value + re_engage if last is OPERATOR else value
+                if task_skill == trained or operator < system:
+                    subtotal += operator
+                    trials[task_skill] += 1
+                    lasts[agent] = OPERATOR
+                else:
+                    subtotal += system
+                    lasts[agent] = SYSTEM
+                    if task_skill == me:
+                        kept = True
+            total += subtotal
+        return total, kept
 
-    def _mission(
-        self,
-        steps: Sequence[_Step],
-        trials: list[int],
-        lasts: list[Performer],
-        me: int,
-        train: bool,
-        kept: list[bool],
-    ) -> float:
-        first, speed = self.first, self.speed
-        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
-        total = 0.0
-        for agent, skill, mode, lines in steps:
-            last = lasts[agent]
-            if mode is not None:
-                if mode is not last:
-                    total += switch_in if mode is OPERATOR else re_engage
-                if mode is OPERATOR:
-                    trials[skill] += 1
-                lasts[agent] = mode
-                continue
-            base = first[skill]
-            if base is not None:
-                human = base * speed[trials[skill] + 1]
-                h, system = human + switch_in, math.inf
-                for a, b in lines or ():
-                    if a + b * h < system:
-                        system = a + b * h
-            elif lines is not None and lines[-1][1] == 0.0:
-                human, system = math.inf, lines[-1][0]  # a plan that never hands off
-            else:
-                continue  # nobody can be priced: the same in every branch
-            operator = human + (switch_in if last is SYSTEM else 0.0)
-            if last is OPERATOR:
-                system += re_engage
-            if (train and skill == me) or operator < system:
-                total += operator
-                trials[skill] += 1
-                lasts[agent] = OPERATOR
-            else:
-                total += system
-                lasts[agent] = SYSTEM
-                kept[0] = kept[0] or skill == me
-        return total
+
+@functools.lru_cache(maxsize=64)
+def _speed_table(slope: float, factor: float) -> list[float]:
+    return [0.0]
+
+
+def _speeds(slope: float, factor: float, most: int) -> list[float]:
+    """[0, k**slope * factor for k = 1..most (at least)]: one table per
+    (slope, factor), grown as needed (a decision whose model and fatigue
+    are the previous one's reads the same)."""
+    table = _speed_table(slope, factor)
+    for k in range(len(table), most + 1):
+        table.append(k**slope * factor)
+    return table
+
+
+_RECORDS: _Memo[tuple[SkillRecord, float, tuple[float, float]]] = _Memo(1024)
+
+
+def _read(history: HumanHistory) -> tuple[SkillRecord, float, tuple[float, float]]:
+    """A history's SkillRecord, attempts per trial and retry uncertainty,
+    derived once per history (a value: the store makes a new one when a
+    trial is recorded)."""
+
+    def read() -> tuple[SkillRecord, float, tuple[float, float]]:
+        record = SkillRecord.of(history)
+        return record, record.attempts_per_trial(), record.retry_uncertainty()
+
+    return _RECORDS.get(history, read)
+
+
+_MODELS: dict[tuple[object, ...], TrialTimeModel] = {}
+_MODELS_KEPT = 64
+
+
+def _model(
+    own: Mapping[str, tuple[float, ...]],
+    others: Mapping[str, tuple[tuple[float, ...], ...]],
+    priors: Mapping[str, float],
+    transfer: bool,
+    retries: Mapping[str, float],
+    retry_uncertainty: Mapping[str, tuple[float, float]],
+) -> TrialTimeModel:
+    """The TrialTimeModel of these data, kept on their exact values (in
+    order: the fits sum in it), as the decisions until the operator's next
+    trial read the same."""
+    key = (
+        transfer,
+        tuple(own.items()),
+        tuple(others.items()),
+        tuple(priors.items()),
+        tuple(retries.items()),
+        tuple(retry_uncertainty.items()),
+    )
+    model = _MODELS.get(key)
+    if model is None:
+        if len(_MODELS) >= _MODELS_KEPT:
+            _MODELS.clear()
+        model = _MODELS[key] = TrialTimeModel(
+            own, others, priors, transfer, retries, retry_uncertainty
+        )
+    return model
+
+
+_Tally = tuple[Counter[int], dict[int, TaskAhead], int]
+_TALLIES: _Memo[_Tally] = _Memo(64)
+
+
+def _tally(tasks: tuple[TaskAhead, ...]) -> _Tally:
+    """How often each TaskAhead is in `tasks` (by id, in order of first),
+    each by id, and the arbitrated tasks' count: kept per tuple (the tree
+    hands the same `later` to every decision of a run)."""
+
+    def tally() -> _Tally:
+        counts = Counter(map(id, tasks))
+        by_id = {id(t): t for t in tasks}
+        return counts, by_id, sum(c for i, c in counts.items() if by_id[i].mode is None)
+
+    return _TALLIES.get(tasks, tally)
+
+
+_FITTED: dict[tuple[object, ...], tuple[tuple[object, ...], dict, TrialTimeModel]] = {}
+
+
+def _fitted(
+    outlook: Outlook, transfer: bool
+) -> tuple[Mapping[str, tuple[float, ...]], TrialTimeModel]:
+    """The operator's trial times by skill and the trial-time model of the
+    outlook's histories and priors: kept on the histories themselves (the
+    store hands the same ones until a trial of theirs is recorded; held, so
+    their ids stay theirs) and the priors' values, then on the data's
+    exact values (`_model`)."""
+    histories, others = outlook.histories, outlook.others
+    held = (*histories.values(), *(h for hs in others.values() for h in hs))
+    key = (
+        transfer,
+        tuple(histories),
+        tuple((s, len(hs)) for s, hs in others.items()),
+        tuple(map(id, held)),
+        tuple(outlook.priors.items()),
+    )
+    hit = _FITTED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], held, strict=True)):
+        return hit[1], hit[2]
+    records = {s: _read(h) for s, h in histories.items()}
+    own = {s: r.times for s, (r, _, _) in records.items()}
+    retries = {s: a for s, (_, a, _) in records.items()}
+    retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
+    times_of_others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in others.items()}
+    model = _model(own, times_of_others, outlook.priors, transfer, retries, retry_uncertainty)
+    if len(_FITTED) >= _MODELS_KEPT:
+        _FITTED.clear()
+    _FITTED[key] = (held, own, model)
+    return own, model
 
 
 def decide_lookahead(
@@ -764,14 +966,7 @@ def decide_lookahead(
     """The lookahead's choice, filled into `decision` (the paper's estimates
     already blank): every term in `decision.lookahead`."""
     skill = outlook.skill
-    records = {s: SkillRecord.of(h) for s, h in outlook.histories.items()}
-    own = {s: r.times for s, r in records.items()}
-    retries = {s: r.attempts_per_trial() for s, r in records.items()}
-    retry_uncertainty = {s: r.retry_uncertainty() for s, r in records.items()}
-    others = {s: tuple(SkillRecord.of(h).times for h in hs) for s, hs in outlook.others.items()}
-    model = TrialTimeModel(
-        own, others, outlook.priors, settings.transfer, retries, retry_uncertainty
-    )
+    own, model = _fitted(outlook, settings.transfer)
     j = len(own.get(skill, ()))
     pred = model.predict(skill, j + 1)
     if pred is None:
@@ -788,10 +983,13 @@ def decide_lookahead(
     now_re_engage = re_engage if last is OPERATOR else 0.0
     e_t_h = human + now_switch_in + wait
     e_t_r = system_now + now_re_engage
-    # the scheduled missions are `later` again and again: counted, not walked
+    # the scheduled missions are `later` again and again: counted, not walked;
+    # the tree hands one TaskAhead for the tasks of a skill and context, so
+    # the tasks are read by how often each one is there (in order of first)
     repeats = ((outlook.ahead, 1), (outlook.later, outlook.missions_ahead))
-    arbitrated = sum(n * sum(t.arbitrated for t in tasks) for tasks, n in repeats)
-    skills = {skill} | {t.skill for t in (*outlook.ahead, *outlook.later)}
+    counted = [(*_tally(tasks), n) for tasks, n in repeats]
+    arbitrated = sum(n * arbitrated for _, _, arbitrated, n in counted)
+    skills = {skill} | {t.skill for _, tasks, _, _ in counted for t in tasks.values()}
     first = {}
     for s in sorted(skills):
         p = model.predict(s, 1)
@@ -809,11 +1007,12 @@ def decide_lookahead(
     if settings.information:
         # Tasks of one skill and system model gain alike: each is done once.
         alike: dict[tuple[str, int], tuple[TaskAhead, int]] = {}
-        for tasks, n in repeats:
-            for task in tasks if n else ():
+        for counts, tasks, _, n in counted:
+            for i, c in counts.items() if n else ():
+                task = tasks[i]
                 if task.arbitrated:
                     key = (task.skill, id(task.system))
-                    alike[key] = (task, alike[key][1] + n if key in alike else n)
+                    alike[key] = (task, alike[key][1] + c * n if key in alike else c * n)
         learned_of: dict[str, float] = {}
         for task, count in alike.values():
             if task.skill not in learned_of:
@@ -840,8 +1039,16 @@ def decide_lookahead(
         "expected_wait": wait,
         "tasks_ahead": float(arbitrated),
     }
-    decided = replace(
+    if math.isinf(e_t_r):
+        choice, reason = OPERATOR, "lookahead: the system has no attempt left"
+    elif ask_operator(cost, benefit):
+        choice, reason = OPERATOR, f"lookahead: benefit {benefit:.2f} > cost {cost:.2f}"
+    else:
+        choice, reason = SYSTEM, f"lookahead: benefit {benefit:.2f} <= cost {cost:.2f}"
+    return replace(
         decision,
+        choice=choice,
+        reason=reason,
         e_t_r=e_t_r,
         handoff_at=handoff_at,
         e_t_h=e_t_h,
@@ -854,13 +1061,4 @@ def decide_lookahead(
         re_engage=now_re_engage,
         prediction=pred.time,
         lookahead=terms,
-    )
-    if math.isinf(e_t_r):
-        return replace(decided, choice=OPERATOR, reason="lookahead: the system has no attempt left")
-    if ask_operator(cost, benefit):
-        return replace(
-            decided, choice=OPERATOR, reason=f"lookahead: benefit {benefit:.2f} > cost {cost:.2f}"
-        )
-    return replace(
-        decided, choice=SYSTEM, reason=f"lookahead: benefit {benefit:.2f} <= cost {cost:.2f}"
     )
