@@ -770,6 +770,7 @@ class _Rollout:
         # k**slope * fatigue for every trial number k the rollout can reach
         self.speed = _speeds(costs.slope, costs.factor, most)
         self.skill_no, self.agent_no = skill_no, agent_no
+        self._merged_for: dict[int, tuple[tuple[_Step | float, ...], ...]] = {}
 
     def future(self, skill: str, performer: Performer) -> float:
         """Expected time of the tasks ahead after `performer` does this
@@ -786,21 +787,59 @@ class _Rollout:
         trial of `skill`, and whether the plan kept a task of `skill` with
         the system; `train`: every task of `skill` ahead goes to the
         operator."""
+        agent = self.agent_no[agent_of(skill)]
         trials, lasts = list(self.trials), list(self.lasts)
         me = self.skill_no[skill]
-        lasts[self.agent_no[agent_of(skill)]] = performer
+        lasts[agent] = performer
         if performer is OPERATOR:
             trials[me] += 1
-        trained = me if train else -1
+        return self._walk(self._merged(agent), trials, lasts, me, me if train else -1)
+
+    def _merged(self, agent: int) -> tuple[tuple[_Step | float, ...], ...]:
+        """The plan with each task of the other agents replaced by what it
+        costs: a skill is one agent's, so their choices, trials and
+        hand-offs follow their own tasks only, the same in every branch of
+        the decision, and are priced once (the sums still add every task's
+        cost in tree order)."""
+        merged = self._merged_for.get(agent)
+        if merged is None:
+            theirs = [tuple(s for s in mission if s[1] != agent) for mission in self.plan]
+            costs: list[float] = []
+            self._walk(theirs, list(self.trials), list(self.lasts), -1, -1, costs)
+            cost = iter(costs)
+            merged = tuple(
+                tuple(s if s[1] == agent else next(cost) for s in mission) for mission in self.plan
+            )
+            self._merged_for[agent] = merged
+        return merged
+
+    def _walk(
+        self,
+        plan: Sequence[Sequence[_Step | float]],
+        trials: list[int],
+        lasts: list[Performer],
+        me: int,
+        trained: int,
+        record: list[float] | None = None,
+    ) -> tuple[float, bool]:
+        """The rollout's hot loop: each mission's tasks in order (a number
+        is a task already priced), each arbitrated one by the myopic rule
+        (or the operator's, for skill `trained`); the total and whether a
+        task of skill `me` was kept with the system. `record` gets each
+        task's cost."""
         speed, inf = self.speed, math.inf
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
         total, kept = 0.0, False
-        for n, mission in enumerate(self.plan):
+        for n, mission in enumerate(plan):
             if n:
                 lasts = [SYSTEM] * len(lasts)
             # one mission's sum, then added to the run's (as the logs were made)
             subtotal = 0.0
-            for kind, agent, task_skill, value, lines in mission:
+            for step in mission:
+                if step.__class__ is not tuple:
+                    subtotal += step  # type: ignore[operator]
+                    continue
+                kind, agent, task_skill, value, lines = step
                 last = lasts[agent]
                 if kind == _PRICED:
                     human = value * speed[trials[task_skill] + 1]
@@ -815,24 +854,30 @@ class _Rollout:
                         operator = human + 0.0
                         system += re_engage
                 elif kind == _FIXED:
-                    if value is not last:
-                        subtotal += switch_in if value is OPERATOR else re_engage
+                    # adding 0.0 (no hand-off) leaves the sum as it is
+                    cost = 0.0 if value is last else switch_in if value is OPERATOR else re_engage
+                    subtotal += cost
                     if value is OPERATOR:
                         trials[task_skill] += 1
                     lasts[agent] = value
+                    if record is not None:
+                        record.append(cost)
                     continue
                 else:  # _SYSTEM_ONLY
                     operator = inf
                     system = value + re_engage if last is OPERATOR else value
                 if task_skill == trained or operator < system:
-                    subtotal += operator
+                    cost = operator
                     trials[task_skill] += 1
                     lasts[agent] = OPERATOR
                 else:
-                    subtotal += system
+                    cost = system
                     lasts[agent] = SYSTEM
                     if task_skill == me:
                         kept = True
+                subtotal += cost
+                if record is not None:
+                    record.append(cost)
             total += subtotal
         return total, kept
 

@@ -30,8 +30,9 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   path during a mission of its own (building the situation with its
   outlook: the tasks ahead, every skill's history, the operator's work;
   then deciding), at each decision it made, with three missions scheduled
-  after it (the evaluation's campaigns: its rollouts cover them too)
-  (target: well under 1000).
+  after it (the evaluation's campaigns: its rollouts cover them too),
+  each decision's least time over LOOKAHEAD_REPEATS runs of the mission
+  in fresh processes (target: well under 1000).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
   (the local engine). Target: at least 1.9 on two idle cores.
 
@@ -165,6 +166,32 @@ def _instrumented_mission(
     }
 
 
+def _lookahead_paths(mission: str, seed: int) -> list[float]:
+    """One run's lookahead decision paths, in decision order (module
+    level, so that a fresh process can run it)."""
+    return _instrumented_mission(
+        mission, seed, "lookahead", missions_ahead=LOOKAHEAD_MISSIONS_AHEAD
+    )["live_paths"]
+
+
+def lookahead_decision_seconds(mission: str, seed: int, repeats: int) -> list[float]:
+    """Each lookahead decision's least time over `repeats` runs of the
+    mission, each in a fresh process (the run is deterministic, so each
+    makes the same decisions, and no run reads the values another kept):
+    what a decision costs, with the machine's other load filtered out as
+    timeit's least-of-repeats does."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    runs = []
+    for _ in range(repeats):
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as fresh:
+            runs.append(fresh.submit(_lookahead_paths, mission, seed).result())
+    if len({len(run) for run in runs}) != 1:
+        raise RuntimeError("the lookahead's mission made different decisions run to run")
+    return [min(times) for times in zip(*runs, strict=True)]
+
+
 def bare_space_seconds(world: World, steps: int) -> float:
     """CPU time of `steps` bare `space.step` calls on a copy of the
     mission's final scene (all its bodies, joints, latches in place)."""
@@ -251,6 +278,7 @@ def sweep_seconds(mission: str, runs: int, workers: int) -> float:
 
 HISTORY_TRIALS = 10_000  # per skill and performer, for decision_path_us_10k
 LOOKAHEAD_MISSIONS_AHEAD = 3  # the evaluation's campaigns of four missions
+LOOKAHEAD_REPEATS = 5  # runs of the lookahead's mission, each decision's least time kept
 
 
 def _percentile(samples: list[float], q: float) -> float:
@@ -258,7 +286,9 @@ def _percentile(samples: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
+def run_bench(
+    mission: str, seed: int = 1, sweep_runs: int = 8, repeats: int = LOOKAHEAD_REPEATS
+) -> dict:
     spec = SweepSpec(mission=os.path.abspath(mission), runs=1, policies=("principled",),
                      operators=("novice",))  # fmt: skip
     check_spec(spec)  # a clear message on bad input, before any timing
@@ -275,9 +305,7 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
     decisions = measured["decisions"]
     floors = space + bare_tick * len(measured["ticks"]) + sum(decisions)
     path_10k = decision_path_seconds(mission, HISTORY_TRIALS)
-    lookahead = _instrumented_mission(
-        mission, seed, "lookahead", missions_ahead=LOOKAHEAD_MISSIONS_AHEAD
-    )["live_paths"]
+    lookahead = lookahead_decision_seconds(mission, seed, repeats)
     return {
         "mission": plan.mission.mission,
         "seed": seed,
@@ -301,6 +329,7 @@ def run_bench(mission: str, seed: int = 1, sweep_runs: int = 8) -> dict:
         "decision_path_us_10k": statistics.median(path_10k) * 1e6,
         "decision_lookahead_us_median": statistics.median(lookahead) * 1e6,
         "decision_lookahead_us_p90": _percentile(lookahead, 0.9) * 1e6,
+        "decision_lookahead_repeats": repeats,
         "mission_cpu_seconds": measured["cpu"],
         "floor_seconds": floors,
         "floor_ratio": measured["cpu"] / floors,
@@ -337,7 +366,8 @@ def text(figures: dict) -> str:
             f"{figures['decision_path_us_10k']:.0f} us with {HISTORY_TRIALS} trials a skill; "
             f"lookahead {figures['decision_lookahead_us_median']:.0f} us median, "
             f"{figures['decision_lookahead_us_p90']:.0f} us p90 (with its outlook, "
-            f"{LOOKAHEAD_MISSIONS_AHEAD} missions ahead)",
+            f"{LOOKAHEAD_MISSIONS_AHEAD} missions ahead; each decision's least of "
+            f"{figures['decision_lookahead_repeats']} runs)",
             f"sweep speedup      {figures['sweep_speedup']:.2f}  ({figures['sweep_runs']} runs: "
             f"{figures['sweep_seconds_1_worker']:.1f} s on 1 worker, "
             f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.9)",
@@ -355,12 +385,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--sweep-runs", type=int, default=8, help="missions in the throughput figure (default 8)"
     )
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=LOOKAHEAD_REPEATS,
+        help="runs of the lookahead's mission, each decision's least time kept "
+        f"(default {LOOKAHEAD_REPEATS})",
+    )
 
 
 def command(args: argparse.Namespace) -> int:
     if args.sweep_runs < 2:
         raise BadInput(f"--sweep-runs must be at least 2, got {args.sweep_runs}")
+    if not 1 <= args.repeats <= 100:
+        raise BadInput(f"--repeats must be at least 1 and at most 100, got {args.repeats}")
     mission = resolve_mission(args.mission)
-    figures = run_bench(mission, seed=args.seed, sweep_runs=args.sweep_runs)
+    figures = run_bench(
+        mission, seed=args.seed, sweep_runs=args.sweep_runs, repeats=args.repeats
+    )
     print(json.dumps(figures) if args.json else text(figures))
     return EXIT_OK

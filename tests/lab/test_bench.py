@@ -25,7 +25,7 @@ def test_bare_tree_has_the_missions_shape():
 
 @pytest.mark.slow
 def test_bench_json(capsys):
-    assert main(["bench", SQUARE, "--json", "--sweep-runs", "2"]) == 0
+    assert main(["bench", SQUARE, "--json", "--sweep-runs", "2", "--repeats", "2"]) == 0
     out = capsys.readouterr().out.strip()
     figures = json.loads(out)  # one object, nothing else printed
     # each ratio is the quotient of the two figures it names, measured in one run
@@ -46,6 +46,26 @@ def test_bench_json(capsys):
     assert figures["decisions"] > 10 and 0 < figures["decision_us_median"] < 100_000
     assert figures["decision_path_us_median"] > 0
     assert figures["decisions"] < figures["ticks"] < figures["physics_steps"]
+    assert figures["decision_lookahead_repeats"] == 2
+    assert 0 < figures["decision_lookahead_us_median"] <= figures["decision_lookahead_us_p90"]
+
+
+@pytest.mark.slow
+def test_the_lookahead_figure_is_each_decisions_least_time_over_fresh_runs(tmp_path):
+    from arbitration.cost import DecisionKind
+    from executive.log import read_log
+    from executive.run import RunSpec, run_once
+    from trees.events import DecisionEvent
+
+    least = bench.lookahead_decision_seconds(SQUARE, 1, repeats=2)
+    assert all(t > 0 for t in least)
+    log = tmp_path / "lookahead.jsonl"
+    ahead = bench.LOOKAHEAD_MISSIONS_AHEAD
+    run_once(RunSpec(SQUARE, seed=1, policy="lookahead", missions_ahead=ahead), log_path=str(log))
+    decided = [
+        e for e in read_log(str(log)).of(DecisionEvent) if e.decision.kind is DecisionKind.POLICY
+    ]
+    assert len(least) == len(decided) > 10  # a figure for each of the mission's decisions
 
 
 def test_the_instrumented_run_is_the_plain_run(tmp_path):
@@ -72,4 +92,6 @@ def test_the_instrumented_run_is_the_plain_run(tmp_path):
 def test_bench_bad_input(capsys):
     assert main(["bench", SQUARE, "--sweep-runs", "1"]) == 2
     assert "--sweep-runs must be at least 2" in capsys.readouterr().err
+    assert main(["bench", SQUARE, "--repeats", "0"]) == 2
+    assert "--repeats must be at least 1 and at most 100, got 0" in capsys.readouterr().err
     assert main(["bench", "no/such/mission.yaml"]) == 2
