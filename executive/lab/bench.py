@@ -34,7 +34,8 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   each decision's least time over LOOKAHEAD_REPEATS runs of the mission
   in fresh processes (target: well under 1000).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
-  (the local engine). Target: at least 1.9 on two idle cores.
+  (the local engine), each the least of SWEEP_REPEATS sweeps. Target: at
+  least 1.9 on two idle cores.
 
 The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`.
 """
@@ -263,22 +264,29 @@ def bare_tick_seconds(plan_root: PlanNode, repeats: int = 20) -> float:
     return total / count
 
 
-def sweep_seconds(mission: str, runs: int, workers: int) -> float:
+def sweep_seconds(mission: str, runs: int, workers: int, repeats: int = 1) -> float:
+    """The least wall time of `repeats` sweeps of `runs` missions on
+    `workers` workers (the least, as timeit's: the machine's other load
+    only ever adds)."""
     spec = SweepSpec(mission=os.path.abspath(mission), runs=runs, policies=("principled",),
                      operators=("novice",), seed=0, campaign=1)  # fmt: skip
-    engine = LocalEngine(workers)
-    try:
-        with tempfile.TemporaryDirectory() as out:
-            start = time.perf_counter()
-            execute(spec, out, engine, chunk=1)
-            return time.perf_counter() - start
-    finally:
-        engine.close()
+    times = []
+    for _ in range(repeats):
+        engine = LocalEngine(workers)
+        try:
+            with tempfile.TemporaryDirectory() as out:
+                start = time.perf_counter()
+                execute(spec, out, engine, chunk=1)
+                times.append(time.perf_counter() - start)
+        finally:
+            engine.close()
+    return min(times)
 
 
 HISTORY_TRIALS = 10_000  # per skill and performer, for decision_path_us_10k
 LOOKAHEAD_MISSIONS_AHEAD = 3  # the evaluation's campaigns of four missions
 LOOKAHEAD_REPEATS = 5  # runs of the lookahead's mission, each decision's least time kept
+SWEEP_REPEATS = 3  # sweeps on each number of workers, the least time kept
 
 
 def _percentile(samples: list[float], q: float) -> float:
@@ -300,8 +308,8 @@ def run_bench(
     space = bare_space_seconds(world, world.physics_steps)
     tick = statistics.fmean(measured["ticks"])
     bare_tick = bare_tick_seconds(plan.root)
-    one = sweep_seconds(mission, sweep_runs, 1)
-    two = sweep_seconds(mission, sweep_runs, 2)
+    one = sweep_seconds(mission, sweep_runs, 1, SWEEP_REPEATS)
+    two = sweep_seconds(mission, sweep_runs, 2, SWEEP_REPEATS)
     decisions = measured["decisions"]
     floors = space + bare_tick * len(measured["ticks"]) + sum(decisions)
     path_10k = decision_path_seconds(mission, HISTORY_TRIALS)
