@@ -75,26 +75,42 @@ _V = TypeVar("_V")
 
 
 class _Memo(Generic[_V]):
-    """What a decision derives from immutable objects (a history, a system
-    model, the outlook's task tuples), kept for the next decisions, which
-    mostly read the same objects: keyed on the objects themselves, each
-    held so that no other object can take its id while the entry lives.
-    Cleared whole at `size` entries, so a worker running many missions
-    holds only the recent ones."""
+    """What a decision derives from data that mostly stays the same from
+    one decision to the next (a history, a system model, the outlook's task
+    tuples, the fitted model's inputs), kept for the next decisions: under
+    a key of exact values and the objects an entry was made of, held so
+    that no other object can take their ids while it lives (a hit is made
+    of those very objects). Cleared whole at `size` entries, so a worker
+    running many missions holds only the recent ones."""
 
     def __init__(self, size: int):
         self._size = size
-        self._items: dict[int, tuple[object, _V]] = {}
+        self._items: dict[object, tuple[tuple[object, ...], _V]] = {}
+        _MEMOS.append(self)
 
-    def get(self, obj: object, make: Callable[[], _V]) -> _V:
-        hit = self._items.get(id(obj))
-        if hit is not None and hit[0] is obj:
+    def get(self, key: object, make: Callable[[], _V], held: tuple[object, ...] = ()) -> _V:
+        hit = self._items.get(key)
+        if (
+            hit is not None
+            and len(hit[0]) == len(held)
+            and all(a is b for a, b in zip(hit[0], held, strict=True))
+        ):
             return hit[1]
         value = make()
         if len(self._items) >= self._size:
             self._items.clear()
-        self._items[id(obj)] = (obj, value)
+        self._items[key] = (held, value)
         return value
+
+    def of(self, obj: object, make: Callable[[], _V]) -> _V:
+        """What is made of this very object."""
+        return self.get(id(obj), make, (obj,))
+
+    def clear(self) -> None:
+        self._items.clear()
+
+
+_MEMOS: list[_Memo] = []  # every memo, for a test to empty them all
 
 
 @dataclass(frozen=True)
@@ -666,7 +682,7 @@ class _SystemTimes:
 
     def lines(self, system: SystemModel) -> _Lines:
         # keyed on the model's groups (a tuple of frozen statistics), all its lines read
-        return _ENVELOPES.get(system.groups, lambda: _envelope(system.time_lines(0)))
+        return _ENVELOPES.of(system.groups, lambda: _envelope(system.time_lines(0)))
 
     def __call__(self, system: SystemModel | None, human: float) -> float:
         if system is None:
@@ -909,11 +925,10 @@ def _read(history: HumanHistory) -> tuple[SkillRecord, float, tuple[float, float
         record = SkillRecord.of(history)
         return record, record.attempts_per_trial(), record.retry_uncertainty()
 
-    return _RECORDS.get(history, read)
+    return _RECORDS.of(history, read)
 
 
-_MODELS: dict[tuple[object, ...], TrialTimeModel] = {}
-_MODELS_KEPT = 64
+_MODELS: _Memo[TrialTimeModel] = _Memo(64)
 
 
 def _model(
@@ -935,14 +950,9 @@ def _model(
         tuple(retries.items()),
         tuple(retry_uncertainty.items()),
     )
-    model = _MODELS.get(key)
-    if model is None:
-        if len(_MODELS) >= _MODELS_KEPT:
-            _MODELS.clear()
-        model = _MODELS[key] = TrialTimeModel(
-            own, others, priors, transfer, retries, retry_uncertainty
-        )
-    return model
+    return _MODELS.get(
+        key, lambda: TrialTimeModel(own, others, priors, transfer, retries, retry_uncertainty)
+    )
 
 
 _Tally = tuple[Counter[int], dict[int, TaskAhead], int]
@@ -959,10 +969,10 @@ def _tally(tasks: tuple[TaskAhead, ...]) -> _Tally:
         by_id = {id(t): t for t in tasks}
         return counts, by_id, sum(c for i, c in counts.items() if by_id[i].mode is None)
 
-    return _TALLIES.get(tasks, tally)
+    return _TALLIES.of(tasks, tally)
 
 
-_FITTED: dict[tuple[object, ...], tuple[tuple[object, ...], dict, TrialTimeModel]] = {}
+_FITTED: _Memo[tuple[Mapping[str, tuple[float, ...]], TrialTimeModel]] = _Memo(64)
 
 
 def _fitted(
@@ -982,19 +992,17 @@ def _fitted(
         tuple(map(id, held)),
         tuple(outlook.priors.items()),
     )
-    hit = _FITTED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], held, strict=True)):
-        return hit[1], hit[2]
-    records = {s: _read(h) for s, h in histories.items()}
-    own = {s: r.times for s, (r, _, _) in records.items()}
-    retries = {s: a for s, (_, a, _) in records.items()}
-    retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
-    times_of_others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in others.items()}
-    model = _model(own, times_of_others, outlook.priors, transfer, retries, retry_uncertainty)
-    if len(_FITTED) >= _MODELS_KEPT:
-        _FITTED.clear()
-    _FITTED[key] = (held, own, model)
-    return own, model
+
+    def fit() -> tuple[Mapping[str, tuple[float, ...]], TrialTimeModel]:
+        records = {s: _read(h) for s, h in histories.items()}
+        own = {s: r.times for s, (r, _, _) in records.items()}
+        retries = {s: a for s, (_, a, _) in records.items()}
+        retry_uncertainty = {s: u for s, (_, _, u) in records.items()}
+        times_of_others = {s: tuple(_read(h)[0].times for h in hs) for s, hs in others.items()}
+        model = _model(own, times_of_others, outlook.priors, transfer, retries, retry_uncertainty)
+        return own, model
+
+    return _FITTED.get(key, fit, held)
 
 
 def decide_lookahead(

@@ -21,10 +21,8 @@ def _trial(task, operator, seconds, t_start=0.0, run_id="r-kept"):
 
 def _forget_everything():
     """Empty every store of derived values the lookahead keeps."""
-    for memo in (lookahead._ENVELOPES, lookahead._RECORDS, lookahead._TALLIES):
-        memo._items.clear()
-    lookahead._MODELS.clear()
-    lookahead._FITTED.clear()
+    for memo in lookahead._MEMOS:
+        memo.clear()
     lookahead._logs.cache_clear()
     lookahead._sequence_stats.cache_clear()
     lookahead._speed_table.cache_clear()
@@ -95,8 +93,13 @@ def test_kept_values_are_bounded_and_never_another_objects():
     made = []
     keys = [(1.0,), (2.0,), (3.0,), (4.0,)]
     for key in keys:
-        memo.get(key, lambda key=key: made.append(key) or key)
+        memo.of(key, lambda key=key: made.append(key) or key)
     assert made == keys and len(memo._items) <= 3
     # a hit is the value made of that very object; an equal one is not it
-    assert memo.get(keys[3], lambda: "again") == (4.0,)
-    assert memo.get(tuple([4.0]), lambda: "new") == "new"
+    assert memo.of(keys[3], lambda: "again") == (4.0,)
+    assert memo.of(tuple([4.0]), lambda: "new") == "new"
+    # under a key of values, the objects it was made of must be the same ones
+    a, b = [1.0], [1.0]
+    assert memo.get("k", lambda: "of a", (a,)) == "of a"
+    assert memo.get("k", lambda: "again", (a,)) == "of a"
+    assert memo.get("k", lambda: "of b", (b,)) == "of b"
