@@ -346,6 +346,7 @@ def run_bench(
         "sweep_seconds_2_workers": two,
         "sweep_runs_per_second_2_workers": sweep_runs / two,
         "sweep_speedup": one / two,
+        "sweep_repeats": SWEEP_REPEATS,
         "cores": os.cpu_count(),
     }
 

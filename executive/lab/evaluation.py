@@ -16,6 +16,7 @@ intervals) and the reading of the results (`reading`) are rendered from
 
 from __future__ import annotations
 
+import collections
 import json
 import os
 import re
@@ -485,17 +486,24 @@ def bench_section(figures: dict) -> str:
         ),
         (
             "decision_lookahead_us_median",
-            "`lookahead`'s decision with its outlook, three missions ahead, median (µs)",
+            "`lookahead`'s decision with its outlook, three missions ahead, median over "
+            "its decisions of each one's least of {decision_lookahead_repeats} runs (µs)",
             "well under 1000",
         ),
         ("floor_ratio", "mission CPU / the sum of its floors (physics, ticks, decisions)", "≤ 5"),
-        ("sweep_speedup", "sweep wall time, 1 worker / 2 workers", "≥ 1.9"),
+        (
+            "sweep_speedup",
+            "sweep wall time, 1 worker / 2 workers, each the least of {sweep_repeats} sweeps",
+            "≥ 1.9",
+        ),
         ("real_time_factor", "simulated s per wall s, one mission", ""),
     ]
     lines = ["| figure | what | value | target |", "|---|---|---:|---|"]
     for key, what, target in rows:
         value = figures.get(key)
         text = "-" if value is None else f"{value:.2f}"
+        # a description names the repeats its figure was measured over, when the run says
+        what = what.format_map(collections.defaultdict(lambda: "several", figures))
         lines.append(f"| `{key}` | {what} | {text} | {target} |")
     return "\n".join(lines)
 
