@@ -166,6 +166,7 @@ class ModelStore:
         # store's own writes; dropped whenever another connection commits.
         self._cache: dict[tuple[str, ...], Any] = {}
         self._cache_version: int | None = None
+        self._one_state = 0  # inside `one_state`: the version was asked at its start
         if self.path != ":memory:":
             _check_path(Path(self.path))
         try:
@@ -495,12 +496,31 @@ class ModelStore:
     # agent, skill) and ("first_trial", agent, skill, excluding) the
     # operator's side.
 
+    @contextmanager
+    def one_state(self) -> Iterator[None]:
+        """The lookups inside read one state of the store: whether another
+        connection has committed since the cache was filled (SQLite's
+        `PRAGMA data_version`) is asked once, at the start, instead of at
+        every lookup, so that a decision's dozen lookups see the store as
+        it was when it began. This store's own writes still reach them."""
+        with self._lock:
+            self._drop_cache_if_written_elsewhere()
+            self._one_state += 1
+            try:
+                yield
+            finally:
+                self._one_state -= 1
+
+    def _drop_cache_if_written_elsewhere(self) -> None:
+        version = self._connection().execute("PRAGMA data_version").fetchone()[0]
+        if version != self._cache_version:
+            self._cache.clear()
+            self._cache_version = version
+
     def _cached(self, key: tuple[str, ...], load: Callable[[], _T]) -> _T:
         with self._lock:
-            version = self._connection().execute("PRAGMA data_version").fetchone()[0]
-            if version != self._cache_version:
-                self._cache.clear()
-                self._cache_version = version
+            if not self._one_state:
+                self._drop_cache_if_written_elsewhere()
             if key not in self._cache:
                 with self._rows_of_records():
                     self._cache[key] = load()

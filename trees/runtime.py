@@ -255,27 +255,28 @@ class Runtime:
         system model is that of the task's context (`TaskPlan.context`).
         `live_trials` are the operator's trials of this task that have ended
         but are not in the store yet (it gets a task's records at its end)."""
-        agent, skill = task.agent, task.skill
-        truth = None
-        policy = self.policy_for(task)
-        if with_truth and policy.needs_truth:
-            truth = self.ground_truth(skill, dict(task.params), failures)
-        human = self.human_history(agent, skill)
-        if live_trials:
-            human = human.appended(live_trials)
-        outlook = None
-        if policy.needs_outlook:
-            outlook = self.outlook(task, human)
-        return Situation(
-            failures=failures,
-            system=self.system_model(agent, skill, task.context),
-            human=human,
-            prior=self.prior_for(task),
-            truth=truth,
-            switch=self.switch,
-            last=self.last_performer(agent),
-            outlook=outlook,
-        )
+        with self.store.one_state():  # the decision reads one state of the store
+            agent, skill = task.agent, task.skill
+            truth = None
+            policy = self.policy_for(task)
+            if with_truth and policy.needs_truth:
+                truth = self.ground_truth(skill, dict(task.params), failures)
+            human = self.human_history(agent, skill)
+            if live_trials:
+                human = human.appended(live_trials)
+            outlook = None
+            if policy.needs_outlook:
+                outlook = self.outlook(task, human)
+            return Situation(
+                failures=failures,
+                system=self.system_model(agent, skill, task.context),
+                human=human,
+                prior=self.prior_for(task),
+                truth=truth,
+                switch=self.switch,
+                last=self.last_performer(agent),
+                outlook=outlook,
+            )
 
     def outlook(self, task: TaskPlan, human: HumanHistory) -> Outlook:
         """What the lookahead reads besides: the tasks not begun yet (in

@@ -102,6 +102,24 @@ def test_another_connections_commit_is_seen_at_once(tmp_path):
         assert mine.first_trial_mean(*DOCK, excluding="ann") == 12.0
 
 
+def test_inside_one_state_the_lookups_read_the_store_as_it_was_when_it_began(tmp_path):
+    path = str(tmp_path / "s.sqlite")
+    with ModelStore(path) as mine, ModelStore(path) as theirs:
+        mine.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
+        with mine.one_state():
+            assert mine.human_history("ann", *DOCK).times == (30.0,)
+            theirs.record_trials([trial(["success"], [20.0], operator="ann", run_id="b")])
+            assert mine.human_history("ann", *DOCK).times == (30.0,)  # as it began
+            mine.record_trials([trial(["success"], [25.0], operator="ann", run_id="a")])
+            assert mine.human_history("ann", *DOCK).times == (30.0, 25.0)  # its own writes
+        # after it, the other connection's commit is read (in the order of the file)
+        assert mine.human_history("ann", *DOCK).times == (30.0, 20.0, 25.0)
+        with mine.one_state():  # and a state that begins after a commit sees it
+            theirs.record_trials([trial(["success"], [15.0], operator="ann", run_id="b")])
+        with mine.one_state():
+            assert mine.human_history("ann", *DOCK).times == (30.0, 20.0, 25.0, 15.0)
+
+
 def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(tmp_path):
     path = str(tmp_path / "s.sqlite")
     with ModelStore(path) as original:
