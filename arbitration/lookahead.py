@@ -743,9 +743,10 @@ class _Rollout:
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
     time is the same whatever is decided now). Built once per decision: its
-    `run` is the lookahead's hot loop, on plain lists, each task priced as
+    `_walk` is the lookahead's hot loop, on plain lists, each task priced as
     far as the decision allows before it starts (its kind, its first
-    trial's time and its system model's envelope)."""
+    trial's time and its system model's envelope), the other agents' tasks
+    once for every branch (`_merged`)."""
 
     def __init__(self, costs: _Costs, outlook: Outlook, trials: Mapping[str, int]):
         """`trials`: the operator's trials so far of every skill the
@@ -898,16 +899,14 @@ class _Rollout:
         return total, kept
 
 
-@functools.lru_cache(maxsize=64)
-def _speed_table(slope: float, factor: float) -> list[float]:
-    return [0.0]
+_SPEEDS: _Memo[list[float]] = _Memo(64)
 
 
 def _speeds(slope: float, factor: float, most: int) -> list[float]:
     """[0, k**slope * factor for k = 1..most (at least)]: one table per
     (slope, factor), grown as needed (a decision whose model and fatigue
     are the previous one's reads the same)."""
-    table = _speed_table(slope, factor)
+    table = _SPEEDS.get((slope, factor), lambda: [0.0])
     for k in range(len(table), most + 1):
         table.append(k**slope * factor)
     return table

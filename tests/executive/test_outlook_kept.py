@@ -25,7 +25,6 @@ def _forget_everything():
         memo.clear()
     lookahead._logs.cache_clear()
     lookahead._sequence_stats.cache_clear()
-    lookahead._speed_table.cache_clear()
     lookahead._fatigue_slope.cache_clear()
 
 
