@@ -243,6 +243,18 @@ def calibration_trials(plan: Plan, calibration: str) -> list[TrialRecord]:
 
 
 _CALIBRATED: dict[tuple[object, ...], ModelStore] = {}
+# The stores a forked process inherited: SQLite says a connection must not
+# be used across fork(), so the child reads the calibration afresh and keeps
+# these, untouched (not even closed), for as long as it lives.
+_INHERITED: list[ModelStore] = []
+
+
+def _set_inherited_stores_aside() -> None:
+    _INHERITED.extend(_CALIBRATED.values())
+    _CALIBRATED.clear()
+
+
+os.register_at_fork(after_in_child=_set_inherited_stores_aside)
 
 
 def _calibrated(plan: Plan, calibration: str) -> ModelStore:
