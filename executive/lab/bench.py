@@ -34,8 +34,11 @@ they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
   each decision's least time over LOOKAHEAD_REPEATS runs of the mission
   in fresh processes (target: well under 1000).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
-  (the local engine), each the least of SWEEP_REPEATS sweeps. Target: at
-  least 1.9 on two idle cores.
+  (the local engine), the median ratio of SWEEP_PAIRS pairs run back to
+  back. Target: at least 1.9 on two idle cores. `machine_speedup` is the
+  same ratio, measured the same way, for pure-Python arithmetic: what the
+  machine's two cores allow at the time (a shared VM's are not always two
+  whole cores).
 
 The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`.
 """
@@ -49,6 +52,7 @@ import os
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -264,29 +268,51 @@ def bare_tick_seconds(plan_root: PlanNode, repeats: int = 20) -> float:
     return total / count
 
 
-def sweep_seconds(mission: str, runs: int, workers: int, repeats: int = 1) -> float:
-    """The least wall time of `repeats` sweeps of `runs` missions on
-    `workers` workers (the least, as timeit's: the machine's other load
-    only ever adds)."""
+def sweep_seconds(mission: str, runs: int, workers: int) -> float:
     spec = SweepSpec(mission=os.path.abspath(mission), runs=runs, policies=("principled",),
                      operators=("novice",), seed=0, campaign=1)  # fmt: skip
-    times = []
-    for _ in range(repeats):
-        engine = LocalEngine(workers)
-        try:
-            with tempfile.TemporaryDirectory() as out:
-                start = time.perf_counter()
-                execute(spec, out, engine, chunk=1)
-                times.append(time.perf_counter() - start)
-        finally:
-            engine.close()
-    return min(times)
+    engine = LocalEngine(workers)
+    try:
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            execute(spec, out, engine, chunk=1)
+            return time.perf_counter() - start
+    finally:
+        engine.close()
+
+
+def median_pair(timed: Callable[[int], float], pairs: int) -> tuple[float, float]:
+    """(1 worker, 2 workers) wall times of `timed(workers)`: of `pairs`
+    pairs run back to back, so that both halves of a pair meet the same
+    phase of the machine's other load, the pair whose ratio is the median."""
+    runs = [(timed(1), timed(2)) for _ in range(pairs)]
+    runs.sort(key=lambda pair: pair[0] / pair[1])
+    return runs[len(runs) // 2]
+
+
+def _spin(_: int) -> int:
+    total = 0
+    for i in range(1_000_000):
+        total += i * i
+    return total
+
+
+def machine_seconds(workers: int, chunks: int = 16) -> float:
+    """Wall time of `chunks` pieces of pure-Python arithmetic (about 0.1 s
+    each) on `workers` forked processes: what the machine's cores allow a
+    sweep, with nothing of ours in it."""
+    import multiprocessing
+
+    start = time.perf_counter()
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        pool.map(_spin, range(chunks), chunksize=1)
+    return time.perf_counter() - start
 
 
 HISTORY_TRIALS = 10_000  # per skill and performer, for decision_path_us_10k
 LOOKAHEAD_MISSIONS_AHEAD = 3  # the evaluation's campaigns of four missions
 LOOKAHEAD_REPEATS = 5  # runs of the lookahead's mission, each decision's least time kept
-SWEEP_REPEATS = 3  # sweeps on each number of workers, the least time kept
+SWEEP_PAIRS = 3  # (1 worker, 2 workers) sweeps back to back, the median ratio's kept
 
 
 def _percentile(samples: list[float], q: float) -> float:
@@ -308,8 +334,8 @@ def run_bench(
     space = bare_space_seconds(world, world.physics_steps)
     tick = statistics.fmean(measured["ticks"])
     bare_tick = bare_tick_seconds(plan.root)
-    one = sweep_seconds(mission, sweep_runs, 1, SWEEP_REPEATS)
-    two = sweep_seconds(mission, sweep_runs, 2, SWEEP_REPEATS)
+    one, two = median_pair(lambda workers: sweep_seconds(mission, sweep_runs, workers), SWEEP_PAIRS)
+    machine_one, machine_two = median_pair(machine_seconds, SWEEP_PAIRS)
     decisions = measured["decisions"]
     floors = space + bare_tick * len(measured["ticks"]) + sum(decisions)
     path_10k = decision_path_seconds(mission, HISTORY_TRIALS)
@@ -346,7 +372,8 @@ def run_bench(
         "sweep_seconds_2_workers": two,
         "sweep_runs_per_second_2_workers": sweep_runs / two,
         "sweep_speedup": one / two,
-        "sweep_repeats": SWEEP_REPEATS,
+        "sweep_pairs": SWEEP_PAIRS,
+        "machine_speedup": machine_one / machine_two,
         "cores": os.cpu_count(),
     }
 
@@ -379,7 +406,8 @@ def text(figures: dict) -> str:
             f"{figures['decision_lookahead_repeats']} runs)",
             f"sweep speedup      {figures['sweep_speedup']:.2f}  ({figures['sweep_runs']} runs: "
             f"{figures['sweep_seconds_1_worker']:.1f} s on 1 worker, "
-            f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.9)",
+            f"{figures['sweep_seconds_2_workers']:.1f} s on 2; target >= 1.9; a pure-CPU "
+            f"task's on this machine {figures['machine_speedup']:.2f})",
         ]
     )
 

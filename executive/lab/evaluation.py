@@ -493,8 +493,14 @@ def bench_section(figures: dict) -> str:
         ("floor_ratio", "mission CPU / the sum of its floors (physics, ticks, decisions)", "≤ 5"),
         (
             "sweep_speedup",
-            "sweep wall time, 1 worker / 2 workers, each the least of {sweep_repeats} sweeps",
+            "sweep wall time, 1 worker / 2 workers, the median of {sweep_pairs} pairs "
+            "run back to back",
             "≥ 1.9",
+        ),
+        (
+            "machine_speedup",
+            "the same for pure-Python arithmetic: what this machine's two cores allowed then",
+            "",
         ),
         ("real_time_factor", "simulated s per wall s, one mission", ""),
     ]

@@ -47,6 +47,7 @@ def test_bench_json(capsys):
     assert figures["decision_path_us_median"] > 0
     assert figures["decisions"] < figures["ticks"] < figures["physics_steps"]
     assert figures["decision_lookahead_repeats"] == 2
+    assert figures["sweep_pairs"] == bench.SWEEP_PAIRS and 0 < figures["machine_speedup"] < 3
     assert 0 < figures["decision_lookahead_us_median"] <= figures["decision_lookahead_us_p90"]
 
 
@@ -87,6 +88,11 @@ def test_the_instrumented_run_is_the_plain_run(tmp_path):
     ]
     assert len(measured["decisions"]) == len(policy_decisions) > 10
     assert 0 < measured["stepping"] < measured["wall"] and measured["ticks"]
+
+
+def test_the_median_pair_is_the_one_whose_ratio_is_the_median():
+    times = iter([4.0, 2.0, 3.0, 1.0, 6.0, 4.0])  # ratios 2, 3, 1.5
+    assert bench.median_pair(lambda workers: next(times), 3) == (4.0, 2.0)
 
 
 def test_bench_bad_input(capsys):
