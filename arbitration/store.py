@@ -167,6 +167,7 @@ class ModelStore:
         self._cache: dict[tuple[str, ...], Any] = {}
         self._cache_version: int | None = None
         self._one_state = 0  # inside `one_state`: the version was asked at its start
+        self._pid = os.getpid()  # SQLite: a connection must not be used across fork()
         if self.path != ":memory:":
             _check_path(Path(self.path))
         try:
@@ -328,6 +329,11 @@ class ModelStore:
     def _connection(self) -> sqlite3.Connection:
         if self._conn is None:
             raise ValueError(f"the model store {self.path!r} is closed")
+        if os.getpid() != self._pid:
+            raise RuntimeError(
+                f"the model store {self.path!r} was opened in another process: a forked "
+                "process opens its own (SQLite's connections must not cross fork())"
+            )
         return self._conn
 
     @contextmanager

@@ -48,11 +48,13 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import multiprocessing
 import os
 import statistics
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -185,9 +187,6 @@ def lookahead_decision_seconds(mission: str, seed: int, repeats: int) -> list[fl
     makes the same decisions, and no run reads the values another kept):
     what a decision costs, with the machine's other load filtered out as
     timeit's least-of-repeats does."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
     runs = []
     for _ in range(repeats):
         with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as fresh:
@@ -301,8 +300,6 @@ def machine_seconds(workers: int, chunks: int = 16) -> float:
     """Wall time of `chunks` pieces of pure-Python arithmetic (about 0.1 s
     each) on `workers` forked processes: what the machine's cores allow a
     sweep, with nothing of ours in it."""
-    import multiprocessing
-
     start = time.perf_counter()
     with multiprocessing.get_context("fork").Pool(workers) as pool:
         pool.map(_spin, range(chunks), chunksize=1)

@@ -168,3 +168,30 @@ def test_a_copy_starts_with_what_the_original_has_read(tmp_path):
         assert grown.groups[0].attempts == 2 and original.system_model(*DOCK) is model
         assert grown.groups == ModelStore.copy_in_memory(copy).system_model(*DOCK).groups
         copy.close()
+
+
+
+_FORKED: list[ModelStore] = []  # what a forked child inherits
+
+
+def _read_the_inherited_store() -> str:
+    try:
+        _FORKED[0].human_history("ann", *DOCK)
+    except RuntimeError as e:
+        return str(e)
+    return "read"
+
+
+def test_a_store_is_never_used_from_a_forked_process(tmp_path):
+    import multiprocessing
+
+    with ModelStore(str(tmp_path / "s.sqlite")) as store:
+        store.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
+        _FORKED[:] = [store]
+        try:
+            with multiprocessing.get_context("fork").Pool(1) as pool:
+                said = pool.apply_async(_read_the_inherited_store).get(timeout=60)
+        finally:
+            _FORKED.clear()
+        assert "was opened in another process" in said
+        assert store.human_history("ann", *DOCK).times == (30.0,)  # the parent's still reads
