@@ -68,6 +68,10 @@ class RunCrashed(Exception):
         self.cause = cause
         self.bad_input = bad_input
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # a sweep's worker raises it to the driver, across processes
+        return (type(self), (str(self), self.cause, self.bad_input))
+
 
 def crash_text(exc: BaseException) -> str:
     """`Type: message (file.py:line)`: the error and where it was raised."""

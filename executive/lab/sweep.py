@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from executive import argtypes
-from executive.errors import EXIT_OK, BadInput
+from executive.errors import EXIT_FAILED, EXIT_OK, BadInput
 
 if TYPE_CHECKING:
     from executive.lab.engines import Engine
@@ -109,7 +109,7 @@ def mission_spec(
 def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list[dict]:
     """The K missions of one campaign under one policy and operator."""
     from executive.lab.bound import mission_bound
-    from executive.run import MissionSession, load_operator, open_store
+    from executive.run import MissionSession, RunCrashed, load_operator, open_store
     from trees.plan import load_plan
 
     person = load_operator(operator)  # the simulated operator the bound knows of
@@ -121,7 +121,11 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
             wall = time.perf_counter()
             with MissionSession.prepare(run, store=store) as session:
                 bound = mission_bound(session.plan.root, session.world, person)
-                result = session.run()
+                try:
+                    result = session.run()
+                except RunCrashed as exc:
+                    unit = f"campaign {campaign} mission {m} ({policy}, {operator}, seed {seed})"
+                    raise RunCrashed(f"{unit}: {exc}", exc.cause, exc.bad_input) from None
             if result.status == "INTERRUPTED":
                 raise KeyboardInterrupt
             s = result.summary
@@ -499,14 +503,20 @@ def command(args: argparse.Namespace) -> int:
         if not args.quiet:
             lines.update(done, total, f"units, {seconds:.0f} s")
 
+    from executive.run import RunCrashed
+
     engine = make_engine(args.engine, args.workers, args.scheduler)
     try:
         counts = execute(spec, args.out, engine, resume=args.resume, chunk=args.chunk,
                          progress=progress)  # fmt: skip
-    except BaseException:
+    except BaseException as exc:
         engine.abort()
         if not args.quiet and lines.terminal:
             print(file=sys.stderr)
+        if isinstance(exc, RunCrashed):
+            kept = f"the campaigns finished before it are in {args.out}/ (--resume runs the rest)"
+            print(f"executive sweep: {exc}; {kept}", file=sys.stderr)
+            return EXIT_FAILED
         raise
     engine.close()
     summary = report.write_outputs(spec, args.out, plots=not args.no_plots)

@@ -238,3 +238,35 @@ def test_each_mission_of_a_campaign_knows_how_many_follow_it():
     assert [s.missions_ahead for s in specs] == [1, 0]
     assert [s.seed for s in specs] == [mission_seed(SMALL.seed, 1, m) for m in range(2)]
     assert {(s.policy, s.operator) for s in specs} == {("lookahead", "expert")}
+
+
+def test_a_run_that_crashes_in_a_worker_stops_the_sweep_with_a_located_message(
+    tmp_path, capsys, monkeypatch
+):
+    from world import skills
+
+    def broken(self):
+        raise ZeroDivisionError("a bug in the world")
+
+    monkeypatch.setattr(skills.Acquire, "on_start", broken)  # the forked workers inherit it
+    out = tmp_path / "crash"
+    status = main(["sweep", SQUARE, "--runs", "2", "--policies", "autonomous",
+                   "--operators", "expert", "--workers", "2", "--out", str(out),
+                   "--quiet"])  # fmt: skip
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert "executive sweep: campaign " in err and "(autonomous, expert, seed " in err
+    assert "ZeroDivisionError: a bug in the world" in err and "--resume" in err
+
+
+def test_a_crash_survives_the_trip_from_a_worker():
+    import pickle
+
+    from executive.run import RunCrashed
+
+    crash = RunCrashed("the run crashed", ValueError("x"), bad_input=True)
+    back = pickle.loads(pickle.dumps(crash))
+    assert (str(back), back.bad_input, repr(back.cause)) == (
+        "the run crashed", True, "ValueError('x')"
+    )
