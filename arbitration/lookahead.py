@@ -12,11 +12,13 @@ each of which a policy setting switches off (`lookahead:no-practice`, ...):
   sure than data, only when there are none);
 - `practice`: every task still ahead, this mission's and the scheduled
   missions', rolled out under "operator now" and "system now", each
-  followed by the better of the myopic rule and training the operator at
-  the skill, the operator's curve continued by the trials each branch gives
-  them and each agent's hand-offs by its choices;
-- `information`: the expected improvement of the decisions on every task
-  ahead that one more observed trial of this skill buys;
+  followed by the best of three plans (the myopic rule, training the
+  operator at the skill, sparing them it), the operator's curve continued
+  by the trials each branch gives them and each agent's hand-offs by its
+  choices;
+- `information`: the expected improvement that one more observed trial of
+  this skill buys, of the decisions on every task ahead and of the choice
+  whether to train the operator at it;
 - `handoff`: the switch-in and re-engage times (as `principled` counts
   them) and the expected wait for a shared operator busy elsewhere;
 - `fatigue`: a factor 1 + alpha*W on the operator's times, W their recent
@@ -34,7 +36,7 @@ import math
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, NamedTuple, TypeVar
 
 from arbitration import checks
 from arbitration.cost import Decision, ask_operator
@@ -727,6 +729,53 @@ class _Costs:
         return math.inf if first is None else first * k**self.slope * self.factor
 
 
+# The plans that follow each branch of a decision, for the tasks of its skill
+# ahead (every other task by the myopic rule): the myopic rule, every one to
+# the operator, every one the system can do to the system.
+MYOPIC, TRAIN, SPARE = "myopic", "train", "spare"
+
+
+class Plan(NamedTuple):
+    """A plan's rollout: the expected time of the tasks ahead, whether it
+    kept a task of the decision's skill with the system and whether it gave
+    one to the operator, and the operator's time on the skill's tasks it gave
+    them (the part that scales with their speed at the skill)."""
+
+    total: float
+    kept: bool
+    gave: bool
+    operator_time: float
+
+
+def best_total(plans: Mapping[str, Plan]) -> float:
+    """The expected time of the tasks ahead under the best of `plans`: each
+    is one a team could follow."""
+    return min(p.total for p in plans.values())
+
+
+def training_information(plans: Mapping[str, Plan], learned_var: float) -> float:
+    """The value of one more observed trial of the skill to the choice,
+    after "operator now", between the plan that trains the operator at it
+    and the best of the others: the training plan's time is its operator
+    time on the skill, log-normal (it scales with their speed at the skill,
+    whose log variance the trial resolves by `learned_var`), and the rest,
+    which does not depend on it; the other plans are taken as they are.
+    One parameter drives every task of the skill, and practice makes the
+    later ones faster, which the task-by-task reading does not see. 0
+    without such a choice."""
+    myopic = plans.get(MYOPIC)
+    if myopic is None:
+        return 0.0
+    train = plans.get(TRAIN, None if myopic.kept else myopic)
+    others = [p.total for p in plans.values() if p is not train]
+    if train is None or not others or train.operator_time <= 0.0:
+        return 0.0
+    threshold = min(others) - (train.total - train.operator_time)
+    if threshold <= 0.0:
+        return 0.0  # no speed at the skill would make training pay
+    return improvement(threshold, train.operator_time, learned_var)
+
+
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
 # can price, with no level and a plan that hands off, is the same in every
 # branch and left out):
@@ -738,8 +787,9 @@ _Step = tuple[int, int, int, Any, Any]  # (kind, agent, skill, value, lines)
 
 class _Rollout:
     """The tasks ahead (this mission's rest, then `missions_ahead` whole
-    missions), each arbitrated one decided by the myopic rule on the model,
-    the operator's trials and each agent's last performer following the
+    missions), each arbitrated one decided by the myopic rule on the model
+    (the tasks of the decision's skill by each of its plans, `plans`), the
+    operator's trials and each agent's last performer following the
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
     time is the same whatever is decided now). Built once per decision: its
@@ -791,26 +841,37 @@ class _Rollout:
 
     def future(self, skill: str, performer: Performer) -> float:
         """Expected time of the tasks ahead after `performer` does this
-        trial of `skill`: the better of the myopic plan and the plan that
-        trains the operator at `skill` (every task of it ahead theirs),
-        which is the myopic plan itself when that gives them every one."""
-        myopic, kept = self.run(skill, performer, train=False)
-        if not kept:
-            return myopic
-        return min(myopic, self.run(skill, performer, train=True)[0])
+        trial of `skill`: that of the best of the plans."""
+        return best_total(self.plans(skill, performer))
 
-    def run(self, skill: str, performer: Performer, train: bool) -> tuple[float, bool]:
-        """Expected time of the tasks ahead after `performer` does this
-        trial of `skill`, and whether the plan kept a task of `skill` with
-        the system; `train`: every task of `skill` ahead goes to the
-        operator."""
+    def plans(self, skill: str, performer: Performer) -> dict[str, Plan]:
+        """The plans after `performer` does this trial of `skill`: the
+        myopic rule's, and, where it differs from that, the plan that trains
+        the operator at `skill` (every task of it ahead theirs: an
+        investment the myopic rule, one trial at a time, never makes) and
+        the plan that spares them it (every one the system can do, the
+        system's: one release instead of a chain of tasks the myopic rule
+        leaves with the operator only to save a re-engage each time)."""
+        myopic = self.run(skill, performer, MYOPIC)
+        plans = {MYOPIC: myopic}
+        if myopic.kept:
+            plans[TRAIN] = self.run(skill, performer, TRAIN)
+        if myopic.gave:
+            plans[SPARE] = self.run(skill, performer, SPARE)
+        return plans
+
+    def run(self, skill: str, performer: Performer, plan: str = MYOPIC) -> Plan:
+        """The rollout of the tasks ahead after `performer` does this trial
+        of `skill`, the tasks of `skill` by `plan` (MYOPIC, TRAIN, SPARE)."""
         agent = self.agent_no[agent_of(skill)]
         trials, lasts = list(self.trials), list(self.lasts)
         me = self.skill_no[skill]
         lasts[agent] = performer
         if performer is OPERATOR:
             trials[me] += 1
-        return self._walk(self._merged(agent), trials, lasts, me, me if train else -1)
+        trained = me if plan == TRAIN else -1
+        spared = me if plan == SPARE else -1
+        return self._walk(self._merged(agent), trials, lasts, me, trained, spared)
 
     def _merged(self, agent: int) -> tuple[tuple[_Step | float, ...], ...]:
         """The plan with each task of the other agents replaced by what it
@@ -822,7 +883,7 @@ class _Rollout:
         if merged is None:
             theirs = [tuple(s for s in mission if s[1] != agent) for mission in self.plan]
             costs: list[float] = []
-            self._walk(theirs, list(self.trials), list(self.lasts), -1, -1, costs)
+            self._walk(theirs, list(self.trials), list(self.lasts), -1, -1, -1, costs)
             cost = iter(costs)
             merged = tuple(
                 tuple(s if s[1] == agent else next(cost) for s in mission) for mission in self.plan
@@ -837,16 +898,17 @@ class _Rollout:
         lasts: list[Performer],
         me: int,
         trained: int,
+        spared: int,
         record: list[float] | None = None,
-    ) -> tuple[float, bool]:
+    ) -> Plan:
         """The rollout's hot loop: each mission's tasks in order (a number
         is a task already priced), each arbitrated one by the myopic rule
-        (or the operator's, for skill `trained`); the total and whether a
-        task of skill `me` was kept with the system. `record` gets each
-        task's cost."""
+        (the operator's, for skill `trained`; the system's where it can, for
+        skill `spared`); the plan's total and what it did with the tasks of
+        skill `me`. `record` gets each task's cost."""
         speed, inf = self.speed, math.inf
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
-        total, kept = 0.0, False
+        total, kept, gave, operator_time = 0.0, False, False, 0.0
         for n, mission in enumerate(plan):
             if n:
                 lasts = [SYSTEM] * len(lasts)
@@ -881,12 +943,19 @@ class _Rollout:
                         record.append(cost)
                     continue
                 else:  # _SYSTEM_ONLY
-                    operator = inf
+                    operator = human = inf
                     system = value + re_engage if last is OPERATOR else value
-                if task_skill == trained or operator < system:
+                if task_skill == spared:
+                    to_operator = system == inf  # only if the system cannot
+                else:
+                    to_operator = task_skill == trained or operator < system
+                if to_operator:
                     cost = operator
                     trials[task_skill] += 1
                     lasts[agent] = OPERATOR
+                    if task_skill == me:
+                        gave = True
+                        operator_time += human
                 else:
                     cost = system
                     lasts[agent] = SYSTEM
@@ -896,7 +965,7 @@ class _Rollout:
                 if record is not None:
                     record.append(cost)
             total += subtotal
-        return total, kept
+        return Plan(total, kept, gave, operator_time)
 
 
 _SPEEDS: _Memo[list[float]] = _Memo(64)
@@ -1048,12 +1117,12 @@ def decide_lookahead(
         first[s] = None if p is None else p.time
     costs = _Costs(first, model.slope, factor, switch_in, re_engage, _SystemTimes())
     practice = future_op = future_sys = 0.0
+    after_op: dict[str, Plan] = {}
     if settings.practice and any(tasks for tasks, n in repeats if n):
         rollout = _Rollout(costs, outlook, {s: len(own.get(s, ())) for s in skills})
-        # Each branch is followed by the better of two plans: the myopic
-        # rule, and training the operator at this skill (an investment the
-        # myopic rule, one trial at a time, never makes).
-        future_op, future_sys = (rollout.future(skill, p) for p in (OPERATOR, SYSTEM))
+        # each branch is followed by the best of its plans
+        after_op, after_sys = (rollout.plans(skill, p) for p in (OPERATOR, SYSTEM))
+        future_op, future_sys = best_total(after_op), best_total(after_sys)
         practice = future_sys - future_op
     information = 0.0
     if settings.information:
@@ -1066,6 +1135,7 @@ def decide_lookahead(
                     key = (task.skill, id(task.system))
                     alike[key] = (task, alike[key][1] + c * n if key in alike else c * n)
         learned_of: dict[str, float] = {}
+        this_skill = 0.0  # the tasks of the decision's skill, read task by task
         for task, count in alike.values():
             if task.skill not in learned_of:
                 learned_of[task.skill] = model.learned_var(task.skill, skill)
@@ -1076,7 +1146,14 @@ def decide_lookahead(
             if math.isinf(expected):
                 continue
             threshold = costs.system(task.system, expected + switch_in)
-            information += count * improvement(threshold, expected, learned)
+            gain = count * improvement(threshold, expected, learned)
+            if task.skill == skill:
+                this_skill += gain
+            else:
+                information += gain
+        # ... or as one choice: whether to train the operator at it
+        as_plan = training_information(after_op, model.learned_var(skill, skill))
+        information += max(this_skill, as_plan)
     cost = e_t_h + future_op - information
     benefit = e_t_r + future_sys
     terms = {

@@ -11,10 +11,14 @@ from arbitration import lookahead
 from arbitration.handoff import SwitchCosts
 from arbitration.human import HumanHistory, HumanTrial
 from arbitration.lookahead import (
+    MYOPIC,
     PRIOR_SD,
     SKILL_SD,
+    SPARE,
+    TRAIN,
     LookaheadSettings,
     Outlook,
+    Plan,
     SkillRecord,
     TaskAhead,
     TrialTimeModel,
@@ -25,6 +29,7 @@ from arbitration.lookahead import (
     fit_fatigue,
     improvement,
     recent_work,
+    training_information,
 )
 from arbitration.performer import Performer
 from arbitration.policies import Situation, get_policy
@@ -101,6 +106,28 @@ def test_the_worked_example_of_the_docs():
     myopic = example(name="lookahead:no-practice+no-information")
     assert myopic.choice == "system"  # 56.09 > 46.67: the paper's comparison on the new model
     assert example(name="lookahead:no-transfer").lookahead["model_time"] == pytest.approx(60.0)
+
+
+def test_the_worked_examples_plans_and_its_information_as_a_plan(monkeypatch):
+    # Also quoted in docs/lookahead.md.
+    seen = {}
+
+    def spy(plans, learned_var):
+        seen.update(
+            plans=plans, learned=learned_var, value=training_information(plans, learned_var)
+        )
+        return seen["value"]
+
+    monkeypatch.setattr(lookahead, "training_information", spy)
+    example()
+    plans = seen["plans"]  # after "operator now"
+    assert set(plans) == {MYOPIC, SPARE}  # the myopic plan gives them every dock: it is training
+    assert plans[MYOPIC].total == pytest.approx(94.75, abs=0.01)
+    assert plans[MYOPIC].operator_time == pytest.approx(79.54, abs=0.01)  # 42.04 + 37.51
+    assert plans[SPARE].total == pytest.approx(105.57, abs=0.01)
+    assert seen["learned"] == pytest.approx(0.195, abs=5e-4)
+    assert seen["value"] == pytest.approx(lookahead.improvement(90.36, 79.54, 0.195), abs=0.05)
+    assert seen["value"] == pytest.approx(10.03, abs=0.01)  # < 13.01 task by task
 
 
 def test_an_unseen_skill_is_predicted_from_the_operators_other_skills():
@@ -262,13 +289,13 @@ def test_training_an_operator_is_a_plan_the_rollout_weighs():
     later = (TaskAhead(DOCK, SYSTEM),) * 8
     outlook = Outlook(DOCK, later, {}, {}, PRIORS, later=later, missions_ahead=3)
     rollout = _Rollout(costs, outlook, {DOCK: 3})
-    greedy, kept = rollout.run(DOCK, Performer.OPERATOR, train=False)
-    trained, _ = rollout.run(DOCK, Performer.OPERATOR, train=True)
-    assert kept and trained < greedy
+    greedy = rollout.run(DOCK, Performer.OPERATOR, MYOPIC)
+    trained = rollout.run(DOCK, Performer.OPERATOR, TRAIN).total
+    assert greedy.kept and trained < greedy.total
     assert rollout.future(DOCK, Performer.OPERATOR) == trained
     # their fourth dock, 65 s, is slower than the system's: the myopic rule
     # keeps every dock ahead with the system
-    assert rollout.run(DOCK, Performer.SYSTEM, train=False)[0] == pytest.approx(
+    assert rollout.run(DOCK, Performer.SYSTEM, MYOPIC).total == pytest.approx(
         32 * SYSTEM.expected_time(0, 150.0 * 4**-0.6 + 5.0).time
     )
 
@@ -373,7 +400,73 @@ def test_a_plan_that_gives_the_operator_every_task_of_the_skill_is_its_own_train
     costs = _Costs(first, -0.3, 1.0, 5.0, 3.0, _SystemTimes())
     ahead = (TaskAhead(DOCK, SYSTEM),) * 4
     rollout = _Rollout(costs, Outlook(DOCK, ahead, {}, {}, PRIORS), {DOCK: 0})
-    myopic, kept = rollout.run(DOCK, Performer.OPERATOR, train=False)
-    assert not kept
-    assert rollout.run(DOCK, Performer.OPERATOR, train=True) == (myopic, False)
-    assert rollout.future(DOCK, Performer.OPERATOR) == myopic
+    myopic = rollout.run(DOCK, Performer.OPERATOR, MYOPIC)
+    assert not myopic.kept and myopic.gave
+    assert rollout.run(DOCK, Performer.OPERATOR, TRAIN) == myopic
+    plans = rollout.plans(DOCK, Performer.OPERATOR)
+    assert set(plans) == {MYOPIC, SPARE}  # training is the myopic plan itself
+    assert rollout.future(DOCK, Performer.OPERATOR) == myopic.total < plans[SPARE].total
+
+
+def test_sparing_the_operator_ends_a_chain_the_myopic_rule_would_keep():
+    # 47 s a dock, never faster, against the system's 45.33: after their dock
+    # the myopic rule gives them each next one only to save the re-engage
+    costs = _Costs({DOCK: 47.0}, 0.0, 1.0, 5.0, 3.0, _SystemTimes())
+    ahead = (TaskAhead(DOCK, SYSTEM),) * 4
+    rollout = _Rollout(costs, Outlook(DOCK, ahead, {}, {}, PRIORS), {DOCK: 0})
+    system = _SystemTimes()(SYSTEM, 47.0 + 5.0)
+    assert system < 47.0 < system + 3.0
+    myopic = rollout.run(DOCK, Performer.OPERATOR, MYOPIC)
+    assert myopic == Plan(4 * 47.0, False, True, 4 * 47.0)
+    spare = rollout.run(DOCK, Performer.OPERATOR, SPARE)
+    assert (spare.kept, spare.gave, spare.operator_time) == (True, False, 0.0)
+    assert spare.total == pytest.approx(3.0 + 4 * system)
+    assert rollout.future(DOCK, Performer.OPERATOR) == spare.total < myopic.total
+    # after "system now" the myopic rule keeps every dock: nothing to spare them
+    assert set(rollout.plans(DOCK, Performer.SYSTEM)) == {MYOPIC, TRAIN}
+
+
+def test_one_more_trial_is_worth_what_it_tells_of_whether_to_train():
+    # Training: 300 s ahead, 240 s of them the operator's at the skill; the
+    # best other plan 290 s. Training pays if those 240 s are under 230.
+    train, spare = Plan(300.0, False, True, 240.0), Plan(290.0, True, False, 0.0)
+    v = 0.02
+    value = training_information({MYOPIC: train, SPARE: spare}, v)
+    s = math.sqrt(v)
+    d = (math.log(230.0 / 240.0) + v / 2) / s
+
+    def phi(x):
+        return 0.5 * (1 + math.erf(x / math.sqrt(2)))
+
+    assert value == pytest.approx(230.0 * phi(d) - 240.0 * phi(d - s))  # (230 - 240)^+ = 0
+    assert 0.0 < value < training_information({MYOPIC: train, SPARE: spare}, 0.05)
+    # where the myopic plan keeps some, training is its own plan, against the best other
+    myopic = Plan(295.0, True, True, 100.0)
+    both = {MYOPIC: myopic, TRAIN: train, SPARE: spare}
+    assert training_information(both, v) == pytest.approx(value)
+    # nothing learned, no other plan, or no speed that would make training pay
+    assert training_information({MYOPIC: train, SPARE: spare}, 0.0) == 0.0
+    assert training_information({MYOPIC: train}, v) == 0.0
+    assert training_information({}, v) == 0.0
+    assert training_information({MYOPIC: train, SPARE: Plan(50.0, True, False, 0.0)}, v) == 0.0
+
+
+def test_a_trial_can_pay_for_what_it_tells_of_the_tasks_ahead_together(monkeypatch):
+    # One dock of 70 s (the system's take some 47) and six more ahead: no
+    # one dock's decision turns on the next trial, but whether to train the
+    # operator at docking does, as one parameter drives all six.
+    more = {DOCK: HumanHistory.from_times((70.0,))}
+    ahead = (TaskAhead(DOCK, SYSTEM),) * 6
+    seen = []
+
+    def spy(plans, learned_var):
+        seen.append(training_information(plans, learned_var))
+        return seen[-1]
+
+    monkeypatch.setattr(lookahead, "training_information", spy)
+    together = example(ahead=ahead, more=more)
+    monkeypatch.setattr(lookahead, "training_information", lambda plans, learned_var: 0.0)
+    one_by_one = example(ahead=ahead, more=more)
+    assert together.lookahead["information_value"] == pytest.approx(seen[0])
+    assert seen[0] > one_by_one.lookahead["information_value"] > 0.0
+    assert (together.choice, one_by_one.choice) == ("operator", "system")
