@@ -36,7 +36,7 @@ import math
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Generic, NamedTuple, TypeVar
+from typing import Any, Generic, Literal, NamedTuple, TypeVar
 
 from arbitration import checks
 from arbitration.cost import Decision, ask_operator
@@ -732,7 +732,10 @@ class _Costs:
 # The plans that follow each branch of a decision, for the tasks of its skill
 # ahead (every other task by the myopic rule): the myopic rule, every one to
 # the operator, every one the system can do to the system.
-MYOPIC, TRAIN, SPARE = "myopic", "train", "spare"
+PlanName = Literal["myopic", "train", "spare"]
+MYOPIC: PlanName = "myopic"
+TRAIN: PlanName = "train"
+SPARE: PlanName = "spare"
 
 
 class Plan(NamedTuple):
@@ -747,33 +750,41 @@ class Plan(NamedTuple):
     operator_time: float
 
 
-def best_total(plans: Mapping[str, Plan]) -> float:
+def best_total(plans: Mapping[PlanName, Plan]) -> float:
     """The expected time of the tasks ahead under the best of `plans`: each
     is one a team could follow."""
     return min(p.total for p in plans.values())
 
 
-def training_information(plans: Mapping[str, Plan], learned_var: float) -> float:
+def training_information(plans: Mapping[PlanName, Plan], learned_var: float) -> float:
     """The value of one more observed trial of the skill to the choice,
     after "operator now", between the plan that trains the operator at it
-    and the best of the others: the training plan's time is its operator
-    time on the skill, log-normal (it scales with their speed at the skill,
-    whose log variance the trial resolves by `learned_var`), and the rest,
-    which does not depend on it; the other plans are taken as they are.
-    One parameter drives every task of the skill, and practice makes the
-    later ones faster, which the task-by-task reading does not see. 0
-    without such a choice."""
+    and the best of the others. Each plan's time is its operator time on
+    the skill, which scales with their speed at it (log-normal: the trial
+    resolves `learned_var` of its log variance), and the rest, which does
+    not: training pays where the operator time it adds, `X`, comes in under
+    what it saves of the rest, `K`; the put of `improvement`. One parameter
+    drives every task of the skill, and practice makes the later ones
+    faster, which the task-by-task reading does not see. 0 without such a
+    choice."""
     myopic = plans.get(MYOPIC)
     if myopic is None:
         return 0.0
-    train = plans.get(TRAIN, None if myopic.kept else myopic)
-    others = [p.total for p in plans.values() if p is not train]
-    if train is None or not others or train.operator_time <= 0.0:
+    if TRAIN in plans:
+        train = plans[TRAIN]
+    elif not myopic.kept:
+        train = myopic  # it gives them every task of the skill
+    else:
         return 0.0
-    threshold = min(others) - (train.total - train.operator_time)
-    if threshold <= 0.0:
-        return 0.0  # no speed at the skill would make training pay
-    return improvement(threshold, train.operator_time, learned_var)
+    others = [p for p in plans.values() if p is not train]
+    if not others:
+        return 0.0
+    other = min(others, key=lambda p: p.total)
+    extra = train.operator_time - other.operator_time
+    saved = (other.total - other.operator_time) - (train.total - train.operator_time)
+    if extra <= 0.0 or saved <= 0.0:
+        return 0.0  # no speed at the skill would make training pay, or it adds none
+    return improvement(saved, extra, learned_var)
 
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
@@ -839,12 +850,7 @@ class _Rollout:
         self.skill_no, self.agent_no = skill_no, agent_no
         self._merged_for: dict[int, tuple[tuple[_Step | float, ...], ...]] = {}
 
-    def future(self, skill: str, performer: Performer) -> float:
-        """Expected time of the tasks ahead after `performer` does this
-        trial of `skill`: that of the best of the plans."""
-        return best_total(self.plans(skill, performer))
-
-    def plans(self, skill: str, performer: Performer) -> dict[str, Plan]:
+    def plans(self, skill: str, performer: Performer) -> dict[PlanName, Plan]:
         """The plans after `performer` does this trial of `skill`: the
         myopic rule's, and, where it differs from that, the plan that trains
         the operator at `skill` (every task of it ahead theirs: an
@@ -853,14 +859,14 @@ class _Rollout:
         system's: one release instead of a chain of tasks the myopic rule
         leaves with the operator only to save a re-engage each time)."""
         myopic = self.run(skill, performer, MYOPIC)
-        plans = {MYOPIC: myopic}
-        if myopic.kept:
-            plans[TRAIN] = self.run(skill, performer, TRAIN)
-        if myopic.gave:
-            plans[SPARE] = self.run(skill, performer, SPARE)
+        plans: dict[PlanName, Plan] = {MYOPIC: myopic}
+        for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
+            plan = self.run(skill, performer, name) if differs else myopic
+            if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
+                plans[name] = plan
         return plans
 
-    def run(self, skill: str, performer: Performer, plan: str = MYOPIC) -> Plan:
+    def run(self, skill: str, performer: Performer, plan: PlanName = MYOPIC) -> Plan:
         """The rollout of the tasks ahead after `performer` does this trial
         of `skill`, the tasks of `skill` by `plan` (MYOPIC, TRAIN, SPARE)."""
         agent = self.agent_no[agent_of(skill)]
@@ -1117,7 +1123,7 @@ def decide_lookahead(
         first[s] = None if p is None else p.time
     costs = _Costs(first, model.slope, factor, switch_in, re_engage, _SystemTimes())
     practice = future_op = future_sys = 0.0
-    after_op: dict[str, Plan] = {}
+    after_op: dict[PlanName, Plan] = {}
     if settings.practice and any(tasks for tasks, n in repeats if n):
         rollout = _Rollout(costs, outlook, {s: len(own.get(s, ())) for s in skills})
         # each branch is followed by the best of its plans

@@ -69,8 +69,10 @@ class RunCrashed(Exception):
         self.bad_input = bad_input
 
     def __reduce__(self) -> tuple[Any, ...]:
-        # a sweep's worker raises it to the driver, across processes
-        return (type(self), (str(self), self.cause, self.bad_input))
+        # A sweep's worker raises it to the driver, across processes: the
+        # cause goes as its text, since not every error can be rebuilt there.
+        cause = RuntimeError(crash_text(self.cause))
+        return (type(self), (str(self), cause, self.bad_input))
 
 
 def crash_text(exc: BaseException) -> str:

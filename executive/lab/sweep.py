@@ -514,7 +514,9 @@ def command(args: argparse.Namespace) -> int:
         if not args.quiet and lines.terminal:
             print(file=sys.stderr)
         if isinstance(exc, RunCrashed):
-            kept = f"the campaigns finished before it are in {args.out}/ (--resume runs the rest)"
+            if exc.bad_input:
+                raise BadInput(str(exc)) from None
+            kept = f"the units finished before it are in {args.out}/ (--resume runs the rest)"
             print(f"executive sweep: {exc}; {kept}", file=sys.stderr)
             return EXIT_FAILED
         raise

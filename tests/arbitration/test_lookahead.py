@@ -26,6 +26,7 @@ from arbitration.lookahead import (
     _Costs,
     _Rollout,
     _SystemTimes,
+    best_total,
     fit_fatigue,
     improvement,
     recent_work,
@@ -123,10 +124,9 @@ def test_the_worked_examples_plans_and_its_information_as_a_plan(monkeypatch):
     plans = seen["plans"]  # after "operator now"
     assert set(plans) == {MYOPIC, SPARE}  # the myopic plan gives them every dock: it is training
     assert plans[MYOPIC].total == pytest.approx(94.75, abs=0.01)
-    assert plans[MYOPIC].operator_time == pytest.approx(79.54, abs=0.01)  # 42.04 + 37.51
+    assert plans[MYOPIC].operator_time == pytest.approx(79.54, abs=0.01)  # their two docks
     assert plans[SPARE].total == pytest.approx(105.57, abs=0.01)
     assert seen["learned"] == pytest.approx(0.195, abs=5e-4)
-    assert seen["value"] == pytest.approx(lookahead.improvement(90.36, 79.54, 0.195), abs=0.05)
     assert seen["value"] == pytest.approx(10.03, abs=0.01)  # < 13.01 task by task
 
 
@@ -292,7 +292,7 @@ def test_training_an_operator_is_a_plan_the_rollout_weighs():
     greedy = rollout.run(DOCK, Performer.OPERATOR, MYOPIC)
     trained = rollout.run(DOCK, Performer.OPERATOR, TRAIN).total
     assert greedy.kept and trained < greedy.total
-    assert rollout.future(DOCK, Performer.OPERATOR) == trained
+    assert best_total(rollout.plans(DOCK, Performer.OPERATOR)) == trained
     # their fourth dock, 65 s, is slower than the system's: the myopic rule
     # keeps every dock ahead with the system
     assert rollout.run(DOCK, Performer.SYSTEM, MYOPIC).total == pytest.approx(
@@ -405,7 +405,7 @@ def test_a_plan_that_gives_the_operator_every_task_of_the_skill_is_its_own_train
     assert rollout.run(DOCK, Performer.OPERATOR, TRAIN) == myopic
     plans = rollout.plans(DOCK, Performer.OPERATOR)
     assert set(plans) == {MYOPIC, SPARE}  # training is the myopic plan itself
-    assert rollout.future(DOCK, Performer.OPERATOR) == myopic.total < plans[SPARE].total
+    assert best_total(plans) == myopic.total < plans[SPARE].total
 
 
 def test_sparing_the_operator_ends_a_chain_the_myopic_rule_would_keep():
@@ -421,7 +421,7 @@ def test_sparing_the_operator_ends_a_chain_the_myopic_rule_would_keep():
     spare = rollout.run(DOCK, Performer.OPERATOR, SPARE)
     assert (spare.kept, spare.gave, spare.operator_time) == (True, False, 0.0)
     assert spare.total == pytest.approx(3.0 + 4 * system)
-    assert rollout.future(DOCK, Performer.OPERATOR) == spare.total < myopic.total
+    assert best_total(rollout.plans(DOCK, Performer.OPERATOR)) == spare.total < myopic.total
     # after "system now" the myopic rule keeps every dock: nothing to spare them
     assert set(rollout.plans(DOCK, Performer.SYSTEM)) == {MYOPIC, TRAIN}
 
@@ -440,15 +440,30 @@ def test_one_more_trial_is_worth_what_it_tells_of_whether_to_train():
 
     assert value == pytest.approx(230.0 * phi(d) - 240.0 * phi(d - s))  # (230 - 240)^+ = 0
     assert 0.0 < value < training_information({MYOPIC: train, SPARE: spare}, 0.05)
-    # where the myopic plan keeps some, training is its own plan, against the best other
-    myopic = Plan(295.0, True, True, 100.0)
-    both = {MYOPIC: myopic, TRAIN: train, SPARE: spare}
-    assert training_information(both, v) == pytest.approx(value)
+    # The best other plan gives them 200 s of the skill too: both move with
+    # their speed, training adds 40 s of it and saves 45 s of the rest.
+    myopic = Plan(305.0, True, True, 200.0)
+    both = {MYOPIC: myopic, TRAIN: train, SPARE: Plan(310.0, True, False, 0.0)}
+    assert training_information(both, v) == pytest.approx(improvement(45.0, 40.0, v))
+    assert training_information(both, v) < 0.2 * value  # far less than if fixed at 305
     # nothing learned, no other plan, or no speed that would make training pay
     assert training_information({MYOPIC: train, SPARE: spare}, 0.0) == 0.0
     assert training_information({MYOPIC: train}, v) == 0.0
     assert training_information({}, v) == 0.0
     assert training_information({MYOPIC: train, SPARE: Plan(50.0, True, False, 0.0)}, v) == 0.0
+    assert training_information({MYOPIC: train, SPARE: Plan(*train)}, v) == 0.0  # the same plan
+
+
+def test_a_plan_the_same_as_the_myopic_one_is_not_another_choice():
+    # Docks the system has no model of: sparing the operator them spares nothing
+    costs = _Costs({DOCK: 40.0}, -0.3, 1.0, 5.0, 3.0, _SystemTimes())
+    ahead = (TaskAhead(DOCK, None),) * 3
+    rollout = _Rollout(costs, Outlook(DOCK, ahead, {}, {}, PRIORS), {DOCK: 0})
+    assert rollout.run(DOCK, Performer.OPERATOR, SPARE) == rollout.run(DOCK, Performer.OPERATOR)
+    assert set(rollout.plans(DOCK, Performer.OPERATOR)) == {MYOPIC}
+    more = {DOCK: HumanHistory.from_times((45.0,))}
+    with_no_model = example(ahead=ahead, more=more)
+    assert with_no_model.lookahead["information_value"] == 0.0  # nothing to choose between
 
 
 def test_a_trial_can_pay_for_what_it_tells_of_the_tasks_ahead_together(monkeypatch):

@@ -265,8 +265,14 @@ def test_a_crash_survives_the_trip_from_a_worker():
 
     from executive.run import RunCrashed
 
-    crash = RunCrashed("the run crashed", ValueError("x"), bad_input=True)
+    class TwoArguments(Exception):  # what pickle cannot rebuild from its args
+        def __init__(self, a, b):
+            super().__init__(f"{a} and {b}")
+
+    try:
+        raise TwoArguments("this", "that")
+    except TwoArguments as exc:
+        crash = RunCrashed("the run crashed", exc, bad_input=True)
     back = pickle.loads(pickle.dumps(crash))
-    assert (str(back), back.bad_input, repr(back.cause)) == (
-        "the run crashed", True, "ValueError('x')"
-    )
+    assert (str(back), back.bad_input) == ("the run crashed", True)
+    assert str(back.cause).startswith("TwoArguments: this and that (test_sweep.py:")
