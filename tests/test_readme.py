@@ -8,18 +8,16 @@ from __future__ import annotations
 
 import doctest
 import re
-import shlex
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.samples import ROOT, WALL_CLOCK, as_shown, cut_like, executive
+
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 SAMPLE = re.compile(r"<!-- output of: (.+?) -->\n```\n(.*?)```", re.S)
 SAMPLES = SAMPLE.findall(README)
-WALL_CLOCK = re.compile(r" in \d+(\.\d+)? s;")  # how long a sweep took varies
 
 
 def test_the_readme_has_its_samples_marked():
@@ -51,25 +49,20 @@ def test_a_sample_is_the_real_output(command, expected, folders):
         made = _run(f"executive run missions/square.yaml --log {log}")
         assert made.returncode == 0, made.stderr
     done = _run(_localised(command, folders))
-    shown = WALL_CLOCK.sub(" in N s;", done.stdout + done.stderr).rstrip("\n").splitlines()
     lines = expected.rstrip("\n").splitlines()
     if lines and lines[0].startswith("$ "):
         assert lines[0] == f"$ {command}"
         lines = lines[1:]
-    lines = [WALL_CLOCK.sub(" in N s;", _localised(line, folders)) for line in lines]
-    if lines[-1] == "...":
-        lines = lines[:-1]
-        shown = shown[: len(lines)]
-    assert shown == lines
+    printed, shown = as_shown(_printed(done), [_localised(line, folders) for line in lines])
+    assert printed == shown
 
 
 def _run(command: str) -> subprocess.CompletedProcess[str]:
-    words = shlex.split(command)
-    assert words[0] == "executive"
-    return subprocess.run(
-        [sys.executable, "-m", "executive", *words[1:]],
-        cwd=ROOT, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+    return executive(command, timeout=300)
+
+
+def _printed(done: subprocess.CompletedProcess[str]) -> list[str]:
+    return (done.stdout + done.stderr).rstrip("\n").splitlines()
 
 
 def test_the_readmes_python_session_runs_as_shown():
@@ -97,14 +90,11 @@ def update_readme() -> None:
 
         def sample(match: re.Match[str]) -> str:
             command, old = match.group(1), match.group(2).rstrip("\n").splitlines()
-            done = _run(_localised(command, folders))
-            new = (done.stdout + done.stderr).rstrip("\n").splitlines()
+            new = _printed(_run(_localised(command, folders)))
             for readme_path, here in folders.items():
                 new = [line.replace(here, readme_path) for line in new]
-            if old[-1] == "...":
-                new = [*new[: len(old) - 1 - (old[0].startswith("$ "))], "..."]
-            if old[0].startswith("$ "):
-                new = [old[0], *new]
+            head = old[:1] if old[0].startswith("$ ") else []
+            new = [*head, *cut_like(new, old[len(head) :])]
             # a line that differs only in how long a command took stays as it was
             new = [
                 o if WALL_CLOCK.sub("", o) == WALL_CLOCK.sub("", n) else n

@@ -14,13 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from tests.samples import ROOT, as_shown, cut_like, executive
 from trees.plan import load_plan
 from trees.settings_doc import BEGIN, END, world_settings_markdown
 
-ROOT = Path(__file__).resolve().parent.parent.parent
 GUIDE = ROOT / "docs" / "missions.md"
 EXAMPLES = sorted((ROOT / "missions" / "examples").glob("*.yaml"))
-WALL_CLOCK = re.compile(r"in \d+(\.\d+)? s;")  # a sweep's wall time, the one thing that varies
 
 
 def blocks(path: Path, language: str) -> list[str]:
@@ -40,21 +39,15 @@ def commands(path: Path) -> list[tuple[str, list[str]]]:
 
 def real_output(command: str) -> list[str]:
     argv = shlex.split(command)
-    assert argv[0] == "executive", command
     if argv[1] == "sweep":  # a sweep refuses a folder that holds one: start afresh
         shutil.rmtree(argv[argv.index("--out") + 1], ignore_errors=True)
-    result = subprocess.run([sys.executable, "-m", "executive", *argv[1:]], cwd=ROOT,
-                            capture_output=True, text=True, timeout=600)  # fmt: skip
+    result = executive(command)
     return (result.stderr + result.stdout).rstrip("\n").split("\n")
 
 
 def check(command: str, shown: list[str]) -> None:
-    real = real_output(command)
-    if shown and shown[-1] == "...":  # an excerpt: the first lines
-        shown = shown[:-1]
-        real = real[: len(shown)]
-    normal = [WALL_CLOCK.sub("in N s;", line) for line in real]
-    assert normal == [WALL_CLOCK.sub("in N s;", line) for line in shown], command
+    printed, shown = as_shown(real_output(command), shown)
+    assert printed == shown, command
 
 
 def is_slow(command: str) -> bool:
@@ -137,10 +130,7 @@ def regenerate(path: Path) -> None:
         out = []
         for chunk in re.split(r"^\$ ", match.group(1), flags=re.M)[1:]:
             command, *shown = chunk.rstrip("\n").split("\n")
-            real = real_output(command)
-            if shown and shown[-1] == "...":
-                real = [*real[: len(shown) - 1], "..."]
-            out.append("\n".join([f"$ {command}", *real]))
+            out.append("\n".join([f"$ {command}", *cut_like(real_output(command), shown)]))
         return "```console\n" + "\n".join(out) + "\n```"
 
     text = path.read_text(encoding="utf-8")
