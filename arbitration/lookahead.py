@@ -841,7 +841,6 @@ class _Rollout:
 
         later = plan(outlook.later)
         self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
-        self.first = [first.get(s) for s in self.skills]
         self.trials = [trials[s] for s in self.skills]
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
         most = max(self.trials, default=0) + sum(len(m) for m in self.plan) + 2

@@ -504,11 +504,12 @@ class ModelStore:
 
     @contextmanager
     def one_state(self) -> Iterator[None]:
-        """The lookups inside read one state of the store: whether another
-        connection has committed since the cache was filled (SQLite's
-        `PRAGMA data_version`) is asked once, at the start, instead of at
-        every lookup, so that a decision's dozen lookups see the store as
-        it was when it began. This store's own writes still reach them."""
+        """Whether another connection has committed since the cache was
+        filled (SQLite's `PRAGMA data_version`) is asked once, at the start,
+        instead of at every lookup inside: a decision's dozen lookups are
+        served from the cache as it was then, and a lookup the cache does not
+        hold reads the file as it is (not one read transaction). This
+        store's own writes still reach them."""
         with self._lock:
             self._drop_cache_if_written_elsewhere()
             self._one_state += 1

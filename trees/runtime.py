@@ -88,7 +88,7 @@ class Runtime:
     # keep what it derives from them): every task as a TaskAhead (until a
     # system model of one changes), the tasks not begun (until one begins:
     # `_begun` only grows, so its size says) and the operator's work.
-    _every: tuple[tuple[TaskPlan, ...], tuple[TaskAhead, ...]] | None = None
+    _every: tuple[TaskAhead, ...] | None = None
     _tree_index: _TreeIndex | None = None
     _ahead: tuple[tuple[TaskAhead, ...], int, tuple[TaskAhead, ...]] | None = None
     _work_seen: tuple[WorkSpan, ...] | None = None
@@ -318,12 +318,11 @@ class Runtime:
         """Every task of the tree as a TaskAhead (in tree order): its skill
         with the system model of its context, or its fixed mode. Kept until
         a system trial changes a model (`record_trials`)."""
-        tasks = self.tasks
-        if self._every is not None and self._every[0] is tasks:
-            return self._every[1]
+        if self._every is not None:
+            return self._every
         models = self._ahead_models
         every = []
-        for t, key in zip(tasks, self._index().keys, strict=True):
+        for t, key in zip(self.tasks, self._index().keys, strict=True):
             if key is None:
                 assert t.mode is not None
                 every.append(TaskAhead(t.skill, None, Performer.from_mode(t.mode)))
@@ -331,12 +330,13 @@ class Runtime:
             if key not in models:
                 models[key] = TaskAhead(t.skill, self.system_model(t.agent, t.skill, t.context))
             every.append(models[key])
-        self._every = (tasks, tuple(every))
-        return self._every[1]
+        self._every = tuple(every)
+        return self._every
 
     def _index(self) -> _TreeIndex:
-        """The tasks' model keys and skills, made once for the tree's tasks."""
-        if self._tree_index is None or self._tree_index.tasks is not self.tasks:
+        """The tasks' model keys, skills and ids, made once (the tree's tasks
+        do not change)."""
+        if self._tree_index is None:
             self._tree_index = _TreeIndex.of(self.tasks)
         return self._tree_index
 
@@ -369,7 +369,7 @@ class Runtime:
         (the one they work on, then the queue), by their predictions."""
         if self._owner is None or self._owner == node_id:
             return 0.0
-        by_id = {t.id: t for t in self.tasks}
+        by_id = self._index().by_id
         wait = 0.0
         for i, waiting in enumerate([self._owner, *self._queue]):
             if waiting == node_id or waiting not in by_id:
@@ -401,11 +401,12 @@ class Runtime:
 class _TreeIndex:
     """What the outlook reads of the tree's tasks, which do not change: the
     key of each task's system model, (skill, its context's text; None for a
-    pre-scripted task), and every (agent, skill), sorted."""
+    pre-scripted task), every (agent, skill), sorted, and the tasks by node
+    id."""
 
-    tasks: tuple[TaskPlan, ...]
     keys: tuple[tuple[str, str] | None, ...]
     skills: list[tuple[str, str]]
+    by_id: dict[str, TaskPlan]
 
     @classmethod
     def of(cls, tasks: tuple[TaskPlan, ...]) -> _TreeIndex:
@@ -414,7 +415,7 @@ class _TreeIndex:
             (t.skill, repr(sorted(t.context.items())) if t.context else "")
             for t in tasks
         )  # fmt: skip
-        return cls(tasks, keys, sorted({(t.agent, t.skill) for t in tasks}))
+        return cls(keys, sorted({(t.agent, t.skill) for t in tasks}), {t.id: t for t in tasks})
 
 
 class Stalled(RuntimeError):

@@ -22,6 +22,7 @@ import os
 import re
 import sys
 from collections.abc import Callable
+from typing import Any
 
 from executive.lab import report, study
 from executive.lab.report import AUTONOMOUS, PRINCIPLED
@@ -42,14 +43,15 @@ def is_fixed(policy: str) -> bool:
     return policy in (AUTONOMOUS, "operator") or policy.startswith("threshold:")
 
 
-def _verdict(row: dict, prefix: str, principled_wins: str, other_wins: str) -> str:
-    """How `principled` compares with this row's policy, from the paired
-    interval of `prefix` (baseline minus principled)."""
+def _verdict(row: dict, prefix: str, reference_wins: str, other_wins: str) -> str:
+    """How the reference policy (`principled`, `lookahead`) compares with
+    this row's, from the paired interval of `prefix` (baseline minus the
+    reference)."""
     low, high = row[f"{prefix}_low"], row[f"{prefix}_high"]
     if low is None:
         return ""
     if low > 0:
-        return principled_wins
+        return reference_wins
     if high < 0:
         return other_wins.format(policy=row["policy"])
     return "no clear difference"
@@ -331,11 +333,7 @@ def ablation_reading(summary: dict) -> str:
         for r in rows:
             if not r["policy"].startswith(report.LOOKAHEAD + ":"):
                 continue
-            low, high = r[f"{LOOKAHEAD_PREFIX}_low"], r[f"{LOOKAHEAD_PREFIX}_high"]
-            verdict = (
-                "the part pays" if low > 0 else "the part costs" if high < 0
-                else "no clear difference"
-            )  # fmt: skip
+            verdict = _verdict(r, LOOKAHEAD_PREFIX, "the part pays", "the part costs")
             part = r["policy"].partition(":")[2]
             lines.append(
                 f"| {report.operator_name(operator)} | {part} "
@@ -343,6 +341,14 @@ def ablation_reading(summary: dict) -> str:
                 f"| {verdict} |"
             )
     return "\n".join(lines)
+
+
+def _scale(spec: dict, folder: str) -> str:
+    """A side sweep's size and seed, and where its files are."""
+    return (
+        f"{spec['runs']} campaigns of {spec['campaign']} missions, sweep seed {spec['seed']} "
+        f"(`evaluation/{folder}/`)"
+    )
 
 
 def lookahead_section(summary: dict, unseen: dict | None, ablation: dict | None) -> str:
@@ -362,15 +368,13 @@ def lookahead_section(summary: dict, unseen: dict | None, ablation: dict | None)
         lookahead_reading(summary),
     ]
     if unseen is not None:
-        u = unseen["spec"]
         parts += [
             "",
             "### On operator profiles written after it",
             "",
             "The profiles of `tests/arbitration/data/unseen_profiles.yaml` (a specialist, a "
             "fast learner, a steady operator) were written after the policy was built and never "
-            f"used to tune it. {u['runs']} campaigns of {u['campaign']} missions, sweep seed "
-            f"{u['seed']} (`evaluation/unseen/`):",
+            f"used to tune it. {_scale(unseen['spec'], 'unseen')}:",
             "",
             report.markdown_table(unseen),
             "",
@@ -379,14 +383,13 @@ def lookahead_section(summary: dict, unseen: dict | None, ablation: dict | None)
             lookahead_reading(unseen),
         ]
     if ablation is not None:
-        a = ablation["spec"]
         parts += [
             "",
             "### What each part buys (ablation)",
             "",
-            f"`lookahead` with one part switched off at a time, {a['runs']} campaigns of "
-            f"{a['campaign']} missions, sweep seed {a['seed']} (`evaluation/ablation/`). "
-            "Positive: switching the part off costs that much, what the part buys.",
+            "`lookahead` with one part switched off at a time, "
+            f"{_scale(ablation['spec'], 'ablation')}. Positive: switching the part off costs "
+            "that much, what the part buys.",
             "",
             ablation_reading(ablation),
         ]
@@ -505,21 +508,29 @@ def bench_section(figures: dict) -> str:
         ("real_time_factor", "simulated s per wall s, one mission", ""),
     ]
     lines = ["| figure | what | value | target |", "|---|---|---:|---|"]
+    # a description names the repeats its figure was measured over, when the run says
+    counts = collections.defaultdict(lambda: "several", figures)
     for key, what, target in rows:
         value = figures.get(key)
         text = "-" if value is None else f"{value:.2f}"
-        # a description names the repeats its figure was measured over, when the run says
-        what = what.format_map(collections.defaultdict(lambda: "several", figures))
+        what = what.format_map(counts)
         lines.append(f"| `{key}` | {what} | {text} | {target} |")
     return "\n".join(lines)
 
 
-def memory_section(path: str) -> str:
-    missing = "Not measured in this run: `python benchmarks/sweep_memory.py --runs 2000`."
+def _json_file(path: str) -> Any:
+    """The JSON in `path`; None where there is no such file, or it is empty
+    (a figure not measured)."""
     if not os.path.exists(path) or os.path.getsize(path) == 0:
-        return missing
+        return None
     with open(path, encoding="utf-8") as f:
-        m = json.load(f)
+        return json.load(f)
+
+
+def memory_section(path: str) -> str:
+    m = _json_file(path)
+    if m is None:
+        return "Not measured in this run: `python benchmarks/sweep_memory.py --runs 2000`."
     s, big = m["small"], m["large"]
     return (
         f"`benchmarks/sweep_memory.py`: a {s['runs']}-run sweep peaked at "
@@ -599,7 +610,7 @@ def square_section(summary: dict) -> str:
 
 def render(directory: str) -> str:
     with open(os.path.join(directory, "square", "summary.json"), encoding="utf-8") as f:
-        summary = json.load(f)
+        summary = json.load(f)  # required: a missing one is an error
     parts = [
         "# Evaluation",
         "",
@@ -610,13 +621,11 @@ def render(directory: str) -> str:
         "",
     ]
     if any(r["policy"] == report.LOOKAHEAD for r in summary["rows"]):
-        side = {}
-        for name in ("unseen", "ablation"):
-            path = os.path.join(directory, name, "summary.json")
-            if os.path.exists(path):
-                with open(path, encoding="utf-8") as f:
-                    side[name] = json.load(f)
-        parts += [lookahead_section(summary, side.get("unseen"), side.get("ablation")), ""]
+        unseen, ablation = (
+            _json_file(os.path.join(directory, name, "summary.json"))
+            for name in ("unseen", "ablation")
+        )
+        parts += [lookahead_section(summary, unseen, ablation), ""]
     notes = os.path.join(directory, "notes.md")
     if os.path.exists(notes):
         with open(notes, encoding="utf-8") as f:
@@ -629,10 +638,8 @@ def render(directory: str) -> str:
                 file=sys.stderr,
             )
         parts += [text, ""]
-    study_path = os.path.join(directory, "study", "study.json")
-    if os.path.exists(study_path):
-        with open(study_path, encoding="utf-8") as f:
-            result = json.load(f)
+    result = _json_file(os.path.join(directory, "study", "study.json"))
+    if result is not None:
         parts += [
             "## The learning curve (the paper's Section 4.3 claim)",
             "",
@@ -647,19 +654,11 @@ def render(directory: str) -> str:
             "![error by trials seen](evaluation/study/learning_error.png)",
             "",
         ]
-    practice_path = os.path.join(directory, "study", "real.json")
-    if os.path.exists(practice_path):
-        with open(practice_path, encoding="utf-8") as f:
-            parts += [
-                "## The learning curve on real people",
-                "",
-                practice_section(json.load(f)),
-                "",
-            ]
-    bench_path = os.path.join(directory, "bench.json")
-    if os.path.exists(bench_path):
-        with open(bench_path, encoding="utf-8") as f:
-            figures = json.load(f)
+    practice = _json_file(os.path.join(directory, "study", "real.json"))
+    if practice is not None:
+        parts += ["## The learning curve on real people", "", practice_section(practice), ""]
+    figures = _json_file(os.path.join(directory, "bench.json"))
+    if figures is not None:
         parts += [
             "## Speed (`executive bench`)",
             "",

@@ -19,8 +19,11 @@ def _trial(task, operator, seconds, t_start=0.0, run_id="r-kept"):
                        node=task.id, params=dict(task.params))  # fmt: skip
 
 
-def _forget_everything():
-    """Empty every store of derived values the lookahead keeps."""
+def _forget_everything(runtime):
+    """Empty every store of derived values the lookahead keeps, and the
+    outlook's parts the tree keeps."""
+    runtime._every = runtime._ahead = runtime._work_seen = None
+    runtime._ahead_models.clear()
     for memo in lookahead._MEMOS:
         memo.clear()
     lookahead._logs.cache_clear()
@@ -75,7 +78,7 @@ def test_a_decision_with_what_is_kept_is_the_decision_without_it():
         seen = []
         for n, task in enumerate(tasks[:10]):
             kept = _decide(session, task)
-            _forget_everything()
+            _forget_everything(runtime)
             fresh = _decide(session, task)
             assert kept == fresh
             seen.append(kept)
