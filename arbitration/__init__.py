@@ -9,6 +9,8 @@ format (`calibration`) and the SQLite model store (`store`). `performer`
 names who acts (the system or the operator), `handoff` what changing it
 costs; `checks` holds the input checks every boundary shares.
 
-Nothing here knows about behaviour trees or physics (DESIGN.md); the package
-imports only numpy, scipy and the standard library.
+Nothing here knows about behaviour trees or physics (DESIGN.md). What feeds
+a decision is plain Python (`exact`: the same bytes on every machine,
+docs/determinism.md); only the study's curve families (`families`) use
+numpy and scipy.
 """

@@ -79,7 +79,7 @@ FAMILIES: dict[str, CurveFamily] = {
         "logarithmic",
         "a*ln(k) + b",
         2,
-        lambda k, y: _log_fit(y),
+        lambda k, y: _log_fit(y.tolist()),
         lambda p, k: p[0] * math.log(k) + p[1],
     ),
     "linear": CurveFamily("linear", "a*k + b", 2, *_polynomial(1)),

@@ -3,8 +3,8 @@
 with are in `arbitration.families`.
 
 Trial times are given oldest first; trial k (1-based) took `times[k-1]`.
-numpy is imported by the log fit only, so that the command line can check
-a mission without loading it.
+The fit is plain Python (`arbitration.exact`): its bytes are the same on
+every machine.
 """
 
 from __future__ import annotations
@@ -13,12 +13,8 @@ import math
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-from arbitration import checks
-
-if TYPE_CHECKING:
-    import numpy as np
+from arbitration import checks, exact
 
 MEAN_BELOW = 3  # fewer trials than this: the mean of what was seen
 LOG_FIT_UP_TO = 14  # up to this many trials: the logarithmic fit
@@ -50,14 +46,8 @@ def fit_log_curve(times: Sequence[float]) -> tuple[float, float]:
     return _log_fit(ts)
 
 
-def _log_fit(ts: Sequence[float] | np.ndarray) -> tuple[float, float]:
-    import numpy as np
-
-    x = np.log(np.arange(1, len(ts) + 1, dtype=float))
-    y = np.asarray(ts, dtype=float)
-    xc = x - x.mean()
-    a = float(xc @ (y - y.mean()) / (xc @ xc))
-    return a, float(y.mean() - a * x.mean())
+def _log_fit(ts: Sequence[float]) -> tuple[float, float]:
+    return exact.line_fit([math.log(k) for k in range(1, len(ts) + 1)], [float(t) for t in ts])
 
 
 def _plateau(ts: Sequence[float]) -> float:

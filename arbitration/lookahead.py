@@ -38,7 +38,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Generic, Literal, NamedTuple, TypeVar
 
-from arbitration import checks
+from arbitration import checks, exact
 from arbitration.cost import Decision, ask_operator
 from arbitration.human import HumanHistory
 from arbitration.performer import Performer
@@ -606,18 +606,17 @@ def _fatigue_slope(
     leaves in the residuals as practice goes on, which a W rising through a
     run would otherwise be credited with. (Cached: the decisions between two
     of the operator's trials fit the same data.)"""
-    import numpy as np  # here: checking a mission imports this module, not numerics
-
-    x = np.column_stack([np.ones(len(work)), work, log_k, np.square(log_k)])
-    y = np.asarray(residuals)
-    gram = x.T @ x
-    if np.linalg.cond(gram) > 1e12:
+    columns = (tuple(1.0 for _ in work), work, log_k, tuple(lk * lk for lk in log_k))
+    gram = exact.gram(columns)
+    if exact.condition_number(gram) > 1e12:
         return 0.0, 0.0
-    coef = np.linalg.solve(gram, x.T @ y)
-    left = y - x @ coef
-    dof = max(len(y) - x.shape[1], 1)
-    var = max(float(left @ left), 1e-12) / dof * float(np.linalg.inv(gram)[1, 1])
-    return float(coef[1]), float(coef[1]) / math.sqrt(var)
+    gram_inverse = exact.inverse(gram)
+    coef = exact.apply(gram_inverse, [exact.dot(column, residuals) for column in columns])
+    rows = zip(*columns, strict=True)
+    left = [y - exact.dot(coef, row) for y, row in zip(residuals, rows, strict=True)]
+    dof = max(len(residuals) - len(columns), 1)
+    var = max(exact.dot(left, left), 1e-12) / dof * gram_inverse[1][1]
+    return coef[1], coef[1] / math.sqrt(var)
 
 
 # -- the decision ---------------------------------------------------------------

@@ -19,7 +19,14 @@ from typing import TYPE_CHECKING, Any
 
 from arbitration.policies import POLICY_NAMES
 from executive import argtypes
-from executive.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
+from executive.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    BadInput,
+    sigterm_interrupts,
+)
 from trees.errors import MissionError, SourceError
 
 if TYPE_CHECKING:
@@ -383,7 +390,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return EXIT_OK
-        status: int = args.handler(args)
+        with sigterm_interrupts():
+            status: int = args.handler(args)
         sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
         return status
     except MissionError as exc:

@@ -38,7 +38,7 @@ from arbitration.handoff import SwitchCosts
 from arbitration.policies import Policy, get_policy
 from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
-from executive.errors import BadInput
+from executive.errors import BadInput, terminate_as_interrupt
 from executive.examples import default_profiles
 from executive.log import JsonlLog, LogWriteError
 from executive.outputs import check_output, starts_with
@@ -104,8 +104,9 @@ def step_guard(world: World, max_sim_time: float) -> Callable[[], None]:
 
 @contextlib.contextmanager
 def interrupt_between_steps() -> Iterator[Callable[[], None]]:
-    """While running, SIGINT only raises a flag; the run loop stops at the
-    next step, so no write is ever cut in half."""
+    """While running, SIGINT (and SIGTERM, where the command line takes it
+    for Ctrl-C: `executive.errors.sigterm_interrupts`) only raises a flag;
+    the run loop stops at the next step, so no write is ever cut in half."""
     flag = {"raised": False}
 
     def check() -> None:
@@ -119,11 +120,15 @@ def interrupt_between_steps() -> Iterator[Callable[[], None]]:
     def handler(signum: int, frame: FrameType | None) -> None:
         flag["raised"] = True
 
-    previous = signal.signal(signal.SIGINT, handler)
+    caught = [signal.SIGINT]
+    if signal.getsignal(signal.SIGTERM) is terminate_as_interrupt:
+        caught.append(signal.SIGTERM)
+    previous = {signum: signal.signal(signum, handler) for signum in caught}
     try:
         yield check
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, was in previous.items():
+            signal.signal(signum, was)
 
 
 @dataclass

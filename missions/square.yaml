@@ -67,9 +67,14 @@ subtrees:
         - task: acquire_first       # 2. the eye finds the beam end and node
           skill: eye.acquire
           params: {side: $side, end: first}
-        - task: brace_first         # 3. the crane braces the first node
-          skill: crane.brace
-          params: {side: $side, end: first}
+        - selector: first_node      # 3. the crane braces the first node, unless
+          children:                 #    it braces it already (the last side's step 6)
+            - condition: braced_already
+              check: braced
+              params: {side: $side, end: first}
+            - task: brace_first
+              skill: crane.brace
+              params: {side: $side, end: first}
         - task: dock_first          # 4. visual servoing of the first end
           skill: manipulator.dock
           params: {side: $side, end: first}

@@ -33,7 +33,10 @@ subtrees:
       children:
         - {task: grasp, skill: manipulator.grasp, params: {side: $side}}
         - {task: acquire_first, skill: eye.acquire, params: {side: $side, end: first}}
-        - {task: brace_first, skill: crane.brace, params: {side: $side, end: first}}
+        - selector: first_node      # unless the crane braces it already (the last side's)
+          children:
+            - {condition: braced_already, check: braced, params: {side: $side, end: first}}
+            - {task: brace_first, skill: crane.brace, params: {side: $side, end: first}}
         - {task: dock_first, skill: manipulator.dock, params: {side: $side, end: first}}
 
   second_end:

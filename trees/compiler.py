@@ -17,6 +17,7 @@ from typing import Any
 
 import py_trees
 from py_trees.common import Status
+from py_trees.composites import Composite
 
 from trees import nodes
 from trees.arbitrated import Arbitrated
@@ -139,3 +140,9 @@ class StatusTracker:
                     StatusEvent(now, behaviour.node_id, self.last[behaviour].name, status.name)
                 )
                 self.last[behaviour] = status
+                if status == Status.SUCCESS and isinstance(behaviour, Composite):
+                    # Nothing that succeeded runs again (a retry reruns a failure
+                    # only; repeats are copies): its tasks not begun never will
+                    # be, e.g. the task after a selector's condition that held.
+                    self.runtime.passed_over(
+                        node.plan.id for node in walk(behaviour) if isinstance(node, Arbitrated))

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -72,7 +72,8 @@ class Runtime:
     switch: SwitchCosts = FREE  # what a change of an agent's performer costs
     _last: dict[str, Performer] = field(default_factory=dict)  # agent -> its last performer
     # For a policy that reads the outlook (lookahead): the mission's tasks in
-    # tree order, those that have begun, the operator's trials of this run
+    # tree order, those that have begun (or been passed over: a part of the
+    # tree that finished without them), the operator's trials of this run
     # and since when the operator's current task has had them.
     tasks: tuple[TaskPlan, ...] = ()
     _begun: set[str] = field(default_factory=set)
@@ -133,6 +134,11 @@ class Runtime:
         self._last[task.agent] = performer
         self._begun.add(task.id)
         return run
+
+    def passed_over(self, task_ids: Iterable[str]) -> None:
+        """The tree finished the part these tasks are in: those not begun
+        never will be, so they are not ahead of anyone either."""
+        self._begun.update(task_ids)
 
     # -- the one operator ------------------------------------------------
     def operator_free_for(self, node_id: str) -> bool:

@@ -1,7 +1,9 @@
 """The Pymunk world of the square assembly (DESIGN.md): scene, agents,
 actions, faults, simulated operators and the simulated clock.
 
-Imports pymunk, numpy, pydantic, pyyaml and the standard library only.
+Imports pymunk, numpy, pydantic, pyyaml and the standard library only;
+numpy for its seeded generators and element-wise arithmetic, nothing whose
+bytes depend on the CPU (docs/determinism.md).
 Each name below is imported from its module when first used, so checking a
 mission (which needs the settings and the actions) loads neither pymunk nor
 numpy.

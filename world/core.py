@@ -764,7 +764,7 @@ class World:
                 if out.success:
                     break
             times.append(total)
-        return float(np.mean(times))
+        return math.fsum(times) / len(times)
 
     def true_system_stats(
         self,
@@ -810,6 +810,6 @@ class World:
             params=params,
             trials=trials,
             attempts=tuple(records),
-            mean_trial_time=float(np.mean(trial_times)) if trial_times else 0.0,
+            mean_trial_time=math.fsum(trial_times) / len(trial_times) if trial_times else 0.0,
             trial_success_rate=trial_ok / trials if trials else 0.0,
         )

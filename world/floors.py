@@ -40,6 +40,7 @@ from world.actions import ACTIONS
 if TYPE_CHECKING:  # pragma: no cover
     from world.core import World
     from world.operators import SimulatedOperator
+    from world.settings import WorldSettings
 
 def system_floor(world: World, skill: str, params: dict[str, Any]) -> float:
     """The least time of a successful autonomous attempt (inf: the system
@@ -74,8 +75,12 @@ def operator_floor(
         operator.pace_factor(skill, world.attempt_stream("operator", skill, params, n))
         for n in range(attempts)
     )
-    target = operator.fastest_curve_time(skill) * pace
-    s = world.settings
+    return _controller_floor(world.settings, skill, operator.fastest_curve_time(skill) * pace)
+
+
+def _controller_floor(settings: WorldSettings, skill: str, target: float) -> float:
+    """The least time an operator's attempt paced to ``target`` can take."""
+    s = settings
     if skill == "eye.acquire":  # an eye already at its view drives no travel of the target's
         return (s.eye.frames - 1) * s.eye.frame_time
     if skill == "crane.brace":  # a node braced already is checked, not braced again

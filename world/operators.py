@@ -355,7 +355,7 @@ class SimulatedOperator:
         """The noise of one attempt's pace (lognormal, mean 1): the first
         draw of the attempt's generator (``world.floors`` relies on that)."""
         sd = self.noise(skill)
-        return float(np.exp(rng.normal(-0.5 * sd * sd, sd))) if sd > 0 else 1.0
+        return math.exp(rng.normal(-0.5 * sd * sd, sd)) if sd > 0 else 1.0
 
     def fastest_curve_time(self, skill: str) -> float:
         """The curve's infimum over all trials: no practice goes below it."""

@@ -482,8 +482,8 @@ class Dock(_Paced):
             self.t_transport = move / arm.transport_speed + arm.servo_time
         else:
             tele = s.teleop
-            self.t_transport = max(tele.dock_transport_time,
-                                   T - insert - tele.dock_press_time - self.fix)
+            # the crane's fixing comes before and apart: T is docking's alone
+            self.t_transport = max(tele.dock_transport_time, T - insert - tele.dock_press_time)
         self.tp = 0.0
 
     def _pose(self, f: float) -> tuple[tuple[float, float], float]:
@@ -727,6 +727,12 @@ class Move(_Paced):
             w.base_arrived((self.params["side"] + 1) % w.sides)
             return _ok(f"at side {w.base_side}'s station")
         return None
+
+    def on_abort(self) -> None:
+        # cut short (a takeover, a take-back): the next move starts where this
+        # one stopped, and must first go back the way it came
+        if self.phase == "drive":
+            self.world.base_stopped(self._way_back())
 
     def _way_back(self) -> list[Vec2d]:
         """The waypoints from where the base stopped back to its station."""

@@ -243,6 +243,8 @@ def bare_tree(node: PlanNode) -> py_trees.behaviour.Behaviour:
     """A bare py_trees tree of the mission's shape."""
     if node.kind == "task":
         return py_trees.decorators.PassThrough(node.name, _OneTick(node.name + "/leaf"))
+    if node.kind == "condition":  # false, as a task's "done already?" is at first
+        return py_trees.behaviours.Failure(node.name)
     children = [bare_tree(c) for c in node.children]
     if node.kind == "sequence":
         return py_trees.composites.Sequence(node.name, memory=True, children=children)

@@ -59,7 +59,9 @@ WATCHDOG_SECONDS = 1.0
 
 
 def die_with_parent(parent: int) -> None:
-    """Worker initializer: end this process when `parent` is gone."""
+    """Worker initializer: end this process when `parent` is gone, and when
+    the pool terminates it (SIGTERM: not the command line's interrupt)."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)

@@ -540,6 +540,23 @@ def memory_section(path: str) -> str:
     )
 
 
+def floor_check_note(summary: dict) -> str:
+    """The test bed's own check on what the models learnt from: every
+    operator trial the sweep's stores recorded, against the least time the
+    operator's own work at that task can take (world.floors)."""
+    rows = summary["rows"]
+    if any(r.get("operator_trials") is None for r in rows):
+        return ("The test bed's check of the operator trials against their floors is not "
+                "in this sweep's rows (it was run before the check).")
+    looked_at = sum(r["operator_trials"] for r in rows)
+    below = sum(r["trials_below_floor"] for r in rows)
+    return (f"Of the {looked_at:,} operator trials the sweep's stores recorded, {below:,} "
+            "took less than the operator's own work at the task can take (the curve's "
+            "infimum at the fastest pace drawn there): "
+            + ("none, as it must be." if below == 0 else
+               "**the learning curves were fed times that were not the operator's**."))
+
+
 def square_section(summary: dict) -> str:
     """The sweep's part of the page: scale, prices, tables, plots and the
     reading of the results, every figure from `summary`."""
@@ -582,6 +599,8 @@ def square_section(summary: dict) -> str:
             report.markdown_table(summary),
             "",
             report.interval_note(summary),
+            "",
+            floor_check_note(summary),
             "",
             "Paired comparison with `principled` (same seeds; positive: the baseline is "
             "costlier or slower):",

@@ -96,6 +96,8 @@ CSV_FIELDS = (
     "attempts",
     "catastrophic",
     "crane_jams",
+    "operator_trials",
+    "trials_below_floor",
     "time_bound",
     "cost",
     "failure_cost",
@@ -213,6 +215,13 @@ def paired(mine: dict[Key, float], other: dict[Key, float]) -> dict[Key, float]:
     return {key: value - other[key] for key, value in mine.items() if key in other}
 
 
+def _floor_check(rows: list[dict]) -> dict:
+    if not all("operator_trials" in r for r in rows):  # older sweeps
+        return {"operator_trials": None, "trials_below_floor": None}
+    return {"operator_trials": sum(r["operator_trials"] for r in rows),
+            "trials_below_floor": sum(r["trials_below_floor"] for r in rows)}
+
+
 def _fields(value_key: str, ci_prefix: str, interval: Interval | None) -> dict:
     if interval is None:
         return {value_key: None, f"{ci_prefix}_low": None, f"{ci_prefix}_high": None,
@@ -288,6 +297,9 @@ def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -
                     sum(r["status"] != SUCCESS and r["crane_jams"] > 0 for r in mine)
                     if all("crane_jams" in r for r in mine) else None  # older sweeps
                 ),
+                # the operator's stored trials, and those below their floor
+                # (world.floors.operator_trial_floor): the test bed's own check
+                **_floor_check(mine),
                 "mean_time_bound": (
                     float(np.mean([r[BOUND] for r in mine])) if all(BOUND in r for r in mine)
                     else None

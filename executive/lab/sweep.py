@@ -40,8 +40,11 @@ from executive import argtypes
 from executive.errors import EXIT_FAILED, EXIT_OK, BadInput
 
 if TYPE_CHECKING:
+    from arbitration.records import TrialRecord
+    from arbitration.store import ModelStore
     from executive.lab.engines import Engine
     from executive.run import RunSpec
+    from world import SimulatedOperator, World
 
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
@@ -129,6 +132,7 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
             if result.status == "INTERRUPTED":
                 raise KeyboardInterrupt
             s = result.summary
+            looked_at, below = _trials_against_floors(store, result.run_id, session.world, person)
             rows.append(
                 {
                     "campaign": campaign,
@@ -150,9 +154,40 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
                     "cost": s.cost(),  # with the failure price if the mission failed
                     "failure_cost": s.failure_cost(),
                     "wall_seconds": time.perf_counter() - wall,
+                    # the operator's recorded trials, and how many fell below
+                    # what their own work can take (world.floors): none should
+                    "operator_trials": looked_at,
+                    "trials_below_floor": below,
                 }
             )
     return rows
+
+
+def _trials_against_floors(
+    store: ModelStore, run_id: str, world: World, person: SimulatedOperator
+) -> tuple[int, int]:
+    """(operator trials the run recorded, how many are shorter than the
+    operator's floor at their task: the curve's infimum at the fastest pace
+    their attempts there drew, world.floors.operator_floor). None should be:
+    a trial is the operator's own working time, and nothing less."""
+    from collections import Counter
+
+    from world.floors import operator_floor
+
+    trials = [t for t in store.trials(run_id=run_id) if t.operator is not None]
+    def task(t: TrialRecord) -> tuple[str, str]:
+        return t.skill, json.dumps(dict(t.params or {}), sort_keys=True)
+
+    attempts: Counter[tuple[str, str]] = Counter()
+    for t in trials:
+        attempts[task(t)] += len(t.attempts)
+    done = [t for t in trials if t.completed]
+    below = sum(
+        1 for t in done
+        if t.duration is not None and t.duration < operator_floor(
+            world, t.skill, dict(t.params or {}), person, attempts[task(t)]) - 1e-6
+    )
+    return len(done), below
 
 
 def run_chunk(job: tuple[dict, list[tuple[int, str, str]]]) -> list[dict]:

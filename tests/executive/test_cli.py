@@ -137,7 +137,8 @@ def slow_profiles(tmp_path):
 
 
 @pytest.mark.slow
-def test_ctrl_c_leaves_a_valid_log_and_an_intact_store(tmp_path):
+@pytest.mark.parametrize("sent", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_or_sigterm_leaves_a_valid_log_and_an_intact_store(tmp_path, sent):
     log, store = tmp_path / "run.jsonl", tmp_path / "models.sqlite"
     operator = f"{slow_profiles(tmp_path)}:never_notices"
     process = subprocess.Popen(
@@ -166,7 +167,7 @@ def test_ctrl_c_leaves_a_valid_log_and_an_intact_store(tmp_path):
         if log.exists() and '"outcome":"success"' in log.read_text():
             break
         time.sleep(0.05)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(sent)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err

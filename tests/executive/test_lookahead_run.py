@@ -75,7 +75,7 @@ def test_the_unseen_profiles_run_under_lookahead():
 
 def test_a_task_of_its_own_lookahead_policy_runs_under_another_mission_policy(tmp_path):
     text = Path(SQUARE).read_text(encoding="utf-8")
-    old = "          params: {side: $side, end: first}\n        - task: brace_first"
+    old = "          params: {side: $side, end: first}\n        - selector: first_node"
     assert text.count(old) == 1
     new = old.replace("\n", "\n          policy: lookahead\n", 1)
     mission = tmp_path / "square.yaml"

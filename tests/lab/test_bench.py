@@ -19,7 +19,8 @@ def test_bare_tree_has_the_missions_shape():
     plan = load_plan(SQUARE)
     root = bench.bare_tree(plan.root)
     leaves = [n for n in root.iterate() if not n.children]
-    assert len(leaves) == len(plan.tasks())
+    assert len([n for n in leaves if n.name.endswith("/leaf")]) == len(plan.tasks())
+    assert len(leaves) > len(plan.tasks())  # the square's conditions too
     assert bench.bare_tick_seconds(plan.root, repeats=1) > 0
 
 

@@ -182,3 +182,15 @@ def test_the_speed_table_says_over_how_many_repeats_each_figure_was_taken():
     # a bench run from before the repeats were recorded does not claim a number
     older = evaluation.bench_section({"sweep_speedup": 1.95})
     assert "median of several pairs" in older and "| `floor_ratio` |" in older
+
+
+def test_the_floor_check_counts_every_trial_and_says_when_some_fall_below():
+    rows = [{"operator_trials": 3, "trials_below_floor": 0},
+            {"operator_trials": 1204, "trials_below_floor": 0}]
+    note = evaluation.floor_check_note({"rows": rows})
+    assert "Of the 1,207 operator trials" in note and "0 took less" in note and "none" in note
+    rows[0]["trials_below_floor"] = 2
+    assert "2 took less" in evaluation.floor_check_note({"rows": rows})
+    assert "were not the operator's" in evaluation.floor_check_note({"rows": rows})
+    older = [{"operator_trials": None, "trials_below_floor": None}]
+    assert "run before the check" in evaluation.floor_check_note({"rows": older})

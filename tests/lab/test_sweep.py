@@ -26,6 +26,7 @@ from executive.lab.sweep import (
     mission_seed,
     mission_spec,
     read_rows,
+    run_unit,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -276,3 +277,13 @@ def test_a_crash_survives_the_trip_from_a_worker():
     back = pickle.loads(pickle.dumps(crash))
     assert (str(back), back.bad_input) == ("the run crashed", True)
     assert str(back.cause).startswith("TwoArguments: this and that (test_sweep.py:")
+
+
+def test_each_row_counts_the_operator_trials_it_checked_against_their_floors():
+    rows = run_unit(SMALL, 0, "operator", "expert")
+    assert [r["mission"] for r in rows] == [0, 1]
+    # the operator does every task but the system's: dozens of trials, none short
+    assert all(r["operator_trials"] > 20 and r["trials_below_floor"] == 0 for r in rows)
+    auto = run_unit(SMALL, 0, "autonomous", "expert")
+    # the pre-scripted grasps alone (a mission that fails early has fewer)
+    assert all(1 <= r["operator_trials"] <= 4 and r["trials_below_floor"] == 0 for r in auto)

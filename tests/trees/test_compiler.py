@@ -24,6 +24,9 @@ STEPS = [
     "release_beam",
     "move_on",
 ]
+# at the side's level: the brace of the first node sits in a selector that
+# skips it when the crane braces that node already (the last side's step 6)
+SIDE = [("first_node" if step == "brace_first" else step) for step in STEPS]
 
 
 def test_the_square_is_four_sides_of_nine_decorated_tasks():
@@ -31,14 +34,19 @@ def test_the_square_is_four_sides_of_nine_decorated_tasks():
     assert root.node_id == "square"
     assert [side.node_id for side in root.children] == [f"square/side[{k}]" for k in range(4)]
     for k, side in enumerate(root.children):
-        assert [task.name for task in side.children] == STEPS
-        for task in side.children:
-            assert isinstance(task, Arbitrated)
-            assert task.node_id == f"square/side[{k}]/{task.name}"
+        assert [node.name for node in side.children] == SIDE
+        tasks = [b for b in walk(side) if isinstance(b, Arbitrated)]
+        assert [task.name for task in tasks] == STEPS
+        for task in tasks:
+            parent = f"square/side[{k}]/first_node" if task.name == "brace_first" else side.node_id
+            assert task.node_id == f"{parent}/{task.name}"
             (child,) = task.children
             assert isinstance(child, AutonomousTask) and child.plan.params["side"] == k
+        selector = side.children[SIDE.index("first_node")]
+        assert isinstance(selector, py_trees.composites.Selector)
+        assert [c.name for c in selector.children] == ["braced_already", "brace_first"]
     ids = [b.node_id for b in walk(root)]
-    assert len(ids) == len(set(ids)) == 1 + 4 + 4 * 9 * 2
+    assert len(ids) == len(set(ids)) == 1 + 4 + 4 * (9 * 2 + 2)
 
 
 def test_unicode_rendering_shows_every_task_inside_its_decorator():
@@ -49,7 +57,7 @@ def test_unicode_rendering_shows_every_task_inside_its_decorator():
     assert sum(line.strip().endswith("dock_first") for line in lines) == 4
     for k in range(4):
         i = next(n for n, line in enumerate(lines) if line.strip().endswith(f"side[{k}]"))
-        decorators = [line for line in lines[i + 1 : i + 1 + 18] if line.strip().startswith("-^-")]
+        decorators = [line for line in lines[i + 1 : i + 1 + 21] if line.strip().startswith("-^-")]
         assert [d.split()[-1] for d in decorators] == STEPS  # -^- is py_trees' decorator
     assert "manipulator.dock side=2 end=second" in text
     assert "square" in render(root, "ascii")
@@ -80,7 +88,8 @@ def test_every_compiled_behaviour_has_its_id_and_py_trees_kind():
     root = structure(load_plan(str(ROOT / "missions" / "square_parallel.yaml")))
     rows = describe(root)
     assert [row["id"] for row in rows] == [node_id_of(b) for b in walk(root)]
-    assert {row["kind"] for row in rows} == {"Sequence", "Parallel", "Arbitrated", "AutonomousTask"}
+    assert {row["kind"] for row in rows} == {
+        "Sequence", "Parallel", "Selector", "Condition", "Arbitrated", "AutonomousTask"}
     assert rows[0]["parent"] is None and rows[1]["parent"] == rows[0]["id"]
     with pytest.raises(TypeError, match="not part of a compiled tree"):
         node_id_of(py_trees.behaviours.Success("bare"))

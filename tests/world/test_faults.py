@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from tests.world.conftest import helper_operator, ready_to_dock, settings
 from world import World, make_operator
 from world.demo import shipped_profiles
+from world.floors import operator_floor
 
 ACQ = ("eye.acquire", {"side": 0, "end": "first"})
 DOCK = ("manipulator.dock", {"side": 0, "end": "first"})
@@ -183,3 +186,26 @@ def test_step_six_releases_the_first_node_and_braces_the_second():
     assert direct.success
     again = world.run("crane.brace", {"side": 1, "end": "first"})  # node 1 again
     assert again.success and again.detail == "already braced"
+
+
+def test_freeing_the_crane_before_a_dock_is_a_repair_apart_from_the_docking():
+    # the operator's dock begins by freeing the stuck crane (the repair); the
+    # rest is docking at the operator's own drawn pace, none of it taken away
+    s = settings(crane={"stuck_probability": 1.0}, manipulator=PERFECT)
+    world = World(s, 0)
+    ready_to_dock(world, helper_operator(), brace=False)
+    assert world.run("crane.brace", {"side": 0, "end": "first"}).success  # stuck, unseen
+    person = make_operator("novice", shipped_profiles())
+    person.set_trials_done("manipulator.dock", 30)  # fast: the fix outlasts their docking
+    while not person.notices(world, *DOCK):  # they have seen the crane stuck
+        world.step()
+    target = person.true_expected_time("manipulator.dock") * person.pace_factor(
+        "manipulator.dock", world.attempt_stream("operator", *DOCK, 0))
+    fix = person.true_expected_time("crane.brace")
+    assert fix > target
+    floor = operator_floor(world, *DOCK, person, 1)  # what docking alone can take
+    assert target > floor > 0.5 * target
+    out = world.run(*DOCK, person)
+    assert out.success, out
+    assert out.repair == pytest.approx(fix, abs=0.1)
+    assert out.duration - out.repair >= floor
