@@ -14,6 +14,7 @@ from pydantic_core import ErrorDetails
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.schema import NODE_KINDS, TAG_PREFIX, Mission, SkillSettings, SubtreeDef
 from trees.source import Located, Path, read_yaml
+from world.settings import LayoutSettings, WorldSettings
 
 
 def _step(annotation: object, element: str | int) -> object:
@@ -196,6 +197,15 @@ def _salvage(data: dict[str, object]) -> tuple[Mission | None, frozenset[str]]:
                             broken.add(str(key))
             elif name == "tree":
                 values[name] = None
+            elif name == "world" and isinstance(raw, dict):
+                # The later checks count the structure's sides: keep the
+                # layout's when it fits (else the square's would stand in,
+                # and a hexagon's `count: 6` be reported as well).
+                try:
+                    layout = LayoutSettings.model_validate(raw.get("layout", {}))
+                except ValidationError:
+                    continue
+                values[name] = WorldSettings.model_construct(layout=layout)
             elif not field.is_required():
                 continue  # a default stands in; its own error is reported
             else:

@@ -8,7 +8,8 @@ prints the tables for docs/missions.md.
 from __future__ import annotations
 
 import json
-from typing import Any, get_args
+import types
+from typing import Any, Union, get_args, get_origin
 
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
@@ -42,6 +43,8 @@ def _bounds(field: FieldInfo) -> str:
 
 def _type(field: FieldInfo) -> str:
     annotation = field.annotation
+    if get_origin(annotation) in (Union, types.UnionType):  # `float | None`: unset is derived
+        annotation = next(a for a in get_args(annotation) if a is not type(None))
     if get_args(annotation):  # list[float], Literal[...]
         return str(annotation).replace("typing.", "").replace("world.settings.", "")
     return str(getattr(annotation, "__name__", annotation))
@@ -60,7 +63,9 @@ def world_settings_markdown() -> str:
         out += ["| setting | type | default | bounds | what it is |", "|---|---|---|---|---|"]
         for name, field in model.model_fields.items():
             description = (field.description or "").replace("|", "\\|")
-            row = [f"`{name}`", _type(field), f"`{_default(field)}`", _bounds(field), description]
+            # a default of None: the world derives the value (the description says how)
+            default = "unset" if field.default is None else f"`{_default(field)}`"
+            row = [f"`{name}`", _type(field), default, _bounds(field), description]
             out.append("| " + " | ".join(row) + " |")
     out += ["", END]
     return "\n".join(out)

@@ -18,7 +18,7 @@ import numpy as np
 import pymunk
 from pymunk import Vec2d
 
-from world import chipmunk
+from world import chipmunk, layout
 from world.settings import WorldSettings
 
 CT_NODE, CT_BEAM, CT_TIP, CT_BASE, CT_CLUTTER = 1, 2, 3, 4, 5
@@ -148,13 +148,11 @@ def build_scene(settings: WorldSettings, rng: np.random.Generator) -> Scene:
     beams: list[pymunk.Body] = []
     beam_shapes: list[pymunk.Poly] = []
     tips: list[dict[str, pymunk.Circle]] = []
-    o = lay.origin
-    for i in range(lay.sides):
+    # the rack: beams lie side by side below side 0, out of everyone's way
+    for slot in layout.rack_slots(settings, settings.rack_depth):
         moment = pymunk.moment_for_box(b.beam_mass, (beam_len, b.beam_width))
         body = pymunk.Body(b.beam_mass, moment)
-        # the rack: beams lie side by side below side 0, out of everyone's way
-        body.position = (o.x + lay.rack_start + lay.rack_spacing * i,
-                         o.y - lay.station_offset - lay.rack_depth)
+        body.position = slot
         body.angle = math.pi / 2
         box = box_poly(body, beam_len, b.beam_width)
         box.collision_type, box.filter, box.friction = CT_BEAM, PLANE_FILTER, b.beam_friction

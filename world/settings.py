@@ -9,9 +9,12 @@ Positions are ``Vec`` objects ``{x, y}`` in metres; angles are in degrees.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from world import layout as geometry
 
 End = Literal["first", "second"]
 
@@ -71,11 +74,20 @@ class LayoutSettings(_Model):
         ge=-10,
         le=10,
     )
-    rack_spacing: float = Field(
-        default=0.3, gt=0, description="between beams on the rack, m", le=10
+    rack_spacing: float | None = Field(
+        default=None,
+        gt=0,
+        description="between beams on the rack, m; unset: 0.3, closer where the rack "
+        "would reach past side 0 (more than four sides)",
+        le=10,
     )
-    rack_depth: float = Field(
-        default=1.0, ge=0, description="the rack lies this far beyond side 0's station, m", le=10
+    rack_depth: float | None = Field(
+        default=None,
+        ge=0,
+        description="the rack lies this far beyond side 0's station, m; unset: 1.0, deeper "
+        "where the base's ways round the corners need it (more than four sides); a depth "
+        "that puts the rack in their way is refused",
+        le=10,
     )
     eye_start: float = Field(
         default=0.6,
@@ -412,6 +424,44 @@ class WorldSettings(_Model):
                 f"sides and corners are 0 to {n - 1}"
             )
         return self
+
+    @model_validator(mode="after")
+    def _rack_clear(self) -> WorldSettings:
+        """An explicit ``layout.rack_depth`` that puts a beam on the rack in the
+        base's way round a corner is refused at that setting: the planner does
+        not plan round the rack, so every attempt of that move would collide.
+        (An unset one is derived deep enough: ``geometry.rack_depth``.)"""
+        depth = self.layout.rack_depth
+        if depth is None:
+            return self
+        needed = geometry.rack_depth_needed(self)
+        if depth < needed:
+            least = math.ceil(needed * 100) / 100  # to the centimetre, rounded up
+            message = (
+                f"a rack {depth:g} m beyond side 0's station lies in the base's way round the "
+                f"corners of {self.layout.sides} sides: it needs at least {least:g} m "
+                "(leave rack_depth unset to have that)"
+            )
+            # raised as a ValidationError of its own to locate it at the setting
+            # (a ValueError here would be reported at `world:`)
+            raise ValidationError.from_exception_data(
+                type(self).__name__,
+                [{"type": "value_error", "loc": ("layout", "rack_depth"), "input": depth,
+                  "ctx": {"error": ValueError(message)}}],
+            )
+        return self
+
+    @property
+    def rack_depth(self) -> float:
+        """How far the rack lies beyond side 0's station: ``layout.rack_depth``
+        as given, or derived from the polygon (``geometry.rack_depth``)."""
+        return geometry.rack_depth(self)
+
+    @property
+    def rack_spacing(self) -> float:
+        """Between the rack's slots: ``layout.rack_spacing`` as given, or
+        derived from the polygon (``geometry.rack_spacing``)."""
+        return geometry.rack_spacing(self)
 
     @property
     def beam_length(self) -> float:

@@ -4,7 +4,7 @@ mission: hexagon
 description: The paper's nine steps for each side of a hexagon.
 
 world:
-  layout: {sides: 6, rack_depth: 1.8}  # the rack of six beams clears the way round node 1
+  layout: {sides: 6}  # the rack of six beams: closer slots, deeper below side 0
 
 agents: [manipulator, crane, eye]
 

@@ -200,12 +200,19 @@ def test_a_terminal_gets_a_progress_display(tmp_path):
     assert b"square" in shown and b"sim" in shown
 
 
-def test_checking_a_mission_loads_no_physics_and_no_numerics():
+def test_checking_a_mission_loads_no_physics_and_no_numerics(tmp_path):
     """`validate` answers fast because it imports only what checking needs
-    (start-up is a benchmark; this keeps the heavy imports out)."""
+    (start-up is a benchmark; this keeps the heavy imports out), a rack
+    depth checked against the base's ways included."""
+    hexagon = tmp_path / "hexagon.yaml"
+    text = (ROOT / "missions" / "examples" / "hexagon.yaml").read_text(encoding="utf-8")
+    text = text.replace("layout: {sides: 6}", "layout: {sides: 6, rack_depth: 1.8}")
+    text = text.replace("calibration: ../", f"calibration: {ROOT / 'missions'}/")
+    hexagon.write_text(text, encoding="utf-8")
+    HEXAGON = str(hexagon)
     code = (
         "import sys; from executive.cli import main; "
-        f"status = main(['validate', {SQUARE!r}]); "
+        f"status = main(['validate', {SQUARE!r}, {HEXAGON!r}]); "
         "heavy = sorted(m for m in ('numpy', 'pymunk', 'scipy', 'rich', 'matplotlib', 'py_trees')"
         " if m in sys.modules); "
         "print(status, heavy)"

@@ -199,7 +199,10 @@ def test_scene_settings_reach_the_scene(section, field, value, read):
     default = World(settings(**base), 0)
     data = {**base, section: {**base.get(section, {}), field: value}}
     changed = World(settings(**data), 0)
-    assert read(default) == pytest.approx(getattr(getattr(default.settings, section), field))
+    given = getattr(getattr(default.settings, section), field)
+    if given is None:  # unset: the world derives it (WorldSettings has what it is)
+        given = getattr(default.settings, field)
+    assert read(default) == pytest.approx(given)
     assert read(changed) == pytest.approx(value)
     assert changed.scene.clutter[0].shape.collision_type == CT_CLUTTER
 
