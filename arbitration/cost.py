@@ -79,6 +79,7 @@ class DecisionKind(StrEnum):
     SCRIPT = "script"  # a pre-scripted task's fixed mode
     TAKEOVER = "takeover"  # the operator took control on their own
     TAKE_BACK = "take_back"  # the system took control back after c*N
+    DECLINE = "decline"  # the operator declined the task they were offered
 
     @property
     def initiator(self) -> str:
@@ -92,6 +93,7 @@ _INITIATORS = {
     DecisionKind.SCRIPT: "script",
     DecisionKind.TAKEOVER: "operator",
     DecisionKind.TAKE_BACK: "system",
+    DecisionKind.DECLINE: "operator",
 }
 
 

@@ -4,11 +4,22 @@
 activation (py_trees' lifecycle: `initialise` starts it, `update` reports
 it, `terminate` aborts it if it is cut short).
 
+`OperatorTask` is the operator's side: one attempt by the operator per
+activation, through the operator interface (`world.interface.OperatorLike`,
+a simulated operator or a person at the console): it waits for the one
+operator (first come, first served), offers them the task, waits out their
+switch-in and starts their attempt. A declined offer ends the activation
+with nothing started. It is not in the decorator's `children`, which are
+the tree as `show` draws it and the log's header lists it (a task and its
+`/auto` child); its status changes are not logged.
+
 `Arbitrated` owns a trial of its task, from the first attempt to completion.
 At each decision point of MODEL.md it asks the policy whether the system or
-the operator should make the next attempt; for the system it ticks the
-child, for the operator it runs a teleoperated attempt through the world
-itself and does not tick the child. It handles all three kinds of change:
+the operator should make the next attempt, and makes that performer's child
+the one py_trees ticks (the decorator's `decorated`); `update` reads how the
+child's activation went and, when the performer changes or tries again,
+runs the chosen child at once, at the same simulated time. It handles all
+three kinds of change, and a fourth for a person:
 pre-scripted (a fixed mode), system-initiated (the policy's choice, and
 taking control back after c*N), and human-initiated (the operator takes
 over an autonomous attempt). Every decision and attempt is an event; at the
@@ -47,7 +58,6 @@ The rules that keep hand-offs from spinning (MODEL.md leaves them open):
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,8 +81,8 @@ from trees.events import (
 from trees.node_ids import Identified
 from trees.plan import TaskPlan
 from trees.runtime import Runtime
-from world import CLOCK_DIGITS
-from world.interface import OutcomeLike, RunLike
+from world import ACTIONS, CLOCK_DIGITS
+from world.interface import DECLINE, OutcomeLike, RunLike, TaskOffer
 
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
@@ -131,6 +141,114 @@ class AutonomousTask(Identified, py_trees.behaviour.Behaviour):
             self.run.abort()
 
 
+class OperatorTask(Identified, py_trees.behaviour.Behaviour):
+    """One attempt by the operator per activation: the operator claimed
+    (queueing behind another task that has them), the task offered and
+    accepted, the switch-in waited out (`Runtime.switch_wait`), then the
+    attempt through the operator interface. FAILURE with `declined` set:
+    the operator declined the offer, and nothing was started."""
+
+    runtime: Runtime  # given by setup(runtime=...)
+
+    def __init__(self, plan: TaskPlan, task: TaskRef, may_decline: bool):
+        super().__init__(name=f"operator: {plan.name}")
+        self.node_id = plan.id + "/operator"
+        self.plan = plan
+        self.task = task
+        self.may_decline = may_decline
+        self.reason = ""  # why the task is the operator's (the decision's reason)
+        self.run: RunLike | None = None  # the attempt of this activation, once started
+        self.declined = False
+        self.queued_at: float | None = None  # waiting for the operator since
+        self.offered = False
+        # the operator's switch-in: when it began and when the attempt starts
+        self.switch_began = 0.0
+        self.starts_at: float | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        self.runtime = kwargs["runtime"]
+
+    def initialise(self) -> None:
+        self.run = None
+        self.declined = self.offered = False
+        self.queued_at = self.starts_at = None
+
+    def waiting(self) -> bool:
+        """Does the activation wait for something other than a tick (the
+        operator's reply, or the end of their switch-in)?"""
+        return self.run is None and (self.offered or self.starts_at is not None)
+
+    def ready(self) -> bool:
+        """Has what the activation waits for come (`waiting`)?"""
+        if self.starts_at is not None:
+            return self.runtime.reached(self.starts_at)
+        return self.runtime.operator.reply(self.plan.id) is not None
+
+    def update(self) -> Status:
+        runtime = self.runtime
+        if self.run is None:
+            if not self._claimed():
+                return Status.RUNNING
+            if self.starts_at is None:
+                if not self.offered:
+                    self.offered = True
+                    runtime.operator.offer(
+                        TaskOffer(
+                            self.plan.id,
+                            self.plan.agent,
+                            self.plan.skill,
+                            self.plan.params,
+                            self.reason,
+                            self.may_decline,
+                        )
+                    )
+                reply = runtime.operator.reply(self.plan.id)
+                if reply is None:
+                    return Status.RUNNING
+                self.offered = False
+                if reply == DECLINE and self.may_decline:
+                    self.declined = True
+                    return Status.FAILURE
+                # the operator is ours and takes the task: switch in
+                self.switch_began = runtime.now
+                self.starts_at = runtime.now + runtime.switch_wait(self.plan.agent, OPERATOR)
+            if not runtime.reached(self.starts_at):
+                return Status.RUNNING
+            self.starts_at = None
+            self.run = runtime.start_attempt(self.plan, OPERATOR)
+        if not self.run.done:
+            return Status.RUNNING
+        return Status.SUCCESS if _ended(self.run).success else Status.FAILURE
+
+    def _claimed(self) -> bool:
+        """Is the operator this task's? If not, it waits in line (logged once)."""
+        runtime = self.runtime
+        node = self.plan.id
+        if not runtime.claim_operator(node):
+            if self.queued_at is None:  # one operator: wait in line
+                self.queued_at = runtime.now
+                runtime.events.emit(
+                    QueuedEvent(
+                        runtime.now, self.task, runtime.operator_owner, runtime.queue_position(node)
+                    )
+                )
+            return False
+        if self.queued_at is not None:
+            runtime.events.emit(GrantedEvent(runtime.now, self.task, runtime.now - self.queued_at))
+            self.queued_at = None
+        return True
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status != Status.INVALID:
+            return
+        if self.run is not None and not self.run.done:
+            self.run.abort()
+        if self.offered:
+            self.runtime.operator.withdraw(self.plan.id)
+            self.offered = False
+        self.starts_at = None  # a switch-in cut short starts nothing
+
+
 @dataclass
 class _OperatorTrial:
     """One of the operator's trials within the task: the N(j) it began with
@@ -148,7 +266,9 @@ class _OperatorTrial:
 
 
 class Arbitrated(Identified, py_trees.decorators.Decorator):
-    """Decides, for each attempt of its task, who makes it."""
+    """Decides, for each attempt of its task, who makes it: its children are
+    the system's side (`AutonomousTask`) and the operator's (`OperatorTask`),
+    and the one it decorates is the current performer's."""
 
     runtime: Runtime  # given by setup(runtime=...)
 
@@ -161,6 +281,15 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         # A fixed mode is fixed: no decision, no take-back; the operator may
         # take over a fixed autonomous task only if it says so (`takeover`).
         self.fixed = Performer.from_mode(plan.mode) if plan.mode is not None else None
+        # (a skill the world does not list, as a test's fake world has, is
+        # one the system can do)
+        spec = ACTIONS.get(plan.skill)
+        may_decline = self.fixed is None and (spec is None or spec.autonomous)
+        # The operator's side: the child this decorates while the operator
+        # has the task. Not in `children`, which are the tree as shown and
+        # logged (the task and its `/auto` child), so it is set up here.
+        self._operator = OperatorTask(plan, self.task, may_decline)
+        self._operator.parent = self
         self._reset()
 
     def _reset(self) -> None:
@@ -173,25 +302,30 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         # The operator's trials within this task, the last one maybe open.
         self.operator_trials: list[_OperatorTrial] = []
         self.open_trial: _OperatorTrial | None = None  # while the operator has the task
-        self.operator_run: RunLike | None = None
-        self.queued_at: float | None = None  # waiting for the operator since
-        # The operator's switch-in before their attempt: when it began and
-        # when the attempt starts (None: not switching in now).
-        self.switch_began = 0.0
-        self.operator_starts_at: float | None = None
         self.takeover = False
         self.changes = 0  # changes of performer in this trial
         self.no_takeover_before = -math.inf  # the cooldown after a take-back
 
     @property
     def autonomous(self) -> AutonomousTask:
-        """The child (py_trees' `decorated`), as its own type: the system's attempts."""
+        """The system's child, as its own type."""
         return self._autonomous
+
+    @property
+    def operator_task(self) -> OperatorTask:
+        """The operator's child."""
+        return self._operator
+
+    @property
+    def operator_run(self) -> RunLike | None:
+        """The operator's attempt now running or just ended, if any."""
+        return self._operator.run if self._operator.status == Status.RUNNING else None
 
     # -- py_trees lifecycle ------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
         self.runtime = kwargs["runtime"]
         self.runtime.policy_for(self.plan)  # a task's own policy is prepared: fail now if not
+        self._operator.setup(**kwargs)
 
     @property
     def policy(self) -> Policy:
@@ -208,34 +342,35 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         else:
             self._decide()
 
-    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
-        if self.status != Status.RUNNING:
-            self.initialise()
+    def update(self) -> Status:
+        """py_trees has just ticked the performer's child: react to how it
+        stands, and while the performer changes or tries again, run the
+        chosen child at once (py_trees' own tick, as a parent gives it)."""
         while True:
             if self.performer == SYSTEM:
-                if self.takeover:
-                    new_status = self._operator_takes_over()
-                else:
-                    yield from self.autonomous.tick()
-                    new_status = self._after_autonomous()
+                status = self._operator_takes_over() if self.takeover else self._after_autonomous()
             else:
-                new_status = self._operator_step()
-            if new_status is not None:
-                break
-        if new_status != Status.RUNNING:
-            self.stop(new_status)
-        self.status = new_status
-        yield self
-
-    def update(self) -> Status:  # the work is in tick(); kept for the protocol
-        return self.status
+                status = self._after_operator()
+            if status is not None:
+                return status
+            for _ in self.decorated.tick():
+                pass
 
     def terminate(self, new_status: Status) -> None:
-        if self.operator_run is not None and not self.operator_run.done:
-            self._log_attempt(OPERATOR, self.operator_run.abort(), "aborted")
+        run = self._operator.run
+        if self._operator.status == Status.RUNNING and run is not None and not run.done:
+            outcome = run.abort()
+            self._log_attempt(OPERATOR, outcome, "aborted")
+            self.runtime.operator.ended(self.node_id, outcome, "aborted")
         # An interrupted trial is not saved: the store keeps whole trials only.
-        self.operator_run = None
-        self.operator_starts_at = None  # a switch-in cut short starts nothing
+        # py_trees' Decorator.stop stops the decorated child (when stopped
+        # itself, or when the child still runs); the other is stopped here
+        # alike, so that either child ends as it would under the decorator.
+        for child in (self._operator, self._autonomous):
+            if child is not self.decorated and (
+                new_status == Status.INVALID or child.status == Status.RUNNING
+            ):
+                child.stop(Status.INVALID)
         self.runtime.release_operator(self.node_id)
         self.runtime.unwatch(self)
 
@@ -253,11 +388,12 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 self.takeover = True
                 return True
             return False
-        if self.operator_run is None:
-            if self.operator_starts_at is not None:  # switching in
-                return self.runtime.reached(self.operator_starts_at)
+        operator = self._operator
+        if operator.run is None:
+            if operator.waiting():  # the operator's reply, or their switch-in
+                return operator.ready()
             return self.runtime.operator_free_for(self.node_id)
-        return self.operator_run.done or self._past_take_back()
+        return operator.run.done or self._past_take_back()
 
     # -- the rules of changing performer ----------------------------------
     def _may_change(self, takeover: bool = False) -> bool:
@@ -289,7 +425,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         return c * self.open_trial.prediction
 
     def _past_take_back(self) -> bool:
-        run = self.operator_run
+        run = self._operator.run
         if run is None or run.done or self.open_trial is None:
             return False
         deadline = self._deadline()
@@ -325,47 +461,22 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         return None
 
     # -- the operator's attempts ------------------------------------------
-    def _operator_step(self) -> Status | None:
-        runtime = self.runtime
-        if self.operator_run is None:
-            if not runtime.claim_operator(self.node_id):
-                if self.queued_at is None:  # one operator: wait in line
-                    self.queued_at = runtime.now
-                    runtime.events.emit(
-                        QueuedEvent(
-                            runtime.now,
-                            self.task,
-                            runtime.operator_owner,
-                            runtime.queue_position(self.node_id),
-                        )
-                    )
-                return Status.RUNNING
-            if self.queued_at is not None:
-                runtime.events.emit(
-                    GrantedEvent(runtime.now, self.task, runtime.now - self.queued_at)
-                )
-                self.queued_at = None
-            if self.operator_starts_at is None:  # the operator is ours: switch in
-                self.switch_began = runtime.now
-                wait = runtime.switch_wait(self.plan.agent, OPERATOR)
-                self.operator_starts_at = runtime.now + wait
-            if not runtime.reached(self.operator_starts_at):
-                return Status.RUNNING
-            self.operator_starts_at = None
-            self.operator_run = runtime.start_attempt(self.plan, OPERATOR)
-            if self.operator_run.done:  # an attempt that ends at once
+    def _after_operator(self) -> Status | None:
+        child = self._operator
+        if child.status == Status.RUNNING:
+            if child.run is not None and self._past_take_back():
+                self._take_back(child.run)
                 return None
             return Status.RUNNING
-        run = self.operator_run
-        if not run.done:
-            if not self._past_take_back():
-                return Status.RUNNING
-            self._take_back(run)
+        runtime = self.runtime
+        if child.declined:
+            self._declined()
             return None
-        self.operator_run = None
+        run = child.run
         trial = self._current_trial()
         outcome = _ended(run)
         self._log_attempt(OPERATOR, outcome, outcome.result)
+        runtime.operator.ended(self.node_id, outcome, outcome.result)
         if not outcome.noop:  # nor practice: the operator's record skips it
             trial.attempts.append(self._attempt_record(trial.attempts, outcome))
         if outcome.success:
@@ -383,14 +494,24 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self.operator_trials.append(self.open_trial)
         return None  # the operator tries again
 
+    def _declined(self) -> None:
+        """The operator declined the task: the system has it, and the trial
+        the hand-off opened ends with no attempt (nothing to record)."""
+        if self.open_trial is not None and not self.open_trial.attempts:
+            self.operator_trials.remove(self.open_trial)
+        self.open_trial = None
+        self.runtime.release_operator(self.node_id)
+        self._hand_to(self._unarbitrated(DecisionKind.DECLINE, SYSTEM, "the operator declined"))
+
     def _take_back(self, run: RunLike) -> None:
         """The operator is over c*N: abort their attempt and give the task to
         the system, which goes on with the failures it had."""
         trial = self._current_trial()
         deadline = self._deadline()
         outcome = run.abort()
-        self.operator_run = None
+        self._operator.stop(Status.INVALID)
         self._log_attempt(OPERATOR, outcome, "aborted")
+        self.runtime.operator.ended(self.node_id, outcome, "aborted")
         # Taking too long is how a take-back shows (Eq 8): the aborted attempt
         # is the operator's failure, and the trial ran over c*N.
         trial.attempts.append(self._attempt_record(trial.attempts, outcome, aborted=True))
@@ -433,6 +554,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if self.performer is not None and decision.choice is not self.performer:
             self.changes += 1
         self.performer = decision.choice
+        self.decorated = self._autonomous if decision.choice is SYSTEM else self._operator
+        self._operator.reason = decision.reason
         if decision.choice is OPERATOR and self.open_trial is None:
             self.open_trial = _OperatorTrial(decision.prediction)
             self.operator_trials.append(self.open_trial)
@@ -524,7 +647,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         else:
             # F_h: the open trial's attempts so far, all of them failures
             failures = len(self.open_trial.attempts) if self.open_trial is not None else 0
-            began = self.switch_began
+            began = self._operator.switch_began
         if outcome.repair > 0:
             self.runtime.events.emit(
                 RepairEvent(

@@ -4,7 +4,7 @@ Composites and decorators map onto py_trees' own where it has them (the
 table in `trees.nodes`; sequences and selectors with memory unless the
 mission says otherwise, so a finished task is never run again when its
 sequence is ticked); every task becomes an `Arbitrated`
-decorator around its `AutonomousTask`. Every behaviour carries the plan's
+decorator around its `AutonomousTask` (and its `OperatorTask`). Every behaviour carries the plan's
 stable id as `node_id` (`trees.node_ids`: py_trees' own ids are random
 uuids). A compiled tree needs nothing to be drawn; `setup_tree` hands it the
 run's `Runtime` through py_trees' `setup(**kwargs)` before it is ticked.

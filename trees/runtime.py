@@ -128,8 +128,10 @@ class Runtime:
     def start_attempt(self, task: TaskPlan, performer: Performer) -> RunLike:
         """Start `performer`'s attempt at `task` in the world (the hand-off
         wait, if any, paid before); the agent's last performer is now it."""
-        operator = self.operator if performer is Performer.OPERATOR else None
-        run = self.world.start(task.skill, dict(task.params), operator=operator)
+        if performer is Performer.OPERATOR:  # through the operator interface
+            run = self.operator.start(self.world, task.skill, dict(task.params))
+        else:
+            run = self.world.start(task.skill, dict(task.params))
         self._last[task.agent] = performer
         self._begun.add(task.id)
         return run

@@ -31,11 +31,14 @@ if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
     )
     from world.core import Anomaly, SimulatedAttempt, SystemStats, World
     from world.interface import (
+        ACCEPT,
+        DECLINE,
         OperatorLike,
         OutcomeLike,
         RunLike,
         SceneLike,
         SpaceLike,
+        TaskOffer,
         WorldLike,
     )
     from world.operators import (
@@ -52,8 +55,8 @@ _HOMES = {
     "world.actions": ("ACTIONS", "AGENTS", "CLOCK_DIGITS", "ENDS", "SIDES", "SYSTEM", "TIME_EPS",
                       "ActionOutcome", "ActionRun", "ActionSpec", "Verdict", "node_of"),
     "world.core": ("Anomaly", "SimulatedAttempt", "SystemStats", "World"),
-    "world.interface": ("OperatorLike", "OutcomeLike", "RunLike", "SceneLike", "SpaceLike",
-                        "WorldLike"),
+    "world.interface": ("ACCEPT", "DECLINE", "OperatorLike", "OutcomeLike", "RunLike",
+                        "SceneLike", "SpaceLike", "TaskOffer", "WorldLike"),
     "world.operators": ("OperatorProfile", "ProfileError", "ProfileIssue", "SimulatedOperator",
                         "make_operator", "parse_operator_profiles"),
     "world.settings": ("WorldSettings",),

@@ -15,6 +15,7 @@ was given.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, runtime_checkable
 
@@ -96,12 +97,53 @@ class RunLike(Protocol):
         ...
 
 
+ACCEPT, DECLINE = "accept", "decline"  # an operator's replies to an offer
+
+
+@dataclass(frozen=True)
+class TaskOffer:
+    """A task the tree hands the operator: the task's node, agent, skill
+    and params, why (the decision's reason), and whether they may decline
+    it (not a pre-scripted task, nor one the system cannot do)."""
+
+    node: str
+    agent: str
+    skill: str
+    params: Mapping[str, Any]
+    reason: str
+    may_decline: bool
+
+
 @runtime_checkable
 class OperatorLike(Protocol):
-    """The one (simulated) person: watches autonomous runs, teleoperates."""
+    """The one operator, simulated or a person at the console: is offered a
+    task and answers, starts their attempts (which report their time and
+    outcome as any run does, and are aborted as any run is), is told how
+    each ended, watches the system's runs and may take one over."""
 
     @property
     def name(self) -> str: ...
+
+    def offer(self, offer: TaskOffer) -> None:
+        """The tree hands the operator a task; `reply` says what they answer."""
+        ...
+
+    def reply(self, node: str) -> str | None:
+        """ACCEPT or DECLINE of the offer of `node`'s task; None: not yet."""
+        ...
+
+    def withdraw(self, node: str) -> None:
+        """The offer of `node`'s task is no longer open (the task was stopped)."""
+        ...
+
+    def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
+        """Start the operator's attempt of (skill, params) in `world`."""
+        ...
+
+    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+        """The operator's attempt at `node`'s task ended: `result` as the log
+        says it (``aborted`` for a take-back)."""
+        ...
 
     def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:
         """Does the operator, watching the system's ``run``, take over now?"""

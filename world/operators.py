@@ -37,9 +37,10 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from world.actions import ACTIONS, TIME_EPS
+from world.interface import ACCEPT
 
 if TYPE_CHECKING:  # pragma: no cover
-    from world.interface import RunLike, WorldLike
+    from world.interface import OutcomeLike, RunLike, TaskOffer, WorldLike
 
 
 class _Model(BaseModel):
@@ -261,6 +262,24 @@ class SimulatedOperator:
 
     def __repr__(self) -> str:
         return f"<SimulatedOperator {self.name} trials={self._trials}>"
+
+    # -- the operator interface (world.interface.OperatorLike) ---------------
+    def offer(self, offer: TaskOffer) -> None:
+        """A simulated operator takes every task they are handed, at once."""
+
+    def reply(self, node: str) -> str | None:
+        return ACCEPT
+
+    def withdraw(self, node: str) -> None:
+        pass
+
+    def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
+        """A teleoperated attempt: the skill's controller at this operator's
+        pace and precision (world.skills)."""
+        return world.start(skill, params, operator=self)
+
+    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+        pass
 
     # -- learning ----------------------------------------------------------
     def trials_done(self, skill: str) -> int:

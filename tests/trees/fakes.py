@@ -14,7 +14,17 @@ from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
 from arbitration.policies import Policy
 from trees.events import Recorder
-from world import SYSTEM, Anomaly, OperatorLike, OutcomeLike, RunLike, SystemStats, WorldLike
+from world import (
+    ACCEPT,
+    SYSTEM,
+    Anomaly,
+    OperatorLike,
+    OutcomeLike,
+    RunLike,
+    SystemStats,
+    TaskOffer,
+    WorldLike,
+)
 
 
 @dataclass(frozen=True)
@@ -167,6 +177,10 @@ class FakeOperator:
         self.takes_over_at = takes_over_at
         self.asked: defaultdict[str, int] = defaultdict(int)  # skill -> wants_control calls
         self.practice: dict[str, int] = {}
+        self.offers: list[TaskOffer] = []
+        self.replies: dict[str, str | None] = {}  # node -> its reply (ACCEPT if not given)
+        self.withdrawn: list[str] = []
+        self.results: list[tuple[str, str]] = []
 
     def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:
         self.asked[run.skill] += 1
@@ -174,6 +188,21 @@ class FakeOperator:
 
     def trials_done(self, skill: str) -> int:
         return self.practice.get(skill, 0)
+
+    def offer(self, offer: TaskOffer) -> None:
+        self.offers.append(offer)
+
+    def reply(self, node: str) -> str | None:
+        return self.replies.get(node, ACCEPT)
+
+    def withdraw(self, node: str) -> None:
+        self.withdrawn.append(node)
+
+    def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
+        return world.start(skill, params, operator=self)
+
+    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+        self.results.append((node, result))
 
     def set_trials_done(self, skill: str, n: int) -> None:
         self.practice[skill] = n

@@ -483,3 +483,76 @@ def test_a_dropped_beam_ends_the_operators_trial_and_a_new_one_begins():
     ]
     history = runtime.store.human_history("alice", "manipulator", DOCK)
     assert history.times == (30.0,) and history.trials[0].repairs == 1
+
+
+# -- the operator interface: offers, replies, declines ----------------------
+def test_every_operator_activation_offers_the_task_with_the_decisions_reason():
+    policy = ScriptedPolicy(["operator"])
+    operator = FakeOperator()
+    script = {(DOCK, "alice"): [("failure", 4), ("success", 6)]}
+    root, _, _ = run(sequence(task("dock")), script, policy, operator=operator)
+    assert root.status == Status.SUCCESS
+    # one offer per attempt (the first after the hand-off, then the retry)
+    assert [o.node for o in operator.offers] == ["m/dock", "m/dock"]
+    assert operator.offers[0].reason == "script says operator" and operator.offers[0].may_decline
+    assert operator.results == [("m/dock", "failure"), ("m/dock", "success")]
+
+
+def test_a_declined_offer_hands_the_task_to_the_system_and_records_no_operator_trial():
+    policy = ScriptedPolicy(["operator"])
+    operator = FakeOperator()
+    operator.replies["m/dock"] = "decline"
+    script = {(DOCK, "system"): [("success", 3)]}
+    root, rec, runtime = run(sequence(task("dock")), script, policy, operator=operator)
+    assert root.status == Status.SUCCESS
+    first, declined = rec.lines("decision")
+    assert first["choice"] == "operator"
+    assert (declined["kind"], declined["initiator"], declined["choice"]) == (
+        "decline", "operator", "autonomous"
+    )
+    (attempt,) = rec.lines("attempt")
+    assert attempt["by"] == "system" and attempt["t_start"] == 0.0
+    assert runtime.store.human_history("alice", "manipulator", DOCK).trials == ()
+    assert runtime.operator_owner is None
+
+
+def test_a_pre_scripted_operator_task_cannot_be_declined():
+    operator = FakeOperator()
+    operator.replies["m/grasp"] = "decline"
+    grasp = task("grasp", "manipulator.grasp", mode="operator")
+    script = {("manipulator.grasp", "alice"): [("success", 5)]}
+    root, rec, _ = run(sequence(grasp), script, ScriptedPolicy(["autonomous"]), operator=operator)
+    assert root.status == Status.SUCCESS
+    assert not operator.offers[0].may_decline
+    assert [d["kind"] for d in rec.lines("decision")] == ["script"]
+    assert rec.lines("attempt")[0]["by"] == "alice"
+
+
+class LateReply(FakeOperator):
+    """Accepts each offer `after` seconds of the world's clock (None till then)."""
+
+    def __init__(self, world_clock, after):
+        super().__init__()
+        self.clock, self.after, self.offered_at = world_clock, after, None
+
+    def offer(self, offer):
+        super().offer(offer)
+        self.offered_at = self.clock()
+
+    def reply(self, node):
+        return "accept" if self.clock() >= self.offered_at + self.after else None
+
+
+def test_the_attempt_starts_when_the_operator_accepts_and_the_wait_is_no_part_of_it():
+    world = FakeWorld({(DOCK, "alice"): [("success", 5)]})
+    operator = LateReply(lambda: world.now, after=3)
+    recorder = LineRecorder()
+    policy = ScriptedPolicy(["operator"])
+    runtime = Runtime(world=world, store=ModelStore(":memory:"), policy=policy,
+                      operator=operator, events=EventStream([recorder]), run_id="r1")  # fmt: skip
+    root = compile_node(with_attempts(sequence(task("dock")), 5))
+    setup_tree(root, runtime)
+    TreeRunner().run(root, runtime, StatusTracker(root, runtime), max_sim_time=100)
+    (attempt,) = recorder.lines("attempt")
+    assert (attempt["t_start"], attempt["t_end"]) == (3.0, 8.0)
+    assert runtime.store.human_history("alice", "manipulator", DOCK).times == (5.0,)

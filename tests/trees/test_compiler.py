@@ -6,7 +6,7 @@ from pathlib import Path
 import py_trees
 import pytest
 
-from trees.arbitrated import Arbitrated, AutonomousTask
+from trees.arbitrated import Arbitrated, AutonomousTask, OperatorTask
 from trees.compiler import describe, walk
 from trees.display import render, structure
 from trees.node_ids import node_id_of
@@ -37,6 +37,11 @@ def test_the_square_is_four_sides_of_nine_decorated_tasks():
             assert task.node_id == f"square/side[{k}]/{task.name}"
             (child,) = task.children
             assert isinstance(child, AutonomousTask) and child.plan.params["side"] == k
+            # the operator's side, decorated while the operator has the task, is no
+            # child of the tree as shown and logged
+            operator = task.operator_task
+            assert isinstance(operator, OperatorTask) and operator.parent is task
+            assert task.decorated is child and operator.plan is child.plan
     ids = [b.node_id for b in walk(root)]
     assert len(ids) == len(set(ids)) == 1 + 4 + 4 * 9 * 2
 
