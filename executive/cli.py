@@ -248,6 +248,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 MAX_CALIBRATION_RUNS = 100_000
 MAX_MISSIONS_AHEAD = 100
 
+CONSOLE_HELP = "run a mission with a person at the controls, in the browser"
 LAB_COMMANDS = {  # executive/lab/NAME.py has add_arguments(parser) and command(args)
     "sweep": "Monte Carlo comparison of policies on common seeds",
     "study": "one-step-ahead error of learning-curve predictors",
@@ -365,6 +366,12 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     examples.add_arguments(
         command("examples", examples.cmd_examples, "list the bundled example missions; copy them")
     )
+    p = sub.add_parser("console", help=CONSOLE_HELP, description=CONSOLE_HELP)
+    if selected == "console":  # starlette and uvicorn only for the console
+        from executive.console import command as console
+
+        console.add_arguments(p)
+        p.set_defaults(handler=console.command)
     for name, help_text in LAB_COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         if name == selected:  # only the named lab command is imported

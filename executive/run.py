@@ -49,6 +49,7 @@ from trees.plan import Plan, load_plan
 from trees.profiles import load_operator_profiles
 from trees.runtime import Runtime, Stalled, TreeRunner
 from world import SimulatedOperator, World
+from world.person import Person
 
 CALIBRATION_PREFIX = "calibration:"
 MAX_SIM_TIME = 6 * 3600.0  # a square takes minutes; hours means something is stuck
@@ -335,17 +336,28 @@ class MissionSession:
         world_factory: WorldFactory = World,
         tree_runner: TreeRunner | None = None,
         progress: bool = False,
+        person: Person | None = None,
     ) -> MissionSession:
         """Check every input and build everything; nothing runs yet.
         `store` is an open ModelStore (the caller keeps it open), a path to
-        a store file, or None for a fresh in-memory store."""
+        a store file, or None for a fresh in-memory store. `person`, if
+        given, is the operator (a person at the console, under their own
+        name) instead of `spec.operator`'s simulated profile."""
         plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
         policy = policy_for(plan, spec.policy)
         # the world owns every draw; its seed is the first child of the run's
         # (the operator's draws come from the world's substreams)
         world_seed = np.random.SeedSequence(spec.seed).spawn(1)[0]
-        operator = load_operator(spec.operator)
-        check_operator_skills(operator, spec.operator, plan)
+        operator: SimulatedOperator | Person
+        if person is None:
+            operator = simulated = load_operator(spec.operator)
+            check_operator_skills(simulated, spec.operator, plan)
+            switch_in = simulated.profile.switch_in_time
+            inputs = {"operator profile": operator_file(spec.operator)}
+        else:
+            # a person's switch-in is no model's: it is the time they take to
+            # accept, which no attempt counts
+            operator, switch_in, inputs = person, 0.0, {}
         if log_path is not None:
             check_output(
                 log_path,
@@ -354,7 +366,7 @@ class MissionSession:
                     "store": store.path if isinstance(store, ModelStore) else store,
                     "mission": plan.path,
                     "calibration": plan.calibration,
-                    "operator profile": operator_file(spec.operator),
+                    **inputs,
                 },
                 is_own_kind=starts_with(b'{"event":"header"'),
             )
@@ -379,7 +391,8 @@ class MissionSession:
                 if done:
                     operator.set_trials_done(skill, done)
             world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
-            operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
+            if isinstance(operator, SimulatedOperator):
+                operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             summary = Summary(chosen_prices(plan))
             if progress:  # rich is imported only for a person at a terminal
                 from executive.progress import ProgressDisplay
@@ -404,7 +417,7 @@ class MissionSession:
                 missions_ahead=spec.missions_ahead,
                 task_policies={name: policy_for(plan, name) for name in plan.task_policies()},
                 switch=SwitchCosts(
-                    switch_in=operator.profile.switch_in_time,
+                    switch_in=switch_in,
                     re_engage=plan.mission.world.handoff.re_engage_time,
                 ),
             )

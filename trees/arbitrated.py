@@ -424,6 +424,19 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             return math.inf
         return c * self.open_trial.prediction
 
+    def take_back_deadline(self) -> float:
+        """c*N of the operator's open trial, s of their working time (inf: none)."""
+        return self._deadline()
+
+    def operator_time(self) -> float:
+        """The operator's working time on their open trial so far (0: none open)."""
+        if self.open_trial is None:
+            return 0.0
+        run = self._operator.run
+        # the attempt's time so far, without the repair it began with (no part of the trial)
+        working = 0.0 if run is None or run.done else max(0.0, run.elapsed - run.repair)
+        return math.fsum([*(a.duration for a in self.open_trial.attempts), working])
+
     def _past_take_back(self) -> bool:
         run = self._operator.run
         if run is None or run.done or self.open_trial is None:
@@ -431,10 +444,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         deadline = self._deadline()
         if math.isinf(deadline):
             return False
-        # the attempt's time so far, without the repair it began with (no part of the trial)
-        working = max(0.0, run.elapsed - run.repair)
-        spent = math.fsum([*(a.duration for a in self.open_trial.attempts), working])
-        return spent > deadline and self._may_change()
+        return self.operator_time() > deadline and self._may_change()
 
     # -- the system's attempts --------------------------------------------
     def _after_autonomous(self) -> Status | None:

@@ -41,6 +41,7 @@ from world import chipmunk
 from world.actions import ACTIONS, TIME_EPS, ActionOutcome, ActionRun, node_of
 from world.clock import SCALE, Clock
 from world.operators import SimulatedOperator
+from world.person import Person
 from world.scene import Scene, add_clutter, build_scene, corners, side_frame
 from world.settings import WorldSettings
 from world.skills import SKILLS, plan_corner
@@ -311,6 +312,25 @@ class World:
         operator: SimulatedOperator | None = None,
     ) -> ActionRun:
         """Start one attempt of ``skill``; teleoperated when ``operator`` is given."""
+        return self._launch(skill, params, operator, SKILLS)
+
+    def start_driven(
+        self, skill: str, params: dict[str, Any] | None, person: Person
+    ) -> ActionRun:
+        """Start an attempt of ``skill`` that ``person`` drives by hand
+        (``world.driven``): an operator's attempt, drawing from the same
+        substreams as a teleoperated one."""
+        from world.driven import DRIVEN
+
+        return self._launch(skill, params, person, DRIVEN)
+
+    def _launch(
+        self,
+        skill: str,
+        params: dict[str, Any] | None,
+        operator: Any,
+        classes: Mapping[str, type[ActionRun]],
+    ) -> ActionRun:
         if skill not in ACTIONS:
             raise ValueError(f"unknown skill {skill!r} (known: {', '.join(ACTIONS)})")
         spec = ACTIONS[skill]
@@ -330,7 +350,7 @@ class World:
         ordinal = self._attempts_by.get(counted, 0)
         self._attempts_by[counted] = ordinal + 1
         key = (performer, *trial.key, ordinal)
-        run = SKILLS[skill](self, spec, params, operator, self._runs, trial, key)
+        run = classes[skill](self, spec, params, operator, self._runs, trial, key)
         trial.attempts += 1
         self._active.append(run)
         run._begin()

@@ -1,0 +1,85 @@
+"""The console's session in one process: the scripted person completes the
+square through the protocol's messages alone, every message the session
+sends is one the schema allows, the person's trials reach the store under
+their name, and the next mission's decisions predict from them."""
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from arbitration.store import ModelStore
+from executive.console.protocol import SCHEMA
+from executive.log import read_log
+from tests.console.local import run_local
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = str(ROOT / "missions" / "square.yaml")
+
+
+@pytest.fixture(scope="module")
+def square(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("square")
+    store, log = folder / "store.sqlite", folder / "one.jsonl"
+    result, hub = run_local(SQUARE, "operator", str(store), str(log))
+    return result, hub, store, log
+
+
+def test_the_scripted_person_completes_the_square_by_the_protocol_alone(square):
+    result, hub, _, log = square
+    assert result.status == "SUCCESS"
+    assert hub.steering.errors == []
+    assert hub.steering.end["status"] == "SUCCESS"
+    contents = read_log(str(log))
+    attempts = [e for e in contents.events if type(e).__name__ == "AttemptEvent"]
+    assert attempts and {a.by for a in attempts} == {"ada"}  # every task the person's
+    assert contents.header.operator == "ada"
+    assert not contents.damage
+
+
+def test_every_message_the_session_sends_is_one_the_schema_allows(square):
+    _, hub, _, _ = square
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    ops = set()
+    for message in hub.sent:
+        validator.validate(message)
+        ops.add(message["op"])
+    assert ops == {"state", "offer", "result", "end"}
+
+
+def test_the_persons_trials_are_in_the_store_under_their_name(square):
+    _, hub, store, _ = square
+    with ModelStore(str(store)) as models:
+        assert "ada" in models.operators()
+        docks = models.human_history("ada", "manipulator", "manipulator.dock")
+        assert len(docks.times) == 8 and all(t > 0 for t in docks.times)
+    # the page's curve is the store's
+    last = [m for m in hub.sent if m["op"] == "state"][-1]
+    assert last["curve"]["manipulator.dock"] == [round(t, 3) for t in docks.times]
+
+
+def test_the_next_mission_predicts_from_the_persons_trials(square, tmp_path):
+    _, _, store, _ = square
+    copy = tmp_path / "store.sqlite"
+    copy.write_bytes(store.read_bytes())
+    result, _ = run_local(SQUARE, "principled", str(copy), str(tmp_path / "two.jsonl"))
+    assert result.status == "SUCCESS"
+    decisions = [json.loads(line) for line in (tmp_path / "two.jsonl").read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    docks = [d for d in decisions if d["skill"] == "manipulator.dock" and d["kind"] == "policy"]
+    assert docks[0]["trials"] == 8 and docks[0]["predictor"] != "prior"
+    # the person's curve (a few seconds a dock), not the mission's prior (60 s)
+    assert docks[0]["e_t_h"] < 30
+
+
+def test_a_person_who_declines_hands_the_tasks_to_the_robots(tmp_path):
+    _, hub = run_local(SQUARE, "operator", log=str(tmp_path / "log.jsonl"), decline=True)
+    decisions = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    declines = [d for d in decisions if d["kind"] == "decline"]
+    assert declines and all(d["initiator"] == "operator" and d["choice"] == "autonomous"
+                            for d in declines)  # fmt: skip
+    # only what cannot be declined (the pre-scripted grasps) was the person's
+    people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
+    assert people == {"grasp"}
