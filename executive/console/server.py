@@ -100,7 +100,7 @@ class ConsoleServer:
     def __init__(self, hub: Hub, host: str = "127.0.0.1", port: int = 0) -> None:
         if not is_loopback(host):
             raise ValueError(f"{host}: the console serves on a loopback address only")
-        config = uvicorn.Config(make_app(hub), host=host, port=port, ws="websockets",
+        config = uvicorn.Config(make_app(hub), host=host, port=port, ws="websockets-sansio",
                                 lifespan="off", log_level="warning")  # fmt: skip
         self.host = host
         self.server = uvicorn.Server(config)
