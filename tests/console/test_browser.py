@@ -1,0 +1,147 @@
+"""The console in headless Chromium (tests/executive/browser.py): a person
+accepts the offered grasp and does it with the keyboard, takes over the
+robot's acquisition, idles past the take-back deadline and is taken back;
+their trials are in the store under their name, and the log reads back
+with `inspect`. The screenshot in docs/console.md is this test's
+(UPDATE_DOCS_SCREENSHOT=1 copies it there)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+
+from arbitration.store import ModelStore
+from tests.console.serve import console
+from tests.executive.browser import headless_chromium
+from tests.executive.test_cli import executive
+
+ROOT = Path(__file__).resolve().parents[2]
+MISSION = ROOT / "tests" / "console" / "data" / "take_back.yaml"
+SCREENSHOT = ROOT / "docs" / "console.png"
+
+
+def _state(driver):
+    return driver.execute_script("return window.consoleState")
+
+
+def _log(driver):
+    return driver.execute_script("return window.consoleLog")
+
+
+def _until(driver, what, timeout=30.0):
+    """The first state (or True) `what(state)` gives, waiting for it."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        state = _state(driver)
+        found = state is not None and what(state)
+        if found:
+            return found
+        time.sleep(0.05)
+    raise AssertionError(f"timed out; last state: {json.dumps(_state(driver))[:400]}")
+
+
+def _hold(driver, key, seconds, fine=False):
+    """Hold `key` (with Shift for a fine motion) for about `seconds`."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    chain = ActionChains(driver)
+    if fine:
+        chain.key_down(Keys.SHIFT)
+    chain.key_down(key).pause(seconds).key_up(key)
+    if fine:
+        chain.key_up(Keys.SHIFT)
+    chain.perform()
+
+
+def _press(driver, key):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    ActionChains(driver).send_keys(key).perform()
+
+
+def _steer_arm_to_goal(driver, tolerance=0.004):
+    """Arrow keys until the hand is within `tolerance` of the goal."""
+    from selenium.webdriver.common.keys import Keys
+
+    for _ in range(60):
+        state = _state(driver)
+        goal, arm = state["active"]["goal"], state["world"]["agents"]["manipulator"]["arm"]
+        speed = state["active"]["speed"]
+        for axis, plus, minus in (("x", Keys.ARROW_RIGHT, Keys.ARROW_LEFT),
+                                  ("y", Keys.ARROW_UP, Keys.ARROW_DOWN)):  # fmt: skip
+            error = goal[axis] - arm[axis]
+            if abs(error) <= tolerance:
+                continue
+            fine = abs(error) < 0.02
+            pace = speed * (0.2 if fine else 1.0)
+            _hold(driver, plus if error > 0 else minus, min(2.0, 0.7 * abs(error) / pace), fine)
+            time.sleep(0.3)  # the next state shows where the hand stopped
+            break
+        else:
+            return
+    raise AssertionError("the keys did not bring the hand to the beam's middle")
+
+
+@pytest.mark.slow
+def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
+    from selenium.webdriver.common.by import By
+
+    store, log = tmp_path / "store.sqlite", tmp_path / "run.jsonl"
+    with headless_chromium(1280, 1100) as driver, console(
+        MISSION, "--operator", "grace", "--store", store, "--log", log, "--speed", "0.5"
+    ) as running:
+        driver.get(running.url)
+        # the pre-scripted grasp is offered: accept it with Y
+        offer = _until(driver, lambda s: s["offer"])
+        assert offer["skill"] == "manipulator.grasp" and not offer["may_decline"]
+        assert driver.find_element(By.ID, "decline").get_attribute("disabled")
+        _press(driver, "y")
+        active = _until(driver, lambda s: s["active"])
+        assert active["skill"] == "manipulator.grasp" and active["goal"] is not None
+        _steer_arm_to_goal(driver)
+        screenshot = tmp_path / "console.png"
+        driver.save_screenshot(str(screenshot))
+        _press(driver, "g")
+        _until(driver, lambda s: any(m["op"] == "result" for m in _log(driver)))
+        (grasped,) = [m for m in _log(driver) if m["op"] == "result"]
+        assert grasped["outcome"] == "success", grasped
+        # the robot's acquisition: take it over with T, then idle
+        _until(driver, lambda s: any(t["by"] == "system" and t["running"] for t in s["tasks"]))
+        _press(driver, "t")
+        mine = _until(driver, lambda s: s["active"])
+        assert mine["skill"] == "eye.acquire"
+        assert mine["deadline"] == pytest.approx(1.001 * 11.5, abs=1e-3)  # c*N
+
+        def two_results(state):
+            found = [m for m in _log(driver) if m["op"] == "result"]
+            return len(found) >= 2 and found
+
+        results = _until(driver, two_results, 40)
+        assert results[1]["outcome"] == "aborted"
+        assert results[1]["duration"] > 11.5  # the person's working time, on the server's clock
+        _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 40)
+        assert driver.find_element(By.ID, "status").text == "mission SUCCESS"
+        assert running.wait() == 0
+        assert [m for m in _log(driver) if m["op"] == "error"] == []
+    if os.environ.get("UPDATE_DOCS_SCREENSHOT"):
+        shutil.copy(screenshot, SCREENSHOT)
+    decisions = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    assert [(d["kind"], d["initiator"]) for d in decisions] == [
+        ("script", "script"), ("policy", "system"), ("takeover", "operator"),
+        ("take_back", "system"),
+    ]
+    with ModelStore(str(store)) as models:
+        grasps = models.human_history("grace", "manipulator", "manipulator.grasp")
+        acquires = models.human_history("grace", "eye", "eye.acquire")
+    assert len(grasps.times) == 1 and grasps.trials[0].completed
+    assert len(acquires.trials) == 1 and not acquires.trials[0].completed
+    inspected = executive("inspect", log, "--attempts")
+    assert inspected.returncode == 0, inspected.stderr
+    assert "grace" in inspected.stdout and "aborted" in inspected.stdout
