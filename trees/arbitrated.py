@@ -19,10 +19,10 @@ the operator should make the next attempt, and makes that performer's child
 the one py_trees ticks (the decorator's `decorated`); `update` reads how the
 child's activation went and, when the performer changes or tries again,
 runs the chosen child at once, at the same simulated time. It handles all
-three kinds of change, and a fourth for a person:
-pre-scripted (a fixed mode), system-initiated (the policy's choice, and
-taking control back after c*N), and human-initiated (the operator takes
-over an autonomous attempt). Every decision and attempt is an event; at the
+three kinds of change: pre-scripted (a fixed mode), system-initiated (the
+policy's choice, and taking control back after c*N), and human-initiated
+(the operator takes over an autonomous attempt, or declines a task they
+are offered). Every decision and attempt is an event; at the
 end of the trial its attempts go to the model store in one transaction.
 
 A change of the agent's performer costs time (`Runtime.switch_wait`): the
@@ -208,6 +208,7 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
                 self.offered = False
                 if reply == DECLINE and self.may_decline:
                     self.declined = True
+                    runtime.operator.withdraw(self.plan.id)  # answered: no longer open
                     return Status.FAILURE
                 # the operator is ours and takes the task: switch in
                 self.switch_began = runtime.now
@@ -318,7 +319,8 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
 
     @property
     def operator_run(self) -> RunLike | None:
-        """The operator's attempt now running or just ended, if any."""
+        """The operator's attempt of their activation under way (None: they
+        are not at the task, or are still answering or switching in)."""
         return self._operator.run if self._operator.status == Status.RUNNING else None
 
     # -- py_trees lifecycle ------------------------------------------------

@@ -53,6 +53,7 @@ class Steering:
         self.results: list[dict[str, Any]] = []
         self.errors: list[dict[str, Any]] = []
         self.end: dict[str, Any] | None = None
+        self.t = 0.0  # the last state's simulated time
 
     def answer(self, offer: dict[str, Any]) -> dict[str, Any]:
         op = "decline" if self.decline and offer["may_decline"] else "accept"
@@ -61,6 +62,8 @@ class Steering:
     def on_message(self, message: dict[str, Any]) -> list[dict[str, Any]]:
         op = message.get("op")
         if op == "offer":
+            # answered now: a state sent before the answer arrived still shows it
+            self.said["offer:" + message["node"]] = self.t
             return [self.answer(message)]
         if op == "result":
             self.results.append(message)
@@ -85,9 +88,9 @@ class Steering:
         return True
 
     def steer(self, state: dict[str, Any]) -> list[dict[str, Any]]:
+        t = self.t = state["t"]
         if state["role"] != "driver":
             return []
-        t = state["t"]
         offer = state.get("offer")
         if offer is not None and self._again("offer:" + offer["node"], t):
             return [self.answer(offer)]

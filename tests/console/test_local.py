@@ -83,3 +83,26 @@ def test_a_person_who_declines_hands_the_tasks_to_the_robots(tmp_path):
     # only what cannot be declined (the pre-scripted grasps) was the person's
     people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
     assert people == {"grasp"}
+
+
+def test_offers_made_while_no_one_is_at_the_controls_are_declined_and_closed(tmp_path):
+    """A person who has left declines what they may: the robots go on, and
+    the page shows no offer left open (nor runs the world at real time for it)."""
+    from executive.console.scripted import Steering
+    from executive.console.session import ConsoleRunner
+    from tests.console.local import LocalHub
+    from world.interface import TaskOffer
+    from world.person import Person
+
+    person = Person("ada")
+    hub = LocalHub(Steering())
+    runner = ConsoleRunner(hub, person, speed=8.0)  # type: ignore[arg-type]
+    offer = TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True)
+    person.offer(offer)
+    assert runner.rate() == 1.0  # an open offer: real time
+    assert person.reply("m/dock") == "decline"  # no one is connected
+    person.withdraw("m/dock")
+    assert person.offers == {} and runner.rate() == 8.0
+    person.offer(TaskOffer("m/grasp", "manipulator", "manipulator.grasp", {}, "why", False))
+    assert person.reply("m/grasp") is None  # waits for someone to take it
+    assert [m["op"] for m in hub.sent] == ["offer", "offer"]  # each told to the clients

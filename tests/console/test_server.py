@@ -149,7 +149,11 @@ def test_the_scripted_person_completes_the_square_over_the_websocket(tmp_path):
                  "--store", store, "--log", log) as running:  # fmt: skip
         steering = drive(running.ws, timeout=900)
         assert running.wait() == 0
-    assert steering.end["status"] == "SUCCESS" and steering.errors == []
+    assert steering.end["status"] == "SUCCESS"
+    # The only refusals are of a command that crossed the attempt's end on the
+    # wire (the protocol is asynchronous: a state can be out of date on arrival).
+    late = {"you have no task to drive", "you have no task to act in"}
+    assert {e["message"] for e in steering.errors} <= late
     assert all(r["outcome"] == "success" for r in steering.results)
     assert len(steering.results) == 36  # nine tasks, four sides, each the person's
     with ModelStore(str(store)) as models:
