@@ -1,6 +1,7 @@
 """The console in headless Chromium (tests/executive/browser.py): a person
 accepts the offered grasp and does it with the keyboard, takes over the
-robot's acquisition, idles past the take-back deadline and is taken back;
+robot's acquisition, drives the eye a little with the mouse, idles past the
+take-back deadline and is taken back;
 their trials are in the store under their name, and the log reads back
 with `inspect`. The screenshot in docs/console.md is this test's
 (UPDATE_DOCS_SCREENSHOT=1 copies it there)."""
@@ -65,6 +66,18 @@ def _press(driver, key):
     ActionChains(driver).send_keys(key).perform()
 
 
+def _hold_mouse(driver, at, seconds):
+    """Hold the mouse button on the map at world point `at` for `seconds`."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    canvas = driver.find_element(By.ID, "world")
+    x, y = driver.execute_script("return window.consoleView.px(arguments[0], arguments[1])", *at)
+    width, height = canvas.size["width"], canvas.size["height"]
+    chain = ActionChains(driver).move_to_element_with_offset(canvas, x - width / 2, y - height / 2)
+    chain.click_and_hold().pause(seconds).release().perform()
+
+
 def _steer_arm_to_goal(driver, tolerance=0.004):
     """Arrow keys until the hand is within `tolerance` of the goal."""
     from selenium.webdriver.common.keys import Keys
@@ -117,6 +130,14 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         mine = _until(driver, lambda s: s["active"])
         assert mine["skill"] == "eye.acquire"
         assert mine["deadline"] == pytest.approx(1.001 * 11.5, abs=1e-3)  # c*N
+        # the mouse held on the map drives the eye toward it, then the person idles
+        eye = _state(driver)["world"]["agents"]["eye"]
+        target = (eye["x"] + 0.4, eye["y"])
+        _hold_mouse(driver, target, 1.0)
+        time.sleep(0.3)
+        moved = _state(driver)["world"]["agents"]["eye"]
+        assert abs(moved["x"] - target[0]) < abs(eye["x"] - target[0]) - 0.1
+        assert abs(moved["y"] - eye["y"]) < 0.05
 
         def two_results(state):
             found = [m for m in _log(driver) if m["op"] == "result"]
