@@ -355,6 +355,11 @@ class MissionSession:
             switch_in = simulated.profile.switch_in_time
             inputs = {"operator profile": operator_file(spec.operator)}
         else:
+            if policy.needs_truth:
+                raise BadInput(
+                    f"policy {policy.name}: it decides on the simulator's ground truth of "
+                    "the operator, and a person has none"
+                )
             # a person's switch-in is no model's: it is the time they take to
             # accept, which no attempt counts
             operator, switch_in, inputs = person, 0.0, {}

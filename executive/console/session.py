@@ -150,12 +150,12 @@ class ConsoleRunner(TreeRunner):
 
     def step(self, world: WorldLike[Any]) -> None:
         self.pump()
+        rate = self.rate()  # paced from the step's start
+        if self._origin is None or self._origin[2] != rate:
+            self._origin = (self.clock(), world.now, rate)
         world.step()
         self._left = False
-        rate = self.rate()
         wall = self.clock()
-        if self._origin is None or self._origin[2] != rate:
-            self._origin = (wall, world.now, rate)
         wall0, sim0, _ = self._origin
         ahead = wall0 + (world.now - sim0) / rate - wall
         if ahead > 0:

@@ -106,3 +106,43 @@ def test_offers_made_while_no_one_is_at_the_controls_are_declined_and_closed(tmp
     person.offer(TaskOffer("m/grasp", "manipulator", "manipulator.grasp", {}, "why", False))
     assert person.reply("m/grasp") is None  # waits for someone to take it
     assert [m["op"] for m in hub.sent] == ["offer", "offer"]  # each told to the clients
+
+
+def test_the_oracle_is_refused_for_a_person():
+    from executive.errors import BadInput
+
+    with pytest.raises(BadInput, match="ground truth"):
+        run_local(SQUARE, "oracle")
+
+
+class FakeClock:
+    def __init__(self):
+        self.now, self.slept = 0.0, []
+
+    def __call__(self):
+        return self.now
+
+    def sleep(self, seconds):
+        self.slept.append(seconds)
+        self.now += seconds
+
+
+def test_robots_run_at_the_speed_and_a_persons_attempt_at_real_time():
+    from executive.console.scripted import Steering
+    from executive.console.session import ConsoleRunner
+    from tests.console.local import LocalHub
+    from tests.trees.fakes import FakeWorld
+    from world.person import Person
+
+    person, clock, world = Person("ada"), FakeClock(), FakeWorld({}, dt=0.5)
+    runner = ConsoleRunner(LocalHub(Steering()), person, speed=4.0, clock=clock,
+                           sleep=clock.sleep)  # fmt: skip
+    for _ in range(8):  # 4 simulated seconds of robots alone: 1 s of wall time
+        runner.step(world)
+    assert clock.now == pytest.approx(1.0)
+    person.run = object()  # the person's attempt: real time
+    for _ in range(8):
+        runner.step(world)
+    assert clock.now == pytest.approx(1.0 + 4.0)
+    with pytest.raises(ValueError, match="more than 0"):
+        ConsoleRunner(LocalHub(Steering()), person, speed=0.0)
