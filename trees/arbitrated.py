@@ -157,6 +157,7 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
         self.task = task
         self.may_decline = may_decline
         self.reason = ""  # why the task is the operator's (the decision's reason)
+        self.asked = False  # the next offer is of a task the operator took over
         self.run: RunLike | None = None  # the attempt of this activation, once started
         self.declined = False
         self.queued_at: float | None = None  # waiting for the operator since
@@ -200,8 +201,10 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
                             self.plan.params,
                             self.reason,
                             self.may_decline,
+                            self.asked,
                         )
                     )
+                    self.asked = False
                 reply = runtime.operator.reply(self.plan.id)
                 if reply is None:
                     return Status.RUNNING
@@ -568,6 +571,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         self.performer = decision.choice
         self.decorated = self._autonomous if decision.choice is SYSTEM else self._operator
         self._operator.reason = decision.reason
+        self._operator.asked = decision.kind is DecisionKind.TAKEOVER
         if decision.choice is OPERATOR and self.open_trial is None:
             self.open_trial = _OperatorTrial(decision.prediction)
             self.operator_trials.append(self.open_trial)

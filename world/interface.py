@@ -103,8 +103,9 @@ ACCEPT, DECLINE = "accept", "decline"  # an operator's replies to an offer
 @dataclass(frozen=True)
 class TaskOffer:
     """A task the tree hands the operator: the task's node, agent, skill
-    and params, why (the decision's reason), and whether they may decline
-    it (not a pre-scripted task, nor one the system cannot do)."""
+    and params, why (the decision's reason), whether they may decline it
+    (not a pre-scripted task, nor one the system cannot do), and whether
+    they asked for it (they took it over)."""
 
     node: str
     agent: str
@@ -112,6 +113,7 @@ class TaskOffer:
     params: Mapping[str, Any]
     reason: str
     may_decline: bool
+    asked: bool = False
 
 
 @runtime_checkable

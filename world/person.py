@@ -84,7 +84,6 @@ class Person:
         self.offers: dict[str, TaskOffer] = {}  # by node, until answered or withdrawn
         self._replies: dict[str, str] = {}
         self._takeover_run: int | None = None  # the robot's run the person asked for
-        self._takeover_agent: str | None = None
         self._trials: dict[str, int] = {}
         self.run: RunLike | None = None  # the person's attempt, while it runs
         self.node: str | None = None  # the node of the task they have
@@ -96,8 +95,8 @@ class Person:
     # -- the operator interface ------------------------------------------
     def offer(self, offer: TaskOffer) -> None:
         self._replies.pop(offer.node, None)
-        if self._takeover_agent == offer.agent:  # they asked for it: taken at once
-            self._takeover_run = self._takeover_agent = None
+        if offer.asked:  # they took it over: taken at once
+            self._takeover_run = None
             self._replies[offer.node] = ACCEPT
             return
         self.offers[offer.node] = offer
@@ -175,8 +174,7 @@ class Person:
             return "no robot task to take over" + (f" for {agent}" if agent else "")
         if len(robot) > 1:
             return "more than one robot task runs: say which agent's"
-        self._takeover_run = robot[0].run_id
-        self._takeover_agent = robot[0].skill.partition(".")[0]
+        self._takeover_run = robot[0].run_id  # honoured if the task allows it now
         return None
 
     def act(self, name: str) -> str | None:

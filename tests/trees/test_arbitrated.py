@@ -556,3 +556,15 @@ def test_the_attempt_starts_when_the_operator_accepts_and_the_wait_is_no_part_of
     (attempt,) = recorder.lines("attempt")
     assert (attempt["t_start"], attempt["t_end"]) == (3.0, 8.0)
     assert runtime.store.human_history("alice", "manipulator", DOCK).times == (5.0,)
+
+
+def test_a_task_the_operator_took_over_is_offered_as_asked_for():
+    operator = FakeOperator(takes_over_at=2)
+    script = {(DOCK, "system"): [("success", 10)], (DOCK, "alice"): [("failure", 3),
+                                                                    ("success", 4)]}
+    root, rec, _ = run(sequence(task("dock")), script, ScriptedPolicy(["autonomous"]),
+                       operator=operator)  # fmt: skip
+    assert root.status == Status.SUCCESS
+    assert [d["kind"] for d in rec.lines("decision")] == ["policy", "takeover"]
+    # the first offer after the takeover is of what they asked for; the retry is offered plainly
+    assert [o.asked for o in operator.offers] == [True, False]
