@@ -6,7 +6,7 @@ from pathlib import Path
 import py_trees
 import pytest
 
-from trees.arbitrated import Arbitrated, AutonomousTask
+from trees.arbitrated import Arbitrated, AutonomousTask, OperatorTask
 from trees.compiler import describe, walk
 from trees.display import render, structure
 from trees.node_ids import node_id_of
@@ -42,6 +42,11 @@ def test_the_square_is_four_sides_of_nine_decorated_tasks():
             assert task.node_id == f"{parent}/{task.name}"
             (child,) = task.children
             assert isinstance(child, AutonomousTask) and child.plan.params["side"] == k
+            # the operator's side, decorated while the operator has the task, is no
+            # child of the tree as shown and logged
+            operator = task.operator_task
+            assert isinstance(operator, OperatorTask) and operator.parent is task
+            assert task.decorated is child and operator.plan is child.plan
         selector = side.children[SIDE.index("first_node")]
         assert isinstance(selector, py_trees.composites.Selector)
         assert [c.name for c in selector.children] == ["braced_already", "brace_first"]

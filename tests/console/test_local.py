@@ -1,0 +1,148 @@
+"""The console's session in one process: the scripted person completes the
+square through the protocol's messages alone, every message the session
+sends is one the schema allows, the person's trials reach the store under
+their name, and the next mission's decisions predict from them."""
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from arbitration.store import ModelStore
+from executive.console.protocol import SCHEMA
+from executive.log import read_log
+from tests.console.local import run_local
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = str(ROOT / "missions" / "square.yaml")
+
+
+@pytest.fixture(scope="module")
+def square(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("square")
+    store, log = folder / "store.sqlite", folder / "one.jsonl"
+    result, hub = run_local(SQUARE, "operator", str(store), str(log))
+    return result, hub, store, log
+
+
+def test_the_scripted_person_completes_the_square_by_the_protocol_alone(square):
+    result, hub, _, log = square
+    assert result.status == "SUCCESS"
+    assert hub.steering.errors == []
+    assert hub.steering.end["status"] == "SUCCESS"
+    contents = read_log(str(log))
+    attempts = [e for e in contents.events if type(e).__name__ == "AttemptEvent"]
+    assert attempts and {a.by for a in attempts} == {"ada"}  # every task the person's
+    assert contents.header.operator == "ada"
+    assert not contents.damage
+
+
+def test_every_message_the_session_sends_is_one_the_schema_allows(square):
+    _, hub, _, _ = square
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    ops = set()
+    for message in hub.sent:
+        validator.validate(message)
+        ops.add(message["op"])
+    assert ops == {"state", "offer", "result", "end"}
+
+
+def test_the_persons_trials_are_in_the_store_under_their_name(square):
+    _, hub, store, _ = square
+    with ModelStore(str(store)) as models:
+        assert "ada" in models.operators()
+        docks = models.human_history("ada", "manipulator", "manipulator.dock")
+        assert len(docks.times) == 8 and all(t > 0 for t in docks.times)
+    # the page's curve is the store's
+    last = [m for m in hub.sent if m["op"] == "state"][-1]
+    assert last["curve"]["manipulator.dock"] == [round(t, 3) for t in docks.times]
+
+
+def test_the_next_mission_predicts_from_the_persons_trials(square, tmp_path):
+    _, _, store, _ = square
+    copy = tmp_path / "store.sqlite"
+    copy.write_bytes(store.read_bytes())
+    result, _ = run_local(SQUARE, "principled", str(copy), str(tmp_path / "two.jsonl"))
+    assert result.status == "SUCCESS"
+    decisions = [json.loads(line) for line in (tmp_path / "two.jsonl").read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    docks = [d for d in decisions if d["skill"] == "manipulator.dock" and d["kind"] == "policy"]
+    assert docks[0]["trials"] == 8 and docks[0]["predictor"] != "prior"
+    # the person's curve (a few seconds a dock), not the mission's prior (60 s)
+    assert docks[0]["e_t_h"] < 30
+
+
+def test_a_person_who_declines_hands_the_tasks_to_the_robots(tmp_path):
+    _, hub = run_local(SQUARE, "operator", log=str(tmp_path / "log.jsonl"), decline=True)
+    decisions = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    declines = [d for d in decisions if d["kind"] == "decline"]
+    assert declines and all(d["initiator"] == "operator" and d["choice"] == "autonomous"
+                            for d in declines)  # fmt: skip
+    # only what cannot be declined (the pre-scripted grasps) was the person's
+    people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
+    assert people == {"grasp"}
+
+
+def test_offers_made_while_no_one_is_at_the_controls_are_declined_and_closed(tmp_path):
+    """A person who has left declines what they may: the robots go on, and
+    the page shows no offer left open (nor runs the world at real time for it)."""
+    from executive.console.scripted import Steering
+    from executive.console.session import ConsoleRunner
+    from tests.console.local import LocalHub
+    from world.interface import TaskOffer
+    from world.person import Person
+
+    person = Person("ada")
+    hub = LocalHub(Steering())
+    runner = ConsoleRunner(hub, person, speed=8.0)  # type: ignore[arg-type]
+    offer = TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True)
+    person.offer(offer)
+    assert runner.rate() == 1.0  # an open offer: real time
+    assert person.reply("m/dock") == "decline"  # no one is connected
+    person.withdraw("m/dock")
+    assert person.offers == {} and runner.rate() == 8.0
+    person.offer(TaskOffer("m/grasp", "manipulator", "manipulator.grasp", {}, "why", False))
+    assert person.reply("m/grasp") is None  # waits for someone to take it
+    assert [m["op"] for m in hub.sent] == ["offer", "offer"]  # each told to the clients
+
+
+def test_the_oracle_is_refused_for_a_person():
+    from executive.errors import BadInput
+
+    with pytest.raises(BadInput, match="ground truth"):
+        run_local(SQUARE, "oracle")
+
+
+class FakeClock:
+    def __init__(self):
+        self.now, self.slept = 0.0, []
+
+    def __call__(self):
+        return self.now
+
+    def sleep(self, seconds):
+        self.slept.append(seconds)
+        self.now += seconds
+
+
+def test_robots_run_at_the_speed_and_a_persons_attempt_at_real_time():
+    from executive.console.scripted import Steering
+    from executive.console.session import ConsoleRunner
+    from tests.console.local import LocalHub
+    from tests.trees.fakes import FakeWorld
+    from world.person import Person
+
+    person, clock, world = Person("ada"), FakeClock(), FakeWorld({}, dt=0.5)
+    runner = ConsoleRunner(LocalHub(Steering()), person, speed=4.0, clock=clock,
+                           sleep=clock.sleep)  # fmt: skip
+    for _ in range(8):  # 4 simulated seconds of robots alone: 1 s of wall time
+        runner.step(world)
+    assert clock.now == pytest.approx(1.0)
+    person.run = object()  # the person's attempt: real time
+    for _ in range(8):
+        runner.step(world)
+    assert clock.now == pytest.approx(1.0 + 4.0)
+    with pytest.raises(ValueError, match="more than 0"):
+        ConsoleRunner(LocalHub(Steering()), person, speed=0.0)
