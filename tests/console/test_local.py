@@ -146,3 +146,22 @@ def test_robots_run_at_the_speed_and_a_persons_attempt_at_real_time():
     assert clock.now == pytest.approx(1.0 + 4.0)
     with pytest.raises(ValueError, match="more than 0"):
         ConsoleRunner(LocalHub(Steering()), person, speed=0.0)
+
+
+def test_inspect_and_report_show_the_persons_curve(square, tmp_path):
+    from tests.executive.test_cli import executive
+
+    _, _, store, log = square
+    plot = tmp_path / "ada_dock.png"
+    shown = executive("inspect", "--store", store, "--operator", "ada",
+                      "--skill", "manipulator.dock", "--plot", plot)  # fmt: skip
+    assert shown.returncode == 0, shown.stderr
+    assert plot.stat().st_size > 1000
+    page = tmp_path / "ada.html"
+    reported = executive("report", log, "--store", store, "-o", page)
+    assert reported.returncode == 0, reported.stderr
+    html = page.read_text(encoding="utf-8")
+    assert "from the model store" in html
+    with ModelStore(str(store)) as models:
+        docks = models.human_history("ada", "manipulator", "manipulator.dock").times
+    assert all(json.dumps(t) in html for t in docks)  # the curve's points are the person's
