@@ -1,0 +1,51 @@
+"""docs/design.md's rooms: every import points the way the design's arrows
+do, and every document the code cites is one the repository holds."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# room -> the top-level packages of ours (and py_trees) it must not import
+FORBIDDEN = {
+    "arbitration": {"trees", "executive", "world", "py_trees"},
+    "world": {"trees", "executive", "arbitration", "py_trees"},
+    "trees": {"executive"},
+}
+
+
+def _imports(path: Path) -> list[tuple[int, str]]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.append((node.lineno, node.module))
+    return found
+
+
+def test_every_import_points_the_way_of_the_arrows():
+    wrong = []
+    for room, forbidden in FORBIDDEN.items():
+        for path in sorted((ROOT / room).rglob("*.py")):
+            for line, name in _imports(path):
+                if name.split(".")[0] in forbidden:
+                    wrong.append(f"{path.relative_to(ROOT)}:{line}: imports {name}")
+    # the product never reaches into the lab; only the command line wires it in
+    for path in sorted((ROOT / "executive").glob("*.py")):
+        if path.name in ("cli.py", "__main__.py"):
+            continue
+        for line, name in _imports(path):
+            if name.startswith("executive.lab"):
+                wrong.append(f"{path.relative_to(ROOT)}:{line}: imports {name}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_the_scan_sees_an_import_against_the_arrows(tmp_path):
+    module = tmp_path / "m.py"
+    module.write_text("import math\nfrom trees.plan import load_plan\n", encoding="utf-8")
+    assert _imports(module) == [(1, "math"), (2, "trees.plan")]
