@@ -73,7 +73,7 @@ def ask_operator(cost: float, benefit: float) -> bool:
 
 
 class DecisionKind(StrEnum):
-    """What made a decision (MODEL.md, "When decisions are made")."""
+    """What made a decision (docs/model.md, "When decisions are made")."""
 
     POLICY = "policy"  # the policy at a decision point
     SCRIPT = "script"  # a pre-scripted task's fixed mode
@@ -99,8 +99,8 @@ _INITIATORS = {
 
 @dataclass(frozen=True)
 class Decision:
-    """One decision with all its inputs (MODEL.md, "Every decision is logged
-    with its inputs"). Estimates are None where there was none to make.
+    """One decision with all its inputs, as the log has it (docs/design.md,
+    "The log"). Estimates are None where there was none to make.
 
     `prediction` is N(j), the learning curve's prediction for the operator's
     next trial, whenever the decision hands the task to the operator: the

@@ -1,4 +1,4 @@
-"""The operator's model (MODEL.md, Eq 7-9).
+"""The operator's model (docs/model.md, Eq 7-9).
 
 The implemented model (Section 4.2.2) predicts the next trial time from the
 learning curve alone: E(t_h) = N(j). The full model adds the take-back
@@ -150,7 +150,7 @@ class HumanEstimate:
 def trial_rates(
     trials: Iterable[HumanTrial], take_back: float = math.inf
 ) -> tuple[tuple[float, float], ...]:
-    """(P(S_h | F_h = i), catastrophic rate) for i = 0..d+1 (MODEL.md, Eq 9).
+    """(P(S_h | F_h = i), catastrophic rate) for i = 0..d+1 (docs/model.md, Eq 9).
 
     `i` is the number of failed trials of the same task before a trial (a
     task is a (run_id, node); a trial of unknown task is a task of its own).

@@ -1,5 +1,5 @@
 """Learning curves: the paper's predictor of an operator's next trial time
-(MODEL.md, Eq 7 and Section 4.3). The other curve families it was compared
+(docs/model.md, Eq 7 and Section 4.3). The other curve families it was compared
 with are in `arbitration.families`.
 
 Trial times are given oldest first; trial k (1-based) took `times[k-1]`.
@@ -109,5 +109,5 @@ def _predict(ts: Sequence[float], prior: float | None, fastest: float | None = N
 
 
 def predict_next(times: Sequence[float], prior: float | None = None) -> float | None:
-    """N(j) of MODEL.md; None when there is no data and no prior."""
+    """N(j) of docs/model.md; None when there is no data and no prior."""
     return predict(times, prior).value

@@ -1,5 +1,4 @@
-"""Beyond the paper: the `lookahead` policy (MODEL.md's last section,
-docs/lookahead.md term by term).
+"""Beyond the paper: the `lookahead` policy (docs/lookahead.md, term by term).
 
 The paper's rule compares this trial only, and judges an operator with no
 trial of a skill by one prior for everyone. `lookahead` adds five parts,

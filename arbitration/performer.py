@@ -5,7 +5,7 @@ A performer is the `system` (the robot acting autonomously) or the
 model-store records and log events all say it with this enum. Two words of
 the published formats spell it otherwise, and `mode` is the one place that
 maps them: a mission's `mode:` and a decision's `choice` say `autonomous`
-for the system (DESIGN.md's log contract and the mission format).
+for the system (docs/design.md's log contract and the mission format).
 """
 
 from __future__ import annotations

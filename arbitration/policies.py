@@ -1,4 +1,4 @@
-"""Who acts next: the policies of DESIGN.md behind one interface.
+"""Who acts next: the policies of docs/design.md behind one interface.
 
 A policy looks at a `Situation` (the system's failures so far in this trial,
 the system model, the operator's history and prior) and returns a

@@ -1,6 +1,6 @@
 """The model store: every recorded attempt and trial, on SQLite.
 
-The store is where the models' data lives between missions (MODEL.md,
+The store is where the models' data lives between missions (docs/model.md,
 "Updating the models"). It keeps each performer's part of each trial of a
 task (a `TrialRecord` of `arbitration.records`, with its task's parameters)
 and hands back what the models are built from: the system's attempts of an
@@ -702,7 +702,7 @@ class ModelStore:
     def first_trial_mean(
         self, agent: str, skill: str, excluding: str | None = None
     ) -> float | None:
-        """The prior of MODEL.md: the mean, over the operators other than
+        """The prior of docs/model.md: the mean, over the operators other than
         `excluding`, of each one's first completed trial time of (agent,
         skill). None when no other operator has completed one."""
         checks.name(agent, "agent")

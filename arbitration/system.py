@@ -1,4 +1,4 @@
-"""The autonomous system's model (MODEL.md, Eq 2-6).
+"""The autonomous system's model (docs/model.md, Eq 2-6).
 
 The system does not learn, so each recorded attempt is a sample from a static
 distribution. Attempts are grouped by how many failures preceded them in their
@@ -64,7 +64,7 @@ less than the skill's; well above it, the context speaks for itself."""
 
 @dataclass(frozen=True)
 class GroupStats:
-    """Statistics of the attempts made after `i` failures (MODEL.md's p_i, s_i,
+    """Statistics of the attempts made after `i` failures (docs/model.md's p_i, s_i,
     f_i, k_i). `source` is the group whose data they are: `i` itself, or the
     group it borrows from (Eq 4). `attempts` is how many attempts they were
     computed from (a context's own, where it has some, for a model of a
@@ -144,7 +144,7 @@ class SystemModel:
         """Group recorded autonomous attempts by failures before them.
 
         A group without data borrows from the nearest lower group that has
-        data (Eq 4 for group d+1). MODEL.md leaves open a missing group 0
+        data (Eq 4 for group d+1). docs/model.md leaves open a missing group 0
         (possible only with hand-made data): it borrows from the nearest
         higher group.
         """
@@ -172,7 +172,7 @@ class SystemModel:
         prior_attempts: float = CONTEXT_PRIOR_ATTEMPTS,
     ) -> SystemModel:
         """The model of a task context, borrowing from its skill: beyond
-        the paper, which keeps one model per skill (MODEL.md).
+        the paper, which keeps one model per skill (docs/model.md).
 
         `context` is built from the attempts of the context's trials alone
         (None: it has none), `skill` from every attempt of the skill, the
@@ -301,7 +301,7 @@ class SystemModel:
 def _arranged(stats: dict[int, GroupStats]) -> tuple[GroupStats, ...]:
     """Groups 0..d+1 from the groups with data: a group without data borrows
     from the nearest lower group that has data (Eq 4 for group d+1).
-    MODEL.md leaves open a missing group 0 (possible only with hand-made
+    docs/model.md leaves open a missing group 0 (possible only with hand-made
     data): it borrows from the nearest higher group."""
     d = max(stats)
     groups = []

@@ -1,4 +1,4 @@
-"""Command-line entry point of the executive (DESIGN.md's command table).
+"""Command-line entry point of the executive (docs/design.md's command table).
 
 Each product command is a small function from parsed arguments to an exit
 status; the lab's commands (sweep, study, bench) keep their arguments and

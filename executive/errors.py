@@ -1,4 +1,4 @@
-"""Exit statuses of DESIGN.md, the one exception for bad input, and SIGTERM
+"""Exit statuses of docs/design.md, the one exception for bad input, and SIGTERM
 taken as Ctrl-C by the command line."""
 
 from __future__ import annotations

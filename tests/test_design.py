@@ -49,3 +49,18 @@ def test_the_scan_sees_an_import_against_the_arrows(tmp_path):
     module = tmp_path / "m.py"
     module.write_text("import math\nfrom trees.plan import load_plan\n", encoding="utf-8")
     assert _imports(module) == [(1, "math"), (2, "trees.plan")]
+
+
+def test_every_document_the_repository_cites_is_in_it():
+    cited = re.compile(r"(?<![\w/.])(?:DESIGN|MODEL)\.md\b|\bdocs/[\w-]+\.md\b")
+    outside, missing = [], []
+    for path in sorted(p for p in ROOT.rglob("*") if p.suffix in (".py", ".md", ".toml", ".yaml")
+                       and ".venv" not in p.parts and ".git" not in p.parts):
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            for name in cited.findall(line):
+                where = f"{path.relative_to(ROOT)}:{number}: {name}"
+                if not name.startswith("docs/"):
+                    outside.append(where)  # the shared inputs, which a clone does not hold
+                elif not (ROOT / name).is_file():
+                    missing.append(where)
+    assert not outside and not missing, "\n".join(outside + missing)

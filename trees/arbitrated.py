@@ -14,7 +14,7 @@ the tree as `show` draws it and the log's header lists it (a task and its
 `/auto` child); its status changes are not logged.
 
 `Arbitrated` owns a trial of its task, from the first attempt to completion.
-At each decision point of MODEL.md it asks the policy whether the system or
+At each decision point of docs/model.md it asks the policy whether the system or
 the operator should make the next attempt, and makes that performer's child
 the one py_trees ticks (the decorator's `decorated`); `update` reads how the
 child's activation went and, when the performer changes or tries again,
@@ -32,7 +32,7 @@ agent's last performer begins at once. The attempt's log line spans the
 wait (and says how long it was); its record in the store holds the attempt
 alone.
 
-The rules that keep hand-offs from spinning (MODEL.md leaves them open):
+The rules that keep hand-offs from spinning (docs/model.md leaves them open):
 
 - A pre-scripted task keeps its fixed mode: no decision after a failure, no
   take-back, and no takeover unless the task allows one (`takeover: true`
@@ -41,7 +41,7 @@ The rules that keep hand-offs from spinning (MODEL.md leaves them open):
 - A trial has at most its task's `attempts` (the mission's by default).
 - Each operator stint has its own deadline, c*N(j) from the stint's start
   with the N(j) of the hand-off that began it. A dropped beam ends the
-  operator's trial (MODEL.md's failed trial); the next attempt begins a new
+  operator's trial (docs/model.md's failed trial); the next attempt begins a new
   trial, with its own N(j) and deadline.
 - After a take-back, the operator's takeovers of the task are not honoured
   for as long as the stint that was cut lasted (a cooldown): the
@@ -502,7 +502,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if self._attempts() >= self.plan.attempts:
             return self._give_up()
         if outcome.result == "catastrophic":
-            # A failed trial (MODEL.md, Eq 9): the operator goes on with a new
+            # A failed trial (docs/model.md, Eq 9): the operator goes on with a new
             # trial of the task, with its own N(j) and deadline.
             self.open_trial = None  # ended: the new trial's N(j) knows of it
             self.open_trial = _OperatorTrial(self._situation(with_truth=False).prediction().value)

@@ -2,7 +2,7 @@
 
 Everything that happens in a run is an event: a frozen dataclass per kind
 (header, status, decision, attempt, queued, granted, give_up, stalled, end)
-whose `to_json()` is its log line, with the keys of DESIGN.md in order, and
+whose `to_json()` is its log line, with the keys of docs/design.md in order, and
 whose `from_json()` reads that line back. Sinks (the JSON-lines log, the
 summary, the progress display, test recorders) are observers of the one
 stream; none of them is special, and none matches on strings: they dispatch
@@ -123,7 +123,7 @@ class StatusEvent(Event):
 class DecisionEvent(Event):
     """A decision about a task, logged with every input of the `Decision`.
     `choice` is written in the mission format's words (`autonomous` or
-    `operator`) and `initiator` follows from `kind` (DESIGN.md's log)."""
+    `operator`) and `initiator` follows from `kind` (docs/design.md's log)."""
 
     EVENT = "decision"
     t: float

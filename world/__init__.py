@@ -1,4 +1,4 @@
-"""The Pymunk world of the square assembly (DESIGN.md): scene, agents,
+"""The Pymunk world of the square assembly (docs/design.md): scene, agents,
 actions, faults, simulated operators and the simulated clock.
 
 Imports pymunk, numpy, pydantic, pyyaml and the standard library only;

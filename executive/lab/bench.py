@@ -1,5 +1,5 @@
 """Speed figures, each a ratio of two things measured in the same run, so
-they mean the same on a fast and a slow machine (DESIGN.md's `bench`):
+they mean the same on a fast and a slow machine (docs/design.md's `bench`):
 
 - `physics_ratio`: wall time of one mission (tree, decisions, store, log,
   summary and the world) / the wall time of that mission's own

@@ -1,5 +1,5 @@
 """What a sweep found: per (policy, operator) statistics of its results
-file, written as `summary.json` (DESIGN.md), a CSV of every run, a table
+file, written as `summary.json` (docs/design.md), a CSV of every run, a table
 for the screen and PNG plots.
 
     python -m executive.lab.report DIR [--prices MISSION]
@@ -17,7 +17,7 @@ Statistics, per policy and operator, over the campaigns of the sweep:
 - paired differences to `principled` in time and in cost (this policy's
   minus principled's on the same seeds): the comparison common random
   numbers make sharp;
-- the difference in time to the myopic reference (`oracle`, DESIGN.md):
+- the difference in time to the myopic reference (`oracle`, docs/design.md):
   not regret, because the reference is no bound (other policies beat it);
   mean with its interval, and by position in the campaign;
 - regret, the only difference so called: the gap of each run's cost to a

@@ -1,5 +1,5 @@
 """What a change of performer costs, and Eq 1 with it, checked by hand on
-MODEL.md's worked system model (p0 = 2/3, s0 = 32, f0 = 20; p1 = 1/2,
+docs/model.md's worked system model (p0 = 2/3, s0 = 32, f0 = 20; p1 = 1/2,
 s1 = 40, f1 = 16; d = 1)."""
 
 import math
@@ -65,7 +65,7 @@ def test_the_re_engage_can_keep_the_task_with_the_operator():
     stay = policy.decide(at(0, SwitchCosts(switch_in=10.0, re_engage=6.0), last=OPERATOR))
     assert stay.choice == OPERATOR
     # H = 60 inside the model (a later hand-off pays the switch-in): h=1:
-    # 21.333 + 80/3 = 48.0, h=2: 47.333, h=3: 47.0 (MODEL.md's example), + 6.
+    # 21.333 + 80/3 = 48.0, h=2: 47.333, h=3: 47.0 (docs/model.md's example), + 6.
     assert stay.e_t_r == pytest.approx(47.0 + 6.0) and stay.handoff_at == 3
     assert stay.e_t_h == pytest.approx(50.0)
     assert (stay.switch_in, stay.re_engage) == (0.0, 6.0)

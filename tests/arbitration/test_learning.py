@@ -1,4 +1,4 @@
-"""The learning-curve predictor against MODEL.md's worked examples, hand
+"""The learning-curve predictor against docs/model.md's worked examples, hand
 computations and properties; the comparison families on curves they share."""
 
 import math

@@ -36,7 +36,7 @@ from arbitration.performer import Performer
 from arbitration.policies import Situation, get_policy
 from arbitration.system import Attempt, SystemModel
 
-# MODEL.md's worked example of the system model: E(t_r) = 47.0 at H = 60.
+# docs/model.md's worked example of the system model: E(t_r) = 47.0 at H = 60.
 SYSTEM = SystemModel.from_attempts(
     [Attempt(0, True, 30), Attempt(0, True, 34), Attempt(0, False, 20),
      Attempt(1, True, 40), Attempt(1, False, 16)]

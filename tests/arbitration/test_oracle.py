@@ -10,7 +10,7 @@ from arbitration.human import HumanHistory
 from arbitration.policies import POLICY_NAMES, GroundTruth, Situation, get_policy
 from arbitration.system import Attempt, SystemModel
 
-# MODEL.md's worked example: E(t_r | 0) = 47.0 with h* = 3 at H = 60.
+# docs/model.md's worked example: E(t_r | 0) = 47.0 with h* = 3 at H = 60.
 WORKED = SystemModel.from_attempts(
     [
         Attempt(0, True, 30.0),

@@ -71,7 +71,7 @@ def test_system_attempts_exclude_operators_and_other_skills(store):
 
 
 def test_system_model_matches_from_attempts(store):
-    # MODEL.md's worked example made of valid trials: an i=1 attempt needs an
+    # docs/model.md's worked example made of valid trials: an i=1 attempt needs an
     # i=0 failure before it, so i=0 has a second F20. i=0: S30, S34, F20, F20;
     # i=1: S40, F16.
     store.record_trials([trial(["success"], [30.0], run_id="a")])

@@ -1,4 +1,4 @@
-"""The system model (Eq 2-6) against MODEL.md's worked example, hand
+"""The system model (Eq 2-6) against docs/model.md's worked example, hand
 computations and properties checked against an independent recursion."""
 
 import math
@@ -127,7 +127,7 @@ attempts_st = st.lists(
 
 
 def reference_plan(attempts, f, h, human_time):
-    """Eq 2-4 read straight from MODEL.md, recursively, without the class."""
+    """Eq 2-4 read straight from docs/model.md, recursively, without the class."""
     groups = {}
     for a in attempts:
         groups.setdefault(a.failures_before, []).append(a)

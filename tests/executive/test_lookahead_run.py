@@ -30,7 +30,7 @@ def test_lookahead_logs_every_term_and_other_policies_none(tmp_path):
     look = _decisions(tmp_path / "look.jsonl")
     by_policy = [d for d in look if d["kind"] == "policy"]
     assert by_policy and all(set(d["lookahead"]) == TERMS for d in by_policy)
-    # every decision line has the same keys (DESIGN.md): the others' terms are null
+    # every decision line has the same keys (docs/design.md): the others' terms are null
     assert all(d["lookahead"] is None for d in look if d["kind"] != "policy")
     paper = _decisions(tmp_path / "paper.jsonl")
     assert all(d["lookahead"] is None for d in paper)

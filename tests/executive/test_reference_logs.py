@@ -1,5 +1,5 @@
 """Committed reference logs: a refactor or a speed-up must leave a run's log
-byte-identical (DESIGN.md: same inputs, same log). Each case runs a mission
+byte-identical (docs/design.md: same inputs, same log). Each case runs a mission
 in-process and compares its log, less the wall-clock keys and the versions
 header entry (which a machine may differ in), with the file committed in
 tests/data/reference_logs/.

@@ -1,4 +1,4 @@
-"""`executive bench --json` prints one object with DESIGN.md's figures."""
+"""`executive bench --json` prints one object with docs/design.md's figures."""
 
 from __future__ import annotations
 

@@ -221,7 +221,7 @@ def test_the_tree_is_not_ticked_while_nothing_changes():
 
 def test_principled_policy_hands_off_after_a_failure():
     store = ModelStore(":memory:")
-    system_trials = [  # MODEL.md's worked example, as trials
+    system_trials = [  # docs/model.md's worked example, as trials
         [("success", 30)],
         [("success", 34)],
         [("failure", 20), ("success", 40)],
@@ -467,7 +467,7 @@ def test_changes_of_performer_are_bounded_by_the_policy():
 
 
 def test_a_dropped_beam_ends_the_operators_trial_and_a_new_one_begins():
-    # MODEL.md's failed trial: the drop is recorded as a trial of its own (not
+    # docs/model.md's failed trial: the drop is recorded as a trial of its own (not
     # completed), and the new trial has its own deadline (2 * 20 = 40 s): the
     # two together take 50 s, each less than 40.
     policy = ScriptedPolicy(["operator"], take_back=2.0)

@@ -1,4 +1,4 @@
-"""Typed events: each writes its log line with DESIGN.md's keys in order and
+"""Typed events: each writes its log line with docs/design.md's keys in order and
 reads back from it unchanged; bad lines are refused with a reason."""
 
 import json
