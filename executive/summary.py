@@ -3,6 +3,7 @@ happened, and prints it for a person."""
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from dataclasses import dataclass, field
 
@@ -15,6 +16,7 @@ from trees.events import (
     Event,
     GiveUpEvent,
     HeaderEvent,
+    RepairEvent,
     StalledEvent,
 )
 
@@ -22,7 +24,8 @@ from trees.events import (
 @dataclass
 class SkillCounts:
     completed_by: dict[Performer, int] = field(default_factory=lambda: defaultdict(int))
-    failures: int = 0
+    failures: int = 0  # attempts that ran to their end and failed, catastrophic ones too
+    aborted: int = 0  # attempts cut short: a takeover, a take-back, a lost console
     catastrophic: int = 0
 
 
@@ -37,7 +40,9 @@ class Summary:
         self.take_backs = 0  # the system took control back after c*N
         self.attempts = 0
         self.time: dict[Performer, float] = {p: 0.0 for p in Performer}
+        # catastrophic failures by performer: what the prices' `repair` is paid for
         self.repairs: dict[Performer, int] = {p: 0 for p in Performer}
+        self.mended: list[RepairEvent] = []  # every repair the log holds, priced or not
         self.end: EndEvent | None = None
         self.header: HeaderEvent | None = None
         self.gave_up: GiveUpEvent | None = None  # the first task that reached the attempt limit
@@ -55,6 +60,8 @@ class Summary:
                 self.takeovers += 1
             elif decision.kind is DecisionKind.TAKE_BACK:
                 self.take_backs += 1
+        elif isinstance(event, RepairEvent):
+            self.mended.append(event)
         elif isinstance(event, HeaderEvent):
             self.header = event
         elif isinstance(event, GiveUpEvent):
@@ -70,10 +77,11 @@ class Summary:
         self.time[event.performer] += event.duration
         if event.outcome == "success":
             counts.completed_by[event.performer] += 1
+        elif event.outcome == "aborted":
+            counts.aborted += 1
         else:
             counts.failures += 1
-            if event.outcome != "aborted":
-                self._last_failure[event.task.node] = event
+            self._last_failure[event.task.node] = event
             if event.outcome == "catastrophic":
                 counts.catastrophic += 1
                 self.repairs[event.performer] += 1
@@ -148,17 +156,19 @@ class Summary:
             f"status {e and e.status}  sim time {e.sim_time if e else 0:.1f} s  "
             f"operator time {self.operator_time:.1f} s",
             f"requests {self.requests}  operator takeovers {self.takeovers}  "
-            f"take-backs {self.take_backs}  attempts {self.attempts}",
+            f"take-backs {self.take_backs}  attempts {self.attempts}  "
+            f"repairs {len(self.mended)} ({math.fsum(r.duration for r in self.mended):.1f} s)",
             *([f"cause {self.cause}"] if self.cause else []),
             "",
             f"{'skill':22s} {'by system':>9s} {'by operator':>11s} {'failures':>8s} "
-            f"{'catastrophic':>12s}",
+            f"{'aborted':>7s} {'catastrophic':>12s}",
         ]
         for skill in sorted(self.skills):
             c = self.skills[skill]
             lines.append(
                 f"{skill:22s} {c.completed_by[Performer.SYSTEM]:9d} "
-                f"{c.completed_by[Performer.OPERATOR]:11d} {c.failures:8d} {c.catastrophic:12d}"
+                f"{c.completed_by[Performer.OPERATOR]:11d} {c.failures:8d} {c.aborted:7d} "
+                f"{c.catastrophic:12d}"
             )
         cost, failure = self.cost(), self.failure_cost()
         if cost is not None:
@@ -166,6 +176,7 @@ class Summary:
             lines += [
                 "",
                 f"cost {cost:.1f} (operator {self.operator_time:.1f} s, "
-                f"system {self.system_time:.1f} s, repairs {self.catastrophic}{failed})",
+                f"system {self.system_time:.1f} s, catastrophic failures {self.catastrophic}"
+                f"{failed})",
             ]
         return "\n".join(lines)

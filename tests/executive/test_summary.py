@@ -93,3 +93,24 @@ def test_a_failed_missions_summary_names_the_task_that_gave_up_and_why():
     succeeded.callback(GiveUpEvent(12.0, DOCK, 2))  # a selector's failed branch
     succeeded.callback(EndEvent("SUCCESS", 20.0, 0.0, 0, 2, 0.0))
     assert succeeded.cause is None and "cause" not in succeeded.text()
+
+
+def test_aborted_attempts_are_not_failures_and_every_repair_is_counted():
+    from trees.events import RepairEvent
+
+    summary = Summary(Prices())
+    for event in [
+        AttemptEvent(0.0, 10.0, DOCK, Performer.SYSTEM, None, 0, "failure", "missed"),
+        AttemptEvent(10.0, 12.0, DOCK, Performer.SYSTEM, None, 1, "aborted", "aborted"),
+        RepairEvent(12.0, 57.0, DOCK, Performer.OPERATOR, "the operator freed the stuck crane"),
+        AttemptEvent(12.0, 80.0, DOCK, Performer.OPERATOR, "ann", 0, "success", "latched",
+                     repair=45.0),
+    ]:
+        summary.callback(event)
+    counts = summary.skills["manipulator.dock"]
+    assert (counts.failures, counts.aborted, counts.catastrophic) == (1, 1, 0)
+    text = summary.text()
+    assert "repairs 1 (45.0 s)" in text  # a fix of the crane is a repair, though no price's
+    assert "catastrophic failures 0" in text
+    row = next(line for line in text.splitlines() if line.startswith("manipulator.dock"))
+    assert row.split()[1:] == ["0", "1", "1", "1", "0"]
