@@ -27,7 +27,7 @@ from executive.errors import (
     BadInput,
     sigterm_interrupts,
 )
-from trees.errors import MissionError, SourceError
+from trees.errors import MissionError, SourceError, did_you_mean
 
 if TYPE_CHECKING:
     from arbitration.store import ModelStore
@@ -113,9 +113,14 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     from executive import inspection
 
     if args.store is not None:
+        if args.log is not None:
+            raise BadInput("give a LOG to read, or --store with --operator for a learning "
+                           "curve, not both")
         return _inspect_learning(args)
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
+    if args.operator is not None:
+        raise BadInput("--operator and --skill choose a learning curve of --store")
     stages, log = _read_log_in_stages("executive inspect", args.log)
     size = _size(args.log)
     if args.plot:
@@ -209,6 +214,10 @@ def _inspect_learning(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     with store:
+        skills = [skill for _, skill in store.skills()]
+        if args.skill not in skills:  # an empty plot would say nothing
+            raise BadInput(f"the store holds no trial of skill {args.skill!r}"
+                           f"{did_you_mean(args.skill, skills)}")
         n = inspection.plot_learning(store, args.operator, agent, args.skill, args.plot)
     print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
     return EXIT_OK
@@ -263,6 +272,16 @@ LAB_COMMANDS = {  # executive/lab/NAME.py has add_arguments(parser) and command(
 }
 
 
+def _version() -> str:
+    """The installed package's version (what every log's header records)."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("sliding-autonomy")
+    except importlib.metadata.PackageNotFoundError:  # run from a checkout, not installed
+        return "(not installed)"
+
+
 def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     """The parser of every command; a lab command gets its arguments only
     when it is the `selected` one."""
@@ -270,6 +289,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         prog="executive",
         description="Behaviour-tree mission executive with principled sliding autonomy.",
     )
+    parser.add_argument("--version", action="version", version=f"executive {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     def command(name: str, handler: Callable, help_text: str) -> argparse.ArgumentParser:
@@ -329,13 +349,14 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     )
     p = command("inspect", cmd_inspect, "decisions table and tree state from a run log")
     p.add_argument("log", nargs="?", metavar="LOG")
-    p.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
-    p.add_argument(
+    view = p.add_mutually_exclusive_group()  # one view of the log at a time
+    view.add_argument("--decisions", action="store_true", help="the decisions table (the default)")
+    view.add_argument(
         "--attempts",
         action="store_true",
         help="every attempt with its performer, outcome and cause",
     )
-    p.add_argument(
+    view.add_argument(
         "--at", type=argtypes.finite, metavar="T", help="the tree's state at simulated time T"
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")

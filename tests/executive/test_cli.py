@@ -232,3 +232,11 @@ def test_a_reader_that_goes_away_gets_no_traceback():
     )  # fmt: skip
     out, err = reader.communicate(timeout=60)
     assert out.strip() and "Traceback" not in err and "BrokenPipe" not in err, err
+
+
+def test_version_says_the_installed_package_version():
+    import importlib.metadata
+
+    shown = executive("--version")
+    assert shown.returncode == 0
+    assert shown.stdout == f"executive {importlib.metadata.version('sliding-autonomy')}\n"

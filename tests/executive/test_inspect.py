@@ -129,3 +129,22 @@ def test_a_rising_fit_is_called_out_and_trials_are_whole_numbers(tmp_path, monke
     assert n >= 2 and (tmp_path / "curve.png").exists()
     (shown,) = ticks
     assert shown and all(t.is_integer() for t in shown)
+
+
+def test_options_that_conflict_are_refused_not_dropped(tmp_path):
+    log, store = tmp_path / "run.jsonl", tmp_path / "models.sqlite"
+    assert executive("run", SQUARE, "--log", log, "--store", store).returncode == 0
+    plot = tmp_path / "curve.png"
+    for args, said in [
+        (("--attempts", "--at", "120"), "not allowed with argument"),
+        (("--attempts", "--decisions"), "not allowed with argument"),
+        (("--store", store, "--operator", "novice", "--plot", plot), "not both"),
+        (("--operator", "novice"), "learning curve of --store"),
+    ]:
+        refused = executive("inspect", log, *args)
+        assert refused.returncode == 2 and said in refused.stderr, (args, refused.stderr)
+        assert "Traceback" not in refused.stderr
+    misspelt = executive("inspect", "--store", store, "--operator", "novice",
+                         "--skill", "manipulator.dok", "--plot", plot)  # fmt: skip
+    assert misspelt.returncode == 2 and "did you mean 'manipulator.dock'" in misspelt.stderr
+    assert not plot.exists()
