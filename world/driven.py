@@ -313,7 +313,7 @@ class DrivenDock(_Driven, Dock):
             # braces the node by hand first, as the teleoperated dock does.
             self.fix = s.crane.grasp_time
         w.set_hand_mass(bd.ee_mass)
-        self.err = np.zeros(2)
+        self.err = np.array([0.0, 0.0])
         self.repair = self.recover + self.fix
         self.repair_detail = "; ".join(
             what for what, spent in (("beam recovered into the grip", self.recover),

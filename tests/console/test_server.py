@@ -155,7 +155,13 @@ def test_the_scripted_person_completes_the_square_over_the_websocket(tmp_path):
     late = {"you have no task to drive", "you have no task to act in"}
     assert {e["message"] for e in steering.errors} <= late
     assert all(r["outcome"] == "success" for r in steering.results)
-    assert len(steering.results) == 36  # nine tasks, four sides, each the person's
+    # nine tasks, four sides, each the person's, but for the braces of a node
+    # the crane braced already (the last side's step 6): the tree skips those
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    skipped = [e for e in events if e["event"] == "status"
+               and e["node"].endswith("/braced_already") and e["to"] == "SUCCESS"]
+    assert len(skipped) == 3
+    assert len(steering.results) == 36 - len(skipped)
     with ModelStore(str(store)) as models:
         assert len(models.human_history("sam", "manipulator", "manipulator.dock").times) == 8
     run_local(str(square), "principled", str(store), str(tmp_path / "two.jsonl"), name="sam")
