@@ -139,6 +139,17 @@ _IMPOSSIBLE_ROWS = (
         " AND outcome IN ('success', 'failure', 'catastrophic'))"
         " ORDER BY id LIMIT 1",
     ),
+    # A trial's attempts are its seq 0..n-1, each counting the failures
+    # before it (failures_before == seq, as TrialRecord says): so no stored
+    # count is larger than the rows that back it, and nothing the models
+    # build is sized by a number read from the file.
+    (
+        "attempts",
+        "SELECT a.id, a.seq, a.failures_before FROM attempts AS a WHERE NOT ("
+        " typeof(a.seq) = 'integer' AND a.failures_before = a.seq AND a.seq >= 0"
+        " AND a.seq < (SELECT COUNT(*) FROM attempts AS b WHERE b.trial_id = a.trial_id))"
+        " ORDER BY a.id LIMIT 1",
+    ),
 )
 
 

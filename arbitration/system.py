@@ -228,6 +228,7 @@ class SystemModel:
             by_failures[i] = by_failures.get(i, _EMPTY).plus(attempt)
         if not by_failures:
             raise ValueError("no recorded attempts: the system model needs data")
+        _check_size(by_failures)
         model = cls(_arranged({i: tally.stats(i) for i, tally in by_failures.items()}))
         model._tallies = by_failures
         return model
@@ -296,6 +297,21 @@ class SystemModel:
             g = self.groups[i]
             value = g.k + (1.0 - g.p) * value if g.p < 1.0 else g.k
         return value
+
+
+def _check_size(tallies: dict[int, _Tally]) -> None:
+    """A model has groups 0..d+1 and Eq 6 weighs d+2 plans: refuse a
+    failure count above the number of attempts, so that the model is sized
+    by its data, never by a number in it. Recorded trials always pass (an
+    attempt after i failures follows i attempts of its trial); a huge count
+    from a damaged or hostile store (2^63-1) would otherwise be a list and
+    a loop of that size."""
+    d = max(tallies)
+    attempts = sum(t.attempts for t in tallies.values())
+    if d > attempts:
+        raise ValueError(
+            f"failures_before must be at most the number of attempts ({attempts}), got {d}"
+        )
 
 
 def _arranged(stats: dict[int, GroupStats]) -> tuple[GroupStats, ...]:

@@ -33,6 +33,10 @@ def filled(path, n: int = 300) -> None:
         ("attempts", "duration", "1e999", "duration=inf"),
         ("attempts", "failures_before", "-3", "failures_before=-3"),
         ("attempts", "outcome", "'meh'", "outcome='meh'"),
+        # counts no rows back, which would size a model (issue 28)
+        ("attempts", "failures_before", str(2**63 - 1), f"failures_before={2**63 - 1}"),
+        ("attempts", "seq", str(2**63 - 1), f"seq={2**63 - 1}"),
+        ("attempts", "failures_before", "1", "failures_before=1"),
     ],
 )
 def test_an_impossible_row_is_refused_with_the_path_and_the_row(
