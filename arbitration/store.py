@@ -400,6 +400,30 @@ class ModelStore:
         self._append_to_cache(records)
         return len(records)
 
+    def record_trials_once(self, records: Iterable[TrialRecord], run_id_prefix: str) -> int:
+        """Record `records` unless the store holds a trial whose run id
+        starts with `run_id_prefix` already (a calibration imported before):
+        the check and the write are ONE write transaction, so of several
+        processes seeding one fresh store at once exactly one records them
+        and the others find them there. Returns how many were recorded."""
+        records = _records(records)
+        prefix = checks.name(run_id_prefix, "run_id_prefix")
+        if not records:
+            return 0
+        with self._writing() as conn:
+            there = conn.execute(
+                "SELECT 1 FROM trials WHERE substr(run_id, 1, ?) = ? LIMIT 1",
+                (len(prefix), prefix),
+            ).fetchone()
+            if there is None:
+                for record in records:
+                    self._insert_trial(conn, record)
+        if there is not None:
+            return 0
+        self._writes += 1
+        self._append_to_cache(records)
+        return len(records)
+
     def new_run_id(self, name: str, *, not_counting: str = "") -> str:
         """A run id no run of this store has had: `name#k`, k one more than
         the runs known (those whose id starts with `not_counting` aside), or

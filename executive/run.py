@@ -225,10 +225,14 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
         store = ModelStore(":memory:" if path is None else path)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    # A cheap look first (most runs find the calibration there); the import
+    # looks again in its own write transaction, for runs starting at once.
     calibrated = any(r.startswith(CALIBRATION_PREFIX) for r in store.runs())
     if calibrate and plan.calibration and not calibrated:
         try:
-            store.record_trials(calibration_trials(plan, plan.calibration))
+            store.record_trials_once(
+                calibration_trials(plan, plan.calibration), CALIBRATION_PREFIX
+            )
         except ValueError as exc:
             store.close()
             raise BadInput(str(exc)) from None

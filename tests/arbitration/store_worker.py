@@ -13,6 +13,12 @@
         Signals READY, waits for GO, then opens each STORE (fresh files the other workers
         open at the same moment) and records one task in it.
 
+    python store_worker.py seed READY GO STORE
+        Signals READY, waits for GO, then opens STORE (a fresh file the
+        other workers open at the same moment) and seeds it with
+        `seed_trials()` once (`record_trials_once`), as a first run imports
+        its calibration. Prints how many trials it recorded.
+
     python store_worker.py hang STORE MARKER
         Records `committed_tasks()`, then starts the transaction of
         `victim_task()` with ModelStore._insert_attempt patched so that, after
@@ -157,6 +163,33 @@ def _open_at_once(ready: str, go: str, paths: list[str]) -> None:
             store.record_trials(record)
 
 
+SEED_PREFIX = "calibration:"
+
+
+def seed_trials() -> list[TrialRecord]:
+    """A calibration's worth of trials, every run id under SEED_PREFIX."""
+    return [
+        TrialRecord(
+            run_id=f"{SEED_PREFIX}c{k}",
+            agent="manipulator",
+            skill="manipulator.dock",
+            operator=None,
+            attempts=(AttemptRecord(0, "success", 5.0 + k, 0.0),),
+            completed=True,
+        )
+        for k in range(50)
+    ]
+
+
+def _seed(ready: str, go: str, path: str) -> None:
+    records = seed_trials()
+    Path(ready).touch()
+    while not Path(go).exists():
+        time.sleep(0.0005)
+    with ModelStore(path) as store:
+        print(store.record_trials_once(records, SEED_PREFIX), flush=True)
+
+
 def _hang(path: str, marker: str) -> None:
     store = ModelStore(path)
     for task in committed_tasks():
@@ -193,6 +226,8 @@ def main(argv: list[str]) -> None:
         _write(argv[1], int(argv[2]), int(argv[3]), float(argv[4]), argv[5], argv[6])
     elif argv[0] == "open":
         _open_at_once(argv[1], argv[2], argv[3:])
+    elif argv[0] == "seed":
+        _seed(argv[1], argv[2], argv[3])
     elif argv[0] == "hang":
         _hang(argv[1], argv[2])
     else:

@@ -722,6 +722,33 @@ def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
             assert s.integrity_check() == "ok"
 
 
+def test_eight_first_runs_at_once_seed_a_fresh_store_once(tmp_path):
+    # Issue 28: "is it seeded?" and the seeding were two transactions, so
+    # two or three of eight processes each imported the calibration.
+    path = tmp_path / "fresh.db"
+    go = tmp_path / "go"
+    procs = [_start("seed", tmp_path / f"ready{k}", go, path) for k in range(8)]
+    for k, proc in enumerate(procs):
+        _wait_for(tmp_path / f"ready{k}", proc)
+    go.touch()
+    outputs = _finish(procs)
+    seeds = store_worker.seed_trials()
+    assert sorted(int(out) for out in outputs) == [0] * 7 + [len(seeds)]
+    with ModelStore(path) as s:
+        assert s.trials() == seeds
+        assert s.integrity_check() == "ok"
+
+
+def test_seeding_once_records_nothing_where_the_prefix_is_there(store):
+    seeds = store_worker.seed_trials()
+    assert store.record_trials_once(seeds, store_worker.SEED_PREFIX) == len(seeds)
+    assert store.record_trials_once(seeds, store_worker.SEED_PREFIX) == 0
+    assert store.trials() == seeds
+    assert store.record_trials_once([], "x") == 0
+    with pytest.raises(ValueError, match="run_id_prefix must be a non-empty string"):
+        store.record_trials_once(seeds, "")
+
+
 def test_many_processes_opening_the_same_version_1_stores_migrate_each_once(tmp_path):
     paths = [tmp_path / f"old{n}.db" for n in range(10)]
     for path in paths:

@@ -273,3 +273,17 @@ def test_calibrate_writes_each_trial_with_its_task_s_params(tmp_path):
     tasks = {task.id: dict(task.params) for task in load_plan(SQUARE).tasks()}
     trials = [json.loads(line) for line in out.read_text().splitlines()]
     assert trials and all(t["params"] == tasks[t["node"]] for t in trials)
+
+
+def test_a_first_run_that_looked_before_another_s_import_imports_nothing(tmp_path, monkeypatch):
+    # Issue 28: runs starting at once all saw no calibration, then each
+    # imported it. Here every run's first look is stale (another process
+    # imported after it): the import itself must find the calibration.
+    plan = load_plan(SQUARE)
+    path = str(tmp_path / "s.db")
+    monkeypatch.setattr(ModelStore, "runs", lambda self: [])
+    for _ in range(3):
+        open_store(path, plan).close()
+    monkeypatch.undo()
+    with ModelStore(path) as store:
+        assert store.counts()["trials"] == len(calibration_trials(plan, plan.calibration))
