@@ -47,8 +47,17 @@ def to_text(params: Params) -> str:
 
 
 def from_text(text: str) -> Mapping[str, ParamValue]:
-    """Parameters from their text form (what the store keeps)."""
-    value = json.loads(text)
+    """Parameters from their text form (what the store keeps); a
+    ValueError for text that is none (a damaged or foreign store's), deep
+    nesting included (json's RecursionError)."""
+    if not isinstance(text, str):
+        raise ValueError(f"params must be JSON text, got {text!r}")
+    try:
+        value = json.loads(text)
+    except RecursionError:
+        raise ValueError("params must be a JSON object of names to values, not nested") from None
+    except ValueError as e:
+        raise ValueError(f"params must be JSON text: {e}") from None
     return checked(value)
 
 

@@ -38,6 +38,7 @@ imports nothing if any line is bad.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 import os
 import sqlite3
@@ -121,13 +122,16 @@ _MIGRATIONS: dict[int, tuple[str, ...]] = {
 _IMPOSSIBLE_ROWS = (
     (
         "trials",
-        "SELECT id, duration, t_start, prediction, completed FROM trials WHERE NOT ("
+        "SELECT id, duration, t_start, prediction, completed, typeof(operator),"
+        " typeof(node), typeof(params) FROM trials WHERE NOT ("
         " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
         " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
         " AND (prediction IS NULL OR (typeof(prediction) IN ('real', 'integer')"
         "  AND prediction >= 0 AND prediction < 1e308))"
         " AND completed IN (0, 1) AND typeof(completed) = 'integer'"
-        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text')"
+        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text'"
+        " AND typeof(operator) IN ('text', 'null') AND typeof(node) IN ('text', 'null')"
+        " AND typeof(params) IN ('text', 'null'))"
         " ORDER BY id LIMIT 1",
     ),
     (
@@ -211,6 +215,9 @@ class ModelStore:
 
     def _open(self, conn: sqlite3.Connection) -> None:
         conn.execute("PRAGMA foreign_keys = ON")
+        # No SQL function runs from the file's schema (a generated column, a
+        # CHECK, an index expression a foreign program put there).
+        conn.execute("PRAGMA trusted_schema = OFF")
         # Refuse foreign files before touching them. One read transaction, so
         # the version, the id and the tables are of one moment even while
         # another process is creating the same store.
@@ -238,6 +245,7 @@ class ModelStore:
                 for statement in _MIGRATIONS[old]:
                     conn.execute(statement)
                 conn.execute(f"PRAGMA user_version = {old + 1:d}")
+            self._check_schema(conn)
             conn.execute("COMMIT")
         except BaseException:
             _rollback(conn)
@@ -249,13 +257,9 @@ class ModelStore:
         migrates."""
         version = conn.execute("PRAGMA user_version").fetchone()[0]
         app = conn.execute("PRAGMA application_id").fetchone()[0]
-        names = [
-            r[0]
-            for r in conn.execute(
-                "SELECT name FROM sqlite_master WHERE name NOT LIKE 'sqlite_%' ORDER BY name"
-            )
-        ]
-        if version == 0 and app == 0 and not names:
+        objects = conn.execute("SELECT type, name FROM sqlite_master ORDER BY name").fetchall()
+        names = [name for _, name in objects if not name.startswith("sqlite_")]
+        if version == 0 and app == 0 and not objects:
             return 0
         if app != APPLICATION_ID:
             listed = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
@@ -274,12 +278,38 @@ class ModelStore:
                 f"{self.path}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
             )
+        made = _made_objects()
+        for kind, name in objects:
+            if made.get(name, (None,))[0] != kind:
+                raise ValueError(
+                    f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
+                    "does not make (a store holds its own tables and indexes only: no "
+                    "triggers, no views)"
+                )
         missing = [t for t in _TABLES if t not in names]
         if missing:
             raise ValueError(
                 f"{self.path}: damaged model store: missing table(s) {', '.join(missing)}"
             )
+        if version == SCHEMA_VERSION:
+            self._check_schema(conn)
         return version
+
+    def _check_schema(self, conn: sqlite3.Connection) -> None:
+        """Refuse a store of this version that lacks one of the objects the
+        schema makes, or whose table has other columns than the schema's
+        (a table made by another program under our name): every query
+        after the open may then rely on them."""
+        present = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
+        for name, (kind, columns) in _made_objects().items():
+            if name not in present:
+                raise ValueError(f"{self.path}: damaged model store: missing {kind} {name!r}")
+            if kind == "table" and _columns(conn, name) != columns:
+                raise ValueError(
+                    f"{self.path}: damaged model store: table {name!r} has columns "
+                    f"{', '.join(c[0] for c in _columns(conn, name))}, not the store's "
+                    f"{', '.join(c[0] for c in columns)}"
+                )
 
     def _check_rows(self, conn: sqlite3.Connection) -> None:
         """Refuse a damaged file: the first row of each table that breaks
@@ -298,12 +328,34 @@ class ModelStore:
                     f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
                     f"({values})"
                 )
+        self._check_params(conn)
         try:
             problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
         except sqlite3.DatabaseError as exc:
             problems = [str(exc)]
         if problems != ["ok"]:
             raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
+
+    def _check_params(self, conn: sqlite3.Connection) -> None:
+        """Refuse, at open, the first trial whose params text is no task's
+        parameters: found mid-run it would end a mission. Each distinct
+        text is parsed once (a store holds a few contexts many times)."""
+        try:
+            rows = conn.execute(
+                "SELECT MIN(id), params FROM trials WHERE params IS NOT NULL"
+                " GROUP BY params ORDER BY MIN(id)"
+            ).fetchall()
+        except sqlite3.DatabaseError:
+            return  # the file itself is damaged: the quick check says how
+        for trial_id, text in rows:
+            try:
+                context.from_text(text)
+            except ValueError as e:
+                shown = text if len(text) <= 60 else text[:60] + "..."
+                raise ValueError(
+                    f"{self.path}: damaged model store: trials row {trial_id} is impossible "
+                    f"(params={shown!r}: {e})"
+                ) from None
 
     def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting
@@ -907,6 +959,31 @@ class _ParsedParams:
         if params is None:
             params = self._seen[text] = context.from_text(text)
         return params
+
+
+@functools.cache
+def _made_objects() -> dict[str, tuple[str, tuple[tuple[Any, ...], ...]]]:
+    """Every object `_SCHEMA` makes, SQLite's own indexes of its keys too:
+    name -> (type, a table's columns). Read off an in-memory store made
+    with it, so the schema is the one place that says what a store holds."""
+    conn = sqlite3.connect(":memory:")
+    try:
+        for statement in _SCHEMA:
+            conn.execute(statement)
+        return {
+            name: (kind, _columns(conn, name) if kind == "table" else ())
+            for kind, name in conn.execute("SELECT type, name FROM sqlite_master")
+        }
+    finally:
+        conn.close()
+
+
+def _columns(conn: sqlite3.Connection, table: str) -> tuple[tuple[Any, ...], ...]:
+    """A table's columns, hidden and generated ones too: (name, declared
+    type, not null, default, primary key, hidden), by name (a migration's
+    ALTER TABLE adds its column last)."""
+    rows = conn.execute("SELECT * FROM pragma_table_xinfo(?)", (table,)).fetchall()
+    return tuple(sorted(tuple(r[1:]) for r in rows))
 
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:

@@ -7,6 +7,8 @@ from __future__ import annotations
 import multiprocessing
 import random
 import sqlite3
+import time
+from contextlib import suppress
 
 import pytest
 
@@ -131,3 +133,161 @@ def test_a_version_2_store_gets_the_runs_table_and_keeps_its_ids(tmp_path):
     raw.close()
     with ModelStore(path) as store:
         assert store.new_run_id("r") == "r#4"  # r0, r1, r2 are runs already
+
+
+# ------------------------------------------- hostile schema objects (issue 28)
+
+HOSTILE_OBJECTS = [
+    # (what the file gets, the object the refusal names)
+    ("CREATE TRIGGER wipe AFTER INSERT ON trials BEGIN DELETE FROM trials; END", "trigger 'wipe'"),
+    ("CREATE TRIGGER keep BEFORE DELETE ON attempts BEGIN SELECT RAISE(IGNORE); END",
+     "trigger 'keep'"),
+    ("CREATE VIEW everything AS SELECT * FROM trials", "view 'everything'"),
+    ("CREATE TABLE notes (x)", "table 'notes'"),
+    ("CREATE INDEX by_node ON trials (node)", "index 'by_node'"),
+    ("DROP TABLE runs", "missing table 'runs'"),
+    ("DROP INDEX trials_by_run", "missing index 'trials_by_run'"),
+    ("ALTER TABLE trials ADD COLUMN extra TEXT", "table 'trials' has columns"),
+    ("ALTER TABLE attempts DROP COLUMN t_start", "table 'attempts' has columns"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("statement", "named"), HOSTILE_OBJECTS)
+def test_a_store_with_a_schema_object_it_did_not_make_is_refused_untouched(
+    tmp_path, statement, named
+):
+    path = tmp_path / "s.db"
+    filled(path, 20)
+    raw = sqlite3.connect(path)
+    raw.execute(statement)
+    raw.commit()
+    raw.close()
+    before = path.read_bytes()
+    with pytest.raises(ValueError) as caught:
+        ModelStore(path)
+    assert str(caught.value).startswith(f"{path}: damaged model store: ")
+    assert named in str(caught.value)
+    assert path.read_bytes() == before  # nothing ran, nothing was written
+
+
+def test_an_old_store_with_a_trigger_is_refused_before_its_migration(tmp_path):
+    path = tmp_path / "old.db"
+    filled(path, 5)
+    raw = sqlite3.connect(path)
+    raw.execute("DROP TABLE runs")
+    raw.execute("CREATE TRIGGER wipe AFTER INSERT ON trials BEGIN DELETE FROM trials; END")
+    raw.execute("PRAGMA user_version = 2")
+    raw.commit()
+    raw.close()
+    with pytest.raises(ValueError, match="trigger 'wipe'"):
+        ModelStore(path)
+    raw = sqlite3.connect(path)
+    assert raw.execute("SELECT COUNT(*) FROM trials").fetchone()[0] == 5
+    raw.close()
+
+
+DEEP = "[" * 100_000 + "]" * 100_000
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [
+        ("'{\"side\":'", "params must be JSON text"),
+        ("'[1, 2]'", "must be a mapping"),
+        ("'{\"side\": [1]}'", "must be a bool, number or string"),
+        ("'{\"side\": NaN}'", "must be finite"),
+        ("'{\"side\": 1e999}'", "must be finite"),
+        ("'{\"\": 1}'", "a name in params"),
+        (f"'{DEEP}'", "not nested"),
+        ("'{\"side\": " + "9" * 5000 + "}'", "params must be JSON text"),
+        ("7", "params"),
+        ("x'7b7d'", "params"),
+    ],
+)
+def test_params_no_task_has_are_refused_at_open(tmp_path, value, shown):
+    path = tmp_path / "s.db"
+    filled(path, 20)
+    raw = sqlite3.connect(path)
+    raw.execute(f"UPDATE trials SET params = {value} WHERE id IN (5, 9)")
+    raw.commit()
+    raw.close()
+    with pytest.raises(ValueError) as caught:
+        ModelStore(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: damaged model store: trials row 5 is impossible")
+    assert shown in message
+    assert len(message) < 400  # the refusal shows the text cut short
+
+
+@pytest.mark.parametrize(
+    ("table", "column", "value"),
+    [
+        ("trials", "duration", "1.7976931348623157e308"),
+        ("trials", "t_start", "9223372036854775807e300"),
+        ("trials", "operator", "x'00ff'"),
+        ("trials", "node", "x'31'"),
+        ("trials", "agent", "x'6d'"),
+        ("attempts", "seq", "-1"),
+        ("attempts", "seq", "'zero'"),
+        ("attempts", "failures_before", "1.5"),
+        ("attempts", "t_start", "-1e-300"),
+    ],
+)
+def test_extreme_values_are_refused_at_open(tmp_path, table, column, value):
+    path = tmp_path / "s.db"
+    filled(path, 20)
+    raw = sqlite3.connect(path)
+    raw.execute("PRAGMA ignore_check_constraints = ON")
+    raw.execute(f"UPDATE {table} SET {column} = {value} WHERE id = 5")
+    raw.commit()
+    raw.close()
+    refusal = f"^{path}: damaged model store: {table} row 5 is impossible"
+    with pytest.raises(ValueError, match=refusal):
+        ModelStore(path)
+
+
+def test_hostile_stores_end_in_a_refusal_in_bounded_time(tmp_path):
+    hostile_stores(tmp_path, cases=30, seed=28)
+
+
+@pytest.mark.fuzz
+def test_hundreds_of_hostile_stores(tmp_path):
+    hostile_stores(tmp_path, cases=400, seed=2828)
+
+
+HOSTILE_VALUES = [
+    ("attempts", "failures_before", str(2**63 - 1)),
+    ("attempts", "seq", str(2**62)),
+    ("attempts", "failures_before", "seq + 1"),
+    ("trials", "duration", "1e308 * 10"),
+    ("trials", "params", "'{\"a\":'"),
+    ("trials", "params", "'" + "[" * 5000 + "'"),
+    ("trials", "operator", "x'ff'"),
+]
+
+
+def hostile_stores(tmp_path, cases: int, seed: int) -> None:
+    """Each store gets a few hostile objects and values at random: every
+    one is refused at open, naming the store, within a second."""
+    rng = random.Random(seed)
+    for case in range(cases):
+        path = tmp_path / f"h{case}.db"
+        filled(path, 30)
+        raw = sqlite3.connect(path)
+        raw.execute("PRAGMA ignore_check_constraints = ON")
+        statements = []
+        for table, column, value in rng.sample(HOSTILE_VALUES, rng.randint(0, 3)):
+            row = rng.randint(1, 30)
+            statements.append(f"UPDATE {table} SET {column} = {value} WHERE id = {row}")
+        for statement, _ in rng.sample(HOSTILE_OBJECTS, rng.randint(0 if statements else 1, 2)):
+            statements.append(statement)
+        for statement in statements:
+            with suppress(sqlite3.Error):  # two of them may clash (a dropped column twice)
+                raw.execute(statement)
+        raw.commit()
+        raw.close()
+        start = time.monotonic()
+        with pytest.raises(ValueError) as caught:
+            ModelStore(path).close()
+        assert time.monotonic() - start < 1.0, statements
+        assert str(caught.value).startswith(f"{path}: damaged model store: "), statements
