@@ -8,14 +8,17 @@ from __future__ import annotations
 import json
 import random
 import shutil
+import sqlite3
 from pathlib import Path
 
 import pytest
 
+from arbitration.store import ModelStore
 from executive import inspection
 from executive.cli import main
 from executive.log import MAX_TREE_DEPTH, read_log
 from executive.run import RunCrashed, RunSpec, run_once
+from tests.arbitration.builders import trial
 from trees.runtime import TreeRunner
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -260,6 +263,40 @@ def test_inspect_never_creates_a_store(tmp_path, capsys):
     argv = ["inspect", "--store", str(missing), "--operator", "novice", "--plot", "x.png"]
     assert main(argv) == 2
     assert not missing.exists() and "no such model store" in capsys.readouterr().err
+
+
+HOSTILE_STORES = {
+    # issue 28: each ran, hung or lost data before the store's open checks
+    "a huge failure count": "UPDATE attempts SET failures_before = 9223372036854775807,"
+    " seq = 9223372036854775807 WHERE id = 2",
+    "a trigger": "CREATE TRIGGER wipe AFTER INSERT ON trials BEGIN DELETE FROM trials; END",
+    "no runs table": "DROP TABLE runs",
+    "garbled params": "UPDATE trials SET params = '{\"side\":' WHERE id = 1",
+}
+
+
+@pytest.mark.parametrize("damage", sorted(HOSTILE_STORES))
+@pytest.mark.parametrize("command", ["run", "inspect"])
+def test_a_hostile_store_is_bad_input_and_left_as_it_was(tmp_path, damage, command, capsys):
+    store = tmp_path / "s.db"
+    with ModelStore(store) as s:
+        s.record_trials([trial(["failure", "success"], [1.0, 2.0], run_id=f"r{n}") for n in (1, 2)])
+    raw = sqlite3.connect(store)
+    raw.execute("PRAGMA ignore_check_constraints = ON")
+    raw.execute(HOSTILE_STORES[damage])
+    raw.commit()
+    raw.close()
+    before = sorted((p.name, p.read_bytes()) for p in tmp_path.iterdir())
+    argv = {
+        "run": ["run", str(SQUARE), "--store", str(store), "--log", str(tmp_path / "run.jsonl")],
+        "inspect": ["inspect", "--store", str(store), "--operator", "novice", "--plot",
+                    str(tmp_path / "curve.png")],
+    }[command]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"executive {command}: {store}: damaged model store: ")
+    assert "Traceback" not in err
+    assert sorted((p.name, p.read_bytes()) for p in tmp_path.iterdir()) == before
 
 
 # -- damaged logs --------------------------------------------------------------
