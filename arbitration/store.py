@@ -24,8 +24,18 @@ Guarantees:
   version, or a file that is not a store, is refused with a `ValueError` at
   open, as is a path that cannot be written, a file that fails SQLite's
   `quick_check` (cut off, overwritten) and one holding a row no model could
-  come from (a negative, infinite or text duration...): the message names
-  the path and the first bad row.
+  come from (a negative, infinite or text duration, a failure count or seq
+  its trial's attempts do not back, params no task has...): the message
+  names the path and the first bad row, its table and columns. So nothing
+  read later is sized by a number in the file.
+- A store holds only what its schema makes: a file with another table, a
+  view, a trigger or an index (or without one of its own, or with other
+  columns) is refused at open naming the object, and a write refuses a
+  schema changed since (a trigger added by another program). No SQL
+  function in a file's schema runs (`PRAGMA trusted_schema = OFF`).
+- `record_trials_once` looks for a run-id prefix and records in one write
+  transaction: several first runs seeding one fresh store import its
+  calibration once.
 - `new_run_id` hands out run ids in a write transaction: two runs on one
   store, in two processes at once, never get the same one.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
@@ -183,6 +193,7 @@ class ModelStore:
         self._cache_version: int | None = None
         self._one_state = 0  # inside `one_state`: the version was asked at its start
         self._pid = os.getpid()  # SQLite: a connection must not be used across fork()
+        self._schema_version: int | None = None  # the file's, when its schema was checked
         if self.path != ":memory:":
             _check_path(Path(self.path))
         try:
@@ -278,14 +289,7 @@ class ModelStore:
                 f"{self.path}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
             )
-        made = _made_objects()
-        for kind, name in objects:
-            if made.get(name, (None,))[0] != kind:
-                raise ValueError(
-                    f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
-                    "does not make (a store holds its own tables and indexes only: no "
-                    "triggers, no views)"
-                )
+        self._check_objects(objects)
         missing = [t for t in _TABLES if t not in names]
         if missing:
             raise ValueError(
@@ -295,12 +299,28 @@ class ModelStore:
             self._check_schema(conn)
         return version
 
+    def _check_objects(self, objects: Iterable[tuple[str, str]]) -> None:
+        """Refuse a file holding a (type, name) the schema does not make: a
+        trigger would run on our writes (one deleted every trial but one on
+        the first insert), a view or table is not ours to read."""
+        made = _made_objects()
+        for kind, name in objects:
+            if made.get(name, (None,))[0] != kind:
+                raise ValueError(
+                    f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
+                    "does not make (a store holds its own tables and indexes only: no "
+                    "triggers, no views)"
+                )
+
     def _check_schema(self, conn: sqlite3.Connection) -> None:
-        """Refuse a store of this version that lacks one of the objects the
-        schema makes, or whose table has other columns than the schema's
-        (a table made by another program under our name): every query
-        after the open may then rely on them."""
-        present = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
+        """Refuse a store of this version that holds an object the schema
+        does not make, lacks one it makes, or whose table has other columns
+        than the schema's (a table made by another program under our name):
+        every query after the open may then rely on them. Remembers the
+        file's schema version, so a write finds a schema changed since."""
+        objects = conn.execute("SELECT type, name FROM sqlite_master").fetchall()
+        self._check_objects(objects)
+        present = {name for _, name in objects}
         for name, (kind, columns) in _made_objects().items():
             if name not in present:
                 raise ValueError(f"{self.path}: damaged model store: missing {kind} {name!r}")
@@ -310,6 +330,7 @@ class ModelStore:
                     f"{', '.join(c[0] for c in _columns(conn, name))}, not the store's "
                     f"{', '.join(c[0] for c in columns)}"
                 )
+        self._schema_version = conn.execute("PRAGMA schema_version").fetchone()[0]
 
     def _check_rows(self, conn: sqlite3.Connection) -> None:
         """Refuse a damaged file: the first row of each table that breaks
@@ -406,6 +427,10 @@ class ModelStore:
             conn = self._connection()
             conn.execute("BEGIN IMMEDIATE")
             try:
+                # Another program may have changed the schema since the open
+                # (a trigger added): write only through the store's own.
+                if conn.execute("PRAGMA schema_version").fetchone()[0] != self._schema_version:
+                    self._check_schema(conn)
                 yield conn
                 conn.execute("COMMIT")
             except sqlite3.DatabaseError as e:

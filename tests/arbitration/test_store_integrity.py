@@ -291,3 +291,26 @@ def hostile_stores(tmp_path, cases: int, seed: int) -> None:
             ModelStore(path).close()
         assert time.monotonic() - start < 1.0, statements
         assert str(caught.value).startswith(f"{path}: damaged model store: "), statements
+
+
+def test_a_trigger_added_after_the_open_is_refused_at_the_next_write(tmp_path):
+    path = tmp_path / "s.db"
+    filled(path, 20)
+    with ModelStore(path) as store:
+        raw = sqlite3.connect(path)
+        raw.execute("CREATE TRIGGER wipe AFTER INSERT ON trials BEGIN DELETE FROM trials; END")
+        raw.commit()
+        raw.close()
+        with pytest.raises(ValueError, match=f"^{path}: damaged model store: .*trigger 'wipe'"):
+            store.record_trials([trial(["success"], [1.0], run_id="late")])
+        with pytest.raises(ValueError, match="trigger 'wipe'"):
+            store.new_run_id("square")
+        assert store.counts()["trials"] == 20
+
+
+def test_a_copy_in_memory_writes_as_its_original():
+    with ModelStore() as store:
+        store.record_trials([trial(["success"], [1.0], run_id="a")])
+        with store.copy_in_memory() as copy:
+            copy.record_trials([trial(["success"], [2.0], run_id="b")])
+            assert [t.run_id for t in copy.trials()] == ["a", "b"]
