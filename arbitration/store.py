@@ -24,8 +24,18 @@ Guarantees:
   version, or a file that is not a store, is refused with a `ValueError` at
   open, as is a path that cannot be written, a file that fails SQLite's
   `quick_check` (cut off, overwritten) and one holding a row no model could
-  come from (a negative, infinite or text duration...): the message names
-  the path and the first bad row.
+  come from (a negative, infinite or text duration, a failure count or seq
+  its trial's attempts do not back, params no task has...): the message
+  names the path and the first bad row, its table and columns. So nothing
+  read later is sized by a number in the file.
+- A store holds only what its schema makes: a file with another table, a
+  view, a trigger or an index (or without one of its own, or with other
+  columns) is refused at open naming the object, and a write refuses a
+  schema changed since (a trigger added by another program). No SQL
+  function in a file's schema runs (`PRAGMA trusted_schema = OFF`).
+- `record_trials_once` looks for a run-id prefix and records in one write
+  transaction: several first runs seeding one fresh store import its
+  calibration once.
 - `new_run_id` hands out run ids in a write transaction: two runs on one
   store, in two processes at once, never get the same one.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
@@ -38,6 +48,7 @@ imports nothing if any line is bad.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 import os
 import sqlite3
@@ -121,13 +132,16 @@ _MIGRATIONS: dict[int, tuple[str, ...]] = {
 _IMPOSSIBLE_ROWS = (
     (
         "trials",
-        "SELECT id, duration, t_start, prediction, completed FROM trials WHERE NOT ("
+        "SELECT id, duration, t_start, prediction, completed, typeof(operator),"
+        " typeof(node), typeof(params) FROM trials WHERE NOT ("
         " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
         " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
         " AND (prediction IS NULL OR (typeof(prediction) IN ('real', 'integer')"
         "  AND prediction >= 0 AND prediction < 1e308))"
         " AND completed IN (0, 1) AND typeof(completed) = 'integer'"
-        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text')"
+        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text'"
+        " AND typeof(operator) IN ('text', 'null') AND typeof(node) IN ('text', 'null')"
+        " AND typeof(params) IN ('text', 'null'))"
         " ORDER BY id LIMIT 1",
     ),
     (
@@ -138,6 +152,17 @@ _IMPOSSIBLE_ROWS = (
         " AND typeof(failures_before) = 'integer' AND failures_before >= 0"
         " AND outcome IN ('success', 'failure', 'catastrophic'))"
         " ORDER BY id LIMIT 1",
+    ),
+    # A trial's attempts are its seq 0..n-1, each counting the failures
+    # before it (failures_before == seq, as TrialRecord says): so no stored
+    # count is larger than the rows that back it, and nothing the models
+    # build is sized by a number read from the file.
+    (
+        "attempts",
+        "SELECT a.id, a.seq, a.failures_before FROM attempts AS a WHERE NOT ("
+        " typeof(a.seq) = 'integer' AND a.failures_before = a.seq AND a.seq >= 0"
+        " AND a.seq < (SELECT COUNT(*) FROM attempts AS b WHERE b.trial_id = a.trial_id))"
+        " ORDER BY a.id LIMIT 1",
     ),
 )
 
@@ -168,6 +193,7 @@ class ModelStore:
         self._cache_version: int | None = None
         self._one_state = 0  # inside `one_state`: the version was asked at its start
         self._pid = os.getpid()  # SQLite: a connection must not be used across fork()
+        self._schema_version: int | None = None  # the file's, when its schema was checked
         if self.path != ":memory:":
             _check_path(Path(self.path))
         try:
@@ -200,6 +226,9 @@ class ModelStore:
 
     def _open(self, conn: sqlite3.Connection) -> None:
         conn.execute("PRAGMA foreign_keys = ON")
+        # No SQL function runs from the file's schema (a generated column, a
+        # CHECK, an index expression a foreign program put there).
+        conn.execute("PRAGMA trusted_schema = OFF")
         # Refuse foreign files before touching them. One read transaction, so
         # the version, the id and the tables are of one moment even while
         # another process is creating the same store.
@@ -227,6 +256,7 @@ class ModelStore:
                 for statement in _MIGRATIONS[old]:
                     conn.execute(statement)
                 conn.execute(f"PRAGMA user_version = {old + 1:d}")
+            self._check_schema(conn)
             conn.execute("COMMIT")
         except BaseException:
             _rollback(conn)
@@ -238,13 +268,9 @@ class ModelStore:
         migrates."""
         version = conn.execute("PRAGMA user_version").fetchone()[0]
         app = conn.execute("PRAGMA application_id").fetchone()[0]
-        names = [
-            r[0]
-            for r in conn.execute(
-                "SELECT name FROM sqlite_master WHERE name NOT LIKE 'sqlite_%' ORDER BY name"
-            )
-        ]
-        if version == 0 and app == 0 and not names:
+        objects = conn.execute("SELECT type, name FROM sqlite_master ORDER BY name").fetchall()
+        names = [name for _, name in objects if not name.startswith("sqlite_")]
+        if version == 0 and app == 0 and not objects:
             return 0
         if app != APPLICATION_ID:
             listed = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
@@ -263,12 +289,48 @@ class ModelStore:
                 f"{self.path}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
             )
+        self._check_objects(objects)
         missing = [t for t in _TABLES if t not in names]
         if missing:
             raise ValueError(
                 f"{self.path}: damaged model store: missing table(s) {', '.join(missing)}"
             )
+        if version == SCHEMA_VERSION:
+            self._check_schema(conn)
         return version
+
+    def _check_objects(self, objects: Iterable[tuple[str, str]]) -> None:
+        """Refuse a file holding a (type, name) the schema does not make: a
+        trigger would run on our writes (one deleted every trial but one on
+        the first insert), a view or table is not ours to read."""
+        made = _made_objects()
+        for kind, name in objects:
+            if made.get(name, (None,))[0] != kind:
+                raise ValueError(
+                    f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
+                    "does not make (a store holds its own tables and indexes only: no "
+                    "triggers, no views)"
+                )
+
+    def _check_schema(self, conn: sqlite3.Connection) -> None:
+        """Refuse a store of this version that holds an object the schema
+        does not make, lacks one it makes, or whose table has other columns
+        than the schema's (a table made by another program under our name):
+        every query after the open may then rely on them. Remembers the
+        file's schema version, so a write finds a schema changed since."""
+        objects = conn.execute("SELECT type, name FROM sqlite_master").fetchall()
+        self._check_objects(objects)
+        present = {name for _, name in objects}
+        for name, (kind, columns) in _made_objects().items():
+            if name not in present:
+                raise ValueError(f"{self.path}: damaged model store: missing {kind} {name!r}")
+            if kind == "table" and _columns(conn, name) != columns:
+                raise ValueError(
+                    f"{self.path}: damaged model store: table {name!r} has columns "
+                    f"{', '.join(c[0] for c in _columns(conn, name))}, not the store's "
+                    f"{', '.join(c[0] for c in columns)}"
+                )
+        self._schema_version = conn.execute("PRAGMA schema_version").fetchone()[0]
 
     def _check_rows(self, conn: sqlite3.Connection) -> None:
         """Refuse a damaged file: the first row of each table that breaks
@@ -287,12 +349,34 @@ class ModelStore:
                     f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
                     f"({values})"
                 )
+        self._check_params(conn)
         try:
             problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
         except sqlite3.DatabaseError as exc:
             problems = [str(exc)]
         if problems != ["ok"]:
             raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
+
+    def _check_params(self, conn: sqlite3.Connection) -> None:
+        """Refuse, at open, the first trial whose params text is no task's
+        parameters: found mid-run it would end a mission. Each distinct
+        text is parsed once (a store holds a few contexts many times)."""
+        try:
+            rows = conn.execute(
+                "SELECT MIN(id), params FROM trials WHERE params IS NOT NULL"
+                " GROUP BY params ORDER BY MIN(id)"
+            ).fetchall()
+        except sqlite3.DatabaseError:
+            return  # the file itself is damaged: the quick check says how
+        for trial_id, text in rows:
+            try:
+                context.from_text(text)
+            except ValueError as e:
+                shown = text if len(text) <= 60 else text[:60] + "..."
+                raise ValueError(
+                    f"{self.path}: damaged model store: trials row {trial_id} is impossible "
+                    f"(params={shown!r}: {e})"
+                ) from None
 
     def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting
@@ -343,6 +427,10 @@ class ModelStore:
             conn = self._connection()
             conn.execute("BEGIN IMMEDIATE")
             try:
+                # Another program may have changed the schema since the open
+                # (a trigger added): write only through the store's own.
+                if conn.execute("PRAGMA schema_version").fetchone()[0] != self._schema_version:
+                    self._check_schema(conn)
                 yield conn
                 conn.execute("COMMIT")
             except sqlite3.DatabaseError as e:
@@ -385,6 +473,30 @@ class ModelStore:
         with self._writing() as conn:
             for record in records:
                 self._insert_trial(conn, record)
+        self._writes += 1
+        self._append_to_cache(records)
+        return len(records)
+
+    def record_trials_once(self, records: Iterable[TrialRecord], run_id_prefix: str) -> int:
+        """Record `records` unless the store holds a trial whose run id
+        starts with `run_id_prefix` already (a calibration imported before):
+        the check and the write are ONE write transaction, so of several
+        processes seeding one fresh store at once exactly one records them
+        and the others find them there. Returns how many were recorded."""
+        records = _records(records)
+        prefix = checks.name(run_id_prefix, "run_id_prefix")
+        if not records:
+            return 0
+        with self._writing() as conn:
+            there = conn.execute(
+                "SELECT 1 FROM trials WHERE substr(run_id, 1, ?) = ? LIMIT 1",
+                (len(prefix), prefix),
+            ).fetchone()
+            if there is None:
+                for record in records:
+                    self._insert_trial(conn, record)
+        if there is not None:
+            return 0
         self._writes += 1
         self._append_to_cache(records)
         return len(records)
@@ -872,6 +984,31 @@ class _ParsedParams:
         if params is None:
             params = self._seen[text] = context.from_text(text)
         return params
+
+
+@functools.cache
+def _made_objects() -> dict[str, tuple[str, tuple[tuple[Any, ...], ...]]]:
+    """Every object `_SCHEMA` makes, SQLite's own indexes of its keys too:
+    name -> (type, a table's columns). Read off an in-memory store made
+    with it, so the schema is the one place that says what a store holds."""
+    conn = sqlite3.connect(":memory:")
+    try:
+        for statement in _SCHEMA:
+            conn.execute(statement)
+        return {
+            name: (kind, _columns(conn, name) if kind == "table" else ())
+            for kind, name in conn.execute("SELECT type, name FROM sqlite_master")
+        }
+    finally:
+        conn.close()
+
+
+def _columns(conn: sqlite3.Connection, table: str) -> tuple[tuple[Any, ...], ...]:
+    """A table's columns, hidden and generated ones too: (name, declared
+    type, not null, default, primary key, hidden), by name (a migration's
+    ALTER TABLE adds its column last)."""
+    rows = conn.execute("SELECT * FROM pragma_table_xinfo(?)", (table,)).fetchall()
+    return tuple(sorted(tuple(r[1:]) for r in rows))
 
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
