@@ -19,6 +19,7 @@ from contextlib import suppress
 from pathlib import Path
 from typing import IO, Any
 
+from arbitration.files import not_regular, open_regular
 from arbitration.records import TrialRecord
 
 MAX_CHARS = 64 << 20  # characters; the square's calibration is 0.4 MB
@@ -75,6 +76,9 @@ def write_trials(records: Iterable[TrialRecord], target: str | os.PathLike[str] 
         # Written next to the target and renamed over it: a crash leaves
         # the old file or the new one, never half of it.
         final = Path(target)
+        kind = not_regular(final)
+        if kind:  # the rename would replace a FIFO or a device node with the data
+            raise ValueError(f"{final}: {kind}: refusing to replace it")
         partial = final.with_name(f".{final.name}.{os.getpid()}.partial")
         try:
             with open(partial, "w", encoding="utf-8", newline="\n") as f:
@@ -102,7 +106,7 @@ def _read_lines(source: str | os.PathLike[str] | IO[str]) -> tuple[str, list[str
     if isinstance(source, (str, os.PathLike)):
         name = os.fspath(source)
         try:
-            with open(source, encoding="utf-8") as f:
+            with open_regular(source, "r", encoding="utf-8") as f:
                 text = f.read(MAX_CHARS + 1)
         except OSError as e:
             raise ValueError(f"{name}: cannot read: {e.strerror}") from None

@@ -50,6 +50,7 @@ from typing import IO, Any, TypeVar, cast
 
 from arbitration import calibration, checks, context
 from arbitration.context import Params
+from arbitration.files import not_regular
 from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
@@ -896,8 +897,9 @@ def _rollback(conn: sqlite3.Connection) -> None:
 
 def _check_path(path: Path) -> None:
     """Refuse, at open, a path the store could not be written at."""
-    if path.is_dir():
-        raise ValueError(f"{path}: is a directory, not a store file")
+    kind = not_regular(path)
+    if kind:  # a FIFO would block SQLite's open, a device be written to
+        raise ValueError(f"{path}: {kind}, not a store file")
     parent = path.parent
     if not parent.exists():
         raise ValueError(f"{path}: the directory {parent} does not exist")

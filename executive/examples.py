@@ -78,14 +78,20 @@ def copy_examples(destination: str) -> list[Path]:
     written, if any of them is there already. Returns the paths written."""
     target = Path(destination)
     files = bundled_files()
-    present = [str(target / f) for f in files if (target / f).exists()]
+    # a file (or a FIFO, a device) where a folder goes is refused as one present
+    folders = {target} | {(target / f).parent for f in files}
+    present = [str(p) for p in sorted(folders) if p.exists() and not p.is_dir()]
+    present += [str(target / f) for f in files if os.path.lexists(target / f)]
     if present:
         raise BadInput(f"would overwrite {', '.join(present)}: remove them or copy elsewhere")
     written = []
-    for relative in files:
-        (target / relative).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(bundled_dir() / relative, target / relative)
-        written.append(target / relative)
+    try:
+        for relative in files:
+            (target / relative).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(bundled_dir() / relative, target / relative)
+            written.append(target / relative)
+    except OSError as exc:  # a folder not writable, a full disk
+        raise BadInput(f"{exc.filename or destination}: cannot write: {exc.strerror}") from None
     return written
 
 

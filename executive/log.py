@@ -15,6 +15,7 @@ import os
 from dataclasses import dataclass, field
 from typing import TypeVar
 
+from arbitration.files import open_regular
 from trees.events import (
     AttemptEvent,
     DecisionEvent,
@@ -100,7 +101,7 @@ def read_log(path: str) -> LogContents:
     file cannot be read or does not start with a header."""
     contents = LogContents(path)
     try:
-        handle = open(path, "rb")  # noqa: SIM115 (closed below)
+        handle = open_regular(path, "rb")  # closed below
     except OSError as exc:
         raise ValueError(f"{path}: cannot read the log: {exc.strerror}") from None
     shape = _Shape()
@@ -210,6 +211,10 @@ class _Shape:
         return None
 
     def header(self, event: HeaderEvent) -> str | None:
+        for key in ("mission", "mission_file", "policy", "operator", "run_id"):
+            # a reader opens mission_file: an integer there is a file descriptor to open()
+            if not isinstance(getattr(event, key), str):
+                return f"the header's {key} is not a string"
         if not isinstance(event.tree, list):
             return "the header's tree is not a list of nodes"
         for i, node in enumerate(event.tree):

@@ -3,14 +3,22 @@
 data, an operator profile file), and never an existing file that is not of
 the kind written there (`--log s.db` would otherwise turn a store into a
 log). Every refusal is a BadInput naming both paths; nothing is written.
+
+The one rule for an output path, whatever the command: a file is written
+only over a regular file (of its own kind) or nothing, never over a FIFO,
+a device or a folder (`check_output`); a folder output only into nothing, an
+empty folder or a folder of its own kind (`check_output_folder`). Inputs
+are opened by `arbitration.files.open_regular`, by the same rule.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import stat
 from collections.abc import Callable, Mapping
 
+from arbitration.files import kind_of, not_regular, open_regular
 from executive.errors import BadInput
 
 SIDE_FILES = ("", "-wal", "-shm", "-journal")  # what an SQLite file at PATH keeps beside it
@@ -33,7 +41,14 @@ def check_output(
 ) -> None:
     """Refuse to write `what` at `path` if it is one of `inputs` (name ->
     path; a store's side files count too), or if it exists, is not empty
-    and `is_own_kind(path)` says it holds something else."""
+    and `is_own_kind(path)` says it holds something else; and always if it
+    names a folder or anything but a regular file (a FIFO would block the
+    write, a device be written to, or replaced by a write-then-rename)."""
+    if path.endswith(("/", os.sep)):
+        raise BadInput(f"{path}: names a folder: the {what} is a file (give its name)")
+    kind = not_regular(path)
+    if kind:
+        raise BadInput(f"{path}: {kind}: refusing to write the {what} there (choose another path)")
     for name, used in inputs.items():
         if not used or used == ":memory:":
             continue
@@ -53,13 +68,41 @@ def check_output(
         )
 
 
+def check_output_folder(path: str, what: str, marker: str, ignored: tuple[str, ...] = ()) -> None:
+    """Refuse to write `what` into the folder `path` unless it is not there
+    yet, is empty (but for `ignored` names), or is recognisably one of its
+    own kind (it holds `marker`): a folder of the user's would otherwise
+    have its files of the same names replaced."""
+    if not os.path.lexists(path):
+        return
+    if not os.path.isdir(path):
+        try:
+            mode = os.stat(path).st_mode
+        except OSError:  # a link to nothing
+            mode = 0
+        kind = "a file" if stat.S_ISREG(mode) else kind_of(mode)
+        raise BadInput(f"{path}: {kind}, not a folder: refusing to write the {what} there")
+    if os.path.isfile(os.path.join(path, marker)):
+        return
+    try:
+        names = [n for n in os.listdir(path) if n not in ignored]
+    except OSError as exc:
+        raise BadInput(f"{path}: cannot read the folder: {exc.strerror}") from None
+    if names:
+        raise BadInput(
+            f"{path}: a folder that is not a {what} (it has no {marker}, and holds "
+            f"{len(names)} other entr{'y' if len(names) == 1 else 'ies'}): refusing to write "
+            "into it (choose a new or empty folder)"
+        )
+
+
 def first_line_has(keys: tuple[str, ...]) -> Callable[[str], bool]:
     """A kind test for JSON lines: the first line is an object with `keys`
     (a calibration file's trial, say, not a run log's header)."""
 
     def test(path: str) -> bool:
         try:
-            with open(path, "rb") as handle:
+            with open_regular(path, "rb") as handle:
                 line = handle.readline(1 << 20)
             obj = json.loads(line)
         except (OSError, ValueError):
@@ -74,7 +117,7 @@ def starts_with(prefix: bytes) -> Callable[[str], bool]:
 
     def test(path: str) -> bool:
         try:
-            with open(path, "rb") as handle:
+            with open_regular(path, "rb") as handle:
                 return handle.read(len(prefix)) == prefix
         except OSError:
             return False

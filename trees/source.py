@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
+from arbitration.files import open_regular
 from trees.errors import MissionError, SourceError
 
 MAX_BYTES = 1 << 20  # a file larger than 1 MiB is refused unread
@@ -161,7 +162,7 @@ def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission")
     the source in messages); `what` the file holds names it in messages."""
     if text is None:
         try:
-            with open(path, "rb") as handle:
+            with open_regular(path, "rb") as handle:
                 raw = handle.read(MAX_BYTES + 1)
         except OSError as exc:
             raise MissionError([SourceError(path, 1, 1, f"cannot read: {exc.strerror}")]) from None

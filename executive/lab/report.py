@@ -61,6 +61,7 @@ import numpy as np
 from scipy import stats
 
 from arbitration.cost import Prices
+from arbitration.files import open_regular
 from executive.lab.sweep import RUNS_FILE, SPEC_FILE, SweepSpec, read_rows, unit_key
 from trees.events import plain
 
@@ -612,7 +613,7 @@ def plot_vs_reference(summary: dict, path: str) -> None:
 
 def spec_of(out: str) -> SweepSpec:
     """The SweepSpec a sweep folder was run with (its sweep.json)."""
-    with open(os.path.join(out, SPEC_FILE), encoding="utf-8") as f:
+    with open_regular(os.path.join(out, SPEC_FILE), "r", encoding="utf-8") as f:
         saved = json.load(f)
     names = {f.name for f in dataclasses.fields(SweepSpec)}
     fields = {k: v for k, v in saved.items() if k in names}

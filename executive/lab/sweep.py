@@ -24,6 +24,8 @@ has limits (`MAX_RUNS`, `MAX_CAMPAIGN`, `MAX_MISSIONS`), named when refused.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import fcntl
 import hashlib
 import json
 import math
@@ -36,8 +38,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from arbitration.files import open_regular
 from executive import argtypes
 from executive.errors import EXIT_FAILED, EXIT_OK, BadInput
+from executive.outputs import check_output_folder
 
 if TYPE_CHECKING:
     from arbitration.records import TrialRecord
@@ -48,6 +52,7 @@ if TYPE_CHECKING:
 
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
+LOCK_FILE = ".sweep.lock"  # held (flock) by the driver writing the folder
 # What must agree for --resume to extend an existing sweep. The mission is
 # pinned by its content, not its path, so a sweep resumes in another checkout.
 PINNED = ("mission_sha256", "seed", "campaign")
@@ -263,7 +268,7 @@ def _rows(path: str) -> tuple[list[dict], int]:
     rows: list[dict] = []
     if not os.path.exists(path):
         return rows, 0
-    with open(path, "rb") as f:
+    with open_regular(path, "rb") as f:
         number = 0
         while True:
             raw = f.readline(MAX_ROW_BYTES + 1)
@@ -312,7 +317,7 @@ def _repair(path: str, spec: SweepSpec) -> set[tuple[int, str, str]]:
             f"{exc}: read up to here; the file as it was is kept as {kept_aside}",
             file=sys.stderr,
         )
-    with open(path, "rb") as f:
+    with open_regular(path, "rb") as f:
         total = sum(1 for _ in f)
     missions: dict[tuple, set[int]] = {}
     for row in rows:
@@ -335,7 +340,7 @@ def _keep_aside(path: str) -> str:
     while os.path.exists(target):
         n += 1
         target = f"{path}.damaged.{n}"
-    with open(path, "rb") as source, open(target, "xb") as copy:
+    with open_regular(path, "rb") as source, open(target, "xb") as copy:
         copy.write(source.read())
     return target
 
@@ -354,7 +359,7 @@ def _write_atomically(path: str, text: str) -> None:
 def _read_spec(path: str) -> dict:
     """The sweep.json of an earlier sweep; BadInput where it is damaged."""
     try:
-        with open(path, "rb") as f:
+        with open_regular(path, "rb") as f:
             raw = f.read(MAX_ROW_BYTES + 1)
     except OSError as exc:
         raise BadInput(f"{path}: cannot read: {exc.strerror}") from None
@@ -373,14 +378,48 @@ def _read_spec(path: str) -> dict:
     return before
 
 
-def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str]]:
-    """Create or check `out`; return the units still to run."""
+def make_folder(out: str) -> None:
+    """Create `out`, or check that it is a sweep's (or empty): the sweep
+    writes summary.json, runs.csv and plots there, over files of the same
+    names, so a folder of the user's is refused (as `run --log` refuses a
+    file that is not a log)."""
+    check_output_folder(out, "sweep folder", SPEC_FILE, ignored=(LOCK_FILE,))
     try:
         os.makedirs(out, exist_ok=True)
     except OSError as exc:
         raise BadInput(f"{out}: cannot create the output folder: {exc.strerror}") from None
     if not os.access(out, os.W_OK):
         raise BadInput(f"{out}: cannot write there")
+
+
+@contextlib.contextmanager
+def folder_lock(out: str) -> Iterator[None]:
+    """Make `out` (`make_folder`) and hold an exclusive lock on it while in
+    this: a second driver on the same folder would run every unit again and
+    append its rows beside the first's, so it refuses at once. The lock is
+    the kernel's (flock): it goes with the process, kill -9 included."""
+    make_folder(out)
+    path = os.path.join(out, LOCK_FILE)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as exc:
+        raise BadInput(f"{path}: cannot open the sweep's lock: {exc.strerror}") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise BadInput(
+                f"{out}: another sweep is writing to this folder: wait for it to end, "
+                "or choose another --out"
+            ) from None
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str]]:
+    """Create or check `out`; return the units still to run."""
+    make_folder(out)
     runs_path, spec_path = os.path.join(out, RUNS_FILE), os.path.join(out, SPEC_FILE)
     existing = os.path.exists(runs_path) and os.path.getsize(runs_path) > 0
     if existing and not resume:
@@ -404,7 +443,7 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
 
 
 def _sha256(path: str) -> str:
-    with open(path, "rb") as f:
+    with open_regular(path, "rb") as f:
         return hashlib.sha256(f.read()).hexdigest()
 
 
@@ -540,23 +579,24 @@ def command(args: argparse.Namespace) -> int:
 
     from executive.run import RunCrashed
 
-    engine = make_engine(args.engine, args.workers, args.scheduler)
-    try:
-        counts = execute(spec, args.out, engine, resume=args.resume, chunk=args.chunk,
-                         progress=progress)  # fmt: skip
-    except BaseException as exc:
-        engine.abort()
-        if not args.quiet and lines.terminal:
-            print(file=sys.stderr)
-        if isinstance(exc, RunCrashed):
-            if exc.bad_input:
-                raise BadInput(str(exc)) from None
-            kept = f"the units finished before it are in {args.out}/ (--resume runs the rest)"
-            print(f"executive sweep: {exc}; {kept}", file=sys.stderr)
-            return EXIT_FAILED
-        raise
-    engine.close()
-    summary = report.write_outputs(spec, args.out, plots=not args.no_plots)
+    with folder_lock(args.out):  # for the driver's life: the units and the summary
+        engine = make_engine(args.engine, args.workers, args.scheduler)
+        try:
+            counts = execute(spec, args.out, engine, resume=args.resume, chunk=args.chunk,
+                             progress=progress)  # fmt: skip
+        except BaseException as exc:
+            engine.abort()
+            if not args.quiet and lines.terminal:
+                print(file=sys.stderr)
+            if isinstance(exc, RunCrashed):
+                if exc.bad_input:
+                    raise BadInput(str(exc)) from None
+                kept = f"the units finished before it are in {args.out}/ (--resume runs the rest)"
+                print(f"executive sweep: {exc}; {kept}", file=sys.stderr)
+                return EXIT_FAILED
+            raise
+        engine.close()
+        summary = report.write_outputs(spec, args.out, plots=not args.no_plots)
     print(report.table_text(summary))
     print(
         f"\n{counts['ran']} units run, {counts['skipped']} already done "
