@@ -68,11 +68,13 @@ def check_output(
         )
 
 
-def check_output_folder(path: str, what: str, marker: str, ignored: tuple[str, ...] = ()) -> None:
+def check_output_folder(
+    path: str, what: str, markers: tuple[str, ...], ignored: tuple[str, ...] = ()
+) -> None:
     """Refuse to write `what` into the folder `path` unless it is not there
     yet, is empty (but for `ignored` names), or is recognisably one of its
-    own kind (it holds `marker`): a folder of the user's would otherwise
-    have its files of the same names replaced."""
+    own kind (it holds a file named one of `markers`): a folder of the
+    user's would otherwise have its files of the same names replaced."""
     if not os.path.lexists(path):
         return
     if not os.path.isdir(path):
@@ -82,7 +84,7 @@ def check_output_folder(path: str, what: str, marker: str, ignored: tuple[str, .
             mode = 0
         kind = "a file" if stat.S_ISREG(mode) else kind_of(mode)
         raise BadInput(f"{path}: {kind}, not a folder: refusing to write the {what} there")
-    if os.path.isfile(os.path.join(path, marker)):
+    if any(os.path.isfile(os.path.join(path, m)) for m in markers):
         return
     try:
         names = [n for n in os.listdir(path) if n not in ignored]
@@ -90,7 +92,7 @@ def check_output_folder(path: str, what: str, marker: str, ignored: tuple[str, .
         raise BadInput(f"{path}: cannot read the folder: {exc.strerror}") from None
     if names:
         raise BadInput(
-            f"{path}: a folder that is not a {what} (it has no {marker}, and holds "
+            f"{path}: a folder that is not a {what} (it has no {' or '.join(markers)}, and holds "
             f"{len(names)} other entr{'y' if len(names) == 1 else 'ies'}): refusing to write "
             "into it (choose a new or empty folder)"
         )

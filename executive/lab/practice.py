@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from arbitration.families import FAMILIES
+from arbitration.files import open_regular
 from arbitration.learning import predict
 from arbitration.lookahead import TrialTimeModel
 from executive.errors import BadInput
@@ -103,7 +104,7 @@ def load_practice(path: str) -> PracticeData:
     """The CSV at `path`; BadInput if it cannot be read, MissionError with
     every located problem if it is not practice data."""
     try:
-        with open(path, "rb") as f:
+        with open_regular(path, "rb") as f:
             raw = f.read()
     except FileNotFoundError:
         raise BadInput(f"{path}: no such file") from None

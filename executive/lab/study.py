@@ -252,9 +252,10 @@ def command(args: argparse.Namespace) -> int:
         raise BadInput(f"--operators must be at least 1, got {operators}")
     if trials < START + 2:
         raise BadInput(f"--trials must be at least {START + 2}, got {trials}")
+    if args.out:
+        _make_folder(args.out)  # checked before the study's minutes of work
     result = run_study(operators, trials, 0 if args.seed is None else args.seed)
     if args.out:
-        _make_folder(args.out)
         with open(os.path.join(args.out, "study.json"), "w", encoding="utf-8") as f:
             json.dump(result, f, indent=1)
         plot_by_trial(result, os.path.join(args.out, "learning_error.png"))
@@ -269,9 +270,11 @@ def _practice_command(args: argparse.Namespace) -> int:
     simulated = [f"--{n}" for n in ("operators", "trials", "seed") if getattr(args, n) is not None]
     if simulated:
         raise BadInput(f"{', '.join(simulated)}: for simulated operators, not with --dataset")
-    result = practice.run_practice_study(practice.load_practice(args.dataset))
+    dataset = practice.load_practice(args.dataset)
     if args.out:
         _make_folder(args.out)
+    result = practice.run_practice_study(dataset)
+    if args.out:
         with open(os.path.join(args.out, "real.json"), "w", encoding="utf-8") as f:
             json.dump(result, f, indent=1)
     print(json.dumps(result) if args.json else practice.text(result))
@@ -279,6 +282,13 @@ def _practice_command(args: argparse.Namespace) -> int:
 
 
 def _make_folder(path: str) -> None:
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise BadInput(f"--out {path}: a file is there, not a folder")
-    os.makedirs(path, exist_ok=True)
+    """The study writes study.json, real.json and a plot into `path`: a
+    new folder, an empty one or an earlier study's (the one rule of
+    executive.outputs), never a folder of the user's."""
+    from executive.outputs import check_output_folder
+
+    check_output_folder(path, "study folder", ("study.json", "real.json"))
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"{path}: cannot create the output folder: {exc.strerror}") from None

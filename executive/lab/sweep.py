@@ -383,7 +383,7 @@ def make_folder(out: str) -> None:
     writes summary.json, runs.csv and plots there, over files of the same
     names, so a folder of the user's is refused (as `run --log` refuses a
     file that is not a log)."""
-    check_output_folder(out, "sweep folder", SPEC_FILE, ignored=(LOCK_FILE,))
+    check_output_folder(out, "sweep folder", (SPEC_FILE, RUNS_FILE), ignored=(LOCK_FILE,))
     try:
         os.makedirs(out, exist_ok=True)
     except OSError as exc:

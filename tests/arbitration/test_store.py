@@ -570,7 +570,7 @@ def test_bad_store_arguments_raise_value_errors():
 def test_unusable_paths_are_refused_at_open(tmp_path):
     with pytest.raises(ValueError, match=r"missing.*does not exist"):
         ModelStore(tmp_path / "missing" / "store.db")
-    with pytest.raises(ValueError, match="is a directory"):
+    with pytest.raises(ValueError, match="a folder, not a regular file"):
         ModelStore(tmp_path)
     (tmp_path / "plain").write_text("x")
     with pytest.raises(ValueError, match="is not a directory"):

@@ -5,13 +5,17 @@ counts and times, a full disk, and damaged logs read up to the damage."""
 
 from __future__ import annotations
 
+import errno
+import io
 import json
+import os
 import random
 import shutil
 from pathlib import Path
 
 import pytest
 
+import executive.log
 from executive import inspection
 from executive.cli import main
 from executive.log import MAX_TREE_DEPTH, read_log
@@ -90,11 +94,20 @@ def test_calibrate_never_writes_over_a_run_log(workdir, good_log, capsys):
     assert "is not a calibration file" in capsys.readouterr().err
 
 
-def test_a_full_disk_is_bad_input_not_a_traceback(capsys):
-    if not Path("/dev/full").exists():
-        pytest.skip("no /dev/full on this system")
-    assert main(["run", str(SQUARE), "--log", "/dev/full"]) == 2
-    assert "/dev/full: cannot write the log: No space left on device" in capsys.readouterr().err
+class FullDisk(io.StringIO):
+    """A log file on a full disk: every write fails as the kernel's does."""
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_a_full_disk_is_bad_input_not_a_traceback(tmp_path, monkeypatch, capsys):
+    # /dev/full once stood in for a full disk; a device is no log now (the
+    # one rule of executive.outputs), so the log's file is made to fail
+    log = tmp_path / "run.jsonl"
+    monkeypatch.setattr(executive.log, "open", lambda *a, **k: FullDisk(), raising=False)
+    assert main(["run", str(SQUARE), "--log", str(log)]) == 2
+    assert f"{log}: cannot write the log: No space left on device" in capsys.readouterr().err
 
 
 # -- how a run ends ------------------------------------------------------------

@@ -187,3 +187,23 @@ def test_a_second_driver_on_one_folder_refuses(tmp_path, capsys):
     assert main([*SWEEP, "--out", str(out)]) == 0
     assert (out / "sweep.json").is_file()
     shutil.rmtree(out)
+
+
+# -- study folders and data sets --------------------------------------------------
+
+
+def test_a_study_never_writes_into_a_folder_of_the_users(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "learning_error.png").write_bytes(b"my plot")
+    argv = ["study", "--operators", "2", "--trials", "6", "--out", str(mine)]
+    assert main(argv) == 2
+    assert f"{mine}: a folder that is not a study folder" in capsys.readouterr().err
+    assert (mine / "learning_error.png").read_bytes() == b"my plot"
+
+
+@pytest.mark.slow
+def test_a_fifo_as_the_practice_data_is_refused_not_waited_on(fifo, tmp_path):
+    study = cli("study", "--dataset", str(fifo), cwd=tmp_path)
+    assert study.returncode == 2, study.stderr
+    assert f"{fifo}: cannot be read (a FIFO, not a regular file" in study.stderr

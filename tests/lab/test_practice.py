@@ -117,7 +117,7 @@ def test_a_malformed_row_exits_2_with_its_location_and_no_traceback(tmp_path, ca
     assert main(["study", "--dataset", path, "--trials", "5"]) == 2
     assert "--trials: for simulated operators, not with --dataset" in capsys.readouterr().err
     assert main(["study", "--dataset", str(CSV), "--out", path]) == 2
-    assert f"--out {path}: a file is there, not a folder" in capsys.readouterr().err
+    assert f"{path}: a file, not a folder: refusing to write" in capsys.readouterr().err
 
 
 # -- the predictors ----------------------------------------------------------------
