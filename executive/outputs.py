@@ -69,12 +69,18 @@ def check_output(
 
 
 def check_output_folder(
-    path: str, what: str, markers: tuple[str, ...], ignored: tuple[str, ...] = ()
+    path: str,
+    what: str,
+    markers: tuple[str, ...],
+    ignored: tuple[str, ...] = (),
+    writes: tuple[str, ...] = (),
 ) -> None:
     """Refuse to write `what` into the folder `path` unless it is not there
     yet, is empty (but for `ignored` names), or is recognisably one of its
     own kind (it holds a file named one of `markers`): a folder of the
-    user's would otherwise have its files of the same names replaced."""
+    user's would otherwise have its files of the same names replaced. In
+    a folder of its own kind, each of the files it `writes` (and `markers`)
+    must be a regular file or nothing, as `check_output` asks of a file."""
     if not os.path.lexists(path):
         return
     if not os.path.isdir(path):
@@ -85,6 +91,8 @@ def check_output_folder(
         kind = "a file" if stat.S_ISREG(mode) else kind_of(mode)
         raise BadInput(f"{path}: {kind}, not a folder: refusing to write the {what} there")
     if any(os.path.isfile(os.path.join(path, m)) for m in markers):
+        for name in dict.fromkeys(markers + writes):
+            check_output(os.path.join(path, name), f"{what}'s {name}", {})
         return
     try:
         names = [n for n in os.listdir(path) if n not in ignored]

@@ -18,6 +18,8 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any
 
+from arbitration.files import open_regular
+
 # SEXP types of R's serialize.c that a data frame is made of
 NIL, SYMBOL, PAIRLIST, CHAR, LOGICAL, INTEGER, REAL, STRING, LIST = 0, 1, 2, 9, 10, 13, 14, 16, 19
 REF, NIL_VALUE = 255, 254
@@ -40,7 +42,7 @@ class RObject:
 
 def read_rda(path: str) -> dict[str, RObject]:
     """The objects of an .rda file by name."""
-    with open(path, "rb") as f:
+    with open_regular(path, "rb") as f:
         raw = f.read()
     data = _decompress(raw)
     if not data.startswith(b"RDX2\nX\n"):

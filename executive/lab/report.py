@@ -62,7 +62,17 @@ from scipy import stats
 
 from arbitration.cost import Prices
 from arbitration.files import open_regular
-from executive.lab.sweep import RUNS_FILE, SPEC_FILE, SweepSpec, read_rows, unit_key
+from executive.lab.sweep import (
+    CSV_FILE,
+    REFERENCE_PLOT,
+    RUNS_FILE,
+    SPEC_FILE,
+    SUMMARY_FILE,
+    TIME_PLOT,
+    SweepSpec,
+    read_rows,
+    unit_key,
+)
 from trees.events import plain
 
 CONFIDENCE = 0.95
@@ -382,10 +392,10 @@ def write_outputs(
     rows = load(spec, out)
     prices = prices or mission_prices(spec.mission)
     summary = summarize(spec, rows, prices)
-    with open(os.path.join(out, "summary.json"), "w", encoding="utf-8") as f:
+    with open(os.path.join(out, SUMMARY_FILE), "w", encoding="utf-8") as f:
         json.dump(plain(summary), f, indent=1)
         f.write("\n")
-    with open(os.path.join(out, "runs.csv"), "w", encoding="utf-8", newline="") as f:
+    with open(os.path.join(out, CSV_FILE), "w", encoding="utf-8", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(
@@ -394,9 +404,9 @@ def write_outputs(
             for r in rows
         )  # fmt: skip
     if plots and rows:
-        plot_times(summary, os.path.join(out, "mission_time.png"))
+        plot_times(summary, os.path.join(out, TIME_PLOT))
         if summary["vs_reference_by_position"]:
-            plot_vs_reference(summary, os.path.join(out, "vs_reference_by_position.png"))
+            plot_vs_reference(summary, os.path.join(out, REFERENCE_PLOT))
     return summary
 
 

@@ -53,6 +53,9 @@ if TYPE_CHECKING:
 RUNS_FILE = "runs.jsonl"
 SPEC_FILE = "sweep.json"
 LOCK_FILE = ".sweep.lock"  # held (flock) by the driver writing the folder
+SUMMARY_FILE, CSV_FILE = "summary.json", "runs.csv"  # written by executive.lab.report
+TIME_PLOT, REFERENCE_PLOT = "mission_time.png", "vs_reference_by_position.png"
+WRITTEN = (SPEC_FILE, RUNS_FILE, SUMMARY_FILE, CSV_FILE, TIME_PLOT, REFERENCE_PLOT)
 # What must agree for --resume to extend an existing sweep. The mission is
 # pinned by its content, not its path, so a sweep resumes in another checkout.
 PINNED = ("mission_sha256", "seed", "campaign")
@@ -383,7 +386,9 @@ def make_folder(out: str) -> None:
     writes summary.json, runs.csv and plots there, over files of the same
     names, so a folder of the user's is refused (as `run --log` refuses a
     file that is not a log)."""
-    check_output_folder(out, "sweep folder", (SPEC_FILE, RUNS_FILE), ignored=(LOCK_FILE,))
+    check_output_folder(
+        out, "sweep folder", (SPEC_FILE, RUNS_FILE), ignored=(LOCK_FILE,), writes=WRITTEN
+    )
     try:
         os.makedirs(out, exist_ok=True)
     except OSError as exc:

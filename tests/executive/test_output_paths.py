@@ -207,3 +207,23 @@ def test_a_fifo_as_the_practice_data_is_refused_not_waited_on(fifo, tmp_path):
     study = cli("study", "--dataset", str(fifo), cwd=tmp_path)
     assert study.returncode == 2, study.stderr
     assert f"{fifo}: cannot be read (a FIFO, not a regular file" in study.stderr
+
+
+@pytest.mark.parametrize("name", ["runs.jsonl", "summary.json"])
+def test_a_fifo_inside_a_sweep_folder_is_refused_before_any_run(tmp_path, name, capsys):
+    """The folder is a sweep's (its sweep.json), but a file it writes there
+    is a FIFO: appending runs or writing the summary would block."""
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "sweep.json").write_text("{}\n")
+    os.mkfifo(out / name)
+    assert main([*SWEEP, "--out", str(out), "--resume"]) == 2
+    assert f"{out / name}: a FIFO, not a regular file" in capsys.readouterr().err
+    assert sorted(os.listdir(out)) == sorted(["sweep.json", name])
+
+
+@pytest.mark.slow
+def test_a_fifo_as_the_store_is_refused_not_waited_on(fifo, tmp_path):
+    run = cli("run", str(SQUARE), "--store", str(fifo), cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    assert f"{fifo}: a FIFO, not a regular file, not a store file" in run.stderr
