@@ -27,17 +27,18 @@ def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
     if runs < 1:
         raise BadInput(f"--runs must be at least 1, got {runs}")
     plan = load_plan(mission, need_calibration=False)
-    directory = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
-        raise BadInput(f"{out}: cannot write there")
     # The data is written aside and renamed into place (export_jsonl), over
-    # nothing the command reads and over no file of another kind.
+    # nothing the command reads, over no file of another kind and never over
+    # a FIFO or a device (what is there is said first, the folder's rights next).
     check_output(
         out,
         "calibration file",
         {"mission": plan.path, "operator profile": default_profiles()},
         is_own_kind=first_line_has(("skill", "attempts")),  # a trial, not a run log
     )
+    directory = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
+        raise BadInput(f"{out}: cannot write there")
     statuses: dict[str, int] = {}
     with open_store(None, plan, calibrate=False) as store:
         for i in range(runs):
