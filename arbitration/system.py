@@ -299,19 +299,20 @@ class SystemModel:
         return value
 
 
+MAX_FAILURES = 10_000
+"""The most failures before an attempt that a model is built for. Recorded
+data stays below a mission's attempt limit (1,000 at most); hand-made data
+may leave gaps (a group borrows from its neighbour), so the bound is on the
+count itself, not on how many attempts hold it."""
+
+
 def _check_size(tallies: dict[int, _Tally]) -> None:
     """A model has groups 0..d+1 and Eq 6 weighs d+2 plans: refuse a
-    failure count above the number of attempts, so that the model is sized
-    by its data, never by a number in it. Recorded trials always pass (an
-    attempt after i failures follows i attempts of its trial); a huge count
-    from a damaged or hostile store (2^63-1) would otherwise be a list and
-    a loop of that size."""
+    failure count past MAX_FAILURES, so that a huge count from a damaged or
+    hostile store (2^63-1) is refused, never a list and a loop of that size."""
     d = max(tallies)
-    attempts = sum(t.attempts for t in tallies.values())
-    if d > attempts:
-        raise ValueError(
-            f"failures_before must be at most the number of attempts ({attempts}), got {d}"
-        )
+    if d > MAX_FAILURES:
+        raise ValueError(f"failures_before must be at most {MAX_FAILURES:,}, got {d}")
 
 
 def _arranged(stats: dict[int, GroupStats]) -> tuple[GroupStats, ...]:

@@ -332,10 +332,12 @@ def test_the_plans_as_lines_give_eq_6_at_every_operator_time(failures):
 
 def test_a_failure_count_beyond_the_data_is_refused_not_built():
     # 2^63-1 from a hostile store: a model of that many groups would never
-    # be built; the model is sized by its attempts, not by a number in one.
+    # be built; sparse hand-made data within the bound still borrows.
     huge = 2**63 - 1
-    with pytest.raises(ValueError, match="failures_before must be at most the number of attempts"):
+    with pytest.raises(ValueError, match="failures_before must be at most 10,000"):
         SystemModel.from_attempts([Attempt(0, False, 5), Attempt(huge, True, 9)])
+    sparse = SystemModel.from_attempts([Attempt(0, False, 5), Attempt(3, True, 9)])
+    assert sparse.d == 3 and sparse.groups[1] == sparse.groups[0]
     grown = SystemModel.from_attempts([Attempt(0, False, 5)])
     with pytest.raises(ValueError, match=f"got {huge}"):
         grown.with_attempts([Attempt(huge, True, 9)])
