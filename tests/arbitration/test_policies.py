@@ -115,7 +115,7 @@ attempts_st = st.lists(
     st.builds(Attempt, failures_before=st.integers(0, 4), success=st.booleans(),
               duration=st.floats(0.1, 200, allow_nan=False)),
     min_size=1, max_size=30,
-).filter(lambda xs: max(a.failures_before for a in xs) <= len(xs))  # a model's data  # fmt: skip
+)  # fmt: skip
 
 
 @given(attempts_st, st.lists(st.floats(1, 400), max_size=20), st.integers(0, 4),

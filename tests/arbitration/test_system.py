@@ -115,11 +115,6 @@ def test_bad_input():
 # --- properties, against an independent transcription of Eq 2 ---------------
 
 
-def within_the_data(attempts) -> bool:
-    """A model's failure counts are at most its number of attempts."""
-    return max(a.failures_before for a in attempts) <= len(attempts)
-
-
 attempts_st = st.lists(
     st.builds(
         Attempt,
@@ -129,7 +124,7 @@ attempts_st = st.lists(
     ),
     min_size=1,
     max_size=40,
-).filter(within_the_data)
+)
 
 
 def reference_plan(attempts, f, h, human_time):
@@ -195,7 +190,7 @@ ATTEMPTS = st.lists(
     ),
     min_size=1,
     max_size=40,
-).filter(within_the_data)
+)
 
 
 @given(ATTEMPTS, ATTEMPTS)
@@ -249,8 +244,7 @@ def test_no_virtual_attempts_is_the_context_alone():
 def test_a_context_s_model_refuses_what_it_cannot_read():
     skill = SystemModel.from_attempts(CONTEXT)
     with pytest.raises(ValueError, match="after 2 failures and the skill none"):
-        gap = SystemModel.from_attempts([Attempt(0, False, 1), Attempt(2, True, 1)])
-        SystemModel.for_context(gap, skill)
+        SystemModel.for_context(SystemModel.from_attempts([Attempt(2, True, 1)]), skill)
     for bad in (-1, math.inf, math.nan, True, "10"):
         with pytest.raises(ValueError, match="prior_attempts"):
             SystemModel.for_context(None, skill, prior_attempts=bad)
@@ -270,7 +264,7 @@ def _split(attempts, chosen):
 @given(ATTEMPTS, st.lists(st.booleans(), min_size=40, max_size=40), st.floats(0.5, 50))
 def test_each_statistic_lies_between_the_context_s_and_the_skill_s(attempts, chosen, n0):
     context, every = _split(attempts, chosen)
-    if not context or not within_the_data(context):
+    if not context:
         return
     own, skill = SystemModel.from_attempts(context), SystemModel.from_attempts(every)
     model = SystemModel.for_context(own, skill, prior_attempts=n0)
@@ -291,7 +285,7 @@ def test_each_statistic_lies_between_the_context_s_and_the_skill_s(attempts, cho
 @given(ATTEMPTS, st.lists(st.booleans(), min_size=40, max_size=40))
 def test_with_much_data_a_context_tends_to_its_own_statistics(attempts, chosen):
     context, every = _split(attempts, chosen)
-    if not context or not within_the_data(context):
+    if not context:
         return
     gaps = []
     for copies in (1, 1000):
