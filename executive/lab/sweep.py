@@ -33,6 +33,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -40,7 +41,7 @@ import numpy as np
 
 from arbitration.files import open_regular
 from executive import argtypes
-from executive.errors import EXIT_FAILED, EXIT_OK, BadInput
+from executive.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from executive.outputs import check_output_folder
 
 if TYPE_CHECKING:
@@ -593,12 +594,18 @@ def command(args: argparse.Namespace) -> int:
             engine.abort()
             if not args.quiet and lines.terminal:
                 print(file=sys.stderr)
+            kept = f"the units finished before it are in {args.out}/ (--resume runs the rest)"
             if isinstance(exc, RunCrashed):
                 if exc.bad_input:
                     raise BadInput(str(exc)) from None
-                kept = f"the units finished before it are in {args.out}/ (--resume runs the rest)"
                 print(f"executive sweep: {exc}; {kept}", file=sys.stderr)
                 return EXIT_FAILED
+            if isinstance(exc, BrokenProcessPool):  # a worker was killed (or ran out of memory)
+                print(f"executive sweep: a worker process died; {kept}", file=sys.stderr)
+                return EXIT_FAILED
+            if isinstance(exc, KeyboardInterrupt):
+                print(f"executive sweep: interrupted; {kept}", file=sys.stderr)
+                return EXIT_INTERRUPTED
             raise
         engine.close()
         summary = report.write_outputs(spec, args.out, plots=not args.no_plots)

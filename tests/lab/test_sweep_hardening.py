@@ -168,3 +168,35 @@ def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
     while any(alive(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(alive(w) for w in workers)
+
+
+def _sweep_with_workers(out: Path) -> tuple[subprocess.Popen, list[int]]:
+    driver = subprocess.Popen(
+        [sys.executable, "-m", "executive", "sweep", SQUARE, "--runs", "50", "--policies",
+         "autonomous", "--operators", "expert", "--workers", "2", "--out", str(out),
+         "--quiet", "--no-plots"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    workers: list[int] = []
+    while len(workers) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        workers = children_of(driver.pid)
+    assert len(workers) >= 2, "the sweep started no workers"
+    return driver, workers
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("how", ["a worker killed", "the driver interrupted"])
+def test_a_sweep_cut_short_says_what_is_kept_and_how_to_go_on(tmp_path, how):
+    out = tmp_path / "o"
+    driver, workers = _sweep_with_workers(out)
+    if how == "a worker killed":
+        os.kill(workers[0], signal.SIGKILL)
+    else:
+        driver.send_signal(signal.SIGINT)
+    _, err = driver.communicate(timeout=120)
+    assert driver.returncode == (1 if how == "a worker killed" else 130), err
+    assert "Traceback" not in err
+    assert f"{out}/ (--resume runs the rest)" in err
