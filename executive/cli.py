@@ -42,7 +42,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     status = EXIT_OK
     for path in args.missions:
         try:
-            plan = load_plan(resolve_mission(path))
+            plan = load_plan(resolve_mission(path), read_calibration=True)
         except MissionError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_BAD_INPUT

@@ -637,9 +637,15 @@ class _Expander:
 
 
 def _check(
-    mission: Mission, located: Located, need_calibration: bool, broken: frozenset[str] = frozenset()
+    mission: Mission,
+    located: Located,
+    need_calibration: bool,
+    broken: frozenset[str] = frozenset(),
+    read_calibration: bool = False,
 ) -> tuple[list[SourceError], Plan | None]:
-    """Every problem of a mission past the schema, and its plan if none."""
+    """Every problem of a mission past the schema, and its plan if none;
+    `read_calibration` reads the calibration data through too (validate
+    does: a run would refuse a file it cannot read)."""
     expander = _Expander(mission, located, broken)
     expander.check_header()
     calibration = None
@@ -648,6 +654,13 @@ def _check(
         calibration = os.path.normpath(os.path.join(base, mission.calibration))
         if need_calibration and not os.path.isfile(calibration):
             expander.fail(("calibration",), f"calibration file not found: {calibration}")
+        elif read_calibration:
+            from arbitration.calibration import read_trials
+
+            try:
+                read_trials(calibration)
+            except ValueError as exc:  # read_trials' one error: every bad line, said
+                expander.fail(("calibration",), f"calibration data unreadable: {exc}")
     too_big = _Budget(mission, located).errors()
     if too_big:  # nothing is unrolled
         return expander.errors + too_big, None
@@ -766,17 +779,23 @@ class _Budget:
         return self.located.error(path, message)
 
 
-def plan_mission(mission: Mission, located: Located, need_calibration: bool = True) -> Plan:
+def plan_mission(
+    mission: Mission, located: Located, need_calibration: bool = True,
+    read_calibration: bool = False,
+) -> Plan:
     """Check a validated mission against the world and expand it.
     `need_calibration=False` lets the calibration file be missing (for the
-    command that makes it)."""
-    errors, plan = _check(mission, located, need_calibration)
+    command that makes it); `read_calibration` reads its data through."""
+    errors, plan = _check(mission, located, need_calibration, read_calibration=read_calibration)
     if plan is None:
         raise MissionError(errors)
     return plan
 
 
-def load_plan(path: str, text: str | bytes | None = None, need_calibration: bool = True) -> Plan:
+def load_plan(
+    path: str, text: str | bytes | None = None, need_calibration: bool = True,
+    read_calibration: bool = False,
+) -> Plan:
     """Read, validate, check and expand a mission file; MissionError holds
     every problem, located: those against the schema and, for the parts that
     fit it, those of the checks after it."""
@@ -785,6 +804,7 @@ def load_plan(path: str, text: str | bytes | None = None, need_calibration: bool
     except SchemaErrors as exc:
         if exc.salvaged is None:
             raise
-        later, _ = _check(exc.salvaged, exc.located, need_calibration, exc.broken)
+        later, _ = _check(exc.salvaged, exc.located, need_calibration, exc.broken,
+                          read_calibration)  # fmt: skip
         raise MissionError([*exc.errors, *later]) from None
-    return plan_mission(mission, located, need_calibration)
+    return plan_mission(mission, located, need_calibration, read_calibration)

@@ -240,3 +240,18 @@ def test_version_says_the_installed_package_version():
     shown = executive("--version")
     assert shown.returncode == 0
     assert shown.stdout == f"executive {importlib.metadata.version('sliding-autonomy')}\n"
+
+
+def test_validate_reads_the_calibration_data_a_run_would_refuse(tmp_path):
+    mission = tmp_path / "m.yaml"
+    text = Path(SQUARE).read_text(encoding="utf-8")
+    mission.write_text(text.replace("calibration: calibration/square.jsonl",
+                                    "calibration: broken.jsonl"), encoding="utf-8")  # fmt: skip
+    (tmp_path / "broken.jsonl").write_text('{"agent": "eye"}\nnot json\n', encoding="utf-8")
+    line = next(n for n, t in enumerate(text.splitlines(), 1) if t.startswith("calibration:"))
+    checked = executive("validate", mission)
+    assert checked.returncode == 2 and "Traceback" not in checked.stderr
+    assert checked.stderr.startswith(f"{mission}:{line}:14: calibration data unreadable: 2 bad")
+    assert f"{tmp_path / 'broken.jsonl'}:2: bad JSON" in checked.stderr
+    ran = executive("run", mission)
+    assert ran.returncode == 2  # what validate now says before the run
