@@ -431,6 +431,7 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
     if existing and not resume:
         raise BadInput(f"{out} already holds a sweep: add --resume, or choose another --out")
     done: set = set()
+    inputs = _input_digests(spec)
     if resume and os.path.exists(spec_path):
         before = _read_spec(spec_path)
         for key in PINNED:
@@ -441,11 +442,41 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
                     f"{out}: --resume with a different {what} "
                     f"({before.get(key)!r} there, {now!r} now)"
                 )
+        _check_same_inputs(out, before.get("inputs_sha256"), inputs)
     if existing:
         done = _repair(runs_path, spec)
-    spec_text = json.dumps({**spec.to_json(), "mission_sha256": _sha256(spec.mission)}, indent=1)
+    spec_text = json.dumps({**spec.to_json(), "mission_sha256": _sha256(spec.mission),
+                            "inputs_sha256": inputs}, indent=1)  # fmt: skip
     _write_atomically(spec_path, spec_text)
     return [u for u in spec.units() if u not in done]
+
+
+def _input_digests(spec: SweepSpec) -> dict[str, str]:
+    """What else a sweep's runs read, by content: the mission's calibration
+    data and each operator's profile file (name -> sha256)."""
+    from executive.run import operator_file
+    from trees.plan import load_plan
+
+    digests = {}
+    calibration = load_plan(spec.mission, need_calibration=False).calibration
+    if calibration is not None and os.path.isfile(calibration):
+        digests["calibration"] = _sha256(calibration)
+    for operator in spec.operators:
+        digests[f"operator {operator}"] = _sha256(operator_file(operator))
+    return digests
+
+
+def _check_same_inputs(out: str, before: dict | None, now: dict[str, str]) -> None:
+    """--resume reads what the sweep began with: the same calibration data
+    and, for every operator in both, the same profile file (an operator
+    added now is new units, not a mix). A sweep from before the inputs were
+    pinned has none to compare."""
+    if not isinstance(before, dict):
+        return
+    changed = sorted(k for k in before.keys() & now.keys() if before[k] != now[k])
+    if changed:
+        raise BadInput(f"{out}: --resume with a different {', '.join(changed)} than the "
+                       "sweep began with: its units would mix both; choose another --out")
 
 
 def _sha256(path: str) -> str:

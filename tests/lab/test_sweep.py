@@ -287,3 +287,29 @@ def test_each_row_counts_the_operator_trials_it_checked_against_their_floors():
     auto = run_unit(SMALL, 0, "autonomous", "expert")
     # the pre-scripted grasps alone (a mission that fails early has fewer)
     assert all(1 <= r["operator_trials"] <= 4 and r["trials_below_floor"] == 0 for r in auto)
+
+
+def test_resume_refuses_other_calibration_data_or_profiles_than_it_began_with(tmp_path, capsys):
+    import shutil
+
+    folder = tmp_path / "m"
+    shutil.copytree(ROOT / "missions", folder)
+    mission, profiles = folder / "square.yaml", folder / "operators.yaml"
+    out = tmp_path / "o"
+    args = ["sweep", str(mission), "--runs", "1", "--policies", "autonomous", "--operators",
+            f"{profiles}:expert", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
+    assert main(args) == 0
+    capsys.readouterr()
+    calibration = folder / "calibration" / "square.jsonl"
+    lines = calibration.read_text(encoding="utf-8").splitlines(keepends=True)
+    calibration.write_text("".join(lines[:-1]), encoding="utf-8")  # one trial fewer
+    assert main([*args, "--resume"]) == 2
+    assert "--resume with a different calibration than the sweep began with" in (
+        capsys.readouterr().err)
+    calibration.write_text("".join(lines), encoding="utf-8")
+    profiles.write_text(profiles.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+    assert main([*args, "--resume"]) == 2
+    assert f"different operator {profiles}:expert" in capsys.readouterr().err
+    profiles.write_text(profiles.read_text(encoding="utf-8").removesuffix("\n# edited\n"),
+                        encoding="utf-8")  # fmt: skip
+    assert main([*args, "--resume"]) == 0  # the same inputs: nothing left to run
