@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import types
-from typing import Any, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
@@ -30,10 +30,10 @@ def _default(field: FieldInfo) -> str:
     return json.dumps(value)
 
 
-def _bounds(field: FieldInfo) -> str:
+def _bounds_of(metadata: list[Any]) -> str:
     words = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
     found = []
-    for item in field.metadata:
+    for item in metadata:
         for name, symbol in words.items():
             bound = getattr(item, name, None)
             if bound is not None:
@@ -41,12 +41,31 @@ def _bounds(field: FieldInfo) -> str:
     return ", ".join(found)
 
 
+def _bounds(field: FieldInfo) -> str:
+    return _bounds_of(field.metadata)
+
+
 def _type(field: FieldInfo) -> str:
     annotation = field.annotation
     if get_origin(annotation) in (Union, types.UnionType):  # `float | None`: unset is derived
         annotation = next(a for a in get_args(annotation) if a is not type(None))
-    if get_args(annotation):  # list[float], Literal[...]
-        return str(annotation).replace("typing.", "").replace("world.settings.", "")
+    return _type_name(annotation)
+
+
+def _type_name(annotation: Any) -> str:
+    """A type as a reader says it: `list of int (each >= 0, <= 7)`, `one of
+    "a", "b"`, `float`; never Python's repr of it."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        inner, *metadata = args
+        each = _bounds_of([m for item in metadata for m in getattr(item, "metadata", [item])])
+        return f"{_type_name(inner)} ({each})" if each else _type_name(inner)
+    if origin is Literal:
+        return "one of " + ", ".join(json.dumps(a) for a in args)
+    if origin in (list, tuple, set):
+        return f"{origin.__name__} of " + ", ".join(_type_name(a) for a in args if a is not ...)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):  # {side, end}
+        return "{" + ", ".join(annotation.model_fields) + "}"
     return str(getattr(annotation, "__name__", annotation))
 
 

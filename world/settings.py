@@ -67,7 +67,10 @@ class LayoutSettings(_Model):
     view_along: float = Field(
         default=0.3, description="eye viewpoint offset along the side, m", ge=-10, le=10
     )
-    park_crane: Vec = Field(default_factory=lambda: Vec(x=0.65, y=0.65))
+    park_crane: Vec = Field(
+        default_factory=lambda: Vec(x=0.65, y=0.65),
+        description="where the crane's hook waits at the start, m",
+    )
     rack_start: float = Field(
         default=0.2,
         description="the beam rack's first slot, along side 0 from node 0, m",
@@ -100,21 +103,23 @@ class LayoutSettings(_Model):
 class BodySettings(_Model):
     """Masses, sizes and friction of the bodies."""
 
-    node_mass: float = Field(default=4.0, ge=0.01, le=1000)
-    node_radius: float = Field(default=0.10, ge=0.01, le=1)
+    node_mass: float = Field(default=4.0, ge=0.01, description="kg", le=1000)
+    node_radius: float = Field(default=0.10, ge=0.01, description="m", le=1)
     node_floor_friction: float = Field(default=0.5, ge=0, description="N, sliding friction", le=1e4)
     node_floor_torque: float = Field(default=0.05, ge=0, description="N m", le=1e4)
-    beam_mass: float = Field(default=2.0, ge=0.01, le=1000)
-    beam_width: float = Field(default=0.05, ge=0.005, le=1)
-    tip_radius: float = Field(default=0.025, ge=0.005, le=1)
+    beam_mass: float = Field(default=2.0, ge=0.01, description="kg", le=1000)
+    beam_width: float = Field(default=0.05, ge=0.005, description="m", le=1)
+    tip_radius: float = Field(
+        default=0.025, ge=0.005, description="the round tip at each beam end, m", le=1
+    )
     dock_gap: float = Field(
         default=0.08,
         gt=0,
         description="beam shorter than the side by this: the second end's gap",
         le=1,
     )
-    beam_floor_friction: float = Field(default=1.0, ge=0, le=1e4)
-    beam_floor_torque: float = Field(default=0.2, ge=0, le=1e4)
+    beam_floor_friction: float = Field(default=1.0, ge=0, description="N, sliding friction", le=1e4)
+    beam_floor_torque: float = Field(default=0.2, ge=0, description="N m", le=1e4)
     ee_mass: float = Field(
         default=5.0, ge=0.01, description="end effector (arm wrist) mass, kg", le=1000
     )
@@ -135,7 +140,7 @@ class BodySettings(_Model):
 class PhysicsSettings(_Model):
     control_dt: float = Field(default=0.1, ge=0.001, le=1.0, description="control period, s")
     substeps: int = Field(default=6, ge=1, le=100, description="physics steps per control period")
-    iterations: int = Field(default=10, ge=1, le=100)
+    iterations: int = Field(default=10, ge=1, le=100, description="solver iterations per step")
     settle_speed: float = Field(
         default=1e-3,
         gt=0,
@@ -153,13 +158,17 @@ class ManipulatorSettings(_Model):
 
     stiffness: float = Field(default=1500.0, gt=0, description="arm impedance, N/m", le=1e5)
     damping: float = Field(default=150.0, ge=0, description="N s/m", le=1e4)
-    rot_stiffness: float = Field(default=200.0, gt=0, le=1e5)
-    rot_damping: float = Field(default=20.0, ge=0, le=1e4)
+    rot_stiffness: float = Field(
+        default=200.0, gt=0, description="arm's rotational impedance, N m/rad", le=1e5
+    )
+    rot_damping: float = Field(default=20.0, ge=0, description="N m s/rad", le=1e4)
     grip_force: float = Field(default=38.0, gt=0, description="N before the grip slips", le=1e4)
     lateral_damping: float = Field(
         default=3.0, ge=0, description="N, Coulomb-like lateral damping of the wrist", le=1e4
     )
-    grip_torque: float = Field(default=20.0, gt=0, le=1e4)
+    grip_torque: float = Field(
+        default=20.0, gt=0, description="N m before the grip turns in the hand", le=1e4
+    )
     drop_distance: float = Field(
         default=0.01, gt=0, description="grip slip that loses the beam, m", le=1
     )
@@ -205,7 +214,7 @@ class ManipulatorSettings(_Model):
     noise_scale: float = Field(
         default=0.004, ge=0, description="per-attempt estimation noise sd, m", le=1
     )
-    release_time: float = Field(default=3.0, gt=0, le=3600)
+    release_time: float = Field(default=3.0, gt=0, description="open the grip, s", le=3600)
     repair_time: float = Field(
         default=60.0,
         ge=0,
@@ -222,9 +231,15 @@ class CraneSettings(_Model):
     grasp_time: float = Field(
         default=4.0, ge=0, description="lower and close on the node, s", le=3600
     )
-    release_time: float = Field(default=3.0, ge=0, le=3600)
-    brace_force: float = Field(default=150.0, gt=0, le=1e5)
-    brace_bias: float = Field(default=0.5, ge=0, le=10)
+    release_time: float = Field(
+        default=3.0, ge=0, description="let go of the node it braces, s", le=3600
+    )
+    brace_force: float = Field(
+        default=150.0, gt=0, description="N the brace holds the node with", le=1e5
+    )
+    brace_bias: float = Field(
+        default=0.5, ge=0, description="m/s the brace pulls a node back at, at most", le=10
+    )
     hook_tolerance: float = Field(
         default=0.02, gt=0, description="hook offset that misses a node, m", le=1
     )
@@ -252,9 +267,9 @@ class CraneSettings(_Model):
 
 
 class EyeSettings(_Model):
-    speed: float = Field(default=0.25, ge=0.001, le=10)
+    speed: float = Field(default=0.25, ge=0.001, description="m/s", le=10)
     fov_deg: float = Field(default=70.0, gt=0, lt=180, description="full field of view")
-    range: float = Field(default=3.5, gt=0, le=100)
+    range: float = Field(default=3.5, gt=0, description="farthest it sees, m", le=100)
     frames: int = Field(default=5, ge=1, description="consecutive clear frames to acquire", le=1000)
     frame_time: float = Field(default=0.4, gt=0, description="s per processed frame", le=3600)
     timeout: float = Field(default=4.0, gt=0, description="s of looking before giving up", le=3600)
@@ -273,7 +288,7 @@ class ClutterSettings(_Model):
     occlusion_probability: float = Field(default=0.25, ge=0, le=1, description="per view, seeded")
     occluded_views: list[ViewRef] = Field(default_factory=list, description="always occluded")
     clear_views: list[ViewRef] = Field(default_factory=list, description="never occluded")
-    occluder_size: float = Field(default=0.25, gt=0, le=10)
+    occluder_size: float = Field(default=0.25, gt=0, description="side of its box, m", le=10)
     occluder_distance: float = Field(
         default=0.55, gt=0, description="from the node along the view", le=10
     )
@@ -282,9 +297,13 @@ class ClutterSettings(_Model):
     cluttered_corners: list[Annotated[int, Field(ge=0, le=7)]] = Field(
         default_factory=list, description="always cluttered"
     )
-    clear_corners: list[Annotated[int, Field(ge=0, le=7)]] = Field(default_factory=list)
-    clutter_size: float = Field(default=0.35, gt=0, le=10)
-    clutter_jitter: float = Field(default=0.08, ge=0, le=1)
+    clear_corners: list[Annotated[int, Field(ge=0, le=7)]] = Field(
+        default_factory=list, description="never cluttered"
+    )
+    clutter_size: float = Field(default=0.35, gt=0, description="side of its box, m", le=10)
+    clutter_jitter: float = Field(
+        default=0.08, ge=0, description="sd of its place about the corner's way, m", le=1
+    )
     friction: float = Field(default=0.5, ge=0, description="contact friction coefficient", le=10)
     drivable: bool = Field(
         default=True,
@@ -294,7 +313,9 @@ class ClutterSettings(_Model):
 
 
 class MoveSettings(_Model):
-    open_speed: float = Field(default=0.25, ge=0.001, le=10)
+    open_speed: float = Field(
+        default=0.25, ge=0.001, description="autonomous speed away from clutter", le=10
+    )
     clutter_speed: float = Field(
         default=0.06, ge=0.001, description="autonomous speed near clutter", le=10
     )
@@ -317,8 +338,8 @@ class MoveSettings(_Model):
         default=40, ge=0, description="candidate waypoints beyond the corner waypoint", le=1000
     )
     perception_noise: float = Field(default=0.07, ge=0, description="clutter position sd, m", le=1)
-    base_length: float = Field(default=0.5, gt=0, le=5)
-    base_width: float = Field(default=0.4, gt=0, le=5)
+    base_length: float = Field(default=0.5, gt=0, description="m", le=5)
+    base_width: float = Field(default=0.4, gt=0, description="m", le=5)
 
 
 class TeleopSettings(_Model):

@@ -146,3 +146,15 @@ def regenerate_settings() -> None:
 if __name__ == "__main__":  # python -m tests.trees.test_guide: the outputs regenerated
     regenerate(GUIDE)
     regenerate_settings()
+
+
+def test_every_world_setting_is_described_in_words_a_reader_knows():
+    from trees.settings_doc import world_settings_markdown
+
+    rows = [line.split(" | ") for line in world_settings_markdown().splitlines()
+            if line.startswith("| `")]  # fmt: skip
+    assert len(rows) > 100
+    for name, kind, _default, _bounds, what in rows:
+        assert what.strip(" |"), f"{name} has no description"
+        assert "Annotated" not in kind and "FieldInfo" not in kind and "typing" not in kind, kind
+        assert "<class" not in kind and "world." not in kind, kind
