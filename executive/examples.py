@@ -39,9 +39,19 @@ def default_profiles() -> str:
     return str(bundled_dir() / PROFILES_NAME)
 
 
+def bundled_missions() -> dict[str, Path]:
+    """The bundled missions by name (a file's name without `.yaml`): the
+    shipped ones, then the mission guide's examples (`examples/`)."""
+    root = bundled_dir()
+    found = [p for p in sorted(root.glob("*.yaml")) if p.name != PROFILES_NAME]
+    found += [p for p in sorted((root / "examples").glob("*.yaml")) if p.stem not in
+              {f.stem for f in found}]  # fmt: skip
+    return {p.stem: p for p in found}
+
+
 def example_names() -> list[str]:
-    """The bundled missions' names: their file names without `.yaml`."""
-    return sorted(p.stem for p in bundled_dir().glob("*.yaml") if p.name != PROFILES_NAME)
+    """The bundled missions' names, shipped ones first."""
+    return list(bundled_missions())
 
 
 def resolve_mission(argument: str) -> str:
@@ -51,8 +61,9 @@ def resolve_mission(argument: str) -> str:
     if os.path.exists(argument):
         return argument
     name = argument.removesuffix(".yaml")
-    if os.sep not in argument and "/" not in argument and name in example_names():
-        return str(bundled_dir() / f"{name}.yaml")
+    missions = bundled_missions()
+    if os.sep not in argument and "/" not in argument and name in missions:
+        return str(missions[name])
     message = (
         f"cannot read: no such file, nor a bundled example "
         f"(bundled: {', '.join(example_names())})"
@@ -116,11 +127,11 @@ def cmd_examples(args: argparse.Namespace) -> int:
         for path in copy_examples(args.copy):
             print(f"wrote {path}")
         return EXIT_OK
-    names = example_names()
-    width = max(len(n) for n in names)
+    missions = bundled_missions()
+    width = max(len(n) for n in missions)
     print(f"bundled examples (in {bundled_dir()}):")
-    for name in names:
-        print(f"  {name:{width}}  {_summary_of(bundled_dir() / f'{name}.yaml')}")
+    for name, path in missions.items():
+        print(f"  {name:{width}}  {_summary_of(path)}")
     from trees.profiles import load_operator_profiles  # numpy: only for this listing
 
     profiles = load_operator_profiles(default_profiles())
@@ -132,6 +143,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
 __all__ = [
     "bundled_dir",
     "bundled_files",
+    "bundled_missions",
     "copy_examples",
     "default_profiles",
     "example_names",

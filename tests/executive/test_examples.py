@@ -15,6 +15,7 @@ from executive.errors import BadInput
 from executive.examples import (
     bundled_dir,
     bundled_files,
+    bundled_missions,
     copy_examples,
     default_profiles,
     example_names,
@@ -28,7 +29,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_the_bundled_examples_are_the_missions_folder():
     assert bundled_dir() == ROOT / "missions"
-    assert example_names() == ["square", "square_parallel"]
+    assert example_names()[:2] == ["square", "square_parallel"]  # the shipped ones first
+    assert sorted(example_names()[2:]) == sorted(
+        p.stem for p in (ROOT / "missions" / "examples").glob("*.yaml"))
     assert default_profiles() == str(ROOT / "missions" / "operators.yaml")
     assert {"square.yaml", "operators.yaml", "calibration/square.jsonl"} <= {
         p.as_posix() for p in bundled_files()
@@ -64,7 +67,8 @@ def test_an_existing_path_is_used_as_it_is_given(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     ("argument", "file"),
     [("square", "square.yaml"), ("square.yaml", "square.yaml"),
-     ("square_parallel", "square_parallel.yaml")],
+     ("square_parallel", "square_parallel.yaml"), ("hexagon", "examples/hexagon.yaml"),
+     ("conditions.yaml", "examples/conditions.yaml")],
 )
 def test_a_bundled_example_is_found_by_name(tmp_path, monkeypatch, argument, file):
     monkeypatch.chdir(tmp_path)
@@ -80,7 +84,8 @@ def test_neither_a_file_nor_an_example_is_a_located_error_naming_them(
         resolve_mission(argument)
     assert str(info.value) == (
         f"{argument}:1:1: cannot read: no such file, nor a bundled example "
-        "(bundled: square, square_parallel)"
+        "(bundled: square, square_parallel, conditions, decorators, hexagon, parallel, "
+        "per_task, triangle, world)"
     )
 
 
@@ -90,8 +95,8 @@ def test_copied_examples_validate_with_their_own_calibration(tmp_path):
     for relative in bundled_files():
         copied = (tmp_path / "mine" / relative).read_bytes()
         assert copied == (bundled_dir() / relative).read_bytes()
-    for name in example_names():
-        plan = load_plan(str(tmp_path / "mine" / f"{name}.yaml"))
+    for path in bundled_missions().values():
+        plan = load_plan(str(tmp_path / "mine" / path.relative_to(bundled_dir())))
         assert plan.calibration == str(tmp_path / "mine" / "calibration" / "square.jsonl")
 
 
@@ -126,6 +131,16 @@ def test_examples_command_lists_and_copies(tmp_path, capsys):
     assert f"wrote {tmp_path / 'square.yaml'}" in capsys.readouterr().out
     assert main(["examples", "--copy", str(tmp_path)]) == 2
     assert "would overwrite" in capsys.readouterr().err
+
+
+def test_every_listed_example_validates_by_its_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["examples"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()
+              if line.startswith("  ")]  # fmt: skip
+    assert len(listed) == 9 and {"hexagon", "triangle", "conditions"} <= set(listed)
+    assert main(["validate", *listed]) == 0
+    assert capsys.readouterr().out.count(": ok (") == 9
 
 
 def test_validate_and_show_take_a_bundled_name(tmp_path, monkeypatch, capsys):
