@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from arbitration import checks
@@ -383,15 +384,52 @@ class LookaheadPolicy(Policy):
         )
 
 
-POLICY_NAMES = (
-    "principled",
-    "lookahead[:no-PART+...]",
-    "full",
-    "autonomous",
-    "operator",
-    "threshold:K",
-    "oracle",
-)
+@dataclass(frozen=True)
+class PolicyFamily:
+    """One kind of policy: how its names are written (`form`, for help and
+    errors), whether a name takes a variant after a colon (`variant`:
+    "no", "may" or "must"), whether it decides on the models (so the system
+    model needs calibration data before it ever hands a task over), and how
+    one is made from its name and the mission's prices and take-back c."""
+
+    form: str
+    variant: str
+    reads_models: bool
+    make: Callable[[str, Prices | None, float], Policy]
+
+
+def _threshold(name: str) -> Policy:
+    k = name.removeprefix("threshold:")
+    if not (k.isascii() and k.isdigit()):
+        raise ValueError(f"policy {name!r}: K in threshold:K must be a whole number >= 0")
+    return FixedPolicy(name, int(k))
+
+
+# The one registry: every policy's name, its variants and what it needs
+# follow from its family (the part of the name before any colon).
+FAMILIES: dict[str, PolicyFamily] = {
+    "principled": PolicyFamily("principled", "no", True,
+                               lambda n, p, c: ModelPolicy("principled")),
+    "lookahead": PolicyFamily("lookahead[:no-PART+...]", "may", True,
+                              lambda n, p, c: LookaheadPolicy(n)),
+    "full": PolicyFamily("full", "no", True,
+                         lambda n, p, c: ModelPolicy("full", p or UNIT_PRICES, c, full=True)),
+    "autonomous": PolicyFamily("autonomous", "no", False,
+                               lambda n, p, c: FixedPolicy("autonomous", None)),
+    "operator": PolicyFamily("operator", "no", False, lambda n, p, c: FixedPolicy("operator", 0)),
+    "threshold": PolicyFamily("threshold:K", "must", False, lambda n, p, c: _threshold(n)),
+    "oracle": PolicyFamily("oracle", "no", False, lambda n, p, c: OraclePolicy()),
+}
+POLICY_NAMES = tuple(family.form for family in FAMILIES.values())
+
+
+def _family(name: str) -> PolicyFamily | None:
+    base, colon, _ = name.partition(":")
+    family = FAMILIES.get(base)
+    if family is None or (colon and family.variant == "no") or (
+            not colon and family.variant == "must"):
+        return None
+    return family
 
 
 def get_policy(name: str, prices: Prices | None = None, take_back: float = math.inf) -> Policy:
@@ -400,21 +438,15 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
     implemented model, whose prices and c are fixed)."""
     if not isinstance(name, str):
         raise ValueError(f"policy name must be a string, got {name!r}")
-    if name == "principled":
-        return ModelPolicy("principled")
-    if name == "full":
-        return ModelPolicy("full", prices or UNIT_PRICES, take_back, full=True)
-    if name == "autonomous":
-        return FixedPolicy("autonomous", None)
-    if name == "operator":
-        return FixedPolicy("operator", 0)
-    if name == "oracle":
-        return OraclePolicy()
-    if name == "lookahead" or name.startswith("lookahead:"):
-        return LookaheadPolicy(name)
-    if name.startswith("threshold:"):
-        k = name.removeprefix("threshold:")
-        if not (k.isascii() and k.isdigit()):
-            raise ValueError(f"policy {name!r}: K in threshold:K must be a whole number >= 0")
-        return FixedPolicy(name, int(k))
-    raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(POLICY_NAMES)}")
+    family = _family(name)
+    if family is None:
+        raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(POLICY_NAMES)}"
+                         f"{checks.did_you_mean(name, FAMILIES)}")
+    return family.make(name, prices, take_back)
+
+
+def reads_models(name: str) -> bool:
+    """Does the policy called `name` (any variant) decide on the models?
+    False for a name that is no policy (validation reports it)."""
+    family = _family(name)
+    return family is not None and family.reads_models

@@ -32,6 +32,7 @@ import pymunk
 from py_trees.common import Status
 
 from arbitration.calibration import read_trials
+from arbitration.checks import did_you_mean
 from arbitration.context import ParamValue
 from arbitration.cost import Prices
 from arbitration.handoff import SwitchCosts
@@ -176,7 +177,8 @@ def load_operator(spec: str) -> SimulatedOperator:
         path, name = default_profiles(), spec
     profiles = load_operator_profiles(path)
     if name not in profiles:
-        raise BadInput(f"{path}: no operator profile '{name}' (profiles: {', '.join(profiles)})")
+        raise BadInput(f"{path}: no operator profile '{name}'{did_you_mean(name, profiles)} "
+                       f"(profiles: {', '.join(profiles)})")
     return SimulatedOperator(profiles[name], name)
 
 

@@ -14,8 +14,9 @@
   and nothing under a `force_success` is reported (its author expects
   failure).
 - Warning: no `calibration:` while a model policy (principled, full,
-  lookahead) decides a task: the system model has no data, so that policy
-  never hands a task to the operator.
+  lookahead and its variants: `arbitration.policies.FAMILIES`) decides a
+  task: the system model has no data, so that policy never hands a task to
+  the operator.
 - Warning: a skill with no `operator_prior` decided by a model policy: the
   human model has no estimate before the operator's first trial of it
   (unless the store has other operators' trials), so it is never handed to
@@ -31,6 +32,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+from arbitration.policies import reads_models
 from trees.errors import SourceError
 from trees.schema import Mission
 from trees.source import Located, Path
@@ -38,7 +40,6 @@ from trees.source import Located, Path
 if TYPE_CHECKING:  # trees.plan runs these checks
     from trees.plan import PlanNode
 
-MODEL_POLICIES = ("principled", "full", "lookahead")  # those that read the models
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ def _model_inputs(root: PlanNode, mission: Mission, located: Located) -> Iterato
     modelled = [
         t
         for t in _tasks(root)
-        if t.mode is None and (t.policy or mission.policy.name) in MODEL_POLICIES
+        if t.mode is None and reads_models(t.policy or mission.policy.name)
     ]
     if not modelled:
         return

@@ -4,9 +4,10 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
+
+from arbitration.checks import did_you_mean
 
 
 @dataclass(frozen=True, order=True)
@@ -28,7 +29,4 @@ class MissionError(Exception):
         super().__init__("\n".join(str(e) for e in self.errors))
 
 
-def did_you_mean(word: str, choices: Iterable[str]) -> str:
-    """' (did you mean 'x'?)' for a close match, else ''."""
-    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+__all__ = ["MissionError", "SourceError", "did_you_mean"]

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import cast
 
-from arbitration.policies import POLICY_NAMES, get_policy
+from arbitration.policies import get_policy
 from trees.checks import check_plan
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.loader import SchemaErrors, load_mission_source
@@ -248,7 +248,7 @@ class _Expander:
         try:
             get_policy(name)
         except ValueError as exc:
-            self.fail(path, f"{exc}{did_you_mean(name, POLICY_NAMES)}")
+            self.fail(path, str(exc))  # get_policy's words, a did-you-mean with them
 
     def unknown_agent(self, agent: str) -> str:
         hint = did_you_mean(agent, self.agents)

@@ -287,3 +287,15 @@ def test_a_first_run_that_looked_before_another_s_import_imports_nothing(tmp_pat
     monkeypatch.undo()
     with ModelStore(path) as store:
         assert store.counts()["trials"] == len(calibration_trials(plan, plan.calibration))
+
+
+def test_a_misspelt_policy_or_operator_gets_a_did_you_mean(tmp_path):
+    from tests.executive.test_cli import executive
+
+    policy = executive("run", "square", "--policy", "princpled")
+    assert policy.returncode == 2 and "(did you mean 'principled'?)" in policy.stderr
+    operator = executive("run", "square", "--operator", "novise")
+    assert operator.returncode == 2 and "(did you mean 'novice'?)" in operator.stderr
+    sweep = executive("sweep", "square", "--policies", "principled,lookahed", "--runs", "1",
+                      "--out", tmp_path / "o")  # fmt: skip
+    assert sweep.returncode == 2 and "(did you mean 'lookahead'?)" in sweep.stderr

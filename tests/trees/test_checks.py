@@ -136,6 +136,19 @@ def test_the_model_warnings_concern_only_tasks_a_model_policy_decides():
     assert warnings_of(tree, header) == []
 
 
+@pytest.mark.parametrize("policy", ["lookahead:no-fatigue", "lookahead:no-practice+no-transfer"])
+def test_a_variant_of_a_model_policy_is_warned_of_a_missing_calibration(policy):
+    tree = f"""
+    policy: {{name: "{policy}"}}
+    tree:
+      sequence: s
+      children:
+        - {{task: dock, skill: manipulator.dock, params: {{side: 0, end: first}}}}
+    """
+    said = f"no `calibration:`: the system model has no data, so the {policy} policy"
+    assert any(said in warning for warning in warnings_of(tree, NO_CALIBRATION))
+
+
 def executive(*args, cwd):
     return subprocess.run([sys.executable, "-m", "executive", *args], cwd=cwd,
                           capture_output=True, text=True)  # fmt: skip
