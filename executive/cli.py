@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -102,7 +103,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(str(exc)) from None
         print(f"executive run: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    print(result.summary.text())
+    if args.json:
+        print(json.dumps(result.summary.to_json(), indent=1))
+    else:
+        print(result.summary.text())
     if result.status == "INTERRUPTED":
         print("interrupted: the log and the store are intact", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -341,6 +345,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         action="store_true",
         help="the tree, the latest decisions and attempts, redrawn live as the mission runs",
     )
+    p.add_argument("--json", action="store_true", help="the summary as one JSON object")
     p.add_argument(
         "--speed",
         type=float,

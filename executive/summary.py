@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from dataclasses import dataclass, field
+from typing import Any
 
 from arbitration.cost import DecisionKind, Prices
 from arbitration.performer import Performer
@@ -147,6 +148,31 @@ class Summary:
         """The run's cost: what it spent, plus the failure price if the mission failed."""
         spent, failure = self.spent_cost(), self.failure_cost()
         return None if spent is None or failure is None else spent + failure
+
+    def to_json(self) -> dict[str, Any]:
+        """What `text()` says, as one object (`executive run --json`)."""
+        h, e = self.header, self.end
+        skills = {
+            skill: {
+                "by_system": c.completed_by[Performer.SYSTEM],
+                "by_operator": c.completed_by[Performer.OPERATOR],
+                "failures": c.failures,
+                "aborted": c.aborted,
+                "catastrophic": c.catastrophic,
+            }
+            for skill, c in sorted(self.skills.items())
+        }
+        return {
+            "mission": h and h.mission, "seed": h and h.seed, "policy": h and h.policy,
+            "operator": h and h.operator, "status": e and e.status,
+            "sim_time": e.sim_time if e else 0.0, "operator_time": self.operator_time,
+            "system_time": self.system_time, "requests": self.requests,
+            "takeovers": self.takeovers, "take_backs": self.take_backs,
+            "attempts": self.attempts, "repairs": len(self.mended),
+            "repair_time": math.fsum(r.duration for r in self.mended),
+            "catastrophic": self.catastrophic, "cause": self.cause, "skills": skills,
+            "cost": self.cost(), "failure_cost": self.failure_cost(),
+        }  # fmt: skip
 
     def text(self) -> str:
         h, e = self.header, self.end

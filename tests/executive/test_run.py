@@ -299,3 +299,19 @@ def test_a_misspelt_policy_or_operator_gets_a_did_you_mean(tmp_path):
     sweep = executive("sweep", "square", "--policies", "principled,lookahed", "--runs", "1",
                       "--out", tmp_path / "o")  # fmt: skip
     assert sweep.returncode == 2 and "(did you mean 'lookahead'?)" in sweep.stderr
+
+
+def test_run_json_is_the_summary_as_one_object(tmp_path):
+    from tests.executive.test_cli import executive
+
+    text = executive("run", "square", "--log", tmp_path / "a.jsonl")
+    shown = executive("run", "square", "--json", "--log", tmp_path / "b.jsonl")
+    assert shown.returncode == text.returncode == 0
+    summary = json.loads(shown.stdout)
+    assert summary["status"] == "SUCCESS" and summary["mission"] == "square"
+    assert f"sim time {summary['sim_time']:.1f} s" in text.stdout
+    dock = summary["skills"]["manipulator.dock"]
+    row = next(line for line in text.stdout.splitlines() if line.startswith("manipulator.dock"))
+    assert row.split()[1:] == [str(dock[k]) for k in
+                               ("by_system", "by_operator", "failures", "aborted", "catastrophic")]
+    assert f"repairs {summary['repairs']} ({summary['repair_time']:.1f} s)" in text.stdout
