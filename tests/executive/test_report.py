@@ -59,6 +59,21 @@ def test_log_text_cannot_end_the_pages_script(square_run):
     assert "<b>not markup</b>" not in page
 
 
+def test_the_title_and_the_cause_are_text_not_markup(square_run):
+    # a crafted log's names and a failure's detail land in the page's title and
+    # cause line, outside the script's data: each must be escaped there
+    data = report_data(read_log(str(square_run[0])))
+    data["header"]["mission"] = "<b>mission</b>"
+    data["header"]["operator"] = "<i>ann</i>"
+    data["cause"] = "dock gave up; its last attempt: <img src=x onerror=alert(1)>"
+    page = render_report(data)
+    head = page[page.index("<title>"):page.index("</title>")]
+    assert "<b>" not in head and "&lt;b&gt;mission&lt;/b&gt;" in head and "&lt;i&gt;" in head
+    cause = page[page.index('id="cause"'):]
+    cause = cause[:cause.index("</div>")]
+    assert "<img" not in cause and "&lt;img src=x onerror=alert(1)&gt;" in cause
+
+
 def test_a_store_without_the_runs_operator_is_refused_naming_its_operators(square_run, tmp_path):
     log, store, _ = square_run
     other = tmp_path / "other.jsonl"

@@ -173,6 +173,25 @@ def test_take_back_after_c_times_the_prediction():
     assert not trial.completed and trial.prediction == 40.0 and history.times == ()
 
 
+def test_the_take_back_clock_counts_working_time_not_the_repair_it_began_with(monkeypatch):
+    # the operator's attempt begins with 30 s of mending (a stuck crane freed):
+    # no part of their trial, so the 80 s deadline runs from its end
+    policy = ScriptedPolicy(["operator"], take_back=2.0)
+    script = {(DOCK, "alice"): [("success", 500)], (DOCK, "system"): [("success", 15)]}
+    start = FakeWorld.start
+
+    def mending(world, skill, params=None, operator=None):
+        begun = start(world, skill, params, operator)
+        if operator is not None:
+            begun.repair = 30.0
+        return begun
+
+    monkeypatch.setattr(FakeWorld, "start", mending)
+    _, rec, _ = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
+    take_back = next(d for d in rec.lines("decision") if d["kind"] == "take_back")
+    assert take_back["t"] == 111.0  # 30 s of repair, then 80 s of work, then the next tick
+
+
 def test_one_operator_serves_two_branches_in_turn():
     policy = ScriptedPolicy(["operator"])
     left = task("left", parent="m/both")
