@@ -31,7 +31,7 @@ from arbitration.store import ModelStore
 from arbitration.system import Attempt, SystemModel
 from trees.events import EventStream
 from trees.plan import TaskPlan
-from world import TIME_EPS
+from world import ACTIONS, TIME_EPS
 from world.conditions import observe
 from world.interface import OperatorLike, RunLike, WorldLike
 
@@ -230,13 +230,12 @@ class Runtime:
         key: TruthKey = (skill, tuple(sorted(params.items())), failures)
         if key not in self._truths:
             seed = zlib.crc32(repr((self.world.seed, key)).encode())
-            try:
+            if not ACTIONS[skill].autonomous:  # the system cannot do it: no model of it
+                self._truths[key] = None
+            else:
                 stats = self.world.true_system_stats(
                     skill, params, trials=self.truth_trials, seed=seed, failures=failures
                 )
-            except ValueError:  # a skill the system cannot do
-                self._truths[key] = None
-            else:
                 attempts = [
                     Attempt.from_outcome(r.failures_before, r.result, r.duration)
                     for r in stats.attempts
