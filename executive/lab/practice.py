@@ -5,9 +5,9 @@ recorded practice of a real task.
 
 The data is a tidy CSV, one trial a row: `person,task,trial,time` (a
 header in any column order; trials numbered 1..n within each person's
-task; times positive, in one unit throughout: every error is relative, so
-the unit cancels). Bad input is reported as `path:line:col: message`, every
-problem of the file at once.
+task, n up to MAX_TRIAL; times positive up to MAX_TIME, in one unit
+throughout: every error is relative, so the unit cancels). Bad input is
+reported as `path:line:col: message`, every problem of the file at once.
 
 On each (person, task) series every predictor predicts trial j + 1 from
 trials 1..j, as the simulated study does (executive/lab/study.py):
@@ -53,6 +53,8 @@ if TYPE_CHECKING:
     from executive.lab.report import Interval
 
 COLUMNS = ("person", "task", "trial", "time")
+MAX_TRIAL = 1_000_000  # a trial number above it is refused (no one practises a million times)
+MAX_TIME = 1e12  # a time above it is refused, in any unit: the fits overflow long before 1e308
 START = 3  # the overall table scores predictions from this many trials seen
 PAPER, LOOKAHEAD = "paper", "lookahead"
 PREDICTORS = (PAPER, *FAMILIES, LOOKAHEAD, "mean so far", "last trial")
@@ -185,9 +187,17 @@ def _series(
         if not task:
             error(number, t_col, "no task")
         if trial is None:
-            error(number, k_col, f"trial must be a whole number from 1, got '{trial_text}'")
+            error(
+                number,
+                k_col,
+                f"trial must be a whole number from 1 to {MAX_TRIAL}, got '{trial_text}'",
+            )
         if time is None:
-            error(number, x_col, f"time must be a positive number, got '{time_text}'")
+            error(
+                number,
+                x_col,
+                f"time must be a positive number up to {MAX_TIME:g}, got '{time_text}'",
+            )
         if not person or not task or trial is None or time is None:
             continue
         key = (person, task, trial)
@@ -205,7 +215,7 @@ def _series(
         error(min(2, len(lines)), 1, "no trials: one row per trial after the header")
     series = []
     for (person, task), by_trial in times.items():
-        gaps = [k for k in range(1, max(by_trial) + 1) if k not in by_trial]
+        gaps = _first_gaps(by_trial)
         if gaps:
             error(
                 first_line[(person, task)],
@@ -218,18 +228,39 @@ def _series(
     return series
 
 
+def _first_gaps(by_trial: dict[int, float], shown: int = 5) -> list[int]:
+    """The first `shown` trial numbers missing from 1..max(by_trial).
+
+    Bounded by the rows, not by the numbers in them: the trials are distinct,
+    so counting up from 1 passes at most len(by_trial) present ones before
+    `shown` missing ones (a file with trials 1 and 1000000000 costs seven
+    steps, not a list of a billion)."""
+    gaps: list[int] = []
+    k, top = 1, max(by_trial)
+    while k <= top and len(gaps) < shown:
+        if k not in by_trial:
+            gaps.append(k)
+        k += 1
+    return gaps
+
+
 def _trial(text: str) -> int | None:
-    if not (text.isascii() and text.isdigit()) or int(text) < 1:
+    """A trial number 1..MAX_TRIAL, or None (checked by its digits before
+    int() reads it: int() refuses over 4300 digits with its own error)."""
+    if not (text.isascii() and text.isdigit()) or len(text) > len(str(MAX_TRIAL)):
         return None
-    return int(text)
+    value = int(text)
+    return value if 1 <= value <= MAX_TRIAL else None
 
 
 def _time(text: str) -> float | None:
+    """A time 0 < t <= MAX_TIME, or None: the curve fits sum times and their
+    products, which overflow to inf (an OverflowError in fsum) near 1e308."""
     try:
         value = float(text)
     except ValueError:
         return None
-    return value if math.isfinite(value) and value > 0 else None
+    return value if 0 < value <= MAX_TIME else None
 
 
 # -- the predictors ------------------------------------------------------------

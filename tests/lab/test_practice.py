@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -75,8 +77,8 @@ def test_every_bad_row_is_located_at_once(tmp_path):
         (3, 6), (4, 4), (4, 7), (5, 6), (6, 1), (7, 1), (8, 1), (9, 6), (9, 8),
     ]  # fmt: skip
     text = str(caught.value)
-    assert f"{path}:3:6: trial must be a whole number from 1, got 'x'" in text
-    assert f"{path}:4:7: time must be a positive number, got '-3'" in text
+    assert f"{path}:3:6: trial must be a whole number from 1 to 1000000, got 'x'" in text
+    assert f"{path}:4:7: time must be a positive number up to 1e+12, got '-3'" in text
     assert f"{path}:5:6: person 01, task a: trial 1 again (first on line 2)" in text
     assert f"{path}:6:1: person 03, task a: no trial 1 (trials are numbered 1..n)" in text
     assert f"{path}:8:1: 3 fields; the header has 4" in text
@@ -113,7 +115,7 @@ def test_a_malformed_row_exits_2_with_its_location_and_no_traceback(tmp_path, ca
     path = write(tmp_path, "person,task,trial,time\n01,a,1,5\n01,a,2,fast\n")
     assert main(["study", "--dataset", path]) == 2
     err = capsys.readouterr().err
-    assert err == f"{path}:3:8: time must be a positive number, got 'fast'\n"
+    assert err == f"{path}:3:8: time must be a positive number up to 1e+12, got 'fast'\n"
     assert main(["study", "--dataset", path, "--trials", "5"]) == 2
     assert "--trials: for simulated operators, not with --dataset" in capsys.readouterr().err
     assert main(["study", "--dataset", str(CSV), "--out", path]) == 2
@@ -265,3 +267,45 @@ def test_the_data_set_is_not_one_of_the_bundled_examples():
 
     assert all(p.parts[0] != "data" for p in bundled_files())
     assert any(p.name == "square.yaml" for p in bundled_files())
+
+
+# -- hostile files: bounded time and memory, a located error, no traceback ---------
+
+
+def _study_in_a_subprocess(path: str) -> subprocess.CompletedProcess[str]:
+    """`study --dataset path` in a child limited to 1 GB and 60 s: a check
+    sized by a number in the file would be killed, not finish."""
+    code = (
+        "import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30));"
+        "from executive.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code, "study", "--dataset", path, "--out", path + ".out"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        ("a,t,1,5\na,t,1000000000,4\n", ":3:5: trial must be a whole number from 1 to 1000000"),
+        ("a,t,1,5\na,t,1000000,4\n", ":2:1: person a, task t: no trial 2, 3, 4, 5, 6"),
+        ("a,t,1,5\na,t," + "9" * 5000 + ",4\n", ":3:5: trial must be a whole number"),
+        ("a,t,1,1e308\na,t,2,1e308\n", ":2:7: time must be a positive number up to 1e+12"),
+    ],
+)
+def test_a_hostile_csv_is_bad_input_at_once(tmp_path, rows, message):
+    path = write(tmp_path, "person,task,trial,time\n" + rows)
+    done = _study_in_a_subprocess(path)
+    assert done.returncode == 2, done.stderr
+    assert "Traceback" not in done.stderr
+    assert done.stderr.startswith(path + message), done.stderr
+    assert not Path(path + ".out").exists()
+
+
+def test_times_at_the_bound_are_studied(tmp_path):
+    rows = "".join(f"{p},t,{k},{practice.MAX_TIME:g}\n" for p in "ab" for k in (1, 2, 3, 4))
+    data = practice.load_practice(write(tmp_path, "person,task,trial,time\n" + rows))
+    practice.run_practice_study(data)  # the fits stay finite: no OverflowError
