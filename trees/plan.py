@@ -546,7 +546,11 @@ class _Expander:
                 self.resolve(raw, (*path, "params", key), scope)
             return None
         params = self.bind(
-            node.params, spec.params, self.allowed(spec.allowed), spec.skill, (*path, "params"),
+            node.params,
+            spec.params,
+            self.allowed(spec.allowed),
+            spec.skill,
+            (*path, "params"),
             scope,
         )
         ok = params is not None
@@ -740,13 +744,26 @@ class _Budget:
 
     def culprit(self, node: Node, path: Path) -> SourceError:
         """The error at the innermost node over the budget: the one whose own
-        count or number of children makes it too big."""
+        count or number of children makes it too big.
+
+        The search enters each subtree at most once: a use of a subtree it
+        has entered already (a subtree that uses itself, reported by the
+        checks) leads back to where it was, and following it looped
+        forever. So every step goes one node deeper into the written text
+        or into a subtree not yet entered: bounded by the file's size."""
+        entered: set[str] = set()
         while True:
             if isinstance(node, SubtreeNode):
                 name = node.subtree
+                entered.add(name)
                 node, path = self.mission.subtrees[name].tree, ("subtrees", name, "tree")
                 continue
-            bigger = [(p, c) for p, c in _inner(node) if self.size(c) > MAX_PLAN_NODES]
+            bigger = [
+                (p, c)
+                for p, c in _inner(node)
+                if self.size(c) > MAX_PLAN_NODES
+                and not (isinstance(c, SubtreeNode) and c.subtree in entered)
+            ]
             if not bigger:
                 break
             step, node = bigger[0]

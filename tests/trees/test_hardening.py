@@ -150,3 +150,20 @@ def test_a_subtree_cycle_is_still_reported_when_unused():
     errors = errors_of(text)
     assert any("subtree 'a' uses itself" in e for e in errors)
     assert any("subtree 'b' uses itself" in e for e in errors)
+
+
+def test_a_subtree_that_uses_itself_beside_a_big_repeat_is_refused_at_once():
+    """The culprit search followed the self-use into the subtree again, and
+    again: `validate` never ended (and run, show, sweep and report with it)."""
+    text = HEAD + (
+        "subtrees:\n"
+        "  s:\n"
+        "    tree:\n"
+        "      sequence: q\n"
+        "      children:\n"
+        "        - {subtree: s, name: me}\n"
+        f"        - {{repeat: r, count: 200, child: {{repeat: r2, count: 200, child: {DOCK}}}}}\n"
+        "tree: {sequence: root, children: [{subtree: s}]}\n"
+    )
+    errors = errors_of(text)
+    assert any("repeat 'r': count 200 x 201 nodes each" in e for e in errors), errors
