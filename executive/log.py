@@ -23,10 +23,14 @@ from trees.events import (
     StatusEvent,
     from_json,
 )
+from trees.plan import MAX_PLAN_DEPTH
 
 E = TypeVar("E", bound=Event)
 MAX_LINE = 16 << 20  # bytes; the header of a tree at the plan budget (20,000 nodes) is ~3 MB
-MAX_TREE_DEPTH = 200  # of a header's tree; a mission file's nesting limit gives ~30
+# Of a header's tree (its root at 0): the writer's, a plan at MAX_PLAN_DEPTH
+# levels (root 1) compiled, goes as deep, a task's behaviour its last level.
+# One limit, enforced at validate; the reader takes every log a run writes.
+MAX_TREE_DEPTH = MAX_PLAN_DEPTH
 MAX_EVENTS = 5_000_000
 
 

@@ -11,7 +11,9 @@ located; nothing is built unless there are none.
 Unrolling is budgeted: the size of the expanded tree (the product of nested
 repeats' counts and subtrees' uses) is computed from the mission before
 anything is expanded, and a mission over `MAX_PLAN_NODES` is refused at the
-count that makes it too big. A subtree's definition is checked once, on its
+count that makes it too big; one deeper than `MAX_PLAN_DEPTH` levels (a
+chain of subtrees using subtrees) at the use that takes it over, so that
+every reader of a run's log takes its tree. A subtree's definition is checked once, on its
 own; a use inside another subtree's check is bound, not expanded again.
 """
 
@@ -74,6 +76,10 @@ _KINDS: dict[type[Strict], str] = {
 Scope = dict[str, object]
 PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
 MAX_PLAN_NODES = 20_000  # of the unrolled tree; the square has about a hundred
+# Levels of the unrolled tree, root 1 (the square has five): subtrees using
+# subtrees nest deeper than one file's MAX_DEPTH allows; the run's log
+# header holds the tree, and its reader accepts this depth (executive.log).
+MAX_PLAN_DEPTH = 100
 DecoratorNode = (
     RetryNode | TimeoutNode | InvertNode | ForceSuccessNode | ForceFailureNode | OnceNode
 )
@@ -710,23 +716,64 @@ def _used_by(mission: Mission, name: str) -> set[str]:
     return found
 
 
+def _dependency_order(mission: Mission) -> list[str]:
+    """The mission's subtrees, each after the subtrees it uses (a use that
+    closes a cycle is left out: reported by the checks), by a loop with
+    its own stack rather than recursion along a chain of uses."""
+
+    def uses(name: str) -> list[str]:
+        found, nodes = [], [mission.subtrees[name].tree]
+        while nodes:
+            node = nodes.pop()
+            if isinstance(node, SubtreeNode) and node.subtree in mission.subtrees:
+                found.append(node.subtree)
+            nodes.extend(child for _, child in _inner(node))
+        return found
+
+    order: list[str] = []
+    seen: set[str] = set()
+    for first in mission.subtrees:
+        if first in seen:
+            continue
+        seen.add(first)
+        stack = [(first, iter(uses(first)))]
+        while stack:
+            name, todo = stack[-1]
+            following = next((u for u in todo if u not in seen), None)
+            if following is None:
+                stack.pop()
+                order.append(name)
+            else:
+                seen.add(following)
+                stack.append((following, iter(uses(following))))
+    return order
+
+
 class _Budget:
-    """The unrolled size of every node, from the mission alone (each
-    subtree's size computed once), and the node whose count or fan-out
-    takes a tree over MAX_PLAN_NODES."""
+    """The unrolled size and depth of every node, from the mission alone
+    (each subtree's computed once), and the node whose count or fan-out
+    takes a tree over MAX_PLAN_NODES, or the subtree use that takes it
+    deeper than MAX_PLAN_DEPTH levels.
+
+    The subtrees are measured in the order of their uses, used ones first
+    (`_dependency_order`, without recursion), and a node's measure recurses
+    only through the nesting written in the file (bounded by the reader's
+    MAX_DEPTH): a chain of hundreds of subtrees, each using the next, is
+    measured, not a RecursionError."""
 
     def __init__(self, mission: Mission, located: Located):
         self.mission = mission
         self.located = located
         self.definitions: dict[str, int] = {}
+        self.depths: dict[str, int] = {}
+        self.deep_errors: dict[str, SourceError] = {}  # each too-deep subtree's, found once
+        for name in _dependency_order(mission):
+            tree = mission.subtrees[name].tree
+            self.definitions[name], self.depths[name] = self.size(tree), self.depth(tree)
 
     def definition(self, name: str) -> int:
-        if name not in self.definitions:
-            self.definitions[name] = 1  # a subtree that uses itself: reported by the checks
-            definition = self.mission.subtrees.get(name)
-            if definition is not None:
-                self.definitions[name] = self.size(definition.tree)
-        return self.definitions[name]
+        # not measured yet: a subtree that uses itself (reported by the checks), or unknown
+        return self.definitions.get(name, 1)
 
     def size(self, node: Node) -> int:
         if isinstance(node, SubtreeNode):
@@ -734,13 +781,66 @@ class _Budget:
         inside = sum(self.size(child) for _, child in _inner(node))
         return 1 + (node.count * inside if isinstance(node, RepeatNode) else inside)
 
+    def depth(self, node: Node) -> int:
+        """Levels of the unrolled tree under and with `node` (a subtree use
+        is its tree's root: no level of its own)."""
+        if isinstance(node, SubtreeNode):
+            return self.depths.get(node.subtree, 1)
+        return 1 + max((self.depth(child) for _, child in _inner(node)), default=0)
+
+    def too_deep(self, node: Node, path: Path) -> SourceError:
+        """The error at the use of a subtree that takes the tree around it
+        over the limit: followed down the deepest way, the innermost use
+        whose subtree is too deep only with the levels above it (the same
+        one for every subtree of a chain, so said once)."""
+        level = 0  # levels above `node` in the tree it is written in
+        use: tuple[Path, str, int] | None = None
+        # each subtree once, as in `culprit`; a subtree's own tree is its entry
+        entered: set[str] = {str(path[1])} if path[0] == "subtrees" else set()
+        while True:
+            if isinstance(node, SubtreeNode):
+                name = node.subtree
+                if self.depths.get(name, 1) + level > MAX_PLAN_DEPTH:
+                    use = ((*path, "subtree"), name, level)
+                if self.depths.get(name, 1) <= MAX_PLAN_DEPTH or name in entered:
+                    break  # the subtree itself is within the limit
+                if name in self.deep_errors:  # found from another top: the same place
+                    self.deep_errors.update(dict.fromkeys(entered, self.deep_errors[name]))
+                    return self.deep_errors[name]
+                entered.add(name)
+                node, path, level = self.mission.subtrees[name].tree, ("subtrees", name, "tree"), 0
+                continue
+            if not _inner(node):
+                break
+            step, child = max(_inner(node), key=lambda pc: self.depth(pc[1]))
+            node, path, level = child, (*path, *step), level + 1
+        limit = f"more than the limit of {MAX_PLAN_DEPTH} levels of an unrolled tree"
+        if use is None:  # not reached from a mission file: its nesting is less
+            return self.located.error(
+                path, f"the tree unrolls {self.depth(node)} levels deep, {limit}"
+            )
+        where, name, above = use
+        error = self.located.error(
+            where,
+            f"subtree '{name}' unrolls {self.depths[name]} levels deep under {above} "
+            f"level{'s' if above != 1 else ''} here: {self.depths[name] + above} levels, {limit}",
+        )
+        self.deep_errors.update(dict.fromkeys(entered, error))
+        return error
+
     def errors(self) -> list[SourceError]:
         tops: list[tuple[Path, Node]] = [
             (("subtrees", name, "tree"), d.tree) for name, d in self.mission.subtrees.items()
         ]
         if self.mission.tree is not None:
             tops.append((("tree",), self.mission.tree))
-        return [self.culprit(node, path) for path, node in tops if self.size(node) > MAX_PLAN_NODES]
+        too_big = [
+            self.culprit(node, path) for path, node in tops if self.size(node) > MAX_PLAN_NODES
+        ]
+        too_deep = [
+            self.too_deep(node, path) for path, node in tops if self.depth(node) > MAX_PLAN_DEPTH
+        ]
+        return too_big + too_deep
 
     def culprit(self, node: Node, path: Path) -> SourceError:
         """The error at the innermost node over the budget: the one whose own

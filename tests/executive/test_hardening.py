@@ -392,3 +392,17 @@ def test_the_report_never_overwrites_its_log_or_another_kind_of_file(good_log, t
         assert main(["report", str(log), "-o", str(target)]) == 2
         assert target.read_bytes() == before
         assert f"{target}:" in capsys.readouterr().err
+
+
+def test_inspect_and_report_read_the_log_of_a_mission_at_the_depth_limit(tmp_path, capsys):
+    """The writer's deepest tree is one the readers take: one depth limit,
+    enforced at validate (trees.plan.MAX_PLAN_DEPTH)."""
+    from tests.trees.test_hardening import single_chain
+    from trees.plan import MAX_PLAN_DEPTH
+
+    mission, log = tmp_path / "deep.yaml", tmp_path / "deep.jsonl"
+    mission.write_text(single_chain(MAX_PLAN_DEPTH - 2))
+    assert main(["run", str(mission), "--log", str(log)]) in (0, 1)  # its one task cannot succeed
+    assert main(["inspect", str(log)]) == 0
+    assert main(["report", str(log), "-o", str(tmp_path / "deep.html")]) == 0
+    assert "deeper than" not in capsys.readouterr().err

@@ -7,7 +7,7 @@ import pytest
 
 from trees import plan as plan_module
 from trees.errors import MissionError
-from trees.plan import MAX_PLAN_NODES, load_plan
+from trees.plan import MAX_PLAN_DEPTH, MAX_PLAN_NODES, load_plan
 from trees.source import MAX_DEPTH, read_yaml
 
 HEAD = "mission: m\nagents: [manipulator]\n"
@@ -167,3 +167,32 @@ def test_a_subtree_that_uses_itself_beside_a_big_repeat_is_refused_at_once():
     )
     errors = errors_of(text)
     assert any("repeat 'r': count 200 x 201 nodes each" in e for e in errors), errors
+
+
+def single_chain(links: int) -> str:
+    """Subtree s_k uses s_(k-1) once: the mission unrolls links + 2 levels deep."""
+    text = HEAD + f"subtrees:\n  s0: {{tree: {{sequence: q, children: [{DOCK}]}}}}\n"
+    for k in range(1, links):
+        text += f"  s{k}: {{tree: {{sequence: q, children: [{{subtree: s{k - 1}}}]}}}}\n"
+    return text + f"tree: {{sequence: root, children: [{{subtree: s{links - 1}}}]}}\n"
+
+
+@pytest.mark.parametrize("links", [MAX_PLAN_DEPTH - 1, 247, 2000])
+def test_a_chain_of_subtrees_deeper_than_the_limit_is_refused_once_where_it_crosses(links):
+    """247 links (12 KB) once raised RecursionError; the error is at the use
+    inside the first subtree too deep, the same for every longer one."""
+    [error] = errors_of(single_chain(links))
+    line = MAX_PLAN_DEPTH + 3  # s_(MAX_PLAN_DEPTH - 1)'s line: it uses s_(MAX_PLAN_DEPTH - 2)
+    assert error.startswith(f"m.yaml:{line}:")
+    assert f"subtree 's{MAX_PLAN_DEPTH - 2}' unrolls {MAX_PLAN_DEPTH} levels deep under 1" in error
+    assert f"more than the limit of {MAX_PLAN_DEPTH} levels" in error
+
+
+def test_a_chain_at_the_depth_limit_is_expanded():
+    plan = load_plan("m.yaml", text=single_chain(MAX_PLAN_DEPTH - 2))
+    depth, nodes = 0, [(plan.root, 1)]
+    while nodes:
+        node, level = nodes.pop()
+        depth = max(depth, level)
+        nodes.extend((child, level + 1) for child in node.children)
+    assert depth == MAX_PLAN_DEPTH
