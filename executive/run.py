@@ -48,7 +48,7 @@ from trees.events import EndEvent, EventStream, HeaderEvent, Observer, StalledEv
 from trees.plan import Plan, load_plan
 from trees.profiles import load_operator_profiles
 from trees.runtime import Runtime, Stalled, TreeRunner
-from world import SimulatedOperator, World
+from world import NoDrivableLayout, SimulatedOperator, World
 from world.person import Person
 
 CALIBRATION_PREFIX = "calibration:"
@@ -380,6 +380,12 @@ class MissionSession:
                 },
                 is_own_kind=starts_with(b'{"event":"header"'),
             )
+        # the world first of what the run builds: settings that give it no
+        # layout at this seed are bad input, found before a store or log is opened
+        try:
+            world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
+        except NoDrivableLayout as exc:
+            raise BadInput(f"{plan.path}: world at --seed {spec.seed}: {exc}") from None
         owned: list[Any] = []
         try:
             if isinstance(store, ModelStore):
@@ -400,7 +406,6 @@ class MissionSession:
                 done = sum(t.completed for t in history.trials)
                 if done:
                     operator.set_trials_done(skill, done)
-            world = world_factory(plan.mission.world, seed=int(world_seed.generate_state(1)[0]))
             if isinstance(operator, SimulatedOperator):
                 operator.attach_clock(lambda: world.now)  # fatigue reads the sim time
             summary = Summary(chosen_prices(plan))

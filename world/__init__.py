@@ -31,7 +31,7 @@ if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
         Verdict,
         node_of,
     )
-    from world.core import Anomaly, SimulatedAttempt, SystemStats, World
+    from world.core import Anomaly, NoDrivableLayout, SimulatedAttempt, SystemStats, World
     from world.interface import (
         ACCEPT,
         DECLINE,
@@ -56,7 +56,7 @@ if TYPE_CHECKING:  # the names, for type checkers; at run time, __getattr__
 _HOMES = {
     "world.actions": ("ACTIONS", "AGENTS", "CLOCK_DIGITS", "ENDS", "SIDES", "SYSTEM", "TIME_EPS",
                       "ActionOutcome", "ActionRun", "ActionSpec", "Verdict", "node_of"),
-    "world.core": ("Anomaly", "SimulatedAttempt", "SystemStats", "World"),
+    "world.core": ("Anomaly", "NoDrivableLayout", "SimulatedAttempt", "SystemStats", "World"),
     "world.interface": ("ACCEPT", "DECLINE", "OperatorLike", "OutcomeLike", "RunLike",
                         "SceneLike", "SpaceLike", "TaskOffer", "WorldLike"),
     "world.operators": ("OperatorProfile", "ProfileError", "ProfileIssue", "SimulatedOperator",
