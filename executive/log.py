@@ -16,8 +16,6 @@ from dataclasses import dataclass, field
 from typing import TypeVar
 
 from trees.events import (
-    AttemptEvent,
-    DecisionEvent,
     Event,
     HeaderEvent,
     StatusEvent,
@@ -160,8 +158,16 @@ def _event_of_line(raw: bytes, where: str) -> tuple[Event | None, str | None]:
 
 
 STATUSES = frozenset({"INVALID", "RUNNING", "SUCCESS", "FAILURE"})
-TIME_KEYS = ("t", "t_start", "t_end", "sim_time", "operator_time", "waited", "switch_wait",
-             "repair")
+TIME_KEYS = (
+    "t",
+    "t_start",
+    "t_end",
+    "sim_time",
+    "operator_time",
+    "waited",
+    "switch_wait",
+    "repair",
+)
 
 
 def _is_time(value: object) -> bool:
@@ -169,9 +175,10 @@ def _is_time(value: object) -> bool:
 
 
 class _Shape:
-    """What a reader of the events relies on, checked line by line: one
-    header first, its tree a forest of known parents no deeper than
-    MAX_TREE_DEPTH, times finite numbers, status events of the tree's nodes."""
+    """What a reader of the events relies on beyond each field's type
+    (checked by trees.events.from_json), line by line: one header first,
+    its tree a forest of known parents no deeper than MAX_TREE_DEPTH,
+    times finite, status events of the tree's nodes."""
 
     def __init__(self) -> None:
         self.depth: dict[str, int] = {}
@@ -182,35 +189,20 @@ class _Shape:
         if first:
             return None  # not a run log: said by read_log
         if isinstance(event, StatusEvent):
-            if not _is_time(event.t):
-                return f"status event with t = {event.t!r}, not a time"
-            if not all(isinstance(v, str) for v in (event.node, event.to, event.from_)):
-                return "status event whose node, from or to is not a string"
             if event.node not in self.depth:
                 return f"status event of node {event.node!r}, which the header's tree lacks"
             if event.to not in STATUSES or event.from_ not in STATUSES:
                 return f"status event with a status not of {', '.join(sorted(STATUSES))}"
-        elif isinstance(event, AttemptEvent):
-            if not (_is_time(event.t_start) and _is_time(event.t_end)):
-                return "attempt event whose t_start or t_end is not a time"
-            if not all(isinstance(v, str) for v in (event.task.node, event.task.agent)):
-                return "attempt event whose node or agent is not a string"
-        elif isinstance(event, DecisionEvent) and not _is_time(event.t):
-            return f"decision event with t = {event.t!r}, not a time"
         return self.times(event)
 
     @staticmethod
     def times(event: Event) -> str | None:
-        """Every event kind's times and node names, in one check."""
+        """Every event kind's times finite (their types are checked as the
+        line is read: trees.events.from_json)."""
         for key in TIME_KEYS:
             value = getattr(event, key, None)
             if value is not None and not _is_time(value):
                 return f"{event.EVENT} event with {key} = {value!r}, not a time"
-        task = getattr(event, "task", None)
-        if task is not None and not all(
-            isinstance(v, str) for v in (task.node, task.agent, task.skill)
-        ):
-            return f"{event.EVENT} event whose node, agent or skill is not a string"
         return None
 
     def header(self, event: HeaderEvent) -> str | None:

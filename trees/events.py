@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
+import typing
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from enum import Enum
@@ -150,8 +152,11 @@ class DecisionEvent(Event):
             choice=Performer.from_mode(obj["choice"]),
             **{k: _optional_number(values[k]) for k in _DECISION_NUMBERS},
         )
-        if values.get("lookahead") is not None:
-            values["lookahead"] = {k: number(v) for k, v in values["lookahead"].items()}
+        lookahead = values.get("lookahead")
+        if lookahead is not None:
+            if not isinstance(lookahead, dict):
+                raise ValueError(f"lookahead must be an object, got {_shown(lookahead)}")
+            values["lookahead"] = {k: number(v) for k, v in lookahead.items()}
         return cls(
             t=obj["t"],
             task=TaskRef(obj["node"], obj["agent"], obj["skill"]),
@@ -169,7 +174,14 @@ _LATER_DECISION_FIELDS = tuple(
     f for f in _LOGGED_DECISION_FIELDS if f.metadata.get("after_initiator", False)
 )
 _DECISION_NUMBERS = (
-    "e_t_r", "e_t_h", "cost", "benefit", "system_repair", "human_repair", "switch_in", "re_engage"
+    "e_t_r",
+    "e_t_h",
+    "cost",
+    "benefit",
+    "system_repair",
+    "human_repair",
+    "switch_in",
+    "re_engage",
 )
 
 
@@ -348,11 +360,98 @@ def from_json(obj: object) -> Event:
     if cls is None:
         raise ValueError(f"unknown event {kind!r}")
     try:
-        return cls.from_fields(obj)
+        event = cls.from_fields(obj)
+        wrong = _mistyped(event)
     except KeyError as exc:
         raise ValueError(f"{kind} event without {exc.args[0]!r}") from None
     except (TypeError, ValueError) as exc:
         raise ValueError(f"bad {kind} event: {exc}") from None
+    if wrong:
+        raise ValueError(f"bad {kind} event: {wrong}")
+    return event
+
+
+# -- the types of a read event's fields -------------------------------------------
+#
+# A log line is JSON: any key may hold any type. Each field is checked
+# against its dataclass annotation when the line is read (here, the one
+# place), so no reader meets an integer run_id or a null time later.
+
+
+_HINTS: dict[type, dict[str, Any]] = {}  # each class's annotations, resolved once
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
+def _key_of(event: Event, f: dataclasses.Field[Any]) -> str:
+    """A field's key in the log line (AttemptEvent's operator is its `by`)."""
+    if isinstance(event, AttemptEvent) and f.name == "operator":
+        return "by"
+    return str(f.metadata.get("key", f.name))
+
+
+def _mistyped(event: Event) -> str | None:
+    """What is wrong with the first field of `event` whose value is not of
+    its declared type (`key must be a number, got None`), or None."""
+    for f in dataclasses.fields(event):
+        value, hint = getattr(event, f.name), _hints(type(event))[f.name]
+        wrong = _wrong(value, hint, _key_of(event, f))
+        if wrong:
+            return wrong
+    return None
+
+
+def _wrong(value: object, hint: Any, key: str) -> str | None:
+    """Why `value` is not a `hint` (a class, `X | None`, list[X], dict[K, V],
+    Mapping[K, V], Any, a dataclass checked field by field), or None."""
+    if hint is Any:
+        return None
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (types.UnionType, typing.Union):
+        if any(_wrong(value, arm, key) is None for arm in args):
+            return None
+        return f"{key} must be {' or '.join(map(_name, args))}, got {_shown(value)}"
+    if origin in (dict, Mapping):
+        if not isinstance(value, Mapping):
+            return f"{key} must be an object, got {_shown(value)}"
+        for k, v in value.items():
+            wrong = _wrong(k, args[0], f"{key} key") or _wrong(v, args[1], f"{key}.{k}")
+            if wrong:
+                return wrong
+        return None
+    if origin is list:
+        if not isinstance(value, list):
+            return f"{key} must be a list, got {_shown(value)}"
+        return next(
+            (w for i, v in enumerate(value) if (w := _wrong(v, args[0], f"{key}[{i}]"))), None
+        )
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint) and isinstance(value, hint):
+        for f in dataclasses.fields(hint):
+            wrong = _wrong(getattr(value, f.name), _hints(hint)[f.name], f.name)
+            if wrong:
+                return wrong
+        return None
+    fits = (
+        isinstance(value, (int, float)) and not isinstance(value, bool)
+        if hint is float
+        else isinstance(value, hint) and not (hint is int and isinstance(value, bool))
+    )
+    return None if fits else f"{key} must be {_name(hint)}, got {_shown(value)}"
+
+
+def _name(hint: Any) -> str:
+    names = {str: "a string", int: "a whole number", float: "a number", bool: "true or false"}
+    return names.get(hint, "null" if hint is type(None) else getattr(hint, "__name__", str(hint)))
+
+
+def _shown(value: object) -> str:
+    """The value as the log holds it, cut short (a line may be 16 MB)."""
+    text = "null" if value is None else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 class Observer(Protocol):

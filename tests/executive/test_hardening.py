@@ -16,6 +16,7 @@ from executive import inspection
 from executive.cli import main
 from executive.log import MAX_TREE_DEPTH, read_log
 from executive.run import RunCrashed, RunSpec, run_once
+from trees.events import EVENT_TYPES
 from trees.runtime import TreeRunner
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -173,7 +174,8 @@ def test_every_event_kind_with_a_time_that_is_not_one_is_damage(good_log, tmp_pa
     path = tmp_path / "bad.jsonl"
     path.write_text("\n".join([*lines[:3], json.dumps({"event": kind, **bad}), *lines[3:]]))
     log = read_log(str(path))
-    assert log.damage is not None and "not a time" in log.damage and f"{kind} event" in log.damage
+    assert log.damage is not None and f"{kind} event" in log.damage
+    assert "must be a number, got 'soon'" in log.damage
 
 
 class Frozen(TreeRunner):
@@ -406,3 +408,95 @@ def test_inspect_and_report_read_the_log_of_a_mission_at_the_depth_limit(tmp_pat
     assert main(["inspect", str(log)]) == 0
     assert main(["report", str(log), "-o", str(tmp_path / "deep.html")]) == 0
     assert "deeper than" not in capsys.readouterr().err
+
+
+# -- mistyped fields of every event kind ------------------------------------------
+
+MISTYPED = [None, 7, "x", [], {}, True, 2.5, "inf"]
+
+
+def every_kind(good_log: Path) -> list[str]:
+    """The good log's lines with one line of each event kind it lacks added
+    after the first attempt (repair, queued, granted, give_up, stalled)."""
+    lines = good_log.read_text().splitlines()
+    attempt = next(json.loads(x) for x in lines if '"event":"attempt"' in x)
+    task = {k: attempt[k] for k in ("node", "agent", "skill")}
+    t = attempt["t_end"]
+    extra = {
+        "repair": {"t_start": t, "t_end": t, **task, "by": "system", "detail": "mended"},
+        "queued": {"t": t, **task, "waiting_for": None, "queue_position": 1},
+        "granted": {"t": t, **task, "waited": 1.0},
+        "give_up": {"t": t, **task, "attempts": 20},
+        "stalled": {"t": t, "reason": "x"},
+    }
+    at = next(i for i, x in enumerate(lines) if '"event":"attempt"' in x) + 1
+    added = [json.dumps({"event": kind, **fields}) for kind, fields in extra.items()]
+    return [*lines[:at], *added, *lines[at:]]
+
+
+def mistyped_logs(good_log: Path) -> list[tuple[str, str, object, int, list[str]]]:
+    """(kind, key, value, line number, lines): each key of one line of every event kind
+    set to each value of MISTYPED that is not of the key's type."""
+    lines = every_kind(good_log)
+    first: dict[str, int] = {}
+    for i, line in enumerate(lines):
+        first.setdefault(json.loads(line)["event"], i)
+    cases = []
+    for kind, i in first.items():
+        event = json.loads(lines[i])
+        for key in event:
+            if key == "event":
+                continue
+            for value in MISTYPED:
+                if type(value) is type(event[key]) and key != "tree":
+                    continue
+                changed = dict(event, **{key: value})
+                changed_lines = [*lines[:i], json.dumps(changed), *lines[i + 1 :]]
+                cases.append((kind, key, value, i + 1, changed_lines))
+    return cases
+
+
+def test_every_kind_of_event_is_in_the_cases(good_log):
+    kinds = {kind for kind, *_ in mistyped_logs(good_log)}
+    assert kinds == set(EVENT_TYPES)
+
+
+def test_a_mistyped_field_of_any_event_is_damage_naming_its_line_and_key(good_log, tmp_path):
+    """Every key of every event kind, at every wrong type: read_log stops at
+    the line, naming it and the key (or takes it, where the value fits)."""
+    for n, (kind, key, value, number, lines) in enumerate(mistyped_logs(good_log)):
+        path = tmp_path / f"m{n}.jsonl"
+        path.write_text("\n".join(lines) + "\n")
+        try:
+            log = read_log(str(path))
+        except ValueError as exc:  # the header: not a run log
+            assert kind == "header" and str(exc).startswith(f"{path}:1: "), (key, value, exc)
+            continue
+        if log.damage is not None and log.damage.startswith(f"{path}:{number}:"):
+            assert f"{kind} event" in log.damage, (key, value, log.damage)
+        else:  # taken: the value fits (an empty tree, a float for a time), or damage later
+            assert log.damage is None or log.damage.startswith(f"{path}:"), log.damage
+
+
+def inspect_and_report_mistyped(good_log, tmp_path, capsys, every: int) -> None:
+    for n, (kind, key, value, _, lines) in enumerate(mistyped_logs(good_log)):
+        if n % every:
+            continue
+        path = tmp_path / f"m{n}.jsonl"
+        path.write_text("\n".join(lines) + "\n")
+        for argv in (["inspect", str(path)], ["report", str(path), "-o", str(tmp_path / "r.html")]):
+            status = main(argv)
+            err = capsys.readouterr().err
+            assert status in (0, 2), (kind, key, value, argv[0], err)
+            assert "Traceback" not in err
+
+
+def test_inspect_and_report_take_a_mistyped_field_without_a_traceback(good_log, tmp_path, capsys):
+    inspect_and_report_mistyped(good_log, tmp_path, capsys, every=7)
+
+
+@pytest.mark.slow
+def test_inspect_and_report_take_every_mistyped_field_without_a_traceback(
+    good_log, tmp_path, capsys
+):
+    inspect_and_report_mistyped(good_log, tmp_path, capsys, every=1)
