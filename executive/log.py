@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from typing import TypeVar
 
 from trees.events import (
+    ATTEMPT_OUTCOMES,
+    AttemptEvent,
     Event,
     HeaderEvent,
     StatusEvent,
@@ -178,7 +180,8 @@ class _Shape:
     """What a reader of the events relies on beyond each field's type
     (checked by trees.events.from_json), line by line: one header first,
     its tree a forest of known parents no deeper than MAX_TREE_DEPTH,
-    times finite, status events of the tree's nodes."""
+    times finite, status events of the tree's nodes, attempts' outcomes
+    those a run writes."""
 
     def __init__(self) -> None:
         self.depth: dict[str, int] = {}
@@ -193,6 +196,10 @@ class _Shape:
                 return f"status event of node {event.node!r}, which the header's tree lacks"
             if event.to not in STATUSES or event.from_ not in STATUSES:
                 return f"status event with a status not of {', '.join(sorted(STATUSES))}"
+        elif isinstance(event, AttemptEvent) and event.outcome not in ATTEMPT_OUTCOMES:
+            # the page names a style by it; a run writes no other
+            outcomes = ", ".join(ATTEMPT_OUTCOMES)
+            return f"attempt event with outcome {event.outcome!r}, not one of {outcomes}"
         return self.times(event)
 
     @staticmethod

@@ -127,9 +127,13 @@ def _asset(name: str) -> str:
 
 
 def _script_json(data: dict[str, Any]) -> str:
-    """JSON that can sit inside a <script> element: no `</` can end it."""
+    """JSON that can sit inside a <script> element and stays JSON: every `<`
+    (only ever inside a string) as its escape `\\u003c`, so no `</script`
+    ends the element and no `<!--` opens the script data's escaped state.
+    (`<\\!--` did the first but is no JSON escape: JSON.parse failed and
+    the page stayed blank.)"""
     text = json.dumps(data, separators=(",", ":"), allow_nan=False, ensure_ascii=False)
-    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+    return text.replace("<", "\\u003c")
 
 
 def _table_head(columns: list[tuple[str, str, str]]) -> str:

@@ -25,6 +25,11 @@ from typing import Any, ClassVar, Protocol, TypeVar
 
 from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
+from arbitration.records import OUTCOMES
+
+ATTEMPT_OUTCOMES = (*OUTCOMES, "aborted")
+"""An attempt event's outcome: a model's outcome, or `aborted` (the run
+ended or the task was taken back while it ran)."""
 
 
 def plain(value: object) -> object:
@@ -199,7 +204,7 @@ class AttemptEvent(Event):
     performer: Performer
     operator: str | None  # who teleoperated: the operator's name, None for the system
     failures_before: int
-    outcome: str  # success, failure, catastrophic or aborted
+    outcome: str  # one of ATTEMPT_OUTCOMES
     detail: str
     switch_wait: float = 0.0
     repair: float = 0.0  # seconds after the switch spent mending (a RepairEvent)

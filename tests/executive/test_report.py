@@ -21,6 +21,7 @@ from executive.report_html import render_report, report_data
 from tests.executive.browser import headless_chromium
 from tests.executive.long_log import write_long_log
 from tests.executive.test_cli import ROOT, SQUARE, executive
+from trees.events import ATTEMPT_OUTCOMES
 
 SCREENSHOT = ROOT / "docs" / "report.png"
 SYSTEM_BLUE, OPERATOR_ORANGE = (0x1F, 0x77, 0xB4), (0xFF, 0x7F, 0x0E)
@@ -57,6 +58,35 @@ def test_log_text_cannot_end_the_pages_script(square_run):
     page = render_report(data)
     assert page.count("</script>") == 2  # the data's and the code's, nothing else
     assert "<b>not markup</b>" not in page
+
+
+def test_log_text_with_a_comment_opener_leaves_the_data_json(square_run):
+    """`<!--` was written `<\\!--`, which is no JSON: the page was blank."""
+    data = report_data(read_log(str(square_run[0])))
+    data["summary"] += " <!-- <script> </script> <!--"
+    data["decisions"][0]["reason"] = "<!--"
+    page = render_report(data)
+    embedded = re.search(r'id="run-data">(.*?)</script>', page, re.S).group(1)
+    assert "<" not in embedded
+    assert json.loads(embedded) == json.loads(json.dumps(data))
+
+
+def test_an_attempt_outcome_no_run_writes_is_damage_before_the_page(square_run, tmp_path):
+    """An outcome with whitespace stopped the page's script (a class name
+    of it: InvalidCharacterError); the reader takes only a run's outcomes."""
+    lines = Path(square_run[0]).read_text().splitlines()
+    i = next(k for k, line in enumerate(lines) if '"event":"attempt"' in line)
+    lines[i] = lines[i].replace('"outcome":"', '"outcome":"a b ', 1)
+    log = tmp_path / "odd.jsonl"
+    log.write_text("\n".join(lines) + "\n")
+    contents = read_log(str(log))
+    assert (contents.damage or "").startswith(f"{log}:{i + 1}: attempt event with outcome 'a b ")
+    made = executive("report", log, "-o", tmp_path / "odd.html")
+    assert made.returncode == 0 and "Traceback" not in made.stderr
+    data = json.loads(
+        re.search(r'id="run-data">(.*?)</script>', (tmp_path / "odd.html").read_text(), re.S)[1]
+    )
+    assert all(a["outcome"] in ATTEMPT_OUTCOMES for a in data["attempts"])
 
 
 def test_a_store_without_the_runs_operator_is_refused_naming_its_operators(square_run, tmp_path):
