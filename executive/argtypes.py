@@ -1,6 +1,7 @@
 """Argument types of the command line, each refusing what a command could
 not use (argparse reports the refusal with the option's name, exit 2):
-seeds, counts with a named upper limit, finite times, non-empty paths."""
+seeds, counts with a named upper limit, finite times, speeds, skills,
+non-empty paths."""
 
 from __future__ import annotations
 
@@ -43,6 +44,29 @@ def finite(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
     return value
+
+
+MIN_SPEED, MAX_SPEED = 0.001, 1000.0  # times real time; slower, a step's sleep overflows
+
+
+def speed(text: str) -> float:
+    """A pace of the live view, MIN_SPEED to MAX_SPEED times real time: a
+    tiny one (1e-300) made the sleep before the next step overflow."""
+    value = finite(text)
+    if not MIN_SPEED <= value <= MAX_SPEED:
+        raise argparse.ArgumentTypeError(
+            f"the speed is from {MIN_SPEED:g} to {MAX_SPEED:g} times real time, got {text}"
+        )
+    return value
+
+
+def skill(text: str) -> str:
+    """A skill the world knows (`agent.action`)."""
+    from world.actions import ACTIONS
+
+    if text not in ACTIONS:
+        raise argparse.ArgumentTypeError(f"unknown skill {text!r} (known: {', '.join(ACTIONS)})")
+    return text
 
 
 def path(text: str) -> str:

@@ -323,7 +323,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--speed",
-        type=float,
+        type=argtypes.speed,
         metavar="X",
         help="with --watch: X times real time (default: as fast as it runs)",
     )
@@ -349,7 +349,12 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         "--store", type=argtypes.path, metavar="PATH", help="with --operator: plot a learning curve"
     )
     p.add_argument("--operator", help="the operator whose learning curve to plot")
-    p.add_argument("--skill", default="manipulator.dock", help="skill of the learning curve")
+    p.add_argument(
+        "--skill",
+        type=argtypes.skill,
+        default="manipulator.dock",
+        help="skill of the learning curve",
+    )
     p = command("report", cmd_report, "one self-contained HTML page of a run, for a browser")
     p.add_argument("log", metavar="LOG")
     p.add_argument("-o", "--out", required=True, metavar="FILE.html", help="the page to write")

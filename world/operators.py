@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from world.actions import ACTIONS, TIME_EPS
+from world.actions import ACTIONS, SYSTEM, TIME_EPS
 from world.interface import ACCEPT
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -166,7 +166,29 @@ class ProfileIssue:
     at_key: bool = False
 
     def __str__(self) -> str:
-        return f"{'.'.join(map(str, self.path)) or '(top level)'}: {self.message}"
+        # a key is shown as written, or escaped if printing it would not show it
+        shown = (str(p) if str(p).isprintable() and str(p) else ascii(p) for p in self.path)
+        return f"{'.'.join(shown) or '(top level)'}: {self.message}"
+
+
+OPERATOR_NAME_CHARS = 64
+
+
+def operator_name_problem(name: str) -> str | None:
+    """Why `name` cannot name an operator, or None. The logs write an
+    attempt's `by` as the operator's name or `system` (the robot), so
+    `system` would read as the robot's attempt; an empty name names no one;
+    a control character (a terminal escape) would be printed raw by every
+    command that shows the name. One rule for profiles and the console."""
+    if not name.strip():
+        return "an operator's name must not be empty"
+    if len(name) > OPERATOR_NAME_CHARS:
+        return f"an operator's name is at most {OPERATOR_NAME_CHARS} characters"
+    if not name.isprintable():
+        return "an operator's name must not hold control characters"
+    if name.strip() == SYSTEM:
+        return f"'{SYSTEM}' names the robot in the logs: give the operator another name"
+    return None
 
 
 class ProfileError(ValueError):
@@ -225,6 +247,10 @@ def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorPr
     for name, raw in data.items():
         if not isinstance(name, str):
             issues.append(ProfileIssue((name,), "operator names must be strings", at_key=True))
+            continue
+        problem = operator_name_problem(name)
+        if problem:
+            issues.append(ProfileIssue((name,), problem, at_key=True))
             continue
         if isinstance(raw, dict) and isinstance(raw.get("skills"), dict):
             for agent, actions in raw["skills"].items():

@@ -14,23 +14,17 @@ import sys
 from executive import argtypes
 from executive.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 
-NAME_CHARS = 64
-
 
 def person_name(text: str) -> str:
+    """The person's name, by the one rule of operator names
+    (world.operators.operator_name_problem)."""
+    from world.operators import operator_name_problem
+
     name = text.strip()
-    if not name or len(name) > NAME_CHARS or not name.isprintable():
-        raise argparse.ArgumentTypeError(
-            f"an operator's name is 1 to {NAME_CHARS} printable characters"
-        )
+    problem = operator_name_problem(name)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
     return name
-
-
-def speed(text: str) -> float:
-    value = argtypes.finite(text)
-    if not 0 < value <= 1000:
-        raise argparse.ArgumentTypeError("the speed is more than 0 and at most 1000")
-    return value
 
 
 def port(text: str) -> int:
@@ -55,7 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=argtypes.seed, default=0, help="the run's seed (default 0)")
     p.add_argument("--host", default="127.0.0.1", help="a loopback address (default 127.0.0.1)")
     p.add_argument("--port", type=port, default=8765, help="0 picks a free one (default 8765)")
-    p.add_argument("--speed", type=speed, default=1.0, metavar="X",
+    p.add_argument("--speed", type=argtypes.speed, default=1.0, metavar="X",
                    help="robot-only stretches at X times real time; the person's at real time")
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from arbitration.families import FAMILIES
 from arbitration.learning import predict
+from executive import argtypes
 from executive.errors import EXIT_OK, BadInput
 from world.operators import ExponentialCurve, LogCurve, PowerCurve
 
@@ -225,10 +226,11 @@ def plot_by_trial(result: dict, path: str) -> None:
 
 # -- the `executive study` command ---------------------------------------------
 
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--operators", type=int, help="simulated operators per family (default 200)")
     p.add_argument("--trials", type=int, help="trials per operator (default 20)")
-    p.add_argument("--seed", type=int, help="the simulation's seed (default 0)")
+    p.add_argument("--seed", type=argtypes.seed, help="the simulation's seed (default 0)")
     p.add_argument(
         "--dataset",
         metavar="CSV",

@@ -226,6 +226,13 @@ def test_an_operator_profile_without_a_skill_of_the_mission_is_refused(tmp_path,
         ["inspect", "x.jsonl", "--at", "nan"],
         ["inspect", "x.jsonl", "--at", "inf"],
         ["calibrate", str(SQUARE), "--runs", "100000000", "--out", "x.jsonl"],
+        ["inspect", "--store", "s.sqlite", "--operator", "a", "--skill", "", "--plot", "x.png"],
+        ["study", "--json", "--seed", "-1"],
+        ["run", str(SQUARE), "--watch", "--speed", "1e-300"],
+        ["run", str(SQUARE), "--watch", "--speed", "0"],
+        ["console", str(SQUARE), "--speed", "1e-300"],
+        ["console", str(SQUARE), "--operator", "system"],
+        ["console", str(SQUARE), "--operator", "bad\x1b[31mred"],
     ],
 )
 def test_bad_arguments_exit_2_naming_the_option(argv, capsys):

@@ -111,3 +111,22 @@ def test_an_unreadable_file_is_a_located_error(tmp_path):
     with pytest.raises(MissionError) as info:
         load_operator_profiles(path)
     assert str(info.value).startswith(f"{path}:1:1: cannot read")
+
+
+@pytest.mark.parametrize(
+    ("key", "shown", "message"),
+    [
+        ("system", "system", "'system' names the robot in the logs"),
+        ('" system "', " system ", "'system' names the robot in the logs"),
+        ('""', "''", "an operator's name must not be empty"),
+        ('"bad\\e[31mred"', "'bad\\x1b[31mred'", "must not hold control characters"),
+        ('"a\\u0007"', "'a\\x07'", "must not hold control characters"),
+    ],
+)
+def test_an_operator_name_the_logs_could_not_tell_apart_is_refused_at_its_key(key, shown, message):
+    """`system` was logged as the robot's attempt (`"by": "system"`); an
+    escape sequence in a name was printed raw, here and by every command."""
+    text = GOOD.replace("novice:", f"{key}:")
+    [error] = errors_of(text)
+    assert error.startswith(f"ops.yaml:1:1: {shown}: ") and message in error, error
+    assert error.isprintable()
