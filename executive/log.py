@@ -160,16 +160,8 @@ def _event_of_line(raw: bytes, where: str) -> tuple[Event | None, str | None]:
 
 
 STATUSES = frozenset({"INVALID", "RUNNING", "SUCCESS", "FAILURE"})
-TIME_KEYS = (
-    "t",
-    "t_start",
-    "t_end",
-    "sim_time",
-    "operator_time",
-    "waited",
-    "switch_wait",
-    "repair",
-)
+TIME_KEYS = ("t", "t_start", "t_end", "sim_time", "operator_time", "waited", "switch_wait",
+             "repair")
 
 
 def _is_time(value: object) -> bool:

@@ -179,14 +179,7 @@ _LATER_DECISION_FIELDS = tuple(
     f for f in _LOGGED_DECISION_FIELDS if f.metadata.get("after_initiator", False)
 )
 _DECISION_NUMBERS = (
-    "e_t_r",
-    "e_t_h",
-    "cost",
-    "benefit",
-    "system_repair",
-    "human_repair",
-    "switch_in",
-    "re_engage",
+    "e_t_r", "e_t_h", "cost", "benefit", "system_repair", "human_repair", "switch_in", "re_engage"
 )
 
 

@@ -552,11 +552,7 @@ class _Expander:
                 self.resolve(raw, (*path, "params", key), scope)
             return None
         params = self.bind(
-            node.params,
-            spec.params,
-            self.allowed(spec.allowed),
-            spec.skill,
-            (*path, "params"),
+            node.params, spec.params, self.allowed(spec.allowed), spec.skill, (*path, "params"),
             scope,
         )
         ok = params is not None

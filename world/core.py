@@ -55,8 +55,7 @@ def _spawn_key(parts: Sequence[Any]) -> tuple[int, ...]:
     """Non-negative ints naming a substream: ints as they are, anything else by
     the CRC-32 of its text (stable across processes, unlike ``hash``)."""
     return tuple(
-        p
-        if isinstance(p, int) and not isinstance(p, bool) and p >= 0
+        p if isinstance(p, int) and not isinstance(p, bool) and p >= 0
         else zlib.crc32(str(p).encode())
         for p in parts
     )
@@ -167,9 +166,8 @@ class World:
         # bodies placed since the last physics step or velocity change: at rest
         self._still: set[pymunk.Body] = set()
         # the tips' offsets on their beams (shapes never move on their bodies)
-        self._tip_offsets = [
-            {end: tuple(tip.offset) for end, tip in tips.items()} for tips in sc.tips
-        ]
+        self._tip_offsets = [{end: tuple(tip.offset) for end, tip in tips.items()}
+                             for tips in sc.tips]
         self._place_solvable_clutter()
         self.held: int | None = None  # beam in the grip
         self.grip_joints: list[pymunk.Constraint] = []
@@ -260,15 +258,8 @@ class World:
                     view = self.viewpoint(side, end, 0.0)
                     ray = (view - node).normalized()
                     centre = node + ray * cl.occluder_distance + Vec2d(*jitter)
-                    add_clutter(
-                        self.scene,
-                        "occluder",
-                        f"side {side} {end}",
-                        centre,
-                        ray.angle,
-                        cl.occluder_size,
-                        cl.friction,
-                    )
+                    add_clutter(self.scene, "occluder", f"side {side} {end}", centre,
+                                ray.angle, cl.occluder_size, cl.friction)
         for corner in range(self.sides):
             draw = float(rng.random())
             jitter = rng.normal(0.0, cl.clutter_jitter, size=2)
@@ -276,15 +267,8 @@ class World:
                 continue
             if corner in cl.cluttered_corners or draw < cl.corner_clutter_probability:
                 centre = self.corner_waypoint(corner) + Vec2d(*jitter)
-                add_clutter(
-                    self.scene,
-                    "obstacle",
-                    f"corner {corner}",
-                    centre,
-                    math.pi / 4,
-                    cl.clutter_size,
-                    cl.friction,
-                )  # diagonal to it
+                add_clutter(self.scene, "obstacle", f"corner {corner}", centre,
+                            math.pi / 4, cl.clutter_size, cl.friction)  # diagonal to it
 
     # ------------------------------------------------------------ geometry
     @property
@@ -339,7 +323,9 @@ class World:
         """Start one attempt of ``skill``; teleoperated when ``operator`` is given."""
         return self._launch(skill, params, operator, SKILLS)
 
-    def start_driven(self, skill: str, params: dict[str, Any] | None, person: Person) -> ActionRun:
+    def start_driven(
+        self, skill: str, params: dict[str, Any] | None, person: Person
+    ) -> ActionRun:
         """Start an attempt of ``skill`` that ``person`` drives by hand
         (``world.driven``): an operator's attempt, drawing from the same
         substreams as a teleoperated one."""
@@ -493,12 +479,8 @@ class World:
         assert run.outcome is not None
         return run.outcome
 
-    def run(
-        self,
-        skill: str,
-        params: dict[str, Any] | None = None,
-        operator: SimulatedOperator | None = None,
-    ) -> ActionOutcome:
+    def run(self, skill: str, params: dict[str, Any] | None = None,
+            operator: SimulatedOperator | None = None) -> ActionOutcome:
         """Start ``skill`` and step until it ends."""
         return self.run_until_done(self.start(skill, params, operator))
 
@@ -536,10 +518,8 @@ class World:
                 raise RuntimeError(f"collision callback failed: {err}")
             held = self.held
             # the grip slips: the end effector too far from where it holds the beam
-            if (
-                held is not None
-                and distance(ee, beams[held], (self.grip_offset, 0)) > self._drop_distance
-            ):
+            if (held is not None and distance(ee, beams[held], (self.grip_offset, 0))
+                    > self._drop_distance):
                 self.drop_beam()
             for run in monitors:
                 run.on_physics_step(pdt)
@@ -728,9 +708,8 @@ class World:
         return {
             "t": self.now,
             "held": self.held,
-            "latches": sorted(
-                f"{side}:{end}->{node}" for (side, end), (node, _) in self.latches.items()
-            ),
+            "latches": sorted(f"{side}:{end}->{node}" for (side, end), (node, _) in
+                              self.latches.items()),
             "braced": None if self.brace is None else self.brace[0],
             "crane_stuck": self.crane_stuck,
             "base_side": self.base_side,
