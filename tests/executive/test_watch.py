@@ -97,7 +97,8 @@ def test_watch_in_a_terminal(tmp_path):
     "args, message",
     [
         (["--speed", "2"], "--speed paces the live view: give it with --watch"),
-        (["--watch", "--speed", "0"], "the speed must be more than 0"),
+        (["--watch", "--speed", "0"], "the speed is from 0.001 to 1000 times real time"),
+        (["--watch", "--speed", "1e-300"], "the speed is from 0.001 to 1000 times real time"),
     ],
 )
 def test_a_speed_without_watch_or_not_positive_is_bad_input(args, message):
