@@ -276,3 +276,15 @@ def test_a_log_of_100000_events_stays_usable(tmp_path):
             "return document.querySelectorAll('#timeline rect.bar').length"
         )
         assert bars == len(contents.of(inspection.AttemptEvent))
+
+
+@pytest.mark.slow
+def test_in_chromium_a_page_whose_text_holds_a_comment_opener_is_drawn(square_run, tmp_path):
+    """The blank page of `<!--` in a string, seen as a person sees it."""
+    data = report_data(read_log(str(square_run[0])))
+    data["summary"] += " <!-- <script> </script>"
+    page = tmp_path / "comment.html"
+    page.write_text(render_report(data), encoding="utf-8")
+    with headless_chromium() as driver:
+        _open(driver, page)
+        assert driver.execute_script("return DATA.summary") == data["summary"]
