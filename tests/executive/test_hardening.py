@@ -491,7 +491,8 @@ def inspect_and_report_mistyped(good_log, tmp_path, capsys, every: int) -> None:
             continue
         path = tmp_path / f"m{n}.jsonl"
         path.write_text("\n".join(lines) + "\n")
-        for argv in (["inspect", str(path)], ["report", str(path), "-o", str(tmp_path / "r.html")]):
+        inspect = ["inspect", str(path), *COMMANDS[n % len(COMMANDS)]]
+        for argv in (inspect, ["report", str(path), "-o", str(tmp_path / "r.html")]):
             status = main(argv)
             err = capsys.readouterr().err
             assert status in (0, 2), (kind, key, value, argv[0], err)
