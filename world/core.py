@@ -61,6 +61,13 @@ def _spawn_key(parts: Sequence[Any]) -> tuple[int, ...]:
     )
 
 
+class NoDrivableLayout(ValueError):
+    """World settings each within its bounds whose clutter, at this seed, the
+    base's planner cannot drive round in MAX_LAYOUT_DRAWS draws: a fact of
+    the settings and the seed together, so no check of the mission alone
+    finds it. Callers report it as bad input (nothing ran)."""
+
+
 @dataclass(frozen=True)
 class Anomaly:
     """Something an operator watching the scene could see but the system cannot."""
@@ -219,9 +226,11 @@ class World:
             for c in self.scene.clutter:
                 self.scene.space.remove(c.body, c.shape)
             self.scene.clutter.clear()
-        raise ValueError(
+        raise NoDrivableLayout(
             f"seed {self.seed}: no drivable clutter layout in {MAX_LAYOUT_DRAWS} draws "
-            "(is the clutter too big for the square?)"
+            "(is the clutter too big for the square, or the base's planner too tight: "
+            "move.plan_steps, plan_step, clearance, clutter_radius, base_width? "
+            "clutter.drivable: false keeps every draw)"
         )
 
     def blocked_corners(self) -> list[int]:
