@@ -62,10 +62,12 @@ def speed(text: str) -> float:
 
 def skill(text: str) -> str:
     """A skill the world knows (`agent.action`)."""
+    from arbitration.checks import did_you_mean
     from world.actions import ACTIONS
 
     if text not in ACTIONS:
-        raise argparse.ArgumentTypeError(f"unknown skill {text!r} (known: {', '.join(ACTIONS)})")
+        raise argparse.ArgumentTypeError(
+            f"unknown skill {text!r}{did_you_mean(text, ACTIONS)} (known: {', '.join(ACTIONS)})")
     return text
 
 

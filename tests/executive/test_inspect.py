@@ -147,4 +147,8 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
     misspelt = executive("inspect", "--store", store, "--operator", "novice",
                          "--skill", "manipulator.dok", "--plot", plot)  # fmt: skip
     assert misspelt.returncode == 2 and "did you mean 'manipulator.dock'" in misspelt.stderr
+    # a skill the world knows but the store holds no trial of: no empty plot either
+    unheld = executive("inspect", "--store", store, "--operator", "novice",
+                       "--skill", "crane.release", "--plot", plot)  # fmt: skip
+    assert unheld.returncode == 2 and "holds no trial of skill 'crane.release'" in unheld.stderr
     assert not plot.exists()
