@@ -207,12 +207,21 @@ def queue_waits(log: LogContents) -> list[QueueWait]:
 
 
 def mission_prices(log: LogContents) -> Prices | None:
-    """The prices of the log's mission file, if it can still be read (its
-    path is relative to where the run was started), else None."""
+    """The mission's prices as the run had them: the header's; for a log
+    written before headers carried them, its mission file's if that can
+    still be read (its path is relative to where the run was started), else
+    None."""
+    from arbitration.cost import Prices
     from executive.run import chosen_prices
     from trees.errors import MissionError
     from trees.plan import load_plan
 
+    recorded = _header(log).prices
+    if recorded is not None:
+        try:
+            return Prices(**recorded)
+        except (TypeError, ValueError):  # a key no price has, a price out of its bounds
+            return None
     try:
         return chosen_prices(load_plan(_header(log).mission_file, need_calibration=False))
     except (MissionError, OSError, ValueError):

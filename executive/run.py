@@ -12,6 +12,7 @@ seams: a benchmark or a test injects its own without patching anything.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime
 import functools
 import importlib.metadata
@@ -464,6 +465,7 @@ class MissionSession:
             control_dt=self.world.dt,
             started_at=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             tree=describe(self.root),
+            prices=dataclasses.asdict(chosen_prices(self.plan)),
         )
 
     def run(self) -> RunResult:

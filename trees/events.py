@@ -93,10 +93,12 @@ class Event:
         """The event of a log line's object (the inverse of `log_fields`)."""
         values: dict[str, object] = {}
         for f in dataclasses.fields(cls):
+            key = f.metadata.get("key", f.name)
             if f.type in ("TaskRef", TaskRef):
                 values[f.name] = TaskRef(obj["node"], obj["agent"], obj["skill"])
-            else:
-                values[f.name] = obj[f.metadata.get("key", f.name)]
+            elif key in obj or f.default is dataclasses.MISSING:
+                values[f.name] = obj[key]
+            # else: a key added since, with its default (a log written before it)
         return cls(**values)
 
 
@@ -115,6 +117,9 @@ class HeaderEvent(Event):
     control_dt: float
     started_at: str
     tree: list[dict[str, Any]]  # each node's id, parent, kind, name
+    # the mission's prices as the run had them, so a reader never re-reads
+    # the mission file (None: a log written before the header carried them)
+    prices: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)

@@ -303,3 +303,27 @@ def test_in_chromium_a_page_whose_text_holds_a_comment_opener_is_drawn(square_ru
     with headless_chromium() as driver:
         _open(driver, page)
         assert driver.execute_script("return DATA.summary") == data["summary"]
+
+
+def test_a_log_carries_its_prices_so_the_page_needs_no_mission_file(tmp_path):
+    mission = tmp_path / "m.yaml"
+    mission.write_text(Path(SQUARE).read_text(encoding="utf-8").replace(
+        "calibration: calibration/square.jsonl",
+        f"calibration: {ROOT / 'missions' / 'calibration' / 'square.jsonl'}"), encoding="utf-8")
+    log = tmp_path / "run.jsonl"
+    assert executive("run", mission, "--log", log).returncode == 0
+    header = json.loads(log.read_text().splitlines()[0])
+    assert header["prices"]["failure"] == 900.0 and header["prices"]["operator"] == 1.0
+    before, after = tmp_path / "before.html", tmp_path / "after.html"
+    assert executive("report", log, "-o", before).returncode == 0
+    mission.unlink()
+    made = executive("report", log, "-o", after)
+    assert made.returncode == 0, made.stderr
+    assert after.read_bytes() == before.read_bytes()
+    assert "cost " in after.read_text(encoding="utf-8")
+    # a log from before headers carried prices still reads (without its cost line)
+    lines = log.read_text().splitlines()
+    del header["prices"]
+    old = tmp_path / "old.jsonl"
+    old.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n", encoding="utf-8")
+    assert executive("report", old, "-o", tmp_path / "old.html").returncode == 0
