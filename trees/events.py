@@ -15,10 +15,11 @@ JSON has no infinity, so `plain()` writes non-finite numbers as the strings
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any, ClassVar, Protocol, TypeVar
@@ -390,60 +391,107 @@ def _hints(cls: type) -> dict[str, Any]:
     return _HINTS[cls]
 
 
-def _key_of(event: Event, f: dataclasses.Field[Any]) -> str:
+def _key_of(cls: type, f: dataclasses.Field[Any]) -> str:
     """A field's key in the log line (AttemptEvent's operator is its `by`)."""
-    if isinstance(event, AttemptEvent) and f.name == "operator":
+    if cls is AttemptEvent and f.name == "operator":
         return "by"
     return str(f.metadata.get("key", f.name))
 
 
+Check = Callable[[object, str], "str | None"]  # (value, key) -> what is wrong, or None
+_FIELD_CHECKS: dict[type, tuple[tuple[str, str, Check], ...]] = {}
+
+
 def _mistyped(event: Event) -> str | None:
     """What is wrong with the first field of `event` whose value is not of
-    its declared type (`key must be a number, got None`), or None."""
-    for f in dataclasses.fields(event):
-        value, hint = getattr(event, f.name), _hints(type(event))[f.name]
-        wrong = _wrong(value, hint, _key_of(event, f))
+    its declared type (`key must be a number, got None`), or None. Each
+    class's checks are made once from its annotations (a log may hold a
+    million lines)."""
+    cls = type(event)
+    checks = _FIELD_CHECKS.get(cls)
+    if checks is None:
+        hints = _hints(cls)
+        checks = _FIELD_CHECKS[cls] = tuple(
+            (f.name, _key_of(cls, f), _check(hints[f.name])) for f in dataclasses.fields(cls)
+        )
+    for name, key, check in checks:
+        wrong = check(getattr(event, name), key)
         if wrong:
             return wrong
     return None
 
 
-def _wrong(value: object, hint: Any, key: str) -> str | None:
-    """Why `value` is not a `hint` (a class, `X | None`, list[X], dict[K, V],
-    Mapping[K, V], Any, a dataclass checked field by field), or None."""
+@functools.cache
+def _check(hint: Any) -> Check:
+    """The check of a `hint`, made once: plain type tests on the hot path."""
     if hint is Any:
-        return None
+        return lambda value, key: None
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin in (types.UnionType, typing.Union):
-        if any(_wrong(value, arm, key) is None for arm in args):
-            return None
-        return f"{key} must be {' or '.join(map(_name, args))}, got {_shown(value)}"
+        arms = tuple(_check(arm) for arm in args if arm is not type(None))
+        nullable = type(None) in args
+        names = " or ".join(map(_name, args))
+
+        def union(value: object, key: str) -> str | None:
+            if value is None and nullable:
+                return None
+            for arm in arms:
+                if arm(value, key) is None:
+                    return None
+            return f"{key} must be {names}, got {_shown(value)}"
+
+        return union
     if origin in (dict, Mapping):
-        if not isinstance(value, Mapping):
-            return f"{key} must be an object, got {_shown(value)}"
-        for k, v in value.items():
-            wrong = _wrong(k, args[0], f"{key} key") or _wrong(v, args[1], f"{key}.{k}")
-            if wrong:
-                return wrong
-        return None
+        keys, values = _check(args[0]), _check(args[1])
+
+        def mapping(value: object, key: str) -> str | None:
+            if not isinstance(value, Mapping):
+                return f"{key} must be an object, got {_shown(value)}"
+            for k, v in value.items():
+                wrong = keys(k, f"{key} key") or values(v, f"{key}.{k}")
+                if wrong:
+                    return wrong
+            return None
+
+        return mapping
     if origin is list:
-        if not isinstance(value, list):
-            return f"{key} must be a list, got {_shown(value)}"
-        return next(
-            (w for i, v in enumerate(value) if (w := _wrong(v, args[0], f"{key}[{i}]"))), None
-        )
-    if isinstance(hint, type) and dataclasses.is_dataclass(hint) and isinstance(value, hint):
-        for f in dataclasses.fields(hint):
-            wrong = _wrong(getattr(value, f.name), _hints(hint)[f.name], f.name)
-            if wrong:
-                return wrong
-        return None
-    fits = (
-        isinstance(value, (int, float)) and not isinstance(value, bool)
-        if hint is float
-        else isinstance(value, hint) and not (hint is int and isinstance(value, bool))
-    )
-    return None if fits else f"{key} must be {_name(hint)}, got {_shown(value)}"
+        item = _check(args[0])
+
+        def listed(value: object, key: str) -> str | None:
+            if not isinstance(value, list):
+                return f"{key} must be a list, got {_shown(value)}"
+            return next((w for i, v in enumerate(value) if (w := item(v, f"{key}[{i}]"))), None)
+
+        return listed
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        inner = tuple((f.name, _check(_hints(hint)[f.name])) for f in dataclasses.fields(hint))
+
+        def record(value: object, key: str) -> str | None:
+            if not isinstance(value, hint):
+                return f"{key} must be {_name(hint)}, got {_shown(value)}"
+            for name, check in inner:
+                wrong = check(getattr(value, name), name)
+                if wrong:
+                    return wrong
+            return None
+
+        return record
+    if hint is float:
+        def number(value: object, key: str) -> str | None:
+            if type(value) is float or (isinstance(value, (int, float))
+                                        and not isinstance(value, bool)):  # fmt: skip
+                return None
+            return f"{key} must be {_name(hint)}, got {_shown(value)}"
+
+        return number
+
+    def plain(value: object, key: str) -> str | None:
+        if type(value) is hint or (isinstance(value, hint)
+                                   and not (hint is int and isinstance(value, bool))):  # fmt: skip
+            return None
+        return f"{key} must be {_name(hint)}, got {_shown(value)}"
+
+    return plain
 
 
 def _name(hint: Any) -> str:
