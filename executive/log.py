@@ -206,10 +206,8 @@ class _Shape:
         return None
 
     def header(self, event: HeaderEvent) -> str | None:
-        for key in ("mission", "mission_file", "policy", "operator", "run_id"):
-            # a reader opens mission_file: an integer there is a file descriptor to open()
-            if not isinstance(getattr(event, key), str):
-                return f"the header's {key} is not a string"
+        # its fields' types (a string mission_file: an integer there would be a
+        # file descriptor to open()) are checked as the line is read
         if not isinstance(event.tree, list):
             return "the header's tree is not a list of nodes"
         for i, node in enumerate(event.tree):

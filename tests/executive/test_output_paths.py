@@ -97,7 +97,7 @@ def test_report_never_opens_a_header_mission_file_that_is_no_regular_file(tmp_pa
         assert "report of" in report.stdout  # without the mission's prices
     else:
         assert report.returncode == 2, report.stderr
-        assert "the header's mission_file is not a string" in report.stderr
+        assert "bad header event: mission_file must be a string" in report.stderr
 
 
 # -- outputs --------------------------------------------------------------------
