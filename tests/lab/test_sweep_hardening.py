@@ -147,29 +147,6 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
-    driver = subprocess.Popen(
-        [sys.executable, "-m", "executive", "sweep", SQUARE, "--runs", "50", "--policies",
-         "autonomous", "--operators", "expert", "--workers", "2", "--out", str(tmp_path / "o"),
-         "--quiet", "--no-plots"],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    deadline = time.monotonic() + 60
-    workers: list[int] = []
-    while len(workers) < 2 and time.monotonic() < deadline:
-        time.sleep(0.2)
-        workers = children_of(driver.pid)
-    assert len(workers) >= 2, "the sweep started no workers"
-    os.kill(driver.pid, signal.SIGKILL)
-    driver.wait()
-    deadline = time.monotonic() + 10
-    while any(alive(w) for w in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not any(alive(w) for w in workers)
-
-
 def _sweep_with_workers(out: Path) -> tuple[subprocess.Popen, list[int]]:
     driver = subprocess.Popen(
         [sys.executable, "-m", "executive", "sweep", SQUARE, "--runs", "50", "--policies",
@@ -184,6 +161,18 @@ def _sweep_with_workers(out: Path) -> tuple[subprocess.Popen, list[int]]:
         workers = children_of(driver.pid)
     assert len(workers) >= 2, "the sweep started no workers"
     return driver, workers
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
+    driver, workers = _sweep_with_workers(tmp_path / "o")
+    os.kill(driver.pid, signal.SIGKILL)
+    driver.communicate()
+    deadline = time.monotonic() + 10
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(w) for w in workers)
 
 
 @pytest.mark.slow
