@@ -22,7 +22,6 @@ from arbitration.policies import POLICY_NAMES
 from executive import argtypes
 from executive.errors import (
     EXIT_BAD_INPUT,
-    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     BadInput,
@@ -74,7 +73,7 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from executive.examples import resolve_mission
-    from executive.run import MissionSession, RunCrashed, RunSpec
+    from executive.run import MissionSession, RunCrashed, RunSpec, exit_status
 
     spec = RunSpec(
         resolve_mission(args.mission),
@@ -99,18 +98,12 @@ def cmd_run(args: argparse.Namespace) -> int:
             _print_warnings(run.plan.warnings)  # what validate warns of, before it matters
             result = run.run()
     except RunCrashed as exc:
-        if exc.bad_input:
-            raise BadInput(str(exc)) from None
-        print(f"executive run: {exc}", file=sys.stderr)
-        return EXIT_FAILED
+        return exc.exit_status("run")
     if args.json:
         print(json.dumps(result.summary.to_json(), indent=1))
     else:
         print(result.summary.text())
-    if result.status == "INTERRUPTED":
-        print("interrupted: the log and the store are intact", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return EXIT_OK if result.status == "SUCCESS" else EXIT_FAILED
+    return exit_status(result)
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ import math
 import os
 import platform
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -40,7 +41,13 @@ from arbitration.handoff import SwitchCosts
 from arbitration.policies import Policy, get_policy
 from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
-from executive.errors import BadInput, terminate_as_interrupt
+from executive.errors import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    BadInput,
+    terminate_as_interrupt,
+)
 from executive.examples import default_profiles
 from executive.log import JsonlLog, LogWriteError
 from executive.outputs import check_output, starts_with
@@ -76,6 +83,14 @@ class RunCrashed(Exception):
         # cause goes as its text, since not every error can be rebuilt there.
         cause = RuntimeError(crash_text(self.cause))
         return (type(self), (str(self), cause, self.bad_input))
+
+    def exit_status(self, command: str) -> int:
+        """What a command that ran one mission says and returns for it: bad
+        input (raised as BadInput), else the error and a failed run's exit."""
+        if self.bad_input:
+            raise BadInput(str(self)) from None
+        print(f"executive {command}: {self}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 def crash_text(exc: BaseException) -> str:
@@ -132,6 +147,15 @@ def interrupt_between_steps() -> Iterator[Callable[[], None]]:
     finally:
         for signum, was in previous.items():
             signal.signal(signum, was)
+
+
+def exit_status(result: RunResult) -> int:
+    """A finished mission's exit: 0 success, 1 failure, 130 interrupted
+    (saying that the log and the store are intact)."""
+    if result.status == "INTERRUPTED":
+        print("interrupted: the log and the store are intact", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK if result.status == "SUCCESS" else EXIT_FAILED
 
 
 @dataclass

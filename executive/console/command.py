@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from executive import argtypes
-from executive.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
+from executive.errors import EXIT_INTERRUPTED, BadInput
 
 
 def person_name(text: str) -> str:
@@ -58,7 +58,7 @@ def command(args: argparse.Namespace) -> int:
     from executive.console.server import ConsoleServer, is_loopback
     from executive.console.session import finish, prepare
     from executive.examples import resolve_mission
-    from executive.run import RunCrashed, RunSpec
+    from executive.run import RunCrashed, RunSpec, exit_status
     from world.person import Person
 
     if not is_loopback(args.host):
@@ -83,16 +83,10 @@ def command(args: argparse.Namespace) -> int:
             try:
                 result = session.run()
             except RunCrashed as exc:
-                if exc.bad_input:
-                    raise BadInput(str(exc)) from None
-                print(f"executive console: {exc}", file=sys.stderr)
-                return EXIT_FAILED
+                return exc.exit_status("console")
             finish(runner, result)
             runner.sleep(0.5)  # the end reaches the clients
         finally:
             server.stop()
     print(result.summary.text())
-    if result.status == "INTERRUPTED":
-        print("interrupted: the log and the store are intact", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return EXIT_OK if result.status == "SUCCESS" else EXIT_FAILED
+    return exit_status(result)

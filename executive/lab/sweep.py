@@ -32,6 +32,7 @@ import math
 import os
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
@@ -179,14 +180,12 @@ def _trials_against_floors(
     operator's floor at their task: the curve's infimum at the fastest pace
     their attempts there drew, world.floors.operator_floor). None should be:
     a trial is the operator's own working time, and nothing less."""
-    from collections import Counter
-
     from world.floors import operator_floor
 
-    trials = [t for t in store.trials(run_id=run_id) if t.operator is not None]
     def task(t: TrialRecord) -> tuple[str, str]:
         return t.skill, json.dumps(dict(t.params or {}), sort_keys=True)
 
+    trials = [t for t in store.trials(run_id=run_id) if t.operator is not None]
     attempts: Counter[tuple[str, str]] = Counter()
     for t in trials:
         attempts[task(t)] += len(t.attempts)

@@ -33,7 +33,9 @@ for name in sorted(CASES):
 
 
 def _numpy_cpu_features() -> dict[str, bool]:
-    probe = "import json, numpy._core._multiarray_umath as m; print(json.dumps(m.__cpu_features__))"
+    probe = ("import json\ntry:\n    import numpy._core._multiarray_umath as m\n"
+             "except ImportError:  # numpy 1\n    import numpy.core._multiarray_umath as m\n"
+             "print(json.dumps(m.__cpu_features__))")
     found = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                            check=True, env=_environment({}))
     return json.loads(found.stdout)
