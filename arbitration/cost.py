@@ -130,6 +130,10 @@ class Decision:
     switch_in: float | None = field(default=None, metadata={"after_initiator": True})
     re_engage: float | None = field(default=None, metadata={"after_initiator": True})
     prediction: float | None = field(default=None, metadata={"logged": False})
+    # A policy's own take-back deadline for the trial this decision opens, in
+    # s of the operator's working time (None: the c*N of Eq 8, if c is set).
+    # Not logged here: the lookahead logs it among its terms.
+    take_back_after: float | None = field(default=None, metadata={"logged": False})
     # The lookahead policy's terms (arbitration.lookahead), by name; None (a
     # null in the log, so every decision line has the same keys) for every
     # other policy's decision.

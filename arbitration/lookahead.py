@@ -30,6 +30,7 @@ ahead, the operator's recent work, the queue) reaches it as an `Outlook`.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 from collections import Counter
@@ -45,7 +46,7 @@ from arbitration.system import SystemModel
 
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
-PARTS = ("transfer", "practice", "information", "handoff", "fatigue")
+PARTS = ("transfer", "practice", "information", "handoff", "fatigue", "takeback")
 
 # Priors of the trial-time model; each is overruled by the store's data as
 # it grows (docs/lookahead.md says how much data each needs).
@@ -639,6 +640,61 @@ def improvement(threshold: float, expected: float, learned_var: float) -> float:
     return max(0.0, put - max(0.0, threshold - expected))
 
 
+def marginal_improvement(
+    threshold: float, expected: float, learned_var: float, anyway_var: float
+) -> float:
+    """What this trial's information adds to a decision that trials made
+    whatever is decided now would inform anyway (they resolve
+    `anyway_var`): the improvement of the one less that of the other, 0 where
+    the others teach as much. Counting the trial as the only way to learn
+    (anyway_var = 0) overvalues finding out wherever the team would find
+    out soon in any case (a scripted task of the operator's, a task the
+    myopic rule gives them)."""
+    if learned_var <= anyway_var:
+        return 0.0
+    gain = improvement(threshold, expected, learned_var)
+    if anyway_var > 0.0:
+        gain -= improvement(threshold, expected, anyway_var)
+    return max(0.0, gain)
+
+
+def take_back_after(mean: float, sd: float, threshold: float) -> float:
+    """The operator's working time on a trial after which finishing it is
+    expected to take longer than `threshold` (what handing it back costs,
+    less the value of the trial completed): the least d with
+    E[T - d | T > d] >= threshold, T log-normal of this mean and sd (the
+    model's predictive distribution), found by scanning up from the mean
+    and bisecting. A log-normal's mean residual life falls, then grows
+    without bound, so a stuck or very slow trial is cut and a normal one is
+    not. inf where no such d lies within eight sd of the log's mean (or
+    there is no spread)."""
+    if not (sd > 0.0 and mean > 0.0 and math.isfinite(threshold)) or threshold <= 0.0:
+        return math.inf
+    log_var = math.log1p((sd / mean) ** 2)
+    s = math.sqrt(log_var)
+    mu = math.log(mean) - log_var / 2.0
+    root2 = math.sqrt(2.0)
+
+    def residual_life(d: float) -> float:
+        z = (math.log(d) - mu) / s
+        tail = math.erfc(z / root2)
+        return mean * math.erfc((z - s) / root2) / tail - d
+
+    top = math.exp(mu + 8.0 * s)
+    low, high = 0.0, mean
+    while residual_life(high) < threshold:
+        low, high = high, high * 1.25
+        if high > top:
+            return math.inf
+    for _ in range(40):
+        mid = 0.5 * (low + high) if low > 0.0 else 0.5 * high
+        if residual_life(mid) < threshold:
+            low = mid
+        else:
+            high = mid
+    return high
+
+
 @dataclass(frozen=True)
 class LookaheadSettings:
     """Which parts are on (every one by default)."""
@@ -648,6 +704,7 @@ class LookaheadSettings:
     information: bool = True
     handoff: bool = True
     fatigue: bool = True
+    takeback: bool = True
 
     @classmethod
     def parse(cls, name: str) -> LookaheadSettings:
@@ -754,7 +811,9 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
     return min(p.total for p in plans.values())
 
 
-def training_information(plans: Mapping[PlanName, Plan], learned_var: float) -> float:
+def training_information(
+    plans: Mapping[PlanName, Plan], learned_var: float, anyway_var: float = 0.0
+) -> float:
     """The value of one more observed trial of the skill to the choice,
     after "operator now", between the plan that trains the operator at it
     and the best of the others. Each plan's time is its operator time on
@@ -764,7 +823,9 @@ def training_information(plans: Mapping[PlanName, Plan], learned_var: float) -> 
     what it saves of the rest, `K`; the put of `improvement`. One parameter
     drives every task of the skill, and practice makes the later ones
     faster, which the task-by-task reading does not see. 0 without such a
-    choice."""
+    choice. `anyway_var`: what the operator's other trials before the
+    skill's next task resolve whatever is decided now (their value is not
+    this trial's)."""
     myopic = plans.get(MYOPIC)
     if myopic is None:
         return 0.0
@@ -782,7 +843,7 @@ def training_information(plans: Mapping[PlanName, Plan], learned_var: float) -> 
     saved = (other.total - other.operator_time) - (train.total - train.operator_time)
     if extra <= 0.0 or saved <= 0.0:
         return 0.0  # no speed at the skill would make training pay, or it adds none
-    return improvement(saved, extra, learned_var)
+    return marginal_improvement(saved, extra, learned_var, anyway_var)
 
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
@@ -1076,6 +1137,143 @@ def _fitted(
     return _FITTED.get(key, fit, held)
 
 
+class _Places(NamedTuple):
+    """Where the tasks of a tuple of tasks ahead are: each arbitrated
+    task's positions (by id, in order of first), its task, and the first
+    position of a scripted task of the operator's of each skill."""
+
+    positions: dict[int, list[int]]
+    tasks: dict[int, TaskAhead]
+    scripted: dict[str, int]
+
+
+_PLACES: _Memo[_Places] = _Memo(64)
+
+
+def _places(tasks: tuple[TaskAhead, ...]) -> _Places:
+    """Kept per tuple (the tree hands the same `later` to every decision of
+    a run)."""
+
+    def place() -> _Places:
+        positions: dict[int, list[int]] = {}
+        by_id: dict[int, TaskAhead] = {}
+        scripted: dict[str, int] = {}
+        for at, task in enumerate(tasks):
+            if task.mode is None:
+                positions.setdefault(id(task), []).append(at)
+                by_id[id(task)] = task
+            elif task.mode is OPERATOR:
+                scripted.setdefault(task.skill, at)
+        return _Places(positions, by_id, scripted)
+
+    return _PLACES.of(tasks, place)
+
+
+def _information(
+    model: TrialTimeModel,
+    costs: _Costs,
+    outlook: Outlook,
+    own: Mapping[str, tuple[float, ...]],
+    switch_in: float,
+    excess: float,
+) -> tuple[float, float, float]:
+    """The value of one more observed trial of the decision's skill to the
+    decisions on the tasks ahead, task by task: the tasks of the skill's and
+    the other skills' apart, and what is learned anyway before the skill's
+    next task ahead (for the plan reading, `training_information`).
+
+    For each arbitrated task, the trial resolves `learned_var(task's skill,
+    this skill)` of its uncertainty (the preposterior variance) and improves
+    its decision (operator if X < K, K its E(t_r)) by the put of
+    `improvement`. But the team learns anyway from the operator's trials
+    ahead of that task in the branch that does not observe this one
+    ("system now"): a scripted task of theirs, a task the myopic rule gives
+    them on the model as it is, or a task that asks less of them than this
+    one for finding out (its E(t_h) over its E(t_r) below this decision's
+    `excess`: if finding out is worth this trial's price, it is worth that
+    one's, so the rule would find out there); so each task counts only what
+    this trial adds to those (`marginal_improvement`). The scheduled
+    missions after the first are alike: every skill the operator does in
+    one has been done before them."""
+    skill = outlook.skill
+    skills = sorted({skill, *(t.skill for t in (*outlook.ahead, *outlook.later))})
+    learned = {s: model.learned_var(s, skill) for s in skills}
+    anyway = dict.fromkeys(skills, 0.0)
+    seen: set[str] = set()
+    gains: dict[tuple[int, float], float] = {}
+    cheaper = max(0.0, excess)
+    expected: dict[int, float] = {}
+    system: dict[int, float] = {}
+
+    def gain(i: int, task: TaskAhead) -> float:
+        key = (i, anyway[task.skill])
+        if key not in gains:
+            x = expected[i]
+            if math.isinf(x) or learned[task.skill] <= 0.0:
+                gains[key] = 0.0
+            else:
+                gains[key] = marginal_improvement(
+                    system[i], x, learned[task.skill], anyway[task.skill]
+                )
+        return gains[key]
+
+    def learn(about: str) -> None:
+        seen.add(about)
+        for s in skills:
+            anyway[s] = max(anyway[s], model.learned_var(s, about))
+
+    mine = theirs = 0.0
+    anyway_first: float | None = None
+
+    def add(i: int, task: TaskAhead, count: int) -> None:
+        nonlocal mine, theirs
+        if task.skill == skill:
+            mine += count * gain(i, task)
+        else:
+            theirs += count * gain(i, task)
+
+    def walk(places: _Places, times: int, learning: bool) -> None:
+        """Every task of one tuple, in segments between the places where
+        the operator's trials teach of a skill not yet learnt of."""
+        nonlocal anyway_first
+        for i, task in places.tasks.items():
+            if i not in expected:
+                x = costs.human(task.skill, len(own.get(task.skill, ())) + 1)
+                expected[i] = x
+                system[i] = costs.system(task.system, x + switch_in)
+        events: dict[str, int] = {}
+        if learning:
+            for about, at in places.scripted.items():
+                if about not in seen:
+                    events[about] = at
+            for i, task in places.tasks.items():
+                if task.skill not in seen and expected[i] + switch_in - system[i] < cheaper:
+                    at = places.positions[i][0]
+                    if at < events.get(task.skill, at + 1):
+                        events[task.skill] = at
+        start = -1  # the tasks after `start`, up to and with `end`, gain alike
+        firsts = [p[0] for i, p in places.positions.items() if places.tasks[i].skill == skill]
+        own_first = min(firsts, default=None)
+        for end, about in [*sorted((at, about) for about, at in events.items()), (2**62, "")]:
+            if anyway_first is None and own_first is not None and own_first <= end:
+                anyway_first = anyway[skill]
+            for i, task in places.tasks.items():
+                spots = places.positions[i]
+                count = bisect.bisect_right(spots, end) - bisect.bisect_right(spots, start)
+                if count:
+                    add(i, task, count * times)
+            if about:
+                learn(about)
+            start = end
+
+    walk(_places(outlook.ahead), 1, True)
+    if outlook.missions_ahead:
+        walk(_places(outlook.later), 1, True)
+    if outlook.missions_ahead > 1:
+        walk(_places(outlook.later), outlook.missions_ahead - 1, False)
+    return mine, theirs, 0.0 if anyway_first is None else anyway_first
+
+
 def decide_lookahead(
     settings: LookaheadSettings,
     decision: Decision,
@@ -1129,34 +1327,13 @@ def decide_lookahead(
         practice = future_sys - future_op
     information = 0.0
     if settings.information:
-        # Tasks of one skill and system model gain alike: each is done once.
-        alike: dict[tuple[str, int], tuple[TaskAhead, int]] = {}
-        for counts, tasks, _, n in counted:
-            for i, c in counts.items() if n else ():
-                task = tasks[i]
-                if task.arbitrated:
-                    key = (task.skill, id(task.system))
-                    alike[key] = (task, alike[key][1] + c * n if key in alike else c * n)
-        learned_of: dict[str, float] = {}
-        this_skill = 0.0  # the tasks of the decision's skill, read task by task
-        for task, count in alike.values():
-            if task.skill not in learned_of:
-                learned_of[task.skill] = model.learned_var(task.skill, skill)
-            learned = learned_of[task.skill]
-            if learned <= 0.0:
-                continue
-            expected = costs.human(task.skill, len(own.get(task.skill, ())) + 1)
-            if math.isinf(expected):
-                continue
-            threshold = costs.system(task.system, expected + switch_in)
-            gain = count * improvement(threshold, expected, learned)
-            if task.skill == skill:
-                this_skill += gain
-            else:
-                information += gain
-        # ... or as one choice: whether to train the operator at it
-        as_plan = training_information(after_op, model.learned_var(skill, skill))
-        information += max(this_skill, as_plan)
+        this_skill, others, anyway_first = _information(
+            model, costs, outlook, own, switch_in, e_t_h - e_t_r
+        )
+        information = others + max(
+            this_skill,
+            training_information(after_op, model.learned_var(skill, skill), anyway_first),
+        )
     cost = e_t_h + future_op - information
     benefit = e_t_r + future_sys
     terms = {
@@ -1177,6 +1354,18 @@ def decide_lookahead(
         choice, reason = OPERATOR, f"lookahead: benefit {benefit:.2f} > cost {cost:.2f}"
     else:
         choice, reason = SYSTEM, f"lookahead: benefit {benefit:.2f} <= cost {cost:.2f}"
+    # What the choice is expected to save over the myopic one on this model
+    # (this trial's times alone): the evaluation sets it against what was saved.
+    myopic = OPERATOR if math.isinf(e_t_r) or ask_operator(e_t_h, e_t_r) else SYSTEM
+    terms["expected_saving"] = 0.0 if choice is myopic else abs(benefit - cost)
+    deadline = math.inf
+    if settings.takeback and choice is OPERATOR and not math.isinf(e_t_r):
+        # Cut the trial once finishing it is expected to cost more than
+        # handing it back (the system goes on with its failures, after a
+        # re-engage) and losing what the trial was worth beyond its time.
+        worth = system_now + re_engage + practice + information
+        deadline = take_back_after(human, pred.sd * factor, worth)
+    terms["take_back_after"] = deadline
     return replace(
         decision,
         choice=choice,
@@ -1192,5 +1381,6 @@ def decide_lookahead(
         switch_in=now_switch_in,
         re_engage=now_re_engage,
         prediction=pred.time,
+        take_back_after=None if math.isinf(deadline) else deadline,
         lookahead=terms,
     )

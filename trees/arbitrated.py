@@ -256,12 +256,14 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
 @dataclass
 class _OperatorTrial:
     """One of the operator's trials within the task: the N(j) it began with
-    (its take-back deadline is c times it), its attempts so far, and whether
-    it was completed."""
+    (its take-back deadline is c times it, unless the policy that opened it
+    set its own), its attempts so far, and whether it was completed."""
 
     prediction: float | None
     attempts: list[AttemptRecord] = field(default_factory=list)
     completed: bool = False
+    # the deciding policy's own deadline (Decision.take_back_after), else c*N
+    take_back_after: float | None = None
 
     @property
     def time(self) -> float:
@@ -423,14 +425,21 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         )
 
     def _deadline(self) -> float:
-        """c*N of the open operator trial: when the system takes control back."""
-        c = self.policy.take_back
-        if math.isinf(c) or self.open_trial is None or self.open_trial.prediction is None:
+        """When the system takes control back from the open operator trial:
+        the deadline its policy set, else c*N."""
+        trial = self.open_trial
+        if trial is None:
             return math.inf
-        return c * self.open_trial.prediction
+        if trial.take_back_after is not None:
+            return trial.take_back_after
+        c = self.policy.take_back
+        if math.isinf(c) or trial.prediction is None:
+            return math.inf
+        return c * trial.prediction
 
     def take_back_deadline(self) -> float:
-        """c*N of the operator's open trial, s of their working time (inf: none)."""
+        """The take-back deadline of the operator's open trial, s of their
+        working time (inf: none)."""
         return self._deadline()
 
     def operator_time(self) -> float:
@@ -504,8 +513,11 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if outcome.result == "catastrophic":
             # A failed trial (docs/model.md, Eq 9): the operator goes on with a new
             # trial of the task, with its own N(j) and deadline.
+            deadline = self.open_trial.take_back_after if self.open_trial else None
             self.open_trial = None  # ended: the new trial's N(j) knows of it
-            self.open_trial = _OperatorTrial(self._situation(with_truth=False).prediction().value)
+            self.open_trial = _OperatorTrial(
+                self._situation(with_truth=False).prediction().value, take_back_after=deadline
+            )
             self.operator_trials.append(self.open_trial)
         return None  # the operator tries again
 
@@ -534,7 +546,10 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         # The cooldown: the system gets as long as the operator had.
         self.no_takeover_before = self.runtime.now + trial.time
         self.runtime.release_operator(self.node_id)
-        reason = f"take-back: operator over c*N = {deadline:.1f} s"
+        if trial.take_back_after is None:
+            reason = f"take-back: operator over c*N = {deadline:.1f} s"
+        else:
+            reason = f"take-back: operator over the policy's deadline {deadline:.1f} s"
         self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
 
     def _current_trial(self) -> _OperatorTrial:
@@ -573,7 +588,9 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         self._operator.reason = decision.reason
         self._operator.asked = decision.kind is DecisionKind.TAKEOVER
         if decision.choice is OPERATOR and self.open_trial is None:
-            self.open_trial = _OperatorTrial(decision.prediction)
+            self.open_trial = _OperatorTrial(
+                decision.prediction, take_back_after=decision.take_back_after
+            )
             self.operator_trials.append(self.open_trial)
 
     def _after_failure(self) -> Status | None:

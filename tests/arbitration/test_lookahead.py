@@ -113,9 +113,12 @@ def test_the_worked_examples_plans_and_its_information_as_a_plan(monkeypatch):
     # Also quoted in docs/lookahead.md.
     seen = {}
 
-    def spy(plans, learned_var):
+    def spy(plans, learned_var, anyway_var):
         seen.update(
-            plans=plans, learned=learned_var, value=training_information(plans, learned_var)
+            plans=plans,
+            learned=learned_var,
+            anyway=anyway_var,
+            value=training_information(plans, learned_var, anyway_var),
         )
         return seen["value"]
 
@@ -474,14 +477,147 @@ def test_a_trial_can_pay_for_what_it_tells_of_the_tasks_ahead_together(monkeypat
     ahead = (TaskAhead(DOCK, SYSTEM),) * 6
     seen = []
 
-    def spy(plans, learned_var):
-        seen.append(training_information(plans, learned_var))
+    def spy(plans, learned_var, anyway_var):
+        seen.append(training_information(plans, learned_var, anyway_var))
         return seen[-1]
 
     monkeypatch.setattr(lookahead, "training_information", spy)
     together = example(ahead=ahead, more=more)
-    monkeypatch.setattr(lookahead, "training_information", lambda plans, learned_var: 0.0)
+    monkeypatch.setattr(
+        lookahead, "training_information", lambda plans, learned_var, anyway_var: 0.0
+    )
     one_by_one = example(ahead=ahead, more=more)
     assert together.lookahead["information_value"] == pytest.approx(seen[0])
     assert seen[0] > one_by_one.lookahead["information_value"] > 0.0
     assert (together.choice, one_by_one.choice) == ("operator", "system")
+
+
+def test_a_trial_is_worth_only_what_the_team_would_not_learn_anyway():
+    # a scripted acquisition of the operator's before the docks tells of
+    # their speed (through the operator factor) whatever is decided now
+    scripted = TaskAhead(ACQUIRE, SYSTEM, mode=Performer.OPERATOR)
+    plain = (TaskAhead(DOCK, SYSTEM), TaskAhead(DOCK, SYSTEM), TaskAhead(ACQUIRE, SYSTEM))
+    base = example(ahead=plain).lookahead["information_value"]
+    after = example(ahead=(*plain, scripted)).lookahead["information_value"]
+    before = example(ahead=(scripted, *plain)).lookahead["information_value"]
+    assert after == base  # learnt after every task ahead: it changes nothing
+    assert 0.0 <= before < base
+
+
+def test_marginal_improvement_is_what_one_more_observation_adds():
+    assert lookahead.marginal_improvement(50.0, 60.0, 0.3, 0.0) == improvement(50.0, 60.0, 0.3)
+    assert lookahead.marginal_improvement(50.0, 60.0, 0.3, 0.3) == 0.0
+    assert lookahead.marginal_improvement(50.0, 60.0, 0.1, 0.3) == 0.0
+    gains = [lookahead.marginal_improvement(50.0, 60.0, 0.3, a) for a in (0.0, 0.1, 0.2, 0.29)]
+    assert gains == sorted(gains, reverse=True) and gains[-1] > 0.0
+    assert gains[1] == pytest.approx(improvement(50.0, 60.0, 0.3) - improvement(50.0, 60.0, 0.1))
+
+
+def test_the_take_back_deadline_is_where_finishing_costs_what_handing_back_does():
+    from scipy import stats
+
+    mean, sd, threshold = 60.0, 45.0, 150.0
+    deadline = lookahead.take_back_after(mean, sd, threshold)
+    log_var = math.log1p((sd / mean) ** 2)
+    t = stats.lognorm(s=math.sqrt(log_var), scale=mean * math.exp(-log_var / 2))
+
+    def residual_life(d):  # E[T - d | T > d], by quadrature
+        return t.expect(lambda x: x - d, lb=d, conditional=True)
+
+    assert deadline > mean
+    assert residual_life(deadline) == pytest.approx(threshold, rel=1e-4)
+    assert residual_life(0.98 * deadline) < threshold
+    # dearer hand-backs wait longer; no spread, or nothing to hand back to: never
+    assert lookahead.take_back_after(mean, sd, 2 * threshold) > deadline
+    assert lookahead.take_back_after(mean, 0.0, threshold) == math.inf
+    assert lookahead.take_back_after(mean, sd, math.inf) == math.inf
+    # a tight prediction never expects a long finish (within eight sd): no deadline
+    assert lookahead.take_back_after(mean, 10.0, 100.0) == math.inf
+
+
+def test_the_decision_logs_what_it_expects_to_save_over_the_myopic_choice():
+    d = example()
+    myopic = example(name="lookahead:no-practice+no-information")
+    assert (d.choice, myopic.choice) == (Performer.OPERATOR, Performer.SYSTEM)
+    assert d.lookahead["expected_saving"] == pytest.approx(d.benefit - d.cost)
+    assert myopic.lookahead["expected_saving"] == 0.0  # it is the myopic choice
+    # the operator's trial has a deadline; with take-back off it has none
+    assert math.isfinite(d.lookahead["take_back_after"]) and d.take_back_after is not None
+    assert d.take_back_after == d.lookahead["take_back_after"] > d.lookahead["model_time"]
+    off = example(name="lookahead:no-takeback")
+    assert off.take_back_after is None and off.lookahead["take_back_after"] == math.inf
+    assert off.choice == d.choice and off.cost == d.cost  # the choice is the same
+
+
+def _information_task_by_task(model, costs, outlook, own, switch_in, excess):
+    """lookahead._information by its definition, one task after another."""
+    skill = outlook.skill
+    skills = sorted({skill, *(t.skill for t in (*outlook.ahead, *outlook.later))})
+    learned = {s: model.learned_var(s, skill) for s in skills}
+    anyway = dict.fromkeys(skills, 0.0)
+    seen, totals, first = set(), {"mine": 0.0, "theirs": 0.0}, []
+
+    def expected(task):
+        return costs.human(task.skill, len(own.get(task.skill, ())) + 1)
+
+    def learn(about):
+        if about not in seen:
+            seen.add(about)
+            for s in skills:
+                anyway[s] = max(anyway[s], model.learned_var(s, about))
+
+    def walk(tasks, times, learning):
+        for task in tasks:
+            if task.mode is not None:
+                if task.mode is Performer.OPERATOR and learning:
+                    learn(task.skill)
+                continue
+            x = expected(task)
+            k = costs.system(task.system, x + switch_in)
+            g = 0.0
+            if not math.isinf(x) and learned[task.skill] > 0.0:
+                g = lookahead.marginal_improvement(k, x, learned[task.skill], anyway[task.skill])
+            totals["mine" if task.skill == skill else "theirs"] += times * g
+            if task.skill == skill and not first:
+                first.append(anyway[skill])
+            if learning and task.skill not in seen and x + switch_in - k < max(0.0, excess):
+                learn(task.skill)
+
+    walk(outlook.ahead, 1, True)
+    if outlook.missions_ahead:
+        walk(outlook.later, 1, True)
+    if outlook.missions_ahead > 1:
+        walk(outlook.later, outlook.missions_ahead - 1, False)
+    return totals["mine"], totals["theirs"], first[0] if first else 0.0
+
+
+@pytest.mark.parametrize("missions_ahead", [0, 1, 3])
+@pytest.mark.parametrize("excess", [-5.0, 0.0, 20.0, 60.0])
+def test_the_information_by_segments_is_the_task_by_task_sum(missions_ahead, excess):
+    import random
+
+    rng = random.Random(missions_ahead * 100 + int(excess))
+    values = []
+    brace = "crane.brace"
+    priors = {**PRIORS, brace: 30.0}
+    quick = SystemModel.from_attempts([Attempt(0, True, 9), Attempt(0, False, 6),
+                                       Attempt(1, True, 14), Attempt(0, True, 11)])  # fmt: skip
+    kinds = [TaskAhead(DOCK, SYSTEM), TaskAhead(ACQUIRE, quick), TaskAhead(brace, SYSTEM),
+             TaskAhead(ACQUIRE, SYSTEM, mode=Performer.OPERATOR),
+             TaskAhead(brace, SYSTEM, mode=Performer.SYSTEM), TaskAhead(DOCK, None)]  # fmt: skip
+    for _ in range(5):
+        ahead = tuple(rng.choice(kinds) for _ in range(rng.randrange(0, 12)))
+        later = tuple(rng.choice(kinds) for _ in range(rng.randrange(1, 12)))
+        own = {ACQUIRE: (), DOCK: (), brace: (35.0,)}
+        histories = {s: HumanHistory.from_times(t) for s, t in own.items()}
+        outlook = Outlook(DOCK, ahead, histories, {}, priors, later=later,
+                          missions_ahead=missions_ahead)  # fmt: skip
+        model = TrialTimeModel(own, {}, priors)
+        first = {s: model.predict(s, 1).time for s in own}
+        costs = _Costs(first, model.slope, 1.0, 5.0, 3.0, _SystemTimes())
+        by_segments = lookahead._information(model, costs, outlook, own, 5.0, excess)
+        assert by_segments == pytest.approx(
+            _information_task_by_task(model, costs, outlook, own, 5.0, excess), rel=1e-12
+        )
+        values.append(by_segments)
+    assert any(mine > 0.0 for mine, _, _ in values) and any(them > 0.0 for _, them, _ in values)

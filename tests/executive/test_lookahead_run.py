@@ -15,6 +15,7 @@ SQUARE = str(ROOT / "missions" / "square.yaml")
 TERMS = {
     "model_time", "predictive_sd", "operator_factor", "learning_slope", "practice_value",
     "information_value", "fatigue_factor", "recent_work", "expected_wait", "tasks_ahead",
+    "expected_saving", "take_back_after",
 }  # fmt: skip
 
 

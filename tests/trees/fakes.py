@@ -214,9 +214,10 @@ class ScriptedPolicy(Policy):
 
     name = "scripted"
 
-    def __init__(self, choices, take_back=math.inf):
+    def __init__(self, choices, take_back=math.inf, deadline=None):
         self.choices = choices
         self.take_back = take_back
+        self.deadline = deadline  # the policy's own take-back deadline (s of work)
         self.situations = []
 
     def decide(self, situation):
@@ -237,6 +238,7 @@ class ScriptedPolicy(Policy):
             cost=None,
             benefit=None,
             prediction=situation.prediction().value,
+            take_back_after=self.deadline,
         )
 
 

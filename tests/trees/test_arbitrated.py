@@ -173,6 +173,21 @@ def test_take_back_after_c_times_the_prediction():
     assert not trial.completed and trial.prediction == 40.0 and history.times == ()
 
 
+def test_a_policys_own_deadline_replaces_c_times_the_prediction():
+    # c*N would be 80 s; the policy's own deadline, 30 s, is the one kept
+    policy = ScriptedPolicy(["operator"], take_back=2.0, deadline=30.0)
+    script = {(DOCK, "alice"): [("success", 500)], (DOCK, "system"): [("success", 15)]}
+    root, rec, _ = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
+    assert root.status == Status.SUCCESS
+    take_back = rec.lines("decision")[1]
+    assert take_back["kind"] == "take_back" and take_back["t"] == 31.0
+    assert take_back["reason"] == "take-back: operator over the policy's deadline 30.0 s"
+    # and it needs no c: a policy without one (c = inf) takes back by its own
+    policy = ScriptedPolicy(["operator"], deadline=30.0)
+    _, rec, _ = run(sequence(task("dock")), script, policy, priors={DOCK: 40.0})
+    assert [d["kind"] for d in rec.lines("decision")] == ["policy", "take_back"]
+
+
 def test_the_take_back_clock_counts_working_time_not_the_repair_it_began_with(monkeypatch):
     # the operator's attempt begins with 30 s of mending (a stuck crane freed):
     # no part of their trial, so the 80 s deadline runs from its end
