@@ -16,8 +16,10 @@ each of which a policy setting switches off (`lookahead:no-practice`, ...):
   by the trials each branch gives them and each agent's hand-offs by its
   choices;
 - `information`: the expected improvement that one more observed trial of
-  this skill buys, of the decisions on every task ahead and of the choice
-  whether to train the operator at it;
+  this skill buys, beyond what the team finds out anyway: of the decisions
+  on the other skills' tasks ahead one by one, and of this skill's read
+  together, as the best plan for the speed the trial shows (an
+  expectation over the rollout);
 - `handoff`: the switch-in and re-engage times (as `principled` counts
   them) and the expected wait for a shared operator busy elsewhere;
 - `fatigue`: a factor 1 + alpha*W on the operator's times, W their recent
@@ -794,15 +796,13 @@ SPARE: PlanName = "spare"
 
 
 class Plan(NamedTuple):
-    """A plan's rollout: the expected time of the tasks ahead, whether it
-    kept a task of the decision's skill with the system and whether it gave
-    one to the operator, and the operator's time on the skill's tasks it gave
-    them (the part that scales with their speed at the skill)."""
+    """A plan's rollout: the expected time of the tasks ahead, and whether
+    it kept a task of the decision's skill with the system and whether it
+    gave one to the operator."""
 
     total: float
     kept: bool
     gave: bool
-    operator_time: float
 
 
 def best_total(plans: Mapping[PlanName, Plan]) -> float:
@@ -811,39 +811,34 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
     return min(p.total for p in plans.values())
 
 
-def training_information(
-    plans: Mapping[PlanName, Plan], learned_var: float, anyway_var: float = 0.0
+# Gauss-Hermite nodes and weights for E f(Z), Z ~ N(0, 1): exact for
+# polynomials of degree 5 (and for E exp(sZ) to the fourth order in s).
+NODES = ((-math.sqrt(3.0), 1.0 / 6.0), (0.0, 2.0 / 3.0), (math.sqrt(3.0), 1.0 / 6.0))
+
+
+def found_out(
+    rollout: _Rollout, skill: str, performer: Performer, learned_var: float, point: float
 ) -> float:
-    """The value of one more observed trial of the skill to the choice,
-    after "operator now", between the plan that trains the operator at it
-    and the best of the others. Each plan's time is its operator time on
-    the skill, which scales with their speed at it (log-normal: the trial
-    resolves `learned_var` of its log variance), and the rest, which does
-    not: training pays where the operator time it adds, `X`, comes in under
-    what it saves of the rest, `K`; the put of `improvement`. One parameter
-    drives every task of the skill, and practice makes the later ones
-    faster, which the task-by-task reading does not see. 0 without such a
-    choice. `anyway_var`: what the operator's other trials before the
-    skill's next task resolve whatever is decided now (their value is not
-    this trial's)."""
-    myopic = plans.get(MYOPIC)
-    if myopic is None:
+    """What the tasks ahead gain, after `performer` does this trial of
+    `skill`, from finding out how fast the operator is at it: the best plan
+    at the mean speed takes `point`; a trial that resolves `learned_var` of
+    the log speed's variance lets the team take the best plan for the speed
+    it shows, E[min over plans] (by NODES: the speed scaled by exp(sd*z)
+    over their weighted mean, so that the scales' mean is 1 exactly) <= min
+    over plans of E. One parameter drives
+    every task of the skill, and practice makes the later ones faster, so
+    this reads the tasks of the skill together: a trial that changes no one
+    task's decision can change whether training the operator pays."""
+    if learned_var <= 0.0:
         return 0.0
-    if TRAIN in plans:
-        train = plans[TRAIN]
-    elif not myopic.kept:
-        train = myopic  # it gives them every task of the skill
-    else:
-        return 0.0
-    others = [p for p in plans.values() if p is not train]
-    if not others:
-        return 0.0
-    other = min(others, key=lambda p: p.total)
-    extra = train.operator_time - other.operator_time
-    saved = (other.total - other.operator_time) - (train.total - train.operator_time)
-    if extra <= 0.0 or saved <= 0.0:
-        return 0.0  # no speed at the skill would make training pay, or it adds none
-    return marginal_improvement(saved, extra, learned_var, anyway_var)
+    sd = math.sqrt(learned_var)
+    scales = [math.exp(sd * z) for z, _ in NODES]
+    mean = math.fsum(w * x for (_, w), x in zip(NODES, scales, strict=True))
+    expected = math.fsum(
+        w * best_total(rollout.plans(skill, performer, x / mean))
+        for (_, w), x in zip(NODES, scales, strict=True)
+    )
+    return max(0.0, point - expected)
 
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
@@ -908,23 +903,28 @@ class _Rollout:
         self.skill_no, self.agent_no = skill_no, agent_no
         self._merged_for: dict[int, tuple[tuple[_Step | float, ...], ...]] = {}
 
-    def plans(self, skill: str, performer: Performer) -> dict[PlanName, Plan]:
-        """The plans after `performer` does this trial of `skill`: the
+    def plans(
+        self, skill: str, performer: Performer, scale: float = 1.0
+    ) -> dict[PlanName, Plan]:
+        """The plans after `performer` does this trial of `skill` (the
+        operator's times at it multiplied by `scale`): the
         myopic rule's, and, where it differs from that, the plan that trains
         the operator at `skill` (every task of it ahead theirs: an
         investment the myopic rule, one trial at a time, never makes) and
         the plan that spares them it (every one the system can do, the
         system's: one release instead of a chain of tasks the myopic rule
         leaves with the operator only to save a re-engage each time)."""
-        myopic = self.run(skill, performer, MYOPIC)
+        myopic = self.run(skill, performer, MYOPIC, scale)
         plans: dict[PlanName, Plan] = {MYOPIC: myopic}
         for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
-            plan = self.run(skill, performer, name) if differs else myopic
+            plan = self.run(skill, performer, name, scale) if differs else myopic
             if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
                 plans[name] = plan
         return plans
 
-    def run(self, skill: str, performer: Performer, plan: PlanName = MYOPIC) -> Plan:
+    def run(
+        self, skill: str, performer: Performer, plan: PlanName = MYOPIC, scale: float = 1.0
+    ) -> Plan:
         """The rollout of the tasks ahead after `performer` does this trial
         of `skill`, the tasks of `skill` by `plan` (MYOPIC, TRAIN, SPARE)."""
         agent = self.agent_no[agent_of(skill)]
@@ -935,7 +935,7 @@ class _Rollout:
             trials[me] += 1
         trained = me if plan == TRAIN else -1
         spared = me if plan == SPARE else -1
-        return self._walk(self._merged(agent), trials, lasts, me, trained, spared)
+        return self._walk(self._merged(agent), trials, lasts, me, trained, spared, None, scale)
 
     def _merged(self, agent: int) -> tuple[tuple[_Step | float, ...], ...]:
         """The plan with each task of the other agents replaced by what it
@@ -964,6 +964,7 @@ class _Rollout:
         trained: int,
         spared: int,
         record: list[float] | None = None,
+        scale: float = 1.0,
     ) -> Plan:
         """The rollout's hot loop: each mission's tasks in order (a number
         is a task already priced), each arbitrated one by the myopic rule
@@ -972,7 +973,7 @@ class _Rollout:
         skill `me`. `record` gets each task's cost."""
         speed, inf = self.speed, math.inf
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
-        total, kept, gave, operator_time = 0.0, False, False, 0.0
+        total, kept, gave = 0.0, False, False
         for n, mission in enumerate(plan):
             if n:
                 lasts = [SYSTEM] * len(lasts)
@@ -986,6 +987,8 @@ class _Rollout:
                 last = lasts[agent]
                 if kind == _PRICED:
                     human = value * speed[trials[task_skill] + 1]
+                    if task_skill == me and scale != 1.0:
+                        human *= scale
                     h, system = human + switch_in, inf
                     for a, b in lines:
                         at = a + b * h
@@ -1019,7 +1022,6 @@ class _Rollout:
                     lasts[agent] = OPERATOR
                     if task_skill == me:
                         gave = True
-                        operator_time += human
                 else:
                     cost = system
                     lasts[agent] = SYSTEM
@@ -1029,7 +1031,7 @@ class _Rollout:
                 if record is not None:
                     record.append(cost)
             total += subtotal
-        return Plan(total, kept, gave, operator_time)
+        return Plan(total, kept, gave)
 
 
 _SPEEDS: _Memo[list[float]] = _Memo(64)
@@ -1180,7 +1182,7 @@ def _information(
     """The value of one more observed trial of the decision's skill to the
     decisions on the tasks ahead, task by task: the tasks of the skill's and
     the other skills' apart, and what is learned anyway before the skill's
-    next task ahead (for the plan reading, `training_information`).
+    next task ahead (for the plans' reading, `found_out`).
 
     For each arbitrated task, the trial resolves `learned_var(task's skill,
     this skill)` of its uncertainty (the preposterior variance) and improves
@@ -1274,6 +1276,7 @@ def _information(
     return mine, theirs, 0.0 if anyway_first is None else anyway_first
 
 
+
 def decide_lookahead(
     settings: LookaheadSettings,
     decision: Decision,
@@ -1318,7 +1321,7 @@ def decide_lookahead(
         first[s] = None if p is None else p.time
     costs = _Costs(first, model.slope, factor, switch_in, re_engage, _SystemTimes())
     practice = future_op = future_sys = 0.0
-    after_op: dict[PlanName, Plan] = {}
+    rollout: _Rollout | None = None
     if settings.practice and any(tasks for tasks, n in repeats if n):
         rollout = _Rollout(costs, outlook, {s: len(own.get(s, ())) for s in skills})
         # each branch is followed by the best of its plans
@@ -1330,10 +1333,16 @@ def decide_lookahead(
         this_skill, others, anyway_first = _information(
             model, costs, outlook, own, switch_in, e_t_h - e_t_r
         )
-        information = others + max(
-            this_skill,
-            training_information(after_op, model.learned_var(skill, skill), anyway_first),
-        )
+        if rollout is None:
+            information = others + this_skill  # this skill's tasks one by one
+        else:
+            # this skill's tasks together: what this trial shows of the
+            # operator's speed at it, less what the system-now branch finds
+            # out anyway before the skill's next task ahead
+            learned = max(model.learned_var(skill, skill), anyway_first)
+            now = found_out(rollout, skill, OPERATOR, learned, future_op)
+            anyway = found_out(rollout, skill, SYSTEM, anyway_first, future_sys)
+            information = others + now - anyway
     cost = e_t_h + future_op - information
     benefit = e_t_r + future_sys
     terms = {

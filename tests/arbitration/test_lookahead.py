@@ -28,9 +28,9 @@ from arbitration.lookahead import (
     _SystemTimes,
     best_total,
     fit_fatigue,
+    found_out,
     improvement,
     recent_work,
-    training_information,
 )
 from arbitration.performer import Performer
 from arbitration.policies import Situation, get_policy
@@ -100,9 +100,9 @@ def test_the_worked_example_of_the_docs():
     assert model.predict(DOCK, 2).time == pytest.approx(42.04, abs=0.01)
     assert model.predict(DOCK, 3).time == pytest.approx(37.51, abs=0.01)
     assert terms["practice_value"] == pytest.approx(108.56 - 94.75, abs=0.01)
-    assert terms["information_value"] == pytest.approx(13.01, abs=0.01)
+    assert terms["information_value"] == pytest.approx(8.92, abs=0.01)
     assert terms["tasks_ahead"] == 3.0
-    assert d.cost == pytest.approx(56.09 + 94.75 - 13.01, abs=0.01)
+    assert d.cost == pytest.approx(56.09 + 94.75 - 8.92, abs=0.01)
     assert d.benefit == pytest.approx(46.67 + 108.56, abs=0.01)
     myopic = example(name="lookahead:no-practice+no-information")
     assert myopic.choice == "system"  # 56.09 > 46.67: the paper's comparison on the new model
@@ -111,26 +111,26 @@ def test_the_worked_example_of_the_docs():
 
 def test_the_worked_examples_plans_and_its_information_as_a_plan(monkeypatch):
     # Also quoted in docs/lookahead.md.
-    seen = {}
+    calls = []
 
-    def spy(plans, learned_var, anyway_var):
-        seen.update(
-            plans=plans,
-            learned=learned_var,
-            anyway=anyway_var,
-            value=training_information(plans, learned_var, anyway_var),
-        )
-        return seen["value"]
+    def spy(rollout, skill, performer, learned_var, point):
+        value = found_out(rollout, skill, performer, learned_var, point)
+        calls.append((rollout, performer, learned_var, point, value))
+        return value
 
-    monkeypatch.setattr(lookahead, "training_information", spy)
-    example()
-    plans = seen["plans"]  # after "operator now"
+    monkeypatch.setattr(lookahead, "found_out", spy)
+    d = example()
+    (rollout, performer, learned, point, value), anyway = calls
+    assert performer is Performer.OPERATOR and anyway[1] is Performer.SYSTEM
+    assert anyway[2] == 0.0 and anyway[4] == 0.0  # nothing found out anyway: no trial ahead
+    plans = rollout.plans(DOCK, Performer.OPERATOR)  # after "operator now"
     assert set(plans) == {MYOPIC, SPARE}  # the myopic plan gives them every dock: it is training
-    assert plans[MYOPIC].total == pytest.approx(94.75, abs=0.01)
-    assert plans[MYOPIC].operator_time == pytest.approx(79.54, abs=0.01)  # their two docks
+    assert plans[MYOPIC].total == pytest.approx(94.75, abs=0.01) == point
     assert plans[SPARE].total == pytest.approx(105.57, abs=0.01)
-    assert seen["learned"] == pytest.approx(0.195, abs=5e-4)
-    assert seen["value"] == pytest.approx(10.03, abs=0.01)  # < 13.01 task by task
+    assert learned == pytest.approx(0.195, abs=5e-4)
+    assert value == pytest.approx(8.92, abs=0.01)
+    # no other skill's task to tell of
+    assert d.lookahead["information_value"] == pytest.approx(value)
 
 
 def test_an_unseen_skill_is_predicted_from_the_operators_other_skills():
@@ -275,7 +275,9 @@ def test_the_missions_scheduled_after_this_one_raise_practice_and_information():
     practice = [t["practice_value"] for t in terms]
     information = [t["information_value"] for t in terms]
     assert practice[0] < practice[1] < practice[2]
-    assert information[0] < information[1] < information[2]
+    # finding out pays where the choice is close: more docks ahead make it
+    # one, and many more make training pay at about any speed they may show
+    assert information[0] < information[1] and information[2] < information[1]
     # the myopic rule does not read the schedule
     myopic = [scheduled(n, "lookahead:no-practice+no-information") for n in (0, 3)]
     assert myopic[0].cost == myopic[1].cost and myopic[0].choice == myopic[1].choice
@@ -420,9 +422,9 @@ def test_sparing_the_operator_ends_a_chain_the_myopic_rule_would_keep():
     system = _SystemTimes()(SYSTEM, 47.0 + 5.0)
     assert system < 47.0 < system + 3.0
     myopic = rollout.run(DOCK, Performer.OPERATOR, MYOPIC)
-    assert myopic == Plan(4 * 47.0, False, True, 4 * 47.0)
+    assert myopic == Plan(4 * 47.0, False, True)
     spare = rollout.run(DOCK, Performer.OPERATOR, SPARE)
-    assert (spare.kept, spare.gave, spare.operator_time) == (True, False, 0.0)
+    assert (spare.kept, spare.gave) == (True, False)
     assert spare.total == pytest.approx(3.0 + 4 * system)
     assert best_total(rollout.plans(DOCK, Performer.OPERATOR)) == spare.total < myopic.total
     # after "system now" the myopic rule keeps every dock: nothing to spare them
@@ -430,31 +432,35 @@ def test_sparing_the_operator_ends_a_chain_the_myopic_rule_would_keep():
 
 
 def test_one_more_trial_is_worth_what_it_tells_of_whether_to_train():
-    # Training: 300 s ahead, 240 s of them the operator's at the skill; the
-    # best other plan 290 s. Training pays if those 240 s are under 230.
-    train, spare = Plan(300.0, False, True, 240.0), Plan(290.0, True, False, 0.0)
-    v = 0.02
-    value = training_information({MYOPIC: train, SPARE: spare}, v)
-    s = math.sqrt(v)
-    d = (math.log(230.0 / 240.0) + v / 2) / s
+    # 47 s a dock, never faster, against the system's 45.33, four docks
+    # ahead: sparing the operator them beats the myopic chain at 47 s, but a
+    # trial that shows them faster makes keeping the docks pay
+    ahead = (TaskAhead(DOCK, SYSTEM),) * 4
 
-    def phi(x):
-        return 0.5 * (1 + math.erf(x / math.sqrt(2)))
+    def rollout_at(first, ahead=ahead):
+        costs = _Costs({DOCK: first}, 0.0, 1.0, 5.0, 3.0, _SystemTimes())
+        return _Rollout(costs, Outlook(DOCK, ahead, {}, {}, PRIORS), {DOCK: 0})
 
-    assert value == pytest.approx(230.0 * phi(d) - 240.0 * phi(d - s))  # (230 - 240)^+ = 0
-    assert 0.0 < value < training_information({MYOPIC: train, SPARE: spare}, 0.05)
-    # The best other plan gives them 200 s of the skill too: both move with
-    # their speed, training adds 40 s of it and saves 45 s of the rest.
-    myopic = Plan(305.0, True, True, 200.0)
-    both = {MYOPIC: myopic, TRAIN: train, SPARE: Plan(310.0, True, False, 0.0)}
-    assert training_information(both, v) == pytest.approx(improvement(45.0, 40.0, v))
-    assert training_information(both, v) < 0.2 * value  # far less than if fixed at 305
-    # nothing learned, no other plan, or no speed that would make training pay
-    assert training_information({MYOPIC: train, SPARE: spare}, 0.0) == 0.0
-    assert training_information({MYOPIC: train}, v) == 0.0
-    assert training_information({}, v) == 0.0
-    assert training_information({MYOPIC: train, SPARE: Plan(50.0, True, False, 0.0)}, v) == 0.0
-    assert training_information({MYOPIC: train, SPARE: Plan(*train)}, v) == 0.0  # the same plan
+    rollout = rollout_at(47.0)
+    point = best_total(rollout.plans(DOCK, Performer.OPERATOR))
+    v = 0.05
+    value = found_out(rollout, DOCK, Performer.OPERATOR, v, point)
+    # by its definition: the speed at each node, then the best plan for it
+    nodes = ((-math.sqrt(3), 1 / 6), (0.0, 2 / 3), (math.sqrt(3), 1 / 6))
+    mean = sum(w * math.exp(math.sqrt(v) * z) for z, w in nodes)
+    by_hand = point - sum(
+        w * best_total(rollout_at(47.0 * math.exp(math.sqrt(v) * z) / mean).plans(
+            DOCK, Performer.OPERATOR))
+        for z, w in nodes
+    )  # fmt: skip
+    assert value == pytest.approx(by_hand, rel=1e-12) and value > 0.0
+    assert found_out(rollout, DOCK, Performer.OPERATOR, 0.0, point) == 0.0
+    assert value < found_out(rollout, DOCK, Performer.OPERATOR, 0.2, point)
+    # one plan only (docks the system cannot do): nothing to choose, nothing to find out
+    alone = rollout_at(47.0, (TaskAhead(DOCK, None),) * 4)
+    assert set(alone.plans(DOCK, Performer.OPERATOR)) == {MYOPIC}
+    at_mean = best_total(alone.plans(DOCK, Performer.OPERATOR))
+    assert found_out(alone, DOCK, Performer.OPERATOR, v, at_mean) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_a_plan_the_same_as_the_myopic_one_is_not_another_choice():
@@ -469,27 +475,19 @@ def test_a_plan_the_same_as_the_myopic_one_is_not_another_choice():
     assert with_no_model.lookahead["information_value"] == 0.0  # nothing to choose between
 
 
-def test_a_trial_can_pay_for_what_it_tells_of_the_tasks_ahead_together(monkeypatch):
+def test_a_trial_can_pay_for_what_it_tells_of_the_tasks_ahead_together():
     # One dock of 70 s (the system's take some 47) and six more ahead: no
     # one dock's decision turns on the next trial, but whether to train the
     # operator at docking does, as one parameter drives all six.
     more = {DOCK: HumanHistory.from_times((70.0,))}
     ahead = (TaskAhead(DOCK, SYSTEM),) * 6
-    seen = []
-
-    def spy(plans, learned_var, anyway_var):
-        seen.append(training_information(plans, learned_var, anyway_var))
-        return seen[-1]
-
-    monkeypatch.setattr(lookahead, "training_information", spy)
     together = example(ahead=ahead, more=more)
-    monkeypatch.setattr(
-        lookahead, "training_information", lambda plans, learned_var, anyway_var: 0.0
-    )
-    one_by_one = example(ahead=ahead, more=more)
-    assert together.lookahead["information_value"] == pytest.approx(seen[0])
-    assert seen[0] > one_by_one.lookahead["information_value"] > 0.0
-    assert (together.choice, one_by_one.choice) == ("operator", "system")
+    one_by_one = example(ahead=ahead, more=more, name="lookahead:no-practice")  # no plans
+    without = example(ahead=ahead, more=more, name="lookahead:no-information")
+    assert together.lookahead["information_value"] > 5 * one_by_one.lookahead["information_value"]
+    assert one_by_one.lookahead["information_value"] > 0.0
+    assert together.lookahead["practice_value"] == without.lookahead["practice_value"]
+    assert (together.choice, without.choice) == ("operator", "system")
 
 
 def test_a_trial_is_worth_only_what_the_team_would_not_learn_anyway():
@@ -502,6 +500,14 @@ def test_a_trial_is_worth_only_what_the_team_would_not_learn_anyway():
     before = example(ahead=(scripted, *plain)).lookahead["information_value"]
     assert after == base  # learnt after every task ahead: it changes nothing
     assert 0.0 <= before < base
+    # a scripted dock of theirs ahead shows their speed at docking to both
+    # branches: what this trial finds out is worth that much less (here the
+    # system-now branch, one trial behind, gains more from it: below 0)
+    dock = TaskAhead(DOCK, SYSTEM, mode=Performer.OPERATOR)
+    docks = (TaskAhead(DOCK, SYSTEM),) * 4
+    shown_first = example(ahead=(dock, *docks)).lookahead["information_value"]
+    shown_last = example(ahead=(*docks, dock)).lookahead["information_value"]
+    assert shown_first < 0.0 < shown_last
 
 
 def test_marginal_improvement_is_what_one_more_observation_adds():
