@@ -48,6 +48,19 @@ def _linear_fit(basis: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
     return coef, float(residual @ residual)
 
 
+def _line_fit(x: np.ndarray, y: np.ndarray) -> tuple[tuple[float, float], float]:
+    """Least squares of y = a + b*x, in closed form ((a, b), residual sum of
+    squares): the rate families' inner fit, run for every rate the search
+    tries, where a general solver's overhead on a few points dominated. A
+    flat x (no spread) gets b = 0."""
+    mx, my = float(x.mean()), float(y.mean())
+    dx, dy = x - mx, y - my
+    sxx = float(dx @ dx)
+    b = float(dx @ dy) / sxx if sxx > 0.0 else 0.0
+    residual = dy - b * dx
+    return (my - b * mx, b), float(residual @ residual)
+
+
 def _polynomial(degree: int):
     def fit(k, y):
         coef, _ = _linear_fit(np.vander(k, degree + 1), y)
@@ -60,8 +73,7 @@ def _rate_family(shape: Callable[[np.ndarray, float], np.ndarray], max_rate: flo
     """t = A + B * shape(k, r), least squares over A, B and r in [0, max_rate]."""
 
     def solve(k, y, r):
-        basis = np.column_stack([np.ones_like(k), shape(k, r)])
-        return _linear_fit(basis, y)
+        return _line_fit(shape(k, r), y)
 
     def fit(k, y):
         best = minimize_scalar(

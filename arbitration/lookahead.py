@@ -285,7 +285,7 @@ class TrialTimeModel:
     def __init__(
         self,
         own: Mapping[str, Sequence[float]],
-        others: Mapping[str, Sequence[Sequence[float]]],
+        others: Mapping[str, Sequence[Sequence[float]]] | Others,
         priors: Mapping[str, float],
         transfer: bool = True,
         retries: Mapping[str, float] | None = None,
@@ -293,10 +293,10 @@ class TrialTimeModel:
     ):
         self.retries = dict(retries or {})
         self.retry_uncertainty = dict(retry_uncertainty or {})
-        groups = [ts for ts in own.values() if ts]
-        for seqs in others.values():
-            groups.extend(ts for ts in seqs if ts)
-        self.slope, self.noise_var = _pooled_slope(groups)
+        crowd = others if isinstance(others, Others) else Others.of(others)
+        self.slope, self.noise_var = _pooled_slope(
+            [ts for ts in own.values() if ts], crowd.slope_sums
+        )
         beta, var = self.slope, self.noise_var
         # level of a sequence: its mean of ln x - beta*ln k (k = 1..n)
         self.own_levels = {s: (_level(ts, beta), len(ts)) for s, ts in own.items() if ts}
@@ -309,12 +309,8 @@ class TrialTimeModel:
             for s, ts in own.items()
             if ts
         }
-        self.population: dict[str, float] = {}
-        for skill in others:
-            levels = [_level(ts, beta, FIRST_TRIALS) for ts in others[skill] if ts]
-            if levels:
-                self.population[skill] = math.fsum(levels) / len(levels)
-        self.operator_var = _operator_var(others, self.population, beta)
+        self.population = crowd.levels(beta)
+        self.operator_var = crowd.operator_var(beta)
         retry = sum(RETRY_PRIOR) / RETRY_PRIOR[1]
         self.skill_var = {skill: SKILL_SD**2 for skill in self.population}
         for skill, prior in priors.items():
@@ -467,10 +463,13 @@ def _sequence_stats(times: tuple[float, ...]) -> tuple[int, float, float, float]
     return n, gxx, gxy, gyy
 
 
-def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
+def _pooled_slope(
+    groups: Sequence[Sequence[float]], more: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 0)
+) -> tuple[float, float]:
     """beta (the within-sequence slope of ln x on ln k, pooled and shrunk
     toward SLOPE_PRIOR) and sigma^2 (the residual variance, shrunk toward
-    NOISE_SD_PRIOR^2)."""
+    NOISE_SD_PRIOR^2), over `groups` and the summed sequences `more`
+    (sum gxx, sum gxy, sum gyy, sum n - 1: the other operators', `Others`)."""
     sxx = sxy = 0.0
     stats = []
     for ts in groups:
@@ -479,6 +478,10 @@ def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
         n, gxx, gxy, gyy = _sequence_stats(tuple(ts))
         sxx, sxy = sxx + gxx, sxy + gxy
         stats.append((n, gxx, gxy, gyy))
+    more_xx, more_xy, more_yy, more_df = more
+    if more_df:
+        sxx, sxy = sxx + more_xx, sxy + more_xy
+        stats.append((more_df + 1, more_xx, more_xy, more_yy))
     beta = (sxy + SLOPE_PRIOR * SLOPE_PRIOR_WEIGHT) / (sxx + SLOPE_PRIOR_WEIGHT)
     beta = min(0.0, max(-1.0, beta))
     sse = math.fsum(gyy - 2 * beta * gxy + beta * beta * gxx for _, gxx, gxy, gyy in stats)
@@ -487,21 +490,77 @@ def _pooled_slope(groups: Sequence[Sequence[float]]) -> tuple[float, float]:
     return beta, var
 
 
-def _operator_var(
-    others: Mapping[str, Sequence[Sequence[float]]], population: Mapping[str, float], beta: float
-) -> float:
-    """tau^2: the spread of the other operators' levels around the skills'
-    means, shrunk toward OPERATOR_SD_PRIOR^2 (worth OPERATOR_PRIOR_COUNT
-    operators); the prior alone with fewer than two others."""
-    squares, count = 0.0, 0
-    for skill, seqs in others.items():
-        levels = [_level(ts, beta, FIRST_TRIALS) for ts in seqs if ts]
-        if len(levels) < 2 or skill not in population:
-            continue
-        squares += math.fsum((v - population[skill]) ** 2 for v in levels)
-        count += len(levels) - 1
-    prior = OPERATOR_SD_PRIOR**2 * OPERATOR_PRIOR_COUNT
-    return (squares + prior) / (count + OPERATOR_PRIOR_COUNT)
+_Starts = tuple[int, float, float, float, float, float]  # n, sum a, b, aa, ab, bb
+
+
+@dataclass(frozen=True)
+class Others:
+    """What the model reads of the other operators, summed so that a model
+    costs the same however many there are (and one operator can be left
+    out by subtracting theirs, as the study on real people does): per
+    skill, the sums over their sequences of a start level's two parts,
+    `level = a - beta*b` (a the mean ln x of the first FIRST_TRIALS trials,
+    b that of ln k: linear in beta), their squares and product; and the
+    sums of every sequence's part of the pooled slope."""
+
+    starts: Mapping[str, _Starts] = field(default_factory=dict)
+    slope_sums: tuple[float, float, float, int] = (0.0, 0.0, 0.0, 0)
+
+    @classmethod
+    def of(cls, others: Mapping[str, Sequence[Sequence[float]]]) -> Others:
+        return cls().plus(others, 1)
+
+    def plus(self, sequences: Mapping[str, Sequence[Sequence[float]]], sign: int) -> Others:
+        """These sums with `sequences` added (sign 1) or taken out (-1)."""
+        starts = dict(self.starts)
+        xx, xy, yy, df = self.slope_sums
+        for skill, seqs in sequences.items():
+            n, sa, sb, saa, sab, sbb = starts.get(skill, (0, 0.0, 0.0, 0.0, 0.0, 0.0))
+            for ts in seqs:
+                if not ts:
+                    continue
+                a, b = _start_parts(tuple(ts))
+                n += sign
+                sa, sb = sa + sign * a, sb + sign * b
+                saa, sab, sbb = saa + sign * a * a, sab + sign * a * b, sbb + sign * b * b
+                if len(ts) >= 2:
+                    m, gxx, gxy, gyy = _sequence_stats(tuple(ts))
+                    xx, xy, yy, df = (
+                        xx + sign * gxx, xy + sign * gxy, yy + sign * gyy, df + sign * (m - 1)
+                    )  # fmt: skip
+            if n:
+                starts[skill] = (n, sa, sb, saa, sab, sbb)
+            else:
+                starts.pop(skill, None)
+        return Others(starts, (xx, xy, yy, df))
+
+    def levels(self, beta: float) -> dict[str, float]:
+        """m_s: each skill's mean start level of the others, at slope beta."""
+        return {skill: (sa - beta * sb) / n for skill, (n, sa, sb, *_) in self.starts.items()}
+
+    def operator_var(self, beta: float) -> float:
+        """tau^2: the spread of the other operators' start levels around
+        the skills' means, shrunk toward OPERATOR_SD_PRIOR^2 (worth
+        OPERATOR_PRIOR_COUNT operators); the prior alone with fewer than
+        two others."""
+        squares, count = 0.0, 0
+        for n, sa, sb, saa, sab, sbb in self.starts.values():
+            if n < 2:
+                continue
+            # sum (level - mean)^2 = sum level^2 - n mean^2, level = a - beta*b
+            total = sa - beta * sb
+            squares += max(0.0, saa - 2 * beta * sab + beta * beta * sbb - total * total / n)
+            count += n - 1
+        prior = OPERATOR_SD_PRIOR**2 * OPERATOR_PRIOR_COUNT
+        return (squares + prior) / (count + OPERATOR_PRIOR_COUNT)
+
+
+@functools.lru_cache(maxsize=4096)
+def _start_parts(times: tuple[float, ...]) -> tuple[float, float]:
+    """A sequence's start level's parts: its first trials' mean ln x and mean ln k."""
+    logs = _logs(times)[:FIRST_TRIALS]
+    n = len(logs)
+    return math.fsum(logs) / n, math.fsum(_log_k(n)[:n]) / n
 
 
 # -- fatigue ------------------------------------------------------------------

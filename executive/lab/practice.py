@@ -32,6 +32,7 @@ CSV from its original R file (missions/data/laptrain/README.md).
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -44,7 +45,7 @@ import numpy as np
 from arbitration.families import FAMILIES
 from arbitration.files import open_regular
 from arbitration.learning import predict
-from arbitration.lookahead import TrialTimeModel
+from arbitration.lookahead import Others, TrialTimeModel
 from executive.errors import BadInput
 from executive.lab.rda import data_frame_columns, read_rda
 from trees.errors import MissionError, SourceError, did_you_mean
@@ -76,17 +77,44 @@ class PracticeData:
     path: str
     series: tuple[Series, ...]
 
-    @property
+    @functools.cached_property
     def persons(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(s.person for s in self.series))
 
-    @property
+    @functools.cached_property
     def tasks(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys(s.task for s in self.series))
 
     @property
     def trials(self) -> int:
         return sum(len(s.times) for s in self.series)
+
+    @functools.cached_property
+    def by_person(self) -> dict[str, tuple[Series, ...]]:
+        people: dict[str, list[Series]] = {}
+        for s in self.series:
+            people.setdefault(s.person, []).append(s)
+        return {person: tuple(series) for person, series in people.items()}
+
+    @functools.cached_property
+    def _everyone(self) -> Others:
+        every: dict[str, list[tuple[float, ...]]] = {task: [] for task in self.tasks}
+        for s in self.series:
+            every[s.task].append(s.times)
+        return Others.of(every)
+
+    @functools.cached_property
+    def _others(self) -> dict[str, Others]:
+        return {}
+
+    def others_of(self, person: str) -> Others:
+        """Every other person's series, summed (everyone's less theirs)."""
+        if person not in self._others:
+            theirs: dict[str, list[tuple[float, ...]]] = {}
+            for s in self.by_person[person]:
+                theirs.setdefault(s.task, []).append(s.times)
+            self._others[person] = self._everyone.plus(theirs, -1)
+        return self._others[person]
 
 
 # -- reading the CSV -------------------------------------------------------------
@@ -272,16 +300,16 @@ Predictor = Callable[[PracticeData, Series, int], "float | None"]
 def lookahead_model(data: PracticeData, series: Series, seen: int) -> TrialTimeModel:
     """The lookahead's model of `series.person` having done `seen` trials of
     `series.task`: their other tasks of the file whole, the other persons'
-    series as the store's others."""
-    own = {s.task: s.times for s in data.series if s.person == series.person}
+    series as the store's others (everyone's sums less the person's, so a
+    model costs the same however many people the file holds)."""
+    own = {s.task: s.times for s in data.by_person[series.person]}
     own[series.task] = series.times[:seen]
-    others = {
-        task: [s.times for s in data.series if s.task == task and s.person != series.person]
-        for task in data.tasks
-    }
     return TrialTimeModel(
-        own, others, {}, transfer=True, retries=dict.fromkeys(data.tasks, RETRIES)
-    )
+        own, data.others_of(series.person), {}, transfer=True,
+        retries=dict.fromkeys(data.tasks, RETRIES),
+    )  # fmt: skip
+
+
 
 
 def _lookahead(data: PracticeData, series: Series, seen: int) -> float | None:
@@ -414,12 +442,11 @@ def _paired(errors: Errors, mine: str, theirs: str, persons: tuple[str, ...]) ->
 
 def _per_person(errors: dict[tuple[str, str, int], float], persons: tuple[str, ...]) -> dict:
     """person -> mean error over their predictions from START trials seen."""
-    out = {}
-    for person in persons:
-        mine = [e for (p, _, j), e in errors.items() if p == person and j >= START]
-        if mine:
-            out[person] = float(np.mean(mine))
-    return out
+    mine: dict[str, list[float]] = {}
+    for (p, _, j), e in errors.items():
+        if j >= START:
+            mine.setdefault(p, []).append(e)
+    return {person: float(np.mean(mine[person])) for person in persons if person in mine}
 
 
 def errors_by_trial(result: dict, predictor: str) -> dict[int, float]:

@@ -627,3 +627,36 @@ def test_the_information_by_segments_is_the_task_by_task_sum(missions_ahead, exc
         )
         values.append(by_segments)
     assert any(mine > 0.0 for mine, _, _ in values) and any(them > 0.0 for _, them, _ in values)
+
+
+def test_the_other_operators_are_read_from_their_sums():
+    import random
+
+    rng = random.Random(3)
+    crowd = {
+        DOCK: [tuple(rng.uniform(20, 90) for _ in range(rng.randrange(1, 14))) for _ in range(9)],
+        ACQUIRE: [tuple(rng.uniform(5, 30) for _ in range(rng.randrange(1, 4))) for _ in range(4)],
+    }
+    summed = lookahead.Others.of(crowd)
+    beta = -0.27
+    # m_s and tau^2 by their definitions, sequence by sequence
+    levels = {s: [lookahead._level(ts, beta, lookahead.FIRST_TRIALS) for ts in seqs]
+              for s, seqs in crowd.items()}  # fmt: skip
+    means = {s: math.fsum(v) / len(v) for s, v in levels.items()}
+    assert summed.levels(beta) == pytest.approx(means, rel=1e-12)
+    squares = math.fsum((v - means[s]) ** 2 for s, vs in levels.items() for v in vs)
+    count = sum(len(vs) - 1 for vs in levels.values())
+    prior = lookahead.OPERATOR_SD_PRIOR**2 * lookahead.OPERATOR_PRIOR_COUNT
+    tau2 = (squares + prior) / (count + lookahead.OPERATOR_PRIOR_COUNT)
+    assert summed.operator_var(beta) == pytest.approx(tau2, rel=1e-9)
+    # the model is the same whether it is handed the sequences or their sums
+    own = {ACQUIRE: (12.0, 11.0)}
+    direct = TrialTimeModel(own, crowd, PRIORS).predict(DOCK, 1)
+    assert TrialTimeModel(own, summed, PRIORS).predict(DOCK, 1) == direct
+    # one operator left out by subtraction is the crowd without them
+    mine = {DOCK: [crowd[DOCK][0]]}
+    rest = {DOCK: crowd[DOCK][1:], ACQUIRE: crowd[ACQUIRE]}
+    left_out = summed.plus(mine, -1)
+    assert left_out.levels(beta) == pytest.approx(lookahead.Others.of(rest).levels(beta))
+    assert left_out.slope_sums[3] == lookahead.Others.of(rest).slope_sums[3]
+    assert lookahead.Others.of({}).levels(beta) == {} and summed.plus(crowd, -1).starts == {}

@@ -6,6 +6,7 @@ section."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -160,14 +161,22 @@ def test_the_study_scores_each_prediction_relative_to_the_actual_trial(tiny):
     assert result["best_against_runner_up"]["runner_up"] != result["best"]
 
 
+def _same(p, q):
+    """Two predictions equal up to rounding: the study leaves a person out
+    by taking their sums from everyone's."""
+    return p.source == q.source and dataclasses.astuple(p)[:3] == pytest.approx(
+        dataclasses.astuple(q)[:3], rel=1e-12
+    )
+
+
 def test_the_lookahead_is_told_one_attempt_per_trial_and_leaves_the_person_out(tiny):
     a, b = tiny.series
     made = practice.lookahead_model(tiny, a, 2).predict("t", 3)
     own, one = {"t": (10.0, 8.0)}, {"t": 1.0}
     by_hand = TrialTimeModel(own, {"t": [b.times]}, {}, retries=one)
-    assert made == by_hand.predict("t", 3)
+    assert _same(made, by_hand.predict("t", 3))
     with_self = TrialTimeModel(own, {"t": [b.times, a.times]}, {}, retries=one)
-    assert made != with_self.predict("t", 3)
+    assert not _same(made, with_self.predict("t", 3))
     default_retries = TrialTimeModel(own, {"t": [b.times]}, {})
     assert made.time < default_retries.predict("t", 3).time
 
@@ -175,12 +184,14 @@ def test_the_lookahead_is_told_one_attempt_per_trial_and_leaves_the_person_out(t
 def test_the_lookahead_sees_neither_its_own_future_nor_itself_among_others(tmp_path, tiny):
     changed = TINY.replace("A,t,3,6", "A,t,3,60").replace("A,t,4,5", "A,t,4,50")
     other = practice.load_practice(write(tmp_path, changed, "changed.csv"))
-    assert practice.lookahead_model(other, other.series[0], 2).predict("t", 3) == (
-        practice.lookahead_model(tiny, tiny.series[0], 2).predict("t", 3)
+    assert _same(
+        practice.lookahead_model(other, other.series[0], 2).predict("t", 3),
+        practice.lookahead_model(tiny, tiny.series[0], 2).predict("t", 3),
     )
     # B's prediction does read A's whole series: A is one of B's others
-    assert practice.lookahead_model(other, other.series[1], 2).predict("t", 3) != (
-        practice.lookahead_model(tiny, tiny.series[1], 2).predict("t", 3)
+    assert not _same(
+        practice.lookahead_model(other, other.series[1], 2).predict("t", 3),
+        practice.lookahead_model(tiny, tiny.series[1], 2).predict("t", 3),
     )
 
 
@@ -309,3 +320,25 @@ def test_times_at_the_bound_are_studied(tmp_path):
     rows = "".join(f"{p},t,{k},{practice.MAX_TIME:g}\n" for p in "ab" for k in (1, 2, 3, 4))
     data = practice.load_practice(write(tmp_path, "person,task,trial,time\n" + rows))
     practice.run_practice_study(data)  # the fits stay finite: no OverflowError
+
+
+def test_the_study_reads_each_persons_series_a_bounded_number_of_times(tmp_path, monkeypatch):
+    # leave one person out by subtraction: the work is linear in the file,
+    # not quadratic (a file of 2,000 people ran for minutes)
+    from arbitration.lookahead import Others
+
+    rows = ["person,task,trial,time"]
+    for p in range(60):
+        rows += [f"p{p},t,{k},{30.0 * k**-0.3 + p % 7:.3f}" for k in range(1, 7)]
+    data = practice.load_practice(write(tmp_path, "\n".join(rows) + "\n"))
+    summed = []
+    plus = Others.plus
+
+    def counting(self, sequences, sign):
+        summed.append(sum(len(s) for s in sequences.values()))
+        return plus(self, sequences, sign)
+
+    monkeypatch.setattr(Others, "plus", counting)
+    result = practice.run_practice_study(data)
+    assert result["overall"]  # the study ran, every person's every trial predicted
+    assert sum(summed) == 2 * 60  # everyone once, then each person taken out once
