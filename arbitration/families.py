@@ -49,16 +49,19 @@ def _linear_fit(basis: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def _line_fit(x: np.ndarray, y: np.ndarray) -> tuple[tuple[float, float], float]:
-    """Least squares of y = a + b*x, in closed form ((a, b), residual sum of
-    squares): the rate families' inner fit, run for every rate the search
-    tries, where a general solver's overhead on a few points dominated. A
-    flat x (no spread) gets b = 0."""
-    mx, my = float(x.mean()), float(y.mean())
-    dx, dy = x - mx, y - my
-    sxx = float(dx @ dx)
-    b = float(dx @ dy) / sxx if sxx > 0.0 else 0.0
-    residual = dy - b * dx
-    return (my - b * mx, b), float(residual @ residual)
+    """Least squares of y = a + b*x, in closed form with exact sums
+    (math.fsum: the same bits on every machine, no BLAS) ((a, b), residual
+    sum of squares): the rate families' inner fit, run for every rate the
+    search tries, where a general solver's overhead on a few points
+    dominated. A flat x (no spread) gets b = 0."""
+    xs, ys = x.tolist(), y.tolist()
+    n = len(xs)
+    mx, my = math.fsum(xs) / n, math.fsum(ys) / n
+    dx = [v - mx for v in xs]
+    dy = [v - my for v in ys]
+    sxx = math.fsum(v * v for v in dx)
+    b = math.fsum(u * v for u, v in zip(dx, dy, strict=True)) / sxx if sxx > 0.0 else 0.0
+    return (my - b * mx, b), math.fsum((v - b * u) ** 2 for u, v in zip(dx, dy, strict=True))
 
 
 def _polynomial(degree: int):
