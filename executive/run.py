@@ -62,6 +62,7 @@ from world.person import Person
 
 CALIBRATION_PREFIX = "calibration:"
 MAX_SIM_TIME = 6 * 3600.0  # a square takes minutes; hours means something is stuck
+QUIET_LIMIT = 3600.0  # simulated s with no event (no decision, status, attempt): stuck
 
 
 class Interrupted(Exception):
@@ -102,10 +103,15 @@ def crash_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
-def step_guard(world: World, max_sim_time: float) -> Callable[[], None]:
-    """A check after each world step: the simulated clock must advance, and
-    the steps stay within what `max_sim_time` needs (a clock stepping by
-    less than its float resolution never reaches the time cap)."""
+def step_guard(
+    world: World, max_sim_time: float, quiet: _Quiet | None = None
+) -> Callable[[], None]:
+    """A check after each world step: the simulated clock must advance, the
+    steps stay within what `max_sim_time` needs (a clock stepping by less
+    than its float resolution never reaches the time cap), and something
+    happens at least every QUIET_LIMIT simulated seconds (`quiet` watches
+    the events): a mission where nothing does is stuck, and at a fine
+    control period its six-hour cap would take minutes to reach."""
     budget = math.ceil(max_sim_time / world.dt) + 1 if math.isfinite(max_sim_time) else math.inf
     state = {"steps": 0, "now": world.now}
 
@@ -116,8 +122,28 @@ def step_guard(world: World, max_sim_time: float) -> Callable[[], None]:
         state["now"] = world.now
         if state["steps"] > budget:
             raise Stalled(f"the mission took more than {budget:,} world steps")
+        if quiet is not None and world.now - quiet.at > QUIET_LIMIT:
+            raise Stalled(
+                f"nothing happened for {QUIET_LIMIT:g} s of simulated time"
+                f" (since t = {quiet.at:g} s)"
+            )
 
     return check
+
+
+class _Quiet:
+    """When the last event was (simulated s): `step_guard` ends a run where
+    nothing has happened for QUIET_LIMIT."""
+
+    def __init__(self, world: World):
+        self.world = world
+        self.at = world.now
+
+    def callback(self, event: object) -> None:
+        self.at = self.world.now
+
+    def flush(self) -> None:
+        pass
 
 
 @contextlib.contextmanager
@@ -501,7 +527,9 @@ class MissionSession:
         status, crash, stalled = "INTERRUPTED", None, None
         try:
             events.emit(self.header())
-            guard = step_guard(world, self.spec.max_sim_time)
+            quiet = _Quiet(world)
+            events.observers.append(quiet)
+            guard = step_guard(world, self.spec.max_sim_time, quiet)
             with interrupt_between_steps() as interrupted:
 
                 def check() -> None:

@@ -558,3 +558,27 @@ def test_inspect_and_report_take_every_mistyped_field_without_a_traceback(
     good_log, tmp_path, capsys
 ):
     inspect_and_report_mistyped(good_log, tmp_path, capsys, every=1)
+
+
+class Idle(TreeRunner):
+    """Ticks the tree once, then only steps the world: nothing ever happens again."""
+
+    def run(self, root, runtime, tracker, max_sim_time, on_step=None):
+        root.tick_once()
+        while True:
+            self.step(runtime.world)
+            if on_step is not None:
+                on_step()
+
+
+def test_a_mission_where_nothing_happens_for_an_hour_is_stalled(tmp_path):
+    from executive.run import QUIET_LIMIT
+
+    log = tmp_path / "run.jsonl"
+    result = run_once(RunSpec(str(SQUARE)), log_path=str(log), tree_runner=Idle())
+    assert result.status == "FAILURE"
+    assert QUIET_LIMIT < result.sim_time < QUIET_LIMIT + 60.0  # not its six-hour cap
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    stalled = [e for e in lines if e["event"] == "stalled"]
+    assert stalled and "nothing happened for 3600 s of simulated time" in stalled[0]["reason"]
+    assert lines[-1]["event"] == "end" and read_log(str(log)).damage is None
