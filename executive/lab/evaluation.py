@@ -24,8 +24,10 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+from executive.errors import BadInput
 from executive.lab import report, study
 from executive.lab.report import AUTONOMOUS, PRINCIPLED
+from executive.outputs import check_output
 
 # A hand-written figure: a number of seconds, milliseconds or percent (what
 # the before-stop hook looks for in notes.md, with `%` matched before any
@@ -699,6 +701,13 @@ def main(argv: list[str] | None = None) -> int:
         print(__doc__.strip().splitlines()[3].strip(), file=sys.stderr)
         return 2
     out = args[1] if len(args) == 2 else "EVALUATION.md"
+    try:
+        check_output(out, "evaluation", {})
+        if not os.path.isdir(args[0]):
+            raise BadInput(f"{args[0]}: not a folder of the evaluation's results")
+    except BadInput as exc:
+        print(f"evaluation: {exc}", file=sys.stderr)
+        return 2
     text = render(args[0])
     with open(out, "w", encoding="utf-8") as f:
         f.write(text)

@@ -194,3 +194,15 @@ def test_the_floor_check_counts_every_trial_and_says_when_some_fall_below():
     assert "were not the operator's" in evaluation.floor_check_note({"rows": rows})
     older = [{"operator_trials": None, "trials_below_floor": None}]
     assert "run before the check" in evaluation.floor_check_note({"rows": older})
+
+
+def test_the_renderer_refuses_a_bad_output_or_a_missing_folder(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert evaluation.main(["evaluation", str(fifo)]) == 2  # would block for ever
+    assert "refusing to write the evaluation there" in capsys.readouterr().err
+    assert evaluation.main([str(tmp_path / "nothing"), str(tmp_path / "E.md")]) == 2
+    assert "not a folder of the evaluation's results" in capsys.readouterr().err
+    assert not (tmp_path / "E.md").exists()
