@@ -83,7 +83,14 @@ def report_data(
         row = inspection.attempt_json(attempt, cause)
         row.update(index=i, label=inspection.task_label(attempt.task.node))
         attempts.append(row)
-    decisions = [{**e.to_json(), "index": i} for i, e in enumerate(log.of(DecisionEvent))]
+    events = log.of(DecisionEvent)
+    decisions = [{**e.to_json(), "index": i} for i, e in enumerate(events)]
+    # the lookahead's terms as columns of their own, as `inspect` shows them
+    lookahead = any(e.decision.lookahead is not None for e in events)
+    extra = inspection.LOOKAHEAD_COLUMNS if lookahead else []
+    for d, e in zip(decisions, events, strict=True):
+        terms = e.decision.lookahead or {}
+        d.update({title: terms.get(term) for title, term, _, _ in extra})
     waits = [vars(w) for w in inspection.queue_waits(log)]
     repairs = [r.to_json() for r in log.of(RepairEvent)]
     sim_time = summary.end.sim_time if summary.end else max([*times, 0.0])
@@ -115,7 +122,11 @@ def report_data(
         "waits": waits,
         "repairs": repairs,
         "decisions": decisions,
-        "decision_columns": DECISION_COLUMNS,
+        "decision_columns": [
+            *DECISION_COLUMNS[:-1],
+            *((title, title, "num", digits) for title, _, _, digits in extra),
+            DECISION_COLUMNS[-1],
+        ],
         "attempt_columns": ATTEMPT_COLUMNS,
         "curves": curves,
         "store": store.path if store is not None else None,
@@ -136,10 +147,10 @@ def _script_json(data: dict[str, Any]) -> str:
     return text.replace("<", "\\u003c")
 
 
-def _table_head(columns: list[tuple[str, str, str]]) -> str:
+def _table_head(columns: list[tuple[Any, ...]]) -> str:
     cells = "".join(
         f'<th class="{cls}">{html.escape(title)}</th>' if cls else f"<th>{html.escape(title)}</th>"
-        for _, title, cls in columns
+        for _, title, cls, *_ in columns
     )
     return f"<thead><tr>{cells}</tr></thead>"
 
@@ -217,7 +228,7 @@ break)</span><span style="color:var(--repair)">&#9660; catastrophic failure</spa
 <label>skill <select id="filter-skill"><option value="">any</option></select></label>
 <label>initiator <select id="filter-initiator"><option value="">any</option></select></label>
 <span class="count" id="decisions-count"></span></div>
-<div class="table-box"><table class="data" id="decisions">{_table_head(DECISION_COLUMNS)}
+<div class="table-box"><table class="data" id="decisions">{_table_head(data["decision_columns"])}
 <tbody></tbody></table></div>
 <button id="decisions-more" type="button" hidden>show more</button>
 </section>

@@ -26,10 +26,35 @@ function svg(tag, attrs, text) {
 // Numbers as `inspect` prints them: floats with one decimal, "inf" kept.
 const FLOAT_KEYS = new Set(["t", "t_start", "t_end", "e_t_r", "e_t_h", "cost", "benefit",
   "switch_wait", "switch_in", "re_engage", "t_queued", "t_granted"]);
-function fmt(key, value) {
+function fmt(key, value, digits) {
   if (value === null || value === undefined) return "-";
+  if (typeof value === "number" && digits !== undefined) return value.toFixed(digits);
   if (typeof value === "number" && FLOAT_KEYS.has(key)) return value.toFixed(1);
   return String(value);
+}
+
+// A value of a detail panel: numbers to six significant digits (a float's
+// last bits, 27.999999999999996, are no one's business), an object (the
+// lookahead's terms) as a table of its own.
+function detailValue(value) {
+  if (value === null || value === undefined) return document.createTextNode("null");
+  if (typeof value === "number") {
+    return document.createTextNode(Number.isInteger(value) ? String(value)
+      : String(Number(value.toPrecision(6))));
+  }
+  if (typeof value === "object") {
+    const table = el("table", { class: "detail nested" });
+    for (const [key, inner] of Object.entries(value)) {
+      const tr = el("tr");
+      tr.appendChild(el("td", {}, key));
+      const td = el("td");
+      td.appendChild(detailValue(inner));
+      tr.appendChild(td);
+      table.appendChild(tr);
+    }
+    return table;
+  }
+  return document.createTextNode(String(value));
 }
 
 // -- the tree's state at a time: the same rule as `inspect --at` -----------
@@ -270,6 +295,9 @@ function filteredTable({ rows, columns, body, counter, more, filters, onSelect, 
   let shown = PAGE;
   let matching = rows;
   let selectedRow = null;
+  // columns copied out of a nested object (the lookahead's terms): the
+  // detail shows the object itself
+  const titles = new Set(columns.filter((c) => c.length > 3).map((c) => c[0]));
 
   function apply() {
     matching = rows.filter((row) => filters.every(([key, input]) => !input.value || row[key] === input.value));
@@ -283,12 +311,20 @@ function filteredTable({ rows, columns, body, counter, more, filters, onSelect, 
       const tr = el("tr");
       tr.dataset.index = String(row.index);
       if (row === selectedRow) tr.classList.add("selected");
-      for (const [key, , cls] of columns) {
-        const td = el("td", cls ? { class: cls } : {}, fmt(key, row[key]));
+      for (const [key, , cls, digits] of columns) {
+        const td = el("td", cls ? { class: cls } : {}, fmt(key, row[key], digits));
         if (key === "outcome") td.classList.add("out-" + row.outcome);
         tr.appendChild(td);
       }
+      // a row is reached by Tab and chosen by Enter or Space, as by a click
+      tr.tabIndex = 0;
       tr.addEventListener("click", () => select(row));
+      tr.addEventListener("keydown", (event) => {
+        if (event.key === "Enter" || event.key === " ") {
+          event.preventDefault();
+          select(row);
+        }
+      });
       frag.appendChild(tr);
     }
     body.replaceChildren(frag);
@@ -301,10 +337,12 @@ function filteredTable({ rows, columns, body, counter, more, filters, onSelect, 
     selectedRow = row;
     const table = el("table", { class: "detail" });
     for (const [key, value] of Object.entries(row)) {
-      if (key === "index" || key === "label") continue;
+      if (key === "index" || key === "label" || titles.has(key)) continue;
       const tr = el("tr");
       tr.appendChild(el("td", {}, key));
-      tr.appendChild(el("td", {}, value === null ? "null" : String(value)));
+      const td = el("td");
+      td.appendChild(detailValue(value));
+      tr.appendChild(td);
       table.appendChild(tr);
     }
     detail.replaceChildren(table);

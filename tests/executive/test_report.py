@@ -144,6 +144,12 @@ def _detail(driver, panel: str) -> dict[str, object]:
     return {key: value(text) for key, text in rows}
 
 
+def _six_digits(value: object) -> object:
+    """A logged value as a detail panel shows it: numbers to six significant digits."""
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return pytest.approx(value, rel=5e-6) if number else value
+
+
 def _open(driver, page: Path) -> None:
     driver.get(page.as_uri())
     assert driver.execute_script("return document.body.dataset.ready") == "true"
@@ -200,7 +206,7 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
         shown = _detail(driver, "decision-detail")
         assert set(shown) == set(decisions[chosen])  # every input, each with its value
         for key, value in decisions[chosen].items():
-            assert shown[key] == value, key
+            assert shown[key] == _six_digits(value), key  # numbers to six significant digits
         assert scrubber.get_attribute("value") == f"{decisions[chosen]['t']:g}"
         assert _tree_shown(driver) == _inspect_at(log, f"{decisions[chosen]['t']:g}")
 
@@ -222,7 +228,8 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
         bar = driver.find_element(By.CSS_SELECTOR, f"#timeline rect.bar[data-attempt='{failed}']")
         ActionChains(driver).move_to_element(bar).click().perform()
         attempts = json.loads(executive("inspect", log, "--attempts", "--json").stdout)
-        assert _detail(driver, "attempt-detail") == attempts[failed]
+        shown = _detail(driver, "attempt-detail")
+        assert shown == {k: _six_digits(v) for k, v in attempts[failed].items()}
         assert attempts[failed]["cause"] and attempts[failed]["performer"] in ("system", "operator")
 
         # the learning curves of the store's operator are drawn
@@ -327,3 +334,48 @@ def test_a_log_carries_its_prices_so_the_page_needs_no_mission_file(tmp_path):
     old = tmp_path / "old.jsonl"
     old.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n", encoding="utf-8")
     assert executive("report", old, "-o", tmp_path / "old.html").returncode == 0
+
+
+def test_in_chromium_a_lookahead_run_reads_as_inspect_shows_it_by_keys_and_at_420_px(tmp_path):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    log, page = tmp_path / "run.jsonl", tmp_path / "run.html"
+    ran = executive("run", SQUARE, "--policy", "lookahead", "--log", log, "--seed", "3")
+    assert ran.returncode == 0, ran.stderr
+    assert executive("report", log, "-o", page).returncode == 0
+    decisions = json.loads(executive("inspect", log, "--json").stdout)
+    with headless_chromium() as driver:
+        _open(driver, page)
+        heads = [th.text for th in driver.find_elements(By.CSS_SELECTOR, "#decisions thead th")]
+        titles = [title for title, *_ in inspection.LOOKAHEAD_COLUMNS]
+        assert heads[-len(titles) - 1 : -1] == titles  # the terms, then the reason
+        # a person tabs to the first lookahead decision's row and presses Enter
+        rows = driver.find_elements(By.CSS_SELECTOR, "#decisions tbody tr")
+        chosen = next(i for i, d in enumerate(decisions) if d["lookahead"] is not None)
+        first = driver.find_element(By.ID, "filter-initiator")
+        first.send_keys(Keys.TAB)  # from the last filter into the table: tabbing row by row
+        for _ in range(chosen):
+            driver.switch_to.active_element.send_keys(Keys.TAB)
+        assert driver.switch_to.active_element == rows[chosen]
+        driver.switch_to.active_element.send_keys(Keys.ENTER)
+        assert "selected" in rows[chosen].get_attribute("class")
+        cells = [td.text for td in rows[chosen].find_elements(By.TAG_NAME, "td")]
+        terms = decisions[chosen]["lookahead"]
+        for (title, term, _, digits), cell in zip(inspection.LOOKAHEAD_COLUMNS,
+                                                  cells[-len(titles) - 1 : -1], strict=True):
+            assert cell == f"{terms[term]:.{digits}f}", title  # fmt: skip
+        # the terms are a table of their own, no "[object Object]", no float tails
+        panel = driver.find_element(By.ID, "decision-detail")
+        assert "[object Object]" not in panel.text
+        nested = panel.find_elements(By.CSS_SELECTOR, "table.nested tr")
+        assert [r.find_elements(By.TAG_NAME, "td")[0].text for r in nested] == list(terms)
+        numbers = re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", panel.text)
+        assert numbers and all(len(n.replace(".", "").lstrip("0")) <= 6 for n in numbers)
+        # at 420 px the two panels stack: the selected decision is not clipped off screen
+        driver.set_window_size(420, 900)
+        box = driver.execute_script(
+            "const r = document.getElementById('decision-detail').getBoundingClientRect();"
+            "return [r.left, r.right, document.documentElement.clientWidth];"
+        )
+        assert box[0] >= 0 and box[1] <= box[2] + 1, box
