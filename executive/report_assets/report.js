@@ -402,14 +402,22 @@ const Attempts = (() => {
 })();
 
 // -- learning curves: observed, predicted before each trial, fitted --------
+function niceStep(range, ticks = 4) {
+  const raw = range / ticks;
+  const power = Math.pow(10, Math.floor(Math.log10(raw)));
+  return [1, 2, 5, 10].find((m) => m * power >= raw) * power;
+}
+
 function drawCurve(curve) {
   const W = 460, H = 250, L = 46, R = 10, T = 24, B = 34;
   const n = curve.times.length;
   const values = [...curve.times, ...curve.predictions.filter((p) => p !== null)];
   const fitAt = (k) => curve.fit[0] * Math.log(k) + curve.fit[1];
   if (curve.fit) for (let k = 1; k <= n + 1; k += 0.25) values.push(fitAt(k));
-  const top = Math.max(...values) * 1.08 || 1;
-  const bottom = Math.min(0, ...values);
+  // round ticks (1, 2 or 5 times a power of ten), the axis ending on one
+  const step = niceStep(Math.max(...values) - Math.min(0, ...values) || 1);
+  const top = Math.ceil(Math.max(...values) / step) * step || step;
+  const bottom = Math.min(0, Math.floor(Math.min(...values) / step) * step);
   const x = (k) => L + (k - 1) / Math.max(n, 1) * (W - L - R);
   const y = (v) => H - B - (v - bottom) / (top - bottom) * (H - T - B);
   const box = el("div", { class: "curve" });
@@ -422,11 +430,15 @@ function drawCurve(curve) {
     plot.appendChild(svg("text", { x: x(k), y: H - B + 14, "text-anchor": "middle" }, String(k)));
   }
   plot.appendChild(svg("text", { x: (W + L) / 2, y: H - 4, "text-anchor": "middle" }, "trial k"));
-  for (const frac of [0, 0.5, 1]) {
-    const v = bottom + frac * (top - bottom);
-    plot.appendChild(svg("text", { x: L - 4, y: y(v) + 3, "text-anchor": "end" }, v.toFixed(0)));
+  for (let v = bottom; v <= top + step / 2; v += step) {
+    plot.appendChild(svg("line", { x1: L - 3, x2: L, y1: y(v), y2: y(v), stroke: "#999" }));
+    plot.appendChild(svg("text", { x: L - 5, y: y(v) + 3, "text-anchor": "end" },
+      String(Number(v.toPrecision(6)))));
   }
-  plot.appendChild(svg("text", { x: 10, y: T - 6 }, "time (s)"));
+  // the axis's name along it, clear of the title above the plot
+  const middle = (T + H - B) / 2;
+  plot.appendChild(svg("text", { x: 11, y: middle, "text-anchor": "middle",
+    transform: `rotate(-90 11 ${middle})` }, "time (s)"));
   if (curve.fit) {
     let d = "";
     for (let k = 1; k <= n + 1; k += 0.1) d += (d ? " L" : "M") + x(k).toFixed(1) + "," + y(fitAt(k)).toFixed(1);

@@ -6,6 +6,7 @@ from here: UPDATE_DOCS_SCREENSHOT=1)."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -241,6 +242,22 @@ def test_in_chromium_the_scrubber_shows_what_inspect_at_prints(square_run, tmp_p
             ]
         drawn = driver.find_elements(By.CSS_SELECTOR, "#curves .curve .title")
         assert practised and [d.text for d in drawn] == [f"novice: {s}" for s in practised]
+        # every card as wide as the others; round, evenly spaced ticks; the
+        # axis's name clear of the title
+        cards = driver.find_elements(By.CSS_SELECTOR, "#curves .curve")
+        assert len({c.size["width"] for c in cards}) == 1
+        for card in cards:
+            ticks = [float(t.text) for t in card.find_elements(By.CSS_SELECTOR, "text")
+                     if t.get_attribute("text-anchor") == "end"]  # fmt: skip
+            steps = {round(b - a, 9) for a, b in itertools.pairwise(ticks)}
+            assert len(ticks) >= 3 and len(steps) == 1, ticks
+            (step,) = steps
+            assert any(abs(step - m * 10 ** e) < 1e-9 for m in (1, 2, 5) for e in range(-3, 5))
+            assert all(abs(t / step - round(t / step)) < 1e-9 for t in ticks)
+            title = card.find_element(By.CSS_SELECTOR, ".title").rect
+            axis = next(t for t in card.find_elements(By.TAG_NAME, "text") if t.text == "time (s)")
+            a = axis.rect
+            assert a["y"] >= title["y"] + title["height"] or a["x"] + a["width"] <= title["x"]
 
         timeline = tmp_path / "timeline.png"
         driver.find_element(By.ID, "timeline-box").screenshot(str(timeline))
