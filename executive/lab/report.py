@@ -38,7 +38,8 @@ between two policies is the bootstrap of the per-campaign paired
 differences. Where BCa cannot be computed the interval says how it was made
 instead (`*_ci_method`): `degenerate` (every campaign gives the same value:
 the interval is that value), `single` (one campaign), `percentile` (BCa
-undefined, the percentile interval of the same resamples). The resampling is
+undefined, the percentile interval of the same resamples), `t` (fewer than
+MIN_BOOTSTRAP campaigns, where a bootstrap is no interval: Student's t). The resampling is
 seeded from the sweep's seed, so the same results give the same numbers.
 """
 
@@ -82,6 +83,10 @@ CONFIDENCE = 0.95
 # and `python -m executive.lab.report evaluation/square` with its plots about
 # two seconds.
 N_RESAMPLES = 9999
+# Below this many campaigns a bootstrap is no interval (two campaigns have
+# three distinct resampled means: the "interval" is the two values), so
+# Student's t stands in, and the note says so.
+MIN_BOOTSTRAP = 10
 PRINCIPLED = "principled"
 AUTONOMOUS = "autonomous"
 REFERENCE = "oracle"  # the myopic reference: decides on ground truth, is no bound
@@ -157,7 +162,7 @@ def cost_bound(row: dict, prices: Prices) -> float:
 @dataclass(frozen=True)
 class Interval:
     """A mean over campaigns with its interval and how the interval was made
-    (`BCa`, `percentile`, `degenerate`, `single`)."""
+    (`BCa`, `percentile`, `degenerate`, `single`, `t`)."""
 
     mean: float
     low: float
@@ -176,6 +181,9 @@ def campaign_interval(per_campaign: np.ndarray, seed: int = 0) -> Interval:
         return Interval(mean, mean, mean, "single")
     if np.ptp(values) == 0:
         return Interval(mean, mean, mean, "degenerate")
+    if len(values) < MIN_BOOTSTRAP:
+        half = float(stats.t.ppf((1 + CONFIDENCE) / 2, len(values) - 1) * stats.sem(values))
+        return Interval(mean, mean - half, mean + half, "t")
     rng = np.random.default_rng([seed, 20050101])
     with warnings.catch_warnings():
         # BCa's undefined cases warn and give NaN: handled just below.
@@ -359,7 +367,12 @@ def summarize(spec: SweepSpec, rows: list[dict], prices: Prices | None = None) -
         "runs": len(rows),
         "prices": dataclasses.asdict(prices),
         "confidence": CONFIDENCE,
-        "bootstrap": {"method": "BCa", "n_resamples": N_RESAMPLES, "over": "campaigns"},
+        "bootstrap": {
+            "method": "BCa",
+            "n_resamples": N_RESAMPLES,
+            "over": "campaigns",
+            "min_campaigns": MIN_BOOTSTRAP,
+        },
         "reference": REFERENCE if any(r["policy"] == REFERENCE for r in table) else None,
         "bound": any(r["gap_to_bound"] is not None for r in table),
         "rows": table,
@@ -462,8 +475,18 @@ def interval_note(summary: dict) -> str:
         f"(scipy.stats.bootstrap, {b['n_resamples']} resamples) over {b['over']}, "
         "paired where two policies are compared."
     )
+    others = not_bca(summary)
+    small = [(r, what) for r, what, method in others if method == "t"]
+    if small:
+        fewest = b.get("min_campaigns", MIN_BOOTSTRAP)
+        text += (
+            f" With fewer than {fewest} campaigns a bootstrap is no interval: "
+            "Student's t instead."
+        )
     exceptions = [
-        f"{r['operator']} {r['policy']} {what} ({method})" for r, what, method in not_bca(summary)
+        f"{r['operator']} {r['policy']} {what} ({method})"
+        for r, what, method in others
+        if method != "t"
     ]
     if exceptions:
         text += (

@@ -62,7 +62,8 @@ def test_summary_statistics():
     p = by["principled"]
     assert p["n"] == 6 and p["campaigns"] == 3 and p["failures"] == 0
     assert p["mean_time"] == pytest.approx(100 + 10 - 2.5)
-    assert p["ci_low"] < p["mean_time"] < p["ci_high"] and p["ci_method"] == "BCa"
+    # three campaigns: too few for a bootstrap, Student's t
+    assert p["ci_low"] < p["mean_time"] < p["ci_high"] and p["ci_method"] == "t"
     assert p["mean_cost"] == pytest.approx(p["mean_time"])  # no failure, 1 a second
     # Paired differences are the same in every campaign: exact, degenerate.
     assert by["autonomous"]["vs_principled"] == pytest.approx(30.0)
@@ -214,3 +215,18 @@ def test_the_text_table_explains_its_columns():
         assert f"{column}:" in text or f"/ {column}:" in text  # and in the legend
     assert "plus 1000 per failed mission" in text
     assert "regret" not in text.splitlines()[0]
+
+
+def test_too_few_campaigns_for_a_bootstrap_get_students_t():
+    import math
+
+    two = report.campaign_interval(np.array([100.0, 110.0]))
+    # mean 105, sd 7.071, t(0.975, 1) = 12.706: 105 -+ 12.706 * 7.071 / sqrt(2)
+    assert (two.method, two.mean) == ("t", 105.0)
+    assert two.high - 105.0 == pytest.approx(12.7062047 * 5.0, rel=1e-6)
+    assert two.low == pytest.approx(210.0 - two.high)
+    many = report.campaign_interval(np.array([100.0 + (k * 7) % 13 for k in range(12)]))
+    assert many.method == "BCa" and math.isfinite(many.low)
+    spec, rows = made_up_rows()
+    note = report.interval_note(report.summarize(spec, rows, PRICES))
+    assert "With fewer than 10 campaigns a bootstrap is no interval: Student's t instead." in note
