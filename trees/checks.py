@@ -50,7 +50,7 @@ class Findings:
 
 def check_plan(root: PlanNode, mission: Mission, located: Located) -> Findings:
     """The errors and warnings of an expanded plan (each location once)."""
-    errors = list(_parallel_agents(root, located))
+    errors = [*_parallel_agents(root, located), *_reactive_tasks(root, located)]
     warnings = [
         *_Ordering(located, mission.world.layout.sides).walk(root),
         *_model_inputs(root, mission, located),
@@ -93,6 +93,27 @@ def _parallel_agents(root: PlanNode, located: Located) -> Iterator[SourceError]:
                 )
                 yield located.error(other.source, message)
                 yield located.error(task.source, message)
+
+
+# -- a reactive composite starts again from its first child ---------------
+def _reactive_tasks(root: PlanNode, located: Located) -> Iterator[SourceError]:
+    """A `memory: false` sequence or selector ticks its children from the
+    first again on every tick, so a task before its last child would be
+    started again once it had finished (a second grasp, a third ...):
+    only conditions may come before the last child."""
+    for node in root.walk():
+        if node.kind not in ("sequence", "selector") or node.memory:
+            continue
+        for child in node.children[:-1]:
+            task = next(_tasks(child), None)
+            if task is not None:
+                yield located.error(
+                    task.source,
+                    f"{node.kind} '{node.name}' has memory: false, so every tick starts again "
+                    f"from its first child and task '{task.name}' ({task.skill}) would run again "
+                    f"after it finished; give the {node.kind} memory: true, or put only "
+                    "conditions before its last child",
+                )
 
 
 # -- orderings --------------------------------------------------------------

@@ -52,6 +52,42 @@ def test_agents_in_branches_of_their_own_are_fine():
     assert warnings_of(apart) == []
 
 
+REACTIVE = """
+tree:
+  sequence: side
+  memory: false
+  children:
+    - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+    - {task: look, skill: eye.acquire, params: {side: 0, end: first}}
+    - sequence: then
+      children:
+        - {task: brace, skill: crane.brace, params: {side: 0, end: first}}
+    - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+"""
+
+
+def test_a_reactive_composite_may_hold_tasks_in_its_last_child_only():
+    # every tick starts again from the first child: a finished task would run
+    # again (a sequence over four tasks grasped twenty times, then failed)
+    found = errors_of(REACTIVE)
+    assert [f.split(":")[1] for f in found] == [
+        str(line_of(REACTIVE, f"task: {name}")) for name in ("grasp", "look", "brace")
+    ]
+    assert "sequence 'side' has memory: false" in found[0] and "task 'grasp'" in found[0]
+    assert "put only conditions before its last child" in found[0]
+    # a guard before the one task is what a reactive sequence is for
+    guarded = """
+tree:
+  sequence: guarded
+  memory: false
+  children:
+    - {condition: braced, check: braced, params: {side: 0, end: first}}
+    - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+"""
+    for fine in (guarded, REACTIVE.replace("  memory: false\n", "", 1)):  # or with memory
+        assert not any("memory: false" in w for w in warnings_of(fine))  # and no error raised
+
+
 IMPOSSIBLE = """
 tree:
   sequence: s

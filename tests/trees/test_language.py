@@ -57,7 +57,6 @@ def line_of(text: str, needle: str, header: str = HEADER) -> int:
 ALL_KINDS = """
 tree:
   sequence: s
-  memory: false
   children:
     - {condition: c, check: holding, params: {side: 0}}
     - retry: r
@@ -88,7 +87,7 @@ tree:
 
 def test_every_node_kind_compiles_to_its_py_trees_class_with_its_settings():
     root = compile_plan(plan_of(ALL_KINDS))
-    assert root.memory is False
+    assert root.memory is True  # the default; `sel` below sets memory: false
     kinds = {c.name: type(c).__name__ for c in root.children}
     assert kinds == {
         "c": "Condition",
