@@ -1,9 +1,9 @@
 """Command-line entry point of the executive (docs/design.md's command table).
 
 Each product command is a small function from parsed arguments to an exit
-status; the lab's commands (sweep, study, bench) keep their arguments and
-handlers beside their code in executive/lab/, and are imported only when
-named. Bad input is reported as located messages on stderr with exit 2,
+status; the lab's commands (sweep, study, bench, hindsight) keep their
+arguments and handlers beside their code in executive/lab/, and are
+imported only when named. Bad input is reported as located messages on stderr with exit 2,
 never as a traceback; Ctrl-C exits 130 wherever it comes; a closed pipe
 (`executive ... | head`) ends quietly with exit 0.
 """
@@ -266,6 +266,7 @@ LAB_COMMANDS = {  # executive/lab/NAME.py has add_arguments(parser) and command(
     "sweep": "Monte Carlo comparison of policies on common seeds",
     "study": "one-step-ahead error of learning-curve predictors",
     "bench": "speed figures as ratios measured in one run",
+    "hindsight": "the best plan found with hindsight on a sweep's seeds, and each policy's regret",
 }
 
 

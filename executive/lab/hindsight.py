@@ -1,0 +1,590 @@
+"""The hindsight reference: per seed, the best plan found knowing every outcome.
+
+The world draws every attempt from its own substream, keyed by the
+performer, the task and how many attempts that performer made at it
+(world/README.md, "Determinism"), so a seed fixes what each performer's
+attempt at each task would bring. A *plan* says who makes each attempt the
+arbitration decides: a performer for each (mission of the campaign, node
+id, occurrence of that node's policy decision in the mission). Replaying a
+plan runs the campaign for real (no model decides anything), with a
+`PlanFollower` at every arbitrated task; a decision the plan did not see (a
+flip earlier changes what comes after) falls back to `principled`'s choice,
+and the replay records every choice it made, so its plan is exactly what
+was followed. The same plan replayed gives the same cost, bit for bit.
+
+The search (`search`) is deterministic coordinate descent: it starts from
+the plan of the cheapest of the sweep's own runs on the seed (among the
+policies whose rules a plan can follow: the operator watches, no
+take-back), then flips one decision at a time, in the order they were
+made, keeping a flip when the replayed cost falls, until a whole pass
+finds none or the budget of replays is spent. Missions before the flipped
+one are not replayed: the model store before each mission is kept.
+
+The hindsight cost is reachable (a plan a team could have followed, had
+it known), so each policy's gap to it is regret that can close; the loose
+bound (executive/lab/bound.py) stays the floor beneath both. It is a local
+optimum, not the optimum: a policy can, rarely, beat it (the report says
+where).
+
+    executive hindsight SWEEP_DIR [--campaigns N] [--budget R]
+
+writes `SWEEP_DIR/hindsight.jsonl` (a row per campaign and operator) and
+`SWEEP_DIR/hindsight.json` (per operator: the mean hindsight cost, the
+bound, each policy's regret to hindsight with its paired BCa interval).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+from arbitration.cost import Decision, DecisionKind
+from arbitration.performer import Performer
+from arbitration.policies import Policy, Situation
+from executive.errors import EXIT_OK, BadInput
+from trees.events import DecisionEvent, Event
+from trees.runtime import Runtime
+
+if TYPE_CHECKING:
+    from arbitration.store import ModelStore
+    from trees.plan import Plan, TaskPlan
+
+ROWS_FILE, SUMMARY_FILE = "hindsight.jsonl", "hindsight.json"
+FALLBACK = "principled"  # decides what a plan did not see, and names the replays' runs
+DEFAULT_BUDGET = 150  # replays per campaign
+EPSILON = 1e-9  # a flip must lower the cost by more than this
+SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
+
+Key = tuple[int, str, int]  # (mission of the campaign, node id, occurrence in the mission)
+Plan_ = dict[Key, Performer]
+
+
+# -- following a plan ----------------------------------------------------------
+
+
+class PlanFollower(Policy):
+    """The policy of one arbitrated task in a replay: its n-th decision in
+    mission `mission` goes to `plan[(mission, node, n)]`, or to the
+    fallback's choice where the plan has none. Its estimates are the
+    fallback's (so the log line has every key a policy's has); each choice
+    goes into the log as a policy's does (`ChoiceRecorder` reads it)."""
+
+    def __init__(self, node: str, mission: int, plan: Mapping[Key, Performer], fallback: Policy):
+        self.name = "hindsight"
+        self.node, self.mission = node, mission
+        self.plan, self.fallback = plan, fallback
+        self.occurrence = 0
+
+    def decide(self, situation: Situation) -> Decision:
+        key = (self.mission, self.node, self.occurrence)
+        self.occurrence += 1
+        informed = self.fallback.decide(situation)
+        planned = self.plan.get(key)
+        choice = informed.choice if planned is None else planned
+        reason = "hindsight: not in the plan, the fallback's" if planned is None else "hindsight"
+        return replace(informed, policy=self.name, choice=choice, reason=reason)
+
+
+class _FollowingRuntime(Runtime):
+    """A run's Runtime whose arbitrated tasks (those without a policy of
+    their own) are decided by their PlanFollower: `follow` turns a prepared
+    session's runtime into one (the tree holds the runtime it was set up
+    with, so the object stays and its class changes)."""
+
+    followers: dict[str, Policy]
+
+    def policy_for(self, task: TaskPlan) -> Policy:
+        if task.policy is None and task.id in self.followers:
+            return self.followers[task.id]
+        return super().policy_for(task)
+
+
+def follow(runtime: Runtime, followers: dict[str, Policy]) -> None:
+    runtime.__class__ = _FollowingRuntime
+    runtime.followers = followers  # type: ignore[attr-defined]
+
+
+class ChoiceRecorder:
+    """An observer keeping each policy decision's choice by its plan key."""
+
+    def __init__(self, mission: int):
+        self.mission = mission
+        self.made: list[tuple[Key, Performer]] = []
+        self._seen: dict[str, int] = {}
+
+    def callback(self, event: Event) -> None:
+        if isinstance(event, DecisionEvent) and event.decision.kind is DecisionKind.POLICY:
+            node = event.task.node
+            n = self._seen.get(node, 0)
+            self._seen[node] = n + 1
+            self.made.append(((self.mission, node, n), event.decision.choice))
+
+    def flush(self) -> None:
+        pass
+
+
+# -- replaying a campaign ------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """What a replay needs: the mission file, the seeds of the campaign's
+    missions in order, and the operator."""
+
+    mission: str
+    seeds: tuple[int, ...]
+    operator: str
+
+
+@dataclass
+class Replay:
+    """A campaign run under a plan: each mission's cost and status, the plan
+    it followed (every choice made, in order), and the model store as it
+    was before each mission (so a flip in mission m replays from there)."""
+
+    costs: list[float]
+    statuses: list[str]
+    made: list[tuple[Key, Performer]]
+    stores: list[ModelStore] = field(repr=False)
+
+    @property
+    def cost(self) -> float:
+        """The mean cost per mission (a sweep's table is per mission)."""
+        return math.fsum(self.costs) / len(self.costs)
+
+    @property
+    def plan(self) -> Plan_:
+        return dict(self.made)
+
+    def close(self) -> None:
+        for store in self.stores:
+            store.close()
+        self.stores = []
+
+
+def _run_mission(
+    campaign: Campaign, m: int, store: ModelStore, policy: str, plan: Mapping[Key, Performer] | None
+) -> tuple[float, str, list[tuple[Key, Performer]]]:
+    """Mission m of the campaign on `store` (which it changes): under
+    `policy` itself when `plan` is None, else following `plan`."""
+    from executive.run import MissionSession, RunCrashed, RunSpec
+
+    spec = RunSpec(
+        campaign.mission,
+        seed=campaign.seeds[m],
+        operator=campaign.operator,
+        policy=policy if plan is None else FALLBACK,
+        missions_ahead=len(campaign.seeds) - 1 - m,
+    )
+    recorder = ChoiceRecorder(m)
+    with MissionSession.prepare(spec, store=store, observers=[recorder]) as session:
+        if plan is not None:
+            fallback = session.runtime.policy
+            follow(session.runtime, {
+                t.id: PlanFollower(t.id, m, plan, fallback)
+                for t in session.plan.tasks() if t.mode is None
+            })  # fmt: skip
+        try:
+            result = session.run()
+        except RunCrashed as exc:
+            raise RunCrashed(
+                f"hindsight replay of mission {m} ({campaign.operator}, seed "
+                f"{campaign.seeds[m]}): {exc}", exc.cause, exc.bad_input
+            ) from None
+    if result.status == "INTERRUPTED":
+        raise KeyboardInterrupt
+    cost = result.summary.cost()
+    assert cost is not None, "a finished run has its cost"
+    return cost, result.status, recorder.made
+
+
+def replay(
+    campaign: Campaign,
+    plan: Mapping[Key, Performer] | None,
+    *,
+    policy: str = FALLBACK,
+    start: Replay | None = None,
+    from_mission: int = 0,
+) -> Replay:
+    """The campaign under `plan` (under `policy` itself when None), from
+    `from_mission` on, the missions before it and their stores taken from
+    `start` (whose plan is the same there)."""
+    from executive.run import open_store
+    from trees.plan import load_plan
+
+    if start is None:
+        from_mission = 0
+        store = open_store(None, load_plan(campaign.mission))
+        costs: list[float] = []
+        statuses: list[str] = []
+        made: list[tuple[Key, Performer]] = []
+        stores: list[ModelStore] = []
+    else:
+        store = start.stores[from_mission].copy_in_memory()
+        costs, statuses = start.costs[:from_mission], start.statuses[:from_mission]
+        made = [(k, p) for k, p in start.made if k[0] < from_mission]
+        stores = [s.copy_in_memory() for s in start.stores[:from_mission]]
+    try:
+        for m in range(from_mission, len(campaign.seeds)):
+            stores.append(store.copy_in_memory())
+            cost, status, choices = _run_mission(campaign, m, store, policy, plan)
+            costs.append(cost)
+            statuses.append(status)
+            made += choices
+    finally:
+        store.close()
+    return Replay(costs, statuses, made, stores)
+
+
+# -- the search ----------------------------------------------------------------
+
+
+@dataclass
+class Found:
+    """The search's outcome for one campaign."""
+
+    best: Replay
+    start_cost: float  # the starting plan's replayed cost
+    replays: int
+    flips: int  # flips kept
+    passes: int
+    exhausted: bool  # stopped by the budget, not by a pass without a flip
+
+
+def flippable(plan: Plan, key: Key, choice: Performer) -> bool:
+    """May the search give this decision to the other performer? Not to the
+    system a task it cannot do."""
+    from world import ACTIONS
+
+    if choice is SYSTEM:
+        return True
+    task = next((t for t in plan.tasks() if t.id == key[1]), None)
+    spec = ACTIONS.get(task.skill) if task is not None else None
+    return spec is None or spec.autonomous
+
+
+def search(campaign: Campaign, start: Mapping[Key, Performer], budget: int) -> Found:
+    """Coordinate descent from `start` (module docstring), at most `budget`
+    replays (the start's own included)."""
+    from trees.plan import load_plan
+
+    plan_of_mission = load_plan(campaign.mission)
+    best = replay(campaign, start)
+    start_cost, replays, flips, passes = best.cost, 1, 0, 0
+    improved = True
+    while improved and replays < budget:
+        improved, tried = False, set()
+        passes += 1
+        while replays < budget:
+            todo = [(k, p) for k, p in best.made
+                    if k not in tried and flippable(plan_of_mission, k, p)]  # fmt: skip
+            if not todo:
+                break
+            key, choice = todo[0]
+            tried.add(key)
+            flipped = {**best.plan, key: OPERATOR if choice is SYSTEM else SYSTEM}
+            candidate = replay(campaign, flipped, start=best, from_mission=key[0])
+            replays += 1
+            if candidate.cost < best.cost - EPSILON:
+                best.close()
+                best, improved, flips = candidate, True, flips + 1
+            else:
+                candidate.close()
+    return Found(best, start_cost, replays, flips, passes, exhausted=replays >= budget)
+
+
+# -- over a sweep's folder -----------------------------------------------------
+
+
+def eligible(plan: Plan, policy: str) -> bool:
+    """Can a plan follow `policy`'s runs? Its rules must be a plan's: the
+    operator watches (takeovers as in a replay) and no take-back (a plan
+    decides only the policy's decisions)."""
+    from executive.run import policy_for
+
+    made = policy_for(plan, policy)
+    return made.operator_watches and math.isinf(made.take_back)
+
+
+def campaign_unit(job: tuple[str, str, int, str, tuple[int, ...], dict[str, float], int]) -> dict:
+    """One (campaign, operator) of a sweep: the row of hindsight.jsonl.
+    Module level, so the engines can ship it."""
+    mission, folder, c, operator, seeds, by_policy, budget = job
+    from trees.plan import load_plan
+
+    plan = load_plan(mission)
+    campaign = Campaign(mission, seeds, operator)
+    starts = sorted((cost, p) for p, cost in by_policy.items() if eligible(plan, p))
+    if not starts:
+        raise BadInput(f"{folder}: no policy of the sweep has rules a plan can follow "
+                       "(one whose operator watches and that never takes back)")
+    start_cost, start_policy = starts[0]
+    own = replay(campaign, None, policy=start_policy)
+    try:
+        found = search(campaign, own.plan, budget)
+    finally:
+        own.close()
+    best = found.best
+    row = {
+        "campaign": c,
+        "operator": operator,
+        "seeds": list(seeds),
+        "hindsight": best.cost,
+        "hindsight_costs": best.costs,
+        "hindsight_statuses": best.statuses,
+        "start_policy": start_policy,
+        "start_cost_in_sweep": start_cost,
+        "start_cost_now": own.cost,  # the same run today (differs if the code has changed)
+        "start_cost_replayed": found.start_cost,  # its plan, followed
+        "replays": found.replays,
+        "flips": found.flips,
+        "passes": found.passes,
+        "exhausted": found.exhausted,
+        "decisions": len(best.made),
+        "plan": [[m, node, n, p.value] for (m, node, n), p in best.made],
+    }
+    best.close()
+    return row
+
+
+def _sweep_inputs(folder: str, mission: str | None) -> tuple[Any, str, list[dict]]:
+    """The sweep's spec, the mission file to replay (its own, or `mission`
+    if given; the same content either way) and its rows."""
+    from executive.lab import report, sweep
+
+    spec_path = os.path.join(folder, sweep.SPEC_FILE)
+    if not os.path.isdir(folder):
+        raise BadInput(f"{folder}: no such folder (a sweep's output folder is needed)")
+    if not os.path.isfile(spec_path):
+        raise BadInput(f"{folder}: not a sweep's folder (it has no {sweep.SPEC_FILE})")
+    saved = sweep._read_spec(spec_path)
+    try:
+        spec = report.spec_of(folder)
+    except (TypeError, KeyError, ValueError) as exc:
+        raise BadInput(f"{spec_path}: not a sweep's spec ({exc})") from None
+    chosen = mission or spec.mission
+    if not os.path.isfile(chosen):
+        raise BadInput(f"{spec_path}: the swept mission {spec.mission} is not here: "
+                       "give it with --mission MISSION")
+    digest = saved.get("mission_sha256")
+    if digest is not None and sweep._sha256(chosen) != digest:
+        raise BadInput(f"{chosen}: not the mission the sweep ran (its sha256 differs from "
+                       f"{spec_path}'s mission_sha256)")
+    try:
+        rows = report.load(spec, folder)
+    except sweep.DamagedRows as exc:
+        raise BadInput(str(exc)) from None
+    if not rows:
+        raise BadInput(f"{folder}: the sweep holds no runs yet")
+    return spec, chosen, rows
+
+
+def jobs(
+    folder: str, spec: Any, mission: str, rows: list[dict], campaigns: int | None,
+    operators: Sequence[str] | None, budget: int,
+) -> list[tuple]:  # fmt: skip
+    """A job per (campaign, operator) of the first `campaigns` whole
+    campaigns: the seeds and each policy's mean cost there."""
+    from executive.lab.report import mission_prices, priced
+
+    prices = mission_prices(mission)
+    chosen = tuple(operators or spec.operators)
+    unknown = [o for o in chosen if o not in spec.operators]
+    if unknown:
+        raise BadInput(f"--operators: {', '.join(unknown)} not in the sweep "
+                       f"(its operators: {', '.join(spec.operators)})")
+    cells: dict[tuple[int, str], dict[str, list[dict]]] = {}
+    for r in rows:
+        cells.setdefault((r["campaign"], r["operator"]), {}).setdefault(r["policy"], []).append(r)
+    whole = sorted({c for (c, o), by in cells.items()
+                    if all(len(by.get(p, [])) == spec.campaign for p in spec.policies)})
+    if campaigns is not None:
+        if campaigns > len(whole):
+            raise BadInput(f"--campaigns {campaigns}: the sweep holds {len(whole)} whole "
+                           "campaigns")
+        whole = whole[:campaigns]
+    out = []
+    for c in whole:
+        for operator in chosen:
+            by = cells.get((c, operator))
+            if by is None:
+                continue
+            first = sorted(by[spec.policies[0]], key=lambda r: r["mission"])
+            seeds = tuple(int(r["seed"]) for r in first)
+            means = {p: math.fsum(priced(r, prices) for r in rs) / len(rs) for p, rs in by.items()}
+            out.append((mission, folder, c, operator, seeds, means, budget))
+    return out
+
+
+def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) -> dict:
+    """hindsight.json: per operator, the mean hindsight cost and the loose
+    bound with their intervals, how tight the pair is, and each policy's
+    regret (its cost minus hindsight, paired by campaign, BCa)."""
+    import numpy as np
+
+    from executive.lab.report import CONFIDENCE, campaign_interval, cost_bound, priced
+
+    by_cell: dict[tuple[int, str], dict[str, list[dict]]] = {}
+    for r in sweep_rows:
+        by_cell.setdefault((r["campaign"], r["operator"]), {}).setdefault(r["policy"], []).append(r)
+
+    def mean(values: list[float]) -> float:
+        return math.fsum(values) / len(values)
+
+    def interval(values: list[float]) -> dict:
+        i = campaign_interval(np.array(values), spec.seed)
+        return {"mean": i.mean, "low": i.low, "high": i.high, "method": i.method}
+
+    operators = []
+    for operator in spec.operators:
+        mine = sorted((r for r in rows if r["operator"] == operator), key=lambda r: r["campaign"])
+        if not mine:
+            continue
+        hindsight = [r["hindsight"] for r in mine]
+        bounds = [
+            mean([cost_bound(s, prices) for s in by_cell[(r["campaign"], operator)][
+                spec.policies[0]]]) for r in mine
+        ]  # fmt: skip
+        policies = []
+        for policy in spec.policies:
+            costs = [mean([priced(s, prices) for s in by_cell[(r["campaign"], operator)][policy]])
+                     for r in mine]  # fmt: skip
+            regret = [c - h for c, h in zip(costs, hindsight, strict=True)]
+            policies.append({
+                "policy": policy,
+                "mean_cost": mean(costs),
+                "regret": interval(regret),
+                "beats_hindsight": sum(x < -EPSILON for x in regret),
+            })  # fmt: skip
+        operators.append({
+            "operator": operator,
+            "campaigns": len(mine),
+            "hindsight": interval(hindsight),
+            "bound": interval(bounds),
+            "hindsight_minus_bound": interval([h - b for h, b in zip(hindsight, bounds,
+                                                                      strict=True)]),
+            "bound_over_hindsight": mean(bounds) / mean(hindsight),
+            "start_reproduced": sum(abs(r["start_cost_replayed"] - r["start_cost_now"]) < 1e-6
+                                    for r in mine),
+            "start_as_in_sweep": sum(abs(r["start_cost_now"] - r["start_cost_in_sweep"]) < 1e-6
+                                     for r in mine),
+            "exhausted": sum(r["exhausted"] for r in mine),
+            "mean_replays": mean([r["replays"] for r in mine]),
+            "mean_flips": mean([r["flips"] for r in mine]),
+            "mean_decisions": mean([r["decisions"] for r in mine]),
+            "policies": policies,
+        })  # fmt: skip
+    return {
+        "spec": spec.to_json(),
+        "confidence": CONFIDENCE,
+        "budget": max((r["replays"] for r in rows), default=0),
+        "operators": operators,
+    }
+
+
+def run(
+    folder: str, *, mission: str | None = None, campaigns: int | None = None,
+    operators: Sequence[str] | None = None, budget: int = DEFAULT_BUDGET,
+    workers: int | None = None, quiet: bool = True,
+) -> dict:  # fmt: skip
+    """Search every chosen campaign of the sweep in `folder`, write its
+    rows and summary there, and return the summary."""
+    from executive.lab import sweep
+    from executive.lab.engines import LocalEngine
+    from executive.lab.report import mission_prices
+    from executive.outputs import check_output
+
+    if budget < 1:
+        raise BadInput(f"--budget must be at least 1 replay, got {budget}")
+    if campaigns is not None and campaigns < 1:
+        raise BadInput(f"--campaigns must be at least 1, got {campaigns}")
+    spec, chosen, rows = _sweep_inputs(folder, mission)
+    work = jobs(folder, spec, chosen, rows, campaigns, operators, budget)
+    for name in (ROWS_FILE, SUMMARY_FILE):
+        check_output(os.path.join(folder, name), f"hindsight's {name}", {})
+    found: list[dict] = []
+    with sweep.folder_lock(folder):
+        engine = LocalEngine(workers)
+        try:
+            for row in engine.map_unordered(campaign_unit, iter(work)):
+                found.append(row)
+                if not quiet:
+                    print(f"hindsight: {len(found)} of {len(work)} campaigns", file=sys.stderr)
+        except BaseException:
+            engine.abort()
+            raise
+        engine.close()
+        found.sort(key=lambda r: (spec.operators.index(r["operator"]), r["campaign"]))
+        with open(os.path.join(folder, ROWS_FILE), "w", encoding="utf-8") as f:
+            f.write("".join(json.dumps(r) + "\n" for r in found))
+        summary = summarize(spec, found, rows, mission_prices(chosen))
+        with open(os.path.join(folder, SUMMARY_FILE), "w", encoding="utf-8") as f:
+            json.dump(summary, f, indent=1)
+            f.write("\n")
+    return summary
+
+
+def read_rows(folder: str) -> Iterator[dict]:
+    with open(os.path.join(folder, ROWS_FILE), encoding="utf-8") as f:
+        for line in f:
+            yield json.loads(line)
+
+
+# -- the `executive hindsight` command -------------------------------------------
+
+
+def table_text(summary: dict) -> str:
+    """The summary for the screen: per operator, hindsight and the bound,
+    then each policy's regret to hindsight."""
+    lines = [f"{'operator':14s} {'campaigns':>9s} {'bound':>8s} {'hindsight':>10s} "
+             f"{'bound/hindsight':>15s}  regret to hindsight (policy: mean [95% CI])"]
+    for o in summary["operators"]:
+        regrets = "; ".join(
+            f"{p['policy']} {p['regret']['mean']:+.1f} [{p['regret']['low']:+.1f}, "
+            f"{p['regret']['high']:+.1f}]" for p in o["policies"]
+        )
+        lines.append(f"{o['operator'].rpartition(':')[2]:14s} {o['campaigns']:9d} "
+                     f"{o['bound']['mean']:8.1f} {o['hindsight']['mean']:10.1f} "
+                     f"{o['bound_over_hindsight']:15.2f}  {regrets}")
+    return "\n".join(lines)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from executive import argtypes
+
+    p.add_argument("folder", metavar="SWEEP_DIR", type=argtypes.path,
+                   help="an `executive sweep` output folder")  # fmt: skip
+    p.add_argument("--campaigns", type=int, default=None, metavar="N",
+                   help="the first N whole campaigns (default: all)")  # fmt: skip
+    p.add_argument("--operators", default=None, help="comma-separated (default: the sweep's)")
+    p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, metavar="R",
+                   help=f"replays per campaign at most (default {DEFAULT_BUDGET})")  # fmt: skip
+    p.add_argument("--mission", type=argtypes.path, default=None, metavar="MISSION",
+                   help="the swept mission, where its recorded path is gone (the same content)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def command(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be at least 1, got {args.workers}")
+    operators = None
+    if args.operators is not None:
+        operators = [n.strip() for n in args.operators.split(",") if n.strip()]
+        if not operators:
+            raise BadInput("--operators needs at least one name")
+    start = time.perf_counter()
+    summary = run(args.folder, mission=args.mission, campaigns=args.campaigns,
+                  operators=operators, budget=args.budget, workers=args.workers,
+                  quiet=args.quiet)  # fmt: skip
+    print(table_text(summary))
+    print(f"\nhindsight of {sum(o['campaigns'] for o in summary['operators'])} campaigns in "
+          f"{time.perf_counter() - start:.0f} s; {args.folder}/{ROWS_FILE} and {SUMMARY_FILE}")
+    return EXIT_OK

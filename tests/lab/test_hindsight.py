@@ -1,0 +1,184 @@
+"""The hindsight reference: a plan replays to the same cost, a policy's own
+choices followed reproduce its run, the search never ends above where it
+began nor below the bound, a flip in a later mission replays from the
+store kept before it, and the command's bad input is located."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from arbitration.performer import Performer
+from executive.cli import main
+from executive.lab import hindsight
+from executive.lab.bound import mission_bound
+from executive.lab.hindsight import Campaign, replay, search
+from executive.lab.report import Prices, cost_bound
+from executive.lab.sweep import SweepSpec, mission_seed
+from executive.run import MissionSession, RunSpec, load_operator
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = str(ROOT / "missions" / "square.yaml")
+SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
+
+
+def one_mission(seed=3, operator="expert"):
+    return Campaign(SQUARE, (mission_seed(seed, 0, 0),), operator)
+
+
+def policy_cost(campaign: Campaign, policy: str) -> float:
+    spec = RunSpec(SQUARE, seed=campaign.seeds[0], operator=campaign.operator, policy=policy)
+    with MissionSession.prepare(spec) as session:
+        cost = session.run().summary.cost()
+    assert cost is not None
+    return cost
+
+
+def test_the_same_plan_replayed_gives_the_same_cost_and_choices():
+    campaign = one_mission()
+    own = replay(campaign, None, policy="operator")
+    plan = {k: (SYSTEM if i % 3 == 0 else p) for i, (k, p) in enumerate(own.made)}
+    first, second = replay(campaign, plan), replay(campaign, plan)
+    assert first.costs == second.costs and first.made == second.made
+    assert first.cost != own.cost  # the plan changed something, and it shows
+    for r in (own, first, second):
+        r.close()
+
+
+@pytest.mark.parametrize("policy", ["principled", "operator", "threshold:1"])
+def test_a_policys_own_choices_followed_reproduce_its_run(policy):
+    campaign = one_mission(seed=4, operator="novice")
+    own = replay(campaign, None, policy=policy)
+    assert own.cost == policy_cost(campaign, policy)  # the replay's policy run is the run
+    followed = replay(campaign, own.plan)
+    assert followed.costs == own.costs and followed.made == own.made
+    own.close()
+    followed.close()
+
+
+def test_a_decision_the_plan_did_not_see_falls_back_to_principled():
+    campaign = one_mission()
+    empty = replay(campaign, {})
+    assert empty.cost == policy_cost(campaign, "principled")
+    empty.close()
+
+
+def test_a_flip_in_a_later_mission_replays_from_the_store_kept_before_it():
+    campaign = Campaign(SQUARE, (mission_seed(1, 0, 0), mission_seed(1, 0, 1)), "novice")
+    start = replay(campaign, None, policy="principled")
+    key, choice = next((k, p) for k, p in start.made if k[0] == 1)
+    flipped = {**start.plan, key: OPERATOR if choice is SYSTEM else SYSTEM}
+    partial = replay(campaign, flipped, start=start, from_mission=1)
+    whole = replay(campaign, flipped)
+    assert partial.costs == whole.costs and partial.made == whole.made
+    assert partial.costs[0] == start.costs[0]
+    for r in (start, partial, whole):
+        r.close()
+
+
+@pytest.mark.slow
+def test_the_search_ends_no_higher_than_it_began_and_no_lower_than_the_bound():
+    campaign = one_mission(seed=2, operator="novice")
+    own = replay(campaign, None, policy="principled")
+    found = search(campaign, own.plan, budget=25)
+    best = found.best
+    assert found.replays <= 25
+    assert best.cost <= found.start_cost == own.cost
+    again = replay(campaign, best.plan)  # the plan it reports is the plan it found
+    assert again.costs == best.costs
+    spec = RunSpec(SQUARE, seed=campaign.seeds[0], operator="novice")
+    with MissionSession.prepare(spec) as session:
+        bound = mission_bound(session.plan.root, session.world, load_operator("novice"))
+    assert best.cost >= cost_bound({"time_bound": bound}, Prices(failure=900.0))
+    for r in (own, best, again):
+        r.close()
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("hs") / "sweep"
+    assert main(["sweep", SQUARE, "--runs", "2", "--policies", "principled,operator,full",
+                 "--operators", "expert", "--seed", "3", "--out", str(folder), "--no-plots",
+                 "--quiet"]) == 0  # fmt: skip
+    return folder
+
+
+@pytest.mark.slow
+def test_the_command_writes_hindsight_no_costlier_than_any_policy_that_a_plan_follows(
+    small_sweep, capsys
+):
+    assert main(["hindsight", str(small_sweep), "--budget", "12", "--quiet"]) == 0
+    assert "regret to hindsight" in capsys.readouterr().out
+    rows = [json.loads(line) for line in (small_sweep / hindsight.ROWS_FILE).open()]
+    sweep_rows = [json.loads(line) for line in (small_sweep / "runs.jsonl").open()]
+    assert [(r["campaign"], r["operator"]) for r in rows] == [(0, "expert"), (1, "expert")]
+    for r in rows:
+        costs = {s["policy"]: s["cost"] for s in sweep_rows if s["campaign"] == r["campaign"]}
+        for policy in ("principled", "operator"):  # rules a plan follows: never cheaper
+            assert r["hindsight"] <= costs[policy] + 1e-9
+        assert r["start_cost_replayed"] == r["start_cost_now"] == r["start_cost_in_sweep"]
+        bound = next(cost_bound(s, Prices(failure=900.0)) for s in sweep_rows
+                     if s["campaign"] == r["campaign"])  # fmt: skip
+        assert r["hindsight"] >= bound
+    summary = json.loads((small_sweep / hindsight.SUMMARY_FILE).read_text())
+    (expert,) = summary["operators"]
+    by_policy = {p["policy"]: p for p in expert["policies"]}
+    assert by_policy["operator"]["regret"]["mean"] >= 0
+    assert 0 < expert["bound_over_hindsight"] < 1
+    first = (small_sweep / hindsight.SUMMARY_FILE).read_bytes()
+    assert main(["hindsight", str(small_sweep), "--budget", "12", "--quiet"]) == 0
+    assert (small_sweep / hindsight.SUMMARY_FILE).read_bytes() == first  # same inputs, same bytes
+
+
+def test_the_summary_reads_regret_against_hindsight_from_the_rows():
+    spec = SweepSpec(SQUARE, 3, ("principled", "operator"), ("expert",), seed=0, campaign=1)
+    sweep_rows = [
+        {"campaign": c, "mission": 0, "policy": p, "operator": "expert", "status": "SUCCESS",
+         "cost": cost, "failure_cost": 0.0, "time_bound": 100.0}
+        for c, (a, b) in enumerate([(500.0, 450.0), (520.0, 470.0), (480.0, 440.0)])
+        for p, cost in (("principled", a), ("operator", b))
+    ]  # fmt: skip
+    rows = [{"campaign": c, "operator": "expert", "hindsight": h, "start_cost_replayed": 1.0,
+             "start_cost_now": 1.0, "start_cost_in_sweep": 1.0, "exhausted": False,
+             "replays": 10, "flips": 1, "decisions": 30}
+            for c, h in enumerate([400.0, 430.0, 445.0])]  # fmt: skip
+    summary = hindsight.summarize(spec, rows, sweep_rows, Prices(failure=900.0))
+    (expert,) = summary["operators"]
+    by_policy = {p["policy"]: p for p in expert["policies"]}
+    assert by_policy["principled"]["regret"]["mean"] == pytest.approx((100 + 90 + 35) / 3)
+    assert by_policy["operator"]["beats_hindsight"] == 1  # 440 < 445 on campaign 2
+    assert expert["bound"]["mean"] == 100.0
+    assert expert["bound_over_hindsight"] == pytest.approx(100 / ((400 + 430 + 445) / 3))
+
+
+def test_bad_input_is_located_without_a_traceback(tmp_path, capsys):
+    def refused(*args):
+        assert main(["hindsight", *map(str, args)]) == 2
+        err = capsys.readouterr().err
+        assert "Traceback" not in err
+        return err
+
+    assert "no such folder" in refused(tmp_path / "nowhere")
+    assert "not a sweep's folder" in refused(tmp_path)
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "sweep.json").write_text("{\"runs\": 1,")
+    assert "sweep.json:1:" in refused(folder)
+
+
+@pytest.mark.slow
+def test_bad_options_on_a_real_sweep_are_refused(small_sweep, tmp_path, capsys):
+    def refused(*args):
+        assert main(["hindsight", str(small_sweep), *map(str, args)]) == 2
+        err = capsys.readouterr().err
+        assert "Traceback" not in err
+        return err
+
+    assert "--budget must be at least 1" in refused("--budget", 0)
+    assert "holds 2 whole campaigns" in refused("--campaigns", 3)
+    assert "not in the sweep" in refused("--operators", "novice")
+    other = tmp_path / "other.yaml"
+    other.write_text(Path(SQUARE).read_text() + "\n# changed\n")
+    assert "not the mission the sweep ran" in refused("--mission", other)
