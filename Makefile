@@ -69,7 +69,46 @@ evaluate: $(STAMP)
 	$(BIN)/executive sweep missions/square.yaml --runs $(SIDE_SEEDS) --campaign 4 --seed 2 \
 		--policies $(ABLATION) --operators novice,intermediate,expert,noisy,tired \
 		--out evaluation/ablation --resume --quiet
+	$(MAKE) evaluate-horizons
 	$(BIN)/executive study --operators 200 --trials 20 --out evaluation/study > /dev/null
 	$(BIN)/executive study --dataset missions/data/laptrain/laptrain.csv --out evaluation/study > /dev/null
 	$(BIN)/executive bench missions/square.yaml --json > evaluation/bench.json
 	$(BIN)/python -m executive.lab.evaluation evaluation EVALUATION.md
+
+# -- horizons (issue 24): lookahead over campaigns of 1, 2, 4 and 8 missions --
+# Every shipped operator and the unseen profiles, lookahead against principled,
+# full, the myopic rule on its own model and every fixed policy, on a first seed
+# set (horizons 1, 2, 4, 8) and a second (1, 2, 4); then the hindsight reference
+# on the first set's single missions and 2-mission campaigns. Campaigns per
+# horizon: H1, H2, H4, H8 (fewer the longer). Measured on this machine (2 cores,
+# shared), 0.24 s of CPU a mission (lookahead at 8 missions: 0.30 s): the
+# horizon sweeps are 17,856 missions, about 43 min, and the hindsight about
+# 12 min (HS_CAMPAIGNS campaigns of each operator, at most HS_BUDGET replays
+# each, a replay about 0.25 s a mission); with the sweeps above (28,200
+# missions, about 68 min at the same rate), the study and the bench, the
+# whole `make evaluate` is about 130 min on 2 cores.
+# `make evaluate-horizons H1=2 H2=2 H4=2 H8=2 HS_CAMPAIGNS=1 HS_BUDGET=5` is a quick one.
+H1 ?= 20
+H2 ?= 16
+H4 ?= 12
+H8 ?= 6
+HS_CAMPAIGNS ?= 6
+HS_BUDGET ?= 60
+HORIZON_DIR ?= evaluation/horizon
+HORIZON_OPERATORS := novice,intermediate,expert,noisy,tired,$(UNSEEN)
+HORIZON_POLICIES := lookahead,lookahead:no-practice+no-information,principled,full,autonomous,operator,threshold:1,threshold:2,threshold:3
+HORIZON := $(BIN)/executive sweep missions/square.yaml --policies $(HORIZON_POLICIES) \
+	--operators $(HORIZON_OPERATORS) --resume --quiet --no-plots
+.PHONY: evaluate-horizons
+evaluate-horizons: $(STAMP)
+	$(HORIZON) --seed 3 --campaign 1 --runs $(H1) --out $(HORIZON_DIR)/first/K1
+	$(HORIZON) --seed 3 --campaign 2 --runs $(H2) --out $(HORIZON_DIR)/first/K2
+	$(HORIZON) --seed 3 --campaign 4 --runs $(H4) --out $(HORIZON_DIR)/first/K4
+	$(HORIZON) --seed 3 --campaign 8 --runs $(H8) --out $(HORIZON_DIR)/first/K8
+	$(HORIZON) --seed 4 --campaign 1 --runs $(H1) --out $(HORIZON_DIR)/second/K1
+	$(HORIZON) --seed 4 --campaign 2 --runs $(H2) --out $(HORIZON_DIR)/second/K2
+	$(HORIZON) --seed 4 --campaign 4 --runs $(H4) --out $(HORIZON_DIR)/second/K4
+	$(BIN)/executive hindsight $(HORIZON_DIR)/first/K1 --campaigns $(HS_CAMPAIGNS) \
+		--budget $(HS_BUDGET) --quiet > /dev/null
+	$(BIN)/executive hindsight $(HORIZON_DIR)/first/K2 --campaigns $(HS_CAMPAIGNS) \
+		--budget $(HS_BUDGET) --quiet > /dev/null

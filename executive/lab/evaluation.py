@@ -5,7 +5,8 @@ it (`make evaluate`):
 
 DIR holds `square/` (an `executive sweep` output folder), `study/`
 (`executive study --out`; its `real.json` from `--dataset`), `bench.json`
-(`executive bench --json`) and optionally `notes.md`, the hand-written
+(`executive bench --json`), optionally the horizon sweeps of `horizon/`
+(executive/lab/horizons.py) and `notes.md`, the hand-written
 reading of the results: why they come out as they do, with no figures
 (`hand_written_figures` finds any).
 Every number in the page comes from those files: the tables, the verdicts
@@ -24,7 +25,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from executive.lab import report, study
+from executive.lab import horizons, report, study
 from executive.lab.report import AUTONOMOUS, PRINCIPLED
 
 # A hand-written figure: a number of seconds, milliseconds or percent (what
@@ -645,6 +646,9 @@ def render(directory: str) -> str:
             for name in ("unseen", "ablation")
         )
         parts += [lookahead_section(summary, unseen, ablation), ""]
+    by_horizon = horizons.section(directory)  # the horizon sweeps, if any were run
+    if by_horizon:
+        parts += [by_horizon, ""]
     notes = os.path.join(directory, "notes.md")
     if os.path.exists(notes):
         with open(notes, encoding="utf-8") as f:

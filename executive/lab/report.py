@@ -113,6 +113,7 @@ CSV_FIELDS = (
     "cost",
     "failure_cost",
     "wall_seconds",
+    "expected_saving",  # lookahead runs only (the sum of its decisions' terms)
 )
 CSV_DIGITS = 6  # decimals a CSV number keeps: sums of 0.1 s periods are not exact
 

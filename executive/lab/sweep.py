@@ -44,6 +44,7 @@ from arbitration.files import open_regular
 from executive import argtypes
 from executive.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from executive.outputs import check_output_folder
+from trees.events import DecisionEvent, Event
 
 if TYPE_CHECKING:
     from arbitration.records import TrialRecord
@@ -132,7 +133,8 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
             run = mission_spec(spec, campaign, m, policy, operator)
             seed = run.seed
             wall = time.perf_counter()
-            with MissionSession.prepare(run, store=store) as session:
+            promised = ExpectedSavings()
+            with MissionSession.prepare(run, store=store, observers=[promised]) as session:
                 bound = mission_bound(session.plan.root, session.world, person)
                 try:
                     result = session.run()
@@ -168,9 +170,39 @@ def run_unit(spec: SweepSpec, campaign: int, policy: str, operator: str) -> list
                     # what their own work can take (world.floors): none should
                     "operator_trials": looked_at,
                     "trials_below_floor": below,
+                    # what the lookahead's decisions expected to save over the
+                    # myopic choice on its own model (only where they say)
+                    **promised.row_fields(),
                 }
             )
     return rows
+
+
+EXPECTED_SAVING = "expected_saving"  # a lookahead decision's term, and the row's sum of them
+
+
+class ExpectedSavings:
+    """An observer summing the `expected_saving` of a run's lookahead
+    decisions (the seconds each expected its choice to save over the myopic
+    choice on its own model: docs/lookahead.md). Decisions without the term
+    (every other policy's, and the lookahead's before it logged one) add
+    nothing, and a run none of whose decisions had it gets no row key, so
+    such rows are byte-identical to what they were."""
+
+    def __init__(self) -> None:
+        self.savings: list[float] = []  # of the decisions that carried the term
+
+    def callback(self, event: Event) -> None:
+        if isinstance(event, DecisionEvent) and event.decision.lookahead is not None:
+            saving = event.decision.lookahead.get(EXPECTED_SAVING)
+            if isinstance(saving, int | float) and not isinstance(saving, bool):
+                self.savings.append(float(saving))
+
+    def flush(self) -> None:
+        pass
+
+    def row_fields(self) -> dict[str, float]:
+        return {EXPECTED_SAVING: math.fsum(self.savings)} if self.savings else {}
 
 
 def _trials_against_floors(

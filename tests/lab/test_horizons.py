@@ -1,0 +1,247 @@
+"""EVALUATION.md's horizons: the by-horizon table and its reading (the
+issue's test), expected against realised savings, the hindsight table, the
+sum of the lookahead's expected savings in a sweep's rows; every figure of
+the prose from the data, and a page without the folders as it was."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from arbitration.cost import Decision, DecisionKind
+from arbitration.performer import Performer
+from executive.lab import evaluation, horizons, report, savings
+from executive.lab.sweep import RUNS_FILE, SPEC_FILE, ExpectedSavings, SweepSpec, mission_seed
+from tests.lab.test_evaluation import NUMBER
+from trees.events import DecisionEvent, TaskRef
+
+ROOT = Path(__file__).resolve().parents[2]
+SQUARE = str(ROOT / "missions" / "square.yaml")
+PRICES = report.Prices(failure=900.0)
+MYOPIC = savings.MYOPIC
+# mean cost per mission of each policy, minus lookahead's; autonomous fails
+OFFSETS = {"lookahead": 0.0, MYOPIC: 20.0, "principled": 30.0, "full": -15.0,
+           "operator": 50.0, "autonomous": 300.0}  # fmt: skip
+
+
+def made_up_sweep(folder: Path, horizon: int, seed: int, campaigns: int = 4, offsets=OFFSETS,
+                  promised: float | None = 35.0, operators=("novice",)):  # fmt: skip
+    """A sweep folder with summary.json: cost = 600 + offset + 7 c (+ a
+    wobble per mission, so intervals are not degenerate); lookahead's runs
+    expect `promised` s a mission over the myopic choice."""
+    spec = SweepSpec(SQUARE, campaigns, tuple(offsets), operators, seed=seed, campaign=horizon)
+    rows = []
+    for operator in operators:
+        for c in range(campaigns):
+            for m in range(horizon):
+                for policy, offset in offsets.items():
+                    failed = policy == "autonomous" and m == 0
+                    cost = 600.0 + offset + 7 * c + (3.0 if (c + m) % 2 else -3.0) * (
+                        policy != "lookahead")
+                    row = {
+                        "campaign": c, "mission": m, "seed": mission_seed(seed, c, m),
+                        "policy": policy, "operator": operator,
+                        "status": "FAILURE" if failed else "SUCCESS", "sim_time": cost,
+                        "operator_time": 100.0, "requests": 1, "takeovers": 0, "attempts": 30,
+                        "catastrophic": 0, "time_bound": 130.0,
+                        "cost": cost + (900.0 if failed else 0.0),
+                        "failure_cost": 900.0 if failed else 0.0,
+                    }  # fmt: skip
+                    if policy == "lookahead" and promised is not None:
+                        row["expected_saving"] = promised
+                    rows.append(row)
+    folder.mkdir(parents=True)
+    (folder / SPEC_FILE).write_text(json.dumps(spec.to_json()))
+    (folder / RUNS_FILE).write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return report.write_outputs(spec, str(folder), plots=False, prices=PRICES)
+
+
+@pytest.fixture
+def evaluation_dir(tmp_path):
+    made_up_sweep(tmp_path / "horizon" / "first" / "K1", 1, 3,
+                  offsets={**OFFSETS, "principled": -25.0})  # principled wins at 1  # fmt: skip
+    made_up_sweep(tmp_path / "horizon" / "first" / "K4", 4, 3)
+    made_up_sweep(tmp_path / "horizon" / "second" / "K4", 4, 4, promised=None)
+    return tmp_path
+
+
+def test_the_sweeps_are_found_by_seed_set_and_horizon_and_none_is_needed(evaluation_dir,
+                                                                         tmp_path_factory):
+    found = horizons.find(str(evaluation_dir))
+    assert [(s.seed_set, s.horizon, s.seed) for s in found] == [
+        ("first", 1, 3), ("first", 4, 3), ("second", 4, 4)]
+    assert horizons.find(str(tmp_path_factory.mktemp("empty"))) == []
+    assert horizons.section(str(tmp_path_factory.mktemp("empty"))) == ""
+
+
+def test_the_committed_page_has_no_horizon_section_while_no_horizon_sweep_is_committed():
+    if (ROOT / "evaluation" / "horizon").exists():
+        pytest.skip("the horizon sweeps are committed")
+    assert "## Horizons" not in (ROOT / "EVALUATION.md").read_text(encoding="utf-8")
+
+
+def test_the_table_reads_each_rival_against_lookahead(evaluation_dir):
+    table = horizons.horizon_table(horizons.find(str(evaluation_dir)))
+    k4 = next(line for line in table.splitlines() if line.startswith("| novice | 4 | 3 |"))
+    cells = [c.strip() for c in k4.strip("|").split("|")]
+    assert cells[5].startswith("+30.0 [")  # principled - lookahead
+    assert cells[6].startswith("-15.0 [")  # full is cheaper
+    assert cells[7].startswith("+20.0 [")  # the myopic rule
+    assert cells[8].startswith("`full` (-15.0")  # autonomous fails: no rival
+    k1 = next(line for line in table.splitlines() if line.startswith("| novice | 1 | 3 |"))
+    assert "`principled` (-25.0" in k1 and "`full` (-15.0" in k1
+
+
+def test_the_reading_says_where_the_issues_test_fails(evaluation_dir):
+    text = horizons.horizon_reading(horizons.find(str(evaluation_dir)))
+    assert "no rival is clearly cheaper than `lookahead` for 0 of 1 operators" in text
+    assert "does not hold: a rival is clearly cheaper for novice at 1 (seed 3)" in text
+    assert ("At 4 missions (sweep seed 3) `lookahead` is clearly cheaper than `principled` "
+            "for 1 shipped operator (novice); the issue asks for at least three.") in text
+
+
+def test_no_rival_cheaper_anywhere_is_said_to_hold(tmp_path):
+    made_up_sweep(tmp_path / "horizon" / "first" / "K2", 2, 3,
+                  offsets={k: v for k, v in OFFSETS.items() if k != "full"},
+                  operators=("novice", "expert", "tired"))  # fmt: skip
+    text = horizons.horizon_reading(horizons.find(str(tmp_path)))
+    assert "for 3 of 3 operators" in text
+    assert "missions on the seed sets here (sweep seeds 3), holds." in text
+
+
+def test_expected_against_realised_savings_per_campaign(evaluation_dir):
+    found = horizons.find(str(evaluation_dir))
+    (k4,) = horizons.savings_of(str(evaluation_dir), found[1])
+    # per campaign of 4: expected 4 x 35 = 140; realised 4 x 20 (+ wobbles that cancel)
+    assert k4["expected"]["mean"] == pytest.approx(140.0)
+    assert k4["realised"]["mean"] == pytest.approx(80.0)
+    assert k4["realised_minus_expected"]["mean"] == pytest.approx(-60.0)
+    assert k4["realised_minus_expected"]["high"] < 0
+    (unrecorded,) = horizons.savings_of(str(evaluation_dir), found[2])
+    assert unrecorded["expected"] is None and unrecorded["realised"]["mean"] == pytest.approx(80)
+    table, over = horizons.savings_table(str(evaluation_dir), found)
+    assert "| novice | 4 | 3 | 4 | +140.0 [" in table and "saved less than it expected" in table
+    assert "| novice | 4 | 4 | 4 | - |" in table and "not recorded in these runs" in table
+    assert over[1:] == [
+        f"novice at 4 (seed 3): {horizons._interval_text(k4['realised_minus_expected'])}"]
+    assert over[0].startswith("novice at 1 (seed 3): -15.0 [")  # 35 promised, 20 saved
+
+
+def test_savings_need_the_myopic_policy_and_whole_campaigns():
+    spec = SweepSpec(SQUARE, 2, ("lookahead", MYOPIC), ("novice",), campaign=2)
+    row = {"operator": "novice", "status": "SUCCESS", "cost": 500.0, "failure_cost": 0.0}
+    rows = [{**row, "policy": "lookahead", "campaign": 0, "mission": m} for m in range(2)]
+    assert savings.expected_against_realised(spec, rows, PRICES) == []
+    rows += [{**row, "policy": MYOPIC, "campaign": 0, "mission": 0, "cost": 520.0}]
+    assert savings.expected_against_realised(spec, rows, PRICES) == []  # campaign 0 not whole
+    rows += [{**row, "policy": MYOPIC, "campaign": 0, "mission": 1, "cost": 530.0}]
+    (only,) = savings.expected_against_realised(spec, rows, PRICES)
+    assert only["campaigns"] == 1 and only["realised"]["mean"] == 50.0
+    assert only["expected"] is None  # the lookahead's rows carry no term
+
+
+def made_up_hindsight(folder: Path) -> dict:
+    def interval(mean):
+        return {"mean": mean, "low": mean - 5.0, "high": mean + 5.0, "method": "BCa"}
+
+    summary = {
+        "spec": {}, "confidence": 0.95, "budget": 60,
+        "operators": [{
+            "operator": "novice", "campaigns": 4, "hindsight": interval(520.0),
+            "bound": interval(130.0), "hindsight_minus_bound": interval(390.0),
+            "bound_over_hindsight": 0.25, "start_reproduced": 4, "start_as_in_sweep": 3,
+            "exhausted": 1, "mean_replays": 50.0, "mean_flips": 3.0, "mean_decisions": 35.0,
+            "policies": [
+                {"policy": "lookahead", "mean_cost": 600.0, "regret": interval(80.0),
+                 "beats_hindsight": 0},
+                {"policy": "principled", "mean_cost": 630.0, "regret": interval(110.0),
+                 "beats_hindsight": 0},
+                {"policy": "operator", "mean_cost": 650.0, "regret": interval(130.0),
+                 "beats_hindsight": 1},
+            ],
+        }],
+    }  # fmt: skip
+    (folder / "hindsight.json").write_text(json.dumps(summary))
+    return summary
+
+
+def test_the_hindsight_table_and_reading(evaluation_dir):
+    made_up_hindsight(evaluation_dir / "horizon" / "first" / "K1")
+    found = horizons.find(str(evaluation_dir))
+    table = horizons.hindsight_table(found)
+    assert ("| novice | 1 | 3 | 4 | 130.0 | 520.0 [515.0, 525.0] | 0.25 | +80.0 [+75.0, +85.0] "
+            "| - | +110.0 [+105.0, +115.0] | - | `operator` +130.0 [+125.0, +135.0] |") in table
+    text = horizons.hindsight_reading(found)
+    assert "4 campaigns searched with at most 60 replays each (1 stopped by that budget" in text
+    assert "0.25 to 0.25 of the hindsight cost" in text
+    assert "gave its own run's cost in 4 of 4 campaigns" in text
+    assert "same today in 3." in text
+    assert "(a local optimum, not the optimum): novice `operator` (1)." in text
+
+
+def _figures(text: str, policies) -> list[str]:
+    import re
+
+    text = re.sub(r"`[^`]*`", "", text)
+    text = text.replace("issue 24", "").replace("95%", "")
+    text = re.sub(r"\bK − 1 − m\b", "", text)
+    for name in sorted(policies, key=len, reverse=True):
+        text = text.replace(name, "")
+    return NUMBER.findall(text)
+
+
+def test_every_figure_of_the_section_comes_from_the_data(evaluation_dir):
+    hindsight = made_up_hindsight(evaluation_dir / "horizon" / "first" / "K1")
+    found = horizons.find(str(evaluation_dir))
+    data: list = [hindsight]
+    for sweep in found:
+        data += [sweep.summary, sweep.seed, sweep.horizon, sweep.campaigns,
+                 horizons.savings_of(str(evaluation_dir), sweep)]  # fmt: skip
+    from tests.lab.test_evaluation import renderings
+
+    allowed = renderings({"all": data}) | {"1", "2", "4", "three"}
+    prose = horizons.section(str(evaluation_dir))
+    figures = _figures(prose, OFFSETS)
+    assert len(figures) > 30
+    assert [f for f in figures if f not in allowed] == []
+
+
+def test_the_page_renders_the_section_when_the_folders_are_there(evaluation_dir, tmp_path):
+    committed = ROOT / "evaluation"
+    import shutil
+
+    page_dir = tmp_path / "page"
+    shutil.copytree(committed, page_dir, ignore=shutil.ignore_patterns("*.png", "runs.*"))
+    shutil.copytree(evaluation_dir / "horizon", page_dir / "horizon")
+    page = evaluation.render(str(page_dir))
+    assert "## Horizons (issue 24)" in page and "### Expected against realised savings" in page
+    before = evaluation.render(str(committed))
+    assert page.replace(horizons.section(str(page_dir)) + "\n\n", "", 1) == before
+
+
+def decision(lookahead):
+    return DecisionEvent(1.0, TaskRef("square/a", "eye", "eye.acquire"), Decision(
+        policy="lookahead", kind=DecisionKind.POLICY, choice=Performer.OPERATOR, reason="",
+        failures=0, trials=0, e_t_r=10.0, handoff_at=None, e_t_h=9.0, predictor="transfer",
+        cost=1.0, benefit=2.0, lookahead=lookahead))  # fmt: skip
+
+
+def test_the_rows_sum_the_expected_savings_of_the_lookaheads_decisions():
+    promised = ExpectedSavings()
+    for event in (
+        decision({"model_time": 9.0, "expected_saving": 12.5, "myopic_choice": "system"}),
+        decision({"model_time": 9.0, "expected_saving": 0.0, "myopic_choice": "operator"}),
+        decision(None),  # another policy's decision
+        decision({"model_time": 9.0, "expected_saving": 3.25, "myopic_choice": "system"}),
+    ):
+        promised.callback(event)
+    assert promised.row_fields() == {"expected_saving": 15.75}
+
+
+def test_a_run_whose_decisions_carry_no_expected_saving_gets_no_row_key():
+    promised = ExpectedSavings()
+    promised.callback(decision(None))
+    promised.callback(decision({"model_time": 9.0, "practice_value": 1.0}))  # before the term
+    assert promised.row_fields() == {}
