@@ -49,6 +49,7 @@ from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
 from arbitration.policies import Policy, Situation
 from executive.errors import EXIT_OK, BadInput
+from executive.lab import report, sweep
 from trees.events import DecisionEvent, Event
 from trees.runtime import Runtime
 
@@ -357,8 +358,6 @@ def campaign_unit(job: tuple[str, str, int, str, tuple[int, ...], dict[str, floa
 def _sweep_inputs(folder: str, mission: str | None) -> tuple[Any, str, list[dict]]:
     """The sweep's spec, the mission file to replay (its own, or `mission`
     if given; the same content either way) and its rows."""
-    from executive.lab import report, sweep
-
     spec_path = os.path.join(folder, sweep.SPEC_FILE)
     if not os.path.isdir(folder):
         raise BadInput(f"{folder}: no such folder (a sweep's output folder is needed)")
@@ -392,9 +391,7 @@ def jobs(
 ) -> list[tuple]:  # fmt: skip
     """A job per (campaign, operator) of the first `campaigns` whole
     campaigns: the seeds and each policy's mean cost there."""
-    from executive.lab.report import mission_prices, priced
-
-    prices = mission_prices(mission)
+    prices = report.mission_prices(mission)
     chosen = tuple(operators or spec.operators)
     unknown = [o for o in chosen if o not in spec.operators]
     if unknown:
@@ -418,7 +415,8 @@ def jobs(
                 continue
             first = sorted(by[spec.policies[0]], key=lambda r: r["mission"])
             seeds = tuple(int(r["seed"]) for r in first)
-            means = {p: math.fsum(priced(r, prices) for r in rs) / len(rs) for p, rs in by.items()}
+            means = {p: math.fsum(report.priced(r, prices) for r in rs) / len(rs)
+                     for p, rs in by.items()}  # fmt: skip
             out.append((mission, folder, c, operator, seeds, means, budget))
     return out
 
@@ -429,8 +427,6 @@ def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) 
     regret (its cost minus hindsight, paired by campaign, BCa)."""
     import numpy as np
 
-    from executive.lab.report import CONFIDENCE, campaign_interval, cost_bound, priced
-
     by_cell: dict[tuple[int, str], dict[str, list[dict]]] = {}
     for r in sweep_rows:
         by_cell.setdefault((r["campaign"], r["operator"]), {}).setdefault(r["policy"], []).append(r)
@@ -439,7 +435,7 @@ def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) 
         return math.fsum(values) / len(values)
 
     def interval(values: list[float]) -> dict:
-        i = campaign_interval(np.array(values), spec.seed)
+        i = report.campaign_interval(np.array(values), spec.seed)
         return {"mean": i.mean, "low": i.low, "high": i.high, "method": i.method}
 
     operators = []
@@ -449,13 +445,13 @@ def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) 
             continue
         hindsight = [r["hindsight"] for r in mine]
         bounds = [
-            mean([cost_bound(s, prices) for s in by_cell[(r["campaign"], operator)][
+            mean([report.cost_bound(s, prices) for s in by_cell[(r["campaign"], operator)][
                 spec.policies[0]]]) for r in mine
         ]  # fmt: skip
         policies = []
         for policy in spec.policies:
-            costs = [mean([priced(s, prices) for s in by_cell[(r["campaign"], operator)][policy]])
-                     for r in mine]  # fmt: skip
+            cells = [by_cell[(r["campaign"], operator)][policy] for r in mine]
+            costs = [mean([report.priced(s, prices) for s in cell]) for cell in cells]
             regret = [c - h for c, h in zip(costs, hindsight, strict=True)]
             policies.append({
                 "policy": policy,
@@ -483,7 +479,7 @@ def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) 
         })  # fmt: skip
     return {
         "spec": spec.to_json(),
-        "confidence": CONFIDENCE,
+        "confidence": report.CONFIDENCE,
         "budget": max((r["replays"] for r in rows), default=0),
         "operators": operators,
     }
@@ -496,9 +492,7 @@ def run(
 ) -> dict:  # fmt: skip
     """Search every chosen campaign of the sweep in `folder`, write its
     rows and summary there, and return the summary."""
-    from executive.lab import sweep
     from executive.lab.engines import LocalEngine
-    from executive.lab.report import mission_prices
     from executive.outputs import check_output
 
     if budget < 1:
@@ -524,7 +518,7 @@ def run(
         found.sort(key=lambda r: (spec.operators.index(r["operator"]), r["campaign"]))
         with open(os.path.join(folder, ROWS_FILE), "w", encoding="utf-8") as f:
             f.write("".join(json.dumps(r) + "\n" for r in found))
-        summary = summarize(spec, found, rows, mission_prices(chosen))
+        summary = summarize(spec, found, rows, report.mission_prices(chosen))
         with open(os.path.join(folder, SUMMARY_FILE), "w", encoding="utf-8") as f:
             json.dump(summary, f, indent=1)
             f.write("\n")

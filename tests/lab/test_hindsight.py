@@ -182,3 +182,19 @@ def test_bad_options_on_a_real_sweep_are_refused(small_sweep, tmp_path, capsys):
     other = tmp_path / "other.yaml"
     other.write_text(Path(SQUARE).read_text() + "\n# changed\n")
     assert "not the mission the sweep ran" in refused("--mission", other)
+
+
+def test_the_committed_sweep_is_read_and_a_mission_of_other_content_refused(capsys):
+    committed = ROOT / "evaluation" / "square"
+    spec = json.loads((committed / "sweep.json").read_text())
+    if not Path(spec["mission"]).exists():
+        assert main(["hindsight", str(committed)]) == 2
+        assert "give it with --mission MISSION" in capsys.readouterr().err
+    if hindsight.sweep._sha256(SQUARE) != spec["mission_sha256"]:  # the mission changed since
+        assert main(["hindsight", str(committed), "--mission", SQUARE]) == 2
+        assert "not the mission the sweep ran" in capsys.readouterr().err
+    saved = hindsight.report.spec_of(str(committed))
+    rows = hindsight.report.load(saved, str(committed))
+    work = hindsight.jobs(str(committed), saved, SQUARE, rows, 2, ["expert"], 10)
+    assert [(j[2], j[3], len(j[4])) for j in work] == [(0, "expert", 4), (1, "expert", 4)]
+    assert set(work[0][5]) == set(spec["policies"])  # each policy's mean cost there

@@ -245,3 +245,19 @@ def test_a_run_whose_decisions_carry_no_expected_saving_gets_no_row_key():
     promised.callback(decision(None))
     promised.callback(decision({"model_time": 9.0, "practice_value": 1.0}))  # before the term
     assert promised.row_fields() == {}
+
+
+ROW_KEYS_BEFORE = {
+    "campaign", "mission", "seed", "policy", "operator", "status", "sim_time", "time_bound",
+    "operator_time", "system_time", "requests", "takeovers", "take_backs", "attempts",
+    "catastrophic", "crane_jams", "cost", "failure_cost", "wall_seconds", "operator_trials",
+    "trials_below_floor",
+}  # fmt: skip
+
+
+def test_a_sweep_row_of_a_policy_without_the_term_keeps_the_keys_it_had():
+    from executive.lab.sweep import run_unit
+
+    spec = SweepSpec(SQUARE, 1, ("operator",), ("expert",), seed=5)
+    (row,) = run_unit(spec, 0, "operator", "expert")
+    assert set(row) == ROW_KEYS_BEFORE and list(row)[-1] == "trials_below_floor"
