@@ -50,8 +50,9 @@ clean:
 # -- evaluation (issue 6): EVALUATION.md from a sweep, the study and the bench --
 # `make evaluate` is the full scale (100 campaigns of 4 missions, five
 # operators, ~75 min on 2 cores, then 50 campaigns each of the unseen
-# profiles and the ablation, ~25 min); `make evaluate SEEDS=20 SIDE_SEEDS=10`
-# is a quick one. --resume extends what
+# profiles and the ablation, ~25 min, then the horizons below, ~45 min: about
+# 150 min in all); `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2
+# HS_CAMPAIGNS=2 HS_BUDGET=20` is a quick one. --resume extends what
 # evaluation/square already holds instead of starting again.
 SEEDS ?= 100
 # lookahead on operator profiles written after it, and with each part off
@@ -79,21 +80,26 @@ evaluate: $(STAMP)
 # Every shipped operator and the unseen profiles, lookahead against principled,
 # full, the myopic rule on its own model and every fixed policy, on a first seed
 # set (horizons 1, 2, 4, 8) and a second (1, 2, 4); then the hindsight reference
-# on the first set's single missions and 2-mission campaigns. Campaigns per
-# horizon: H1, H2, H4, H8 (fewer the longer). Measured on this machine (2 cores,
-# shared), 0.24 s of CPU a mission (lookahead at 8 missions: 0.30 s): the
-# horizon sweeps are 17,856 missions, about 43 min, and the hindsight about
-# 12 min (HS_CAMPAIGNS campaigns of each operator, at most HS_BUDGET replays
-# each, a replay about 0.25 s a mission); with the sweeps above (28,200
-# missions, about 68 min at the same rate), the study and the bench, the
-# whole `make evaluate` is about 130 min on 2 cores.
-# `make evaluate-horizons H1=2 H2=2 H4=2 H8=2 HS_CAMPAIGNS=1 HS_BUDGET=5` is a quick one.
+# (`executive hindsight`) on the first set's 1- and 2-mission campaigns:
+# HS_CAMPAIGNS campaigns of each operator, at most HS_BUDGET replays each.
+# Campaigns per horizon: H1, H2, H4, H8 (fewer the longer).
+# The estimate, measured: a small run of this target (2, 2, 1, 1 campaigns,
+# hindsight 1 campaign of 10 replays: 2,240 missions, 5.6 min on the 2 shared
+# cores) took 0.25 to 0.32 s a mission a worker (lookahead at 8 missions the
+# most). At 0.27 s, the horizon sweeps below (16,128 missions) take about 36
+# min and the hindsight (4,096 missions) about 9 min: about 45 min in all.
+# The sweeps above took 100 min when they were run (their rows' wall
+# seconds: 0.49 s a mission in the main sweep, 0.17 to 0.19 s in the side
+# sweeps), the study and the bench a few: the whole `make evaluate` is about
+# 150 min on 2 cores.
+# `make evaluate-horizons H1=2 H2=2 H4=1 H8=1 HS_CAMPAIGNS=1 HS_BUDGET=10` is a
+# quick one (HS_CAMPAIGNS must not exceed H1 or H2).
 H1 ?= 20
 H2 ?= 16
-H4 ?= 12
-H8 ?= 6
-HS_CAMPAIGNS ?= 6
-HS_BUDGET ?= 60
+H4 ?= 10
+H8 ?= 5
+HS_CAMPAIGNS ?= 4
+HS_BUDGET ?= 50
 HORIZON_DIR ?= evaluation/horizon
 HORIZON_OPERATORS := novice,intermediate,expert,noisy,tired,$(UNSEEN)
 HORIZON_POLICIES := lookahead,lookahead:no-practice+no-information,principled,full,autonomous,operator,threshold:1,threshold:2,threshold:3

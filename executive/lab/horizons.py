@@ -28,6 +28,16 @@ RIVALS = (PRINCIPLED, "full")  # always rivals; a fixed policy is one if it fail
 HINDSIGHT_COLUMNS = (LOOKAHEAD, savings.MYOPIC, PRINCIPLED, "full")
 
 
+def counted(n: int, noun: str) -> str:
+    """`1 campaign`, `2 campaigns`."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def listed(items: list[str]) -> str:
+    """`a`, `a and b`, `a, b and c`."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def is_fixed(policy: str) -> bool:
     return policy in (report.AUTONOMOUS, "operator") or policy.startswith("threshold:")
 
@@ -177,8 +187,8 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
         ahead = [s for s in table if s.principled is not None and _clearly_costlier(s.principled)]
         part = (
             f"- **{sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} a campaign, sweep "
-            f"seed {sweep.seed}** ({sweep.campaigns} campaigns): no rival is clearly cheaper "
-            f"than `lookahead` for {len(table) - len(losing)} of {len(table)} operators."
+            f"seed {sweep.seed}** ({counted(sweep.campaigns, 'campaign')}): no rival is clearly "
+            f"cheaper than `lookahead` for {len(table) - len(losing)} of {len(table)} operators."
         )
         if losing:
             part += " Clearly cheaper: " + "; ".join(
@@ -205,7 +215,7 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
         )
         lines += ["", (
             "The issue's test, no rival clearly cheaper for every shipped operator at "
-            + ", ".join(str(h) for h in sorted({s.horizon for s in checked}))
+            + listed([str(h) for h in sorted({s.horizon for s in checked})])
             + " missions on the seed sets here (sweep seeds "
             + ", ".join(str(seed) for _, seed in sets) + f"), {verdict}."
         )]
@@ -324,7 +334,8 @@ def hindsight_reading(sweeps: list[Sweep]) -> str:
                   for o in operators for p in o["policies"] if p["beats_hindsight"]]  # fmt: skip
         parts.append(
             f"- **{sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} a campaign, sweep "
-            f"seed {sweep.seed}**: {campaigns} campaigns searched with at most {h['budget']} "
+            f"seed {sweep.seed}**: {counted(campaigns, 'campaign')} searched with at most "
+            f"{h['budget']} "
             f"replays each ({sum(o['exhausted'] for o in operators)} stopped by that budget, "
             "the rest when a whole pass of flips found nothing cheaper). The loose bound is "
             f"{min(ratios):.2f} to {max(ratios):.2f} of the hindsight cost, by operator: "
