@@ -314,10 +314,15 @@ def eligible(plan: Plan, policy: str) -> bool:
     return made.operator_watches and math.isinf(made.take_back)
 
 
-def campaign_unit(job: tuple[str, str, int, str, tuple[int, ...], dict[str, float], int]) -> dict:
-    """One (campaign, operator) of a sweep: the row of hindsight.jsonl.
-    Module level, so the engines can ship it."""
-    mission, folder, c, operator, seeds, by_policy, budget = job
+Job = tuple[str, str, int, str, tuple[int, ...], dict[str, float], float, int]
+
+
+def campaign_unit(job: Job) -> dict:
+    """One (campaign, operator) of a sweep: the row of hindsight.jsonl (per
+    seed: the hindsight cost and plan, the loose bound, each policy's cost
+    and regret to hindsight, how the search went). Module level, so the
+    engines can ship it."""
+    mission, folder, c, operator, seeds, by_policy, bound, budget = job
     from trees.plan import load_plan
 
     plan = load_plan(mission)
@@ -340,6 +345,9 @@ def campaign_unit(job: tuple[str, str, int, str, tuple[int, ...], dict[str, floa
         "hindsight": best.cost,
         "hindsight_costs": best.costs,
         "hindsight_statuses": best.statuses,
+        "bound": bound,  # the loose bound's cost, a mission's mean (executive/lab/bound.py)
+        "policy_costs": by_policy,  # each policy's mean cost a mission, from the sweep
+        "regret": {p: cost - best.cost for p, cost in by_policy.items()},
         "start_policy": start_policy,
         "start_cost_in_sweep": start_cost,
         "start_cost_now": own.cost,  # the same run today (differs if the code has changed)
@@ -388,7 +396,7 @@ def _sweep_inputs(folder: str, mission: str | None) -> tuple[Any, str, list[dict
 def jobs(
     folder: str, spec: Any, mission: str, rows: list[dict], campaigns: int | None,
     operators: Sequence[str] | None, budget: int,
-) -> list[tuple]:  # fmt: skip
+) -> list[Job]:  # fmt: skip
     """A job per (campaign, operator) of the first `campaigns` whole
     campaigns: the seeds and each policy's mean cost there."""
     prices = report.mission_prices(mission)
@@ -415,9 +423,10 @@ def jobs(
                 continue
             first = sorted(by[spec.policies[0]], key=lambda r: r["mission"])
             seeds = tuple(int(r["seed"]) for r in first)
-            means = {p: math.fsum(report.priced(r, prices) for r in rs) / len(rs)
-                     for p, rs in by.items()}  # fmt: skip
-            out.append((mission, folder, c, operator, seeds, means, budget))
+            means = {p: math.fsum(report.priced(r, prices) for r in by[p]) / len(by[p])
+                     for p in spec.policies}  # fmt: skip
+            bound = math.fsum(report.cost_bound(r, prices) for r in first) / len(first)
+            out.append((mission, folder, c, operator, seeds, means, bound, budget))
     return out
 
 
@@ -534,6 +543,21 @@ def read_rows(folder: str) -> Iterator[dict]:
 # -- the `executive hindsight` command -------------------------------------------
 
 
+def per_seed_text(rows: list[dict]) -> str:
+    """Each campaign's figures for the screen: the bound, hindsight (and
+    where the search began), each policy's regret to hindsight."""
+    lines = []
+    for r in rows:
+        regrets = ", ".join(f"{p} {x:+.1f}" for p, x in r["regret"].items())
+        lines.append(
+            f"{r['operator'].rpartition(':')[2]} campaign {r['campaign']}: bound {r['bound']:.1f}, "
+            f"hindsight {r['hindsight']:.1f} (from {r['start_policy']}'s "
+            f"{r['start_cost_replayed']:.1f}, {r['flips']} flips in {r['replays']} replays); "
+            f"regret {regrets}"
+        )
+    return "\n".join(lines)
+
+
 def table_text(summary: dict) -> str:
     """The summary for the screen: per operator, hindsight and the bound,
     then each policy's regret to hindsight."""
@@ -578,6 +602,8 @@ def command(args: argparse.Namespace) -> int:
     summary = run(args.folder, mission=args.mission, campaigns=args.campaigns,
                   operators=operators, budget=args.budget, workers=args.workers,
                   quiet=args.quiet)  # fmt: skip
+    print(per_seed_text(list(read_rows(args.folder))))
+    print()
     print(table_text(summary))
     print(f"\nhindsight of {sum(o['campaigns'] for o in summary['operators'])} campaigns in "
           f"{time.perf_counter() - start:.0f} s; {args.folder}/{ROWS_FILE} and {SUMMARY_FILE}")

@@ -110,7 +110,8 @@ def test_the_command_writes_hindsight_no_costlier_than_any_policy_that_a_plan_fo
     small_sweep, capsys
 ):
     assert main(["hindsight", str(small_sweep), "--budget", "12", "--quiet"]) == 0
-    assert "regret to hindsight" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "regret to hindsight" in printed and "expert campaign 1: bound " in printed
     rows = [json.loads(line) for line in (small_sweep / hindsight.ROWS_FILE).open()]
     sweep_rows = [json.loads(line) for line in (small_sweep / "runs.jsonl").open()]
     assert [(r["campaign"], r["operator"]) for r in rows] == [(0, "expert"), (1, "expert")]
@@ -121,7 +122,8 @@ def test_the_command_writes_hindsight_no_costlier_than_any_policy_that_a_plan_fo
         assert r["start_cost_replayed"] == r["start_cost_now"] == r["start_cost_in_sweep"]
         bound = next(cost_bound(s, Prices(failure=900.0)) for s in sweep_rows
                      if s["campaign"] == r["campaign"])  # fmt: skip
-        assert r["hindsight"] >= bound
+        assert r["hindsight"] >= bound == pytest.approx(r["bound"])
+        assert r["regret"] == {p: pytest.approx(costs[p] - r["hindsight"]) for p in costs}
     summary = json.loads((small_sweep / hindsight.SUMMARY_FILE).read_text())
     (expert,) = summary["operators"]
     by_policy = {p["policy"]: p for p in expert["policies"]}
@@ -197,4 +199,5 @@ def test_the_committed_sweep_is_read_and_a_mission_of_other_content_refused(caps
     rows = hindsight.report.load(saved, str(committed))
     work = hindsight.jobs(str(committed), saved, SQUARE, rows, 2, ["expert"], 10)
     assert [(j[2], j[3], len(j[4])) for j in work] == [(0, "expert", 4), (1, "expert", 4)]
-    assert set(work[0][5]) == set(spec["policies"])  # each policy's mean cost there
+    assert list(work[0][5]) == spec["policies"]  # each policy's mean cost there
+    assert 0 < work[0][6] < min(work[0][5].values())  # the bound, beneath them
