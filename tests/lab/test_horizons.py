@@ -261,3 +261,32 @@ def test_a_sweep_row_of_a_policy_without_the_term_keeps_the_keys_it_had():
     spec = SweepSpec(SQUARE, 1, ("operator",), ("expert",), seed=5)
     (row,) = run_unit(spec, 0, "operator", "expert")
     assert set(row) == ROW_KEYS_BEFORE and list(row)[-1] == "trials_below_floor"
+
+
+def test_a_lookahead_run_whose_decisions_log_the_term_sums_it_in_its_row(monkeypatch):
+    """Against the contract of the lookahead's log (its `lookahead` object
+    gains `expected_saving` and `myopic_choice`): each decision here says
+    1.5 s; the row holds their sum, and an operator run's row is as it was."""
+    from dataclasses import replace
+
+    from arbitration import policies
+    from executive.lab.sweep import run_unit
+
+    decide = policies.decide_lookahead
+    said: list[float] = []
+
+    def promising(*args, **kwargs):
+        d = decide(*args, **kwargs)
+        said.append(1.5)
+        extra = {"expected_saving": 1.5, "myopic_choice": "system"}
+        # a string among the numbers, as the contract says (Decision.lookahead's
+        # type, Mapping[str, float] now, widens with it)
+        return replace(d, lookahead={**(d.lookahead or {}), **extra})  # type: ignore[dict-item]
+
+    monkeypatch.setattr(policies, "decide_lookahead", promising)
+    spec = SweepSpec(SQUARE, 1, ("lookahead", "operator"), ("expert",), seed=5)
+    (row,) = run_unit(spec, 0, "lookahead", "expert")
+    assert len(said) > 5 and row["expected_saving"] == pytest.approx(1.5 * len(said))
+    assert list(row)[-1] == "expected_saving"
+    (other,) = run_unit(spec, 0, "operator", "expert")
+    assert set(other) == ROW_KEYS_BEFORE
