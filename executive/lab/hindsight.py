@@ -322,16 +322,13 @@ def campaign_unit(job: Job) -> dict:
     seed: the hindsight cost and plan, the loose bound, each policy's cost
     and regret to hindsight, how the search went). Module level, so the
     engines can ship it."""
-    mission, folder, c, operator, seeds, by_policy, bound, budget = job
+    mission, _folder, c, operator, seeds, by_policy, bound, budget = job
     from trees.plan import load_plan
 
     plan = load_plan(mission)
     campaign = Campaign(mission, seeds, operator)
-    starts = sorted((cost, p) for p, cost in by_policy.items() if eligible(plan, p))
-    if not starts:
-        raise BadInput(f"{folder}: no policy of the sweep has rules a plan can follow "
-                       "(one whose operator watches and that never takes back)")
-    start_cost, start_policy = starts[0]
+    start_cost, start_policy = min((cost, p) for p, cost in by_policy.items()
+                                   if eligible(plan, p))  # fmt: skip (jobs checked there is one)
     own = replay(campaign, None, policy=start_policy)
     try:
         found = search(campaign, own.plan, budget)
@@ -399,7 +396,13 @@ def jobs(
 ) -> list[Job]:  # fmt: skip
     """A job per (campaign, operator) of the first `campaigns` whole
     campaigns: the seeds and each policy's mean cost there."""
+    from trees.plan import load_plan
+
     prices = report.mission_prices(mission)
+    plan = load_plan(mission)
+    if not any(eligible(plan, p) for p in spec.policies):
+        raise BadInput(f"{folder}: no policy of the sweep has rules a plan can follow (one "
+                       "whose operator watches and that never takes back): nothing to start from")
     chosen = tuple(operators or spec.operators)
     unknown = [o for o in chosen if o not in spec.operators]
     if unknown:
@@ -598,10 +601,15 @@ def command(args: argparse.Namespace) -> int:
         operators = [n.strip() for n in args.operators.split(",") if n.strip()]
         if not operators:
             raise BadInput("--operators needs at least one name")
+    from executive.run import RunCrashed
+
     start = time.perf_counter()
-    summary = run(args.folder, mission=args.mission, campaigns=args.campaigns,
-                  operators=operators, budget=args.budget, workers=args.workers,
-                  quiet=args.quiet)  # fmt: skip
+    try:
+        summary = run(args.folder, mission=args.mission, campaigns=args.campaigns,
+                      operators=operators, budget=args.budget, workers=args.workers,
+                      quiet=args.quiet)  # fmt: skip
+    except RunCrashed as exc:
+        return exc.exit_status("hindsight")
     print(per_seed_text(list(read_rows(args.folder))))
     print()
     print(table_text(summary))

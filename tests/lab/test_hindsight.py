@@ -201,3 +201,17 @@ def test_the_committed_sweep_is_read_and_a_mission_of_other_content_refused(caps
     assert [(j[2], j[3], len(j[4])) for j in work] == [(0, "expert", 4), (1, "expert", 4)]
     assert list(work[0][5]) == spec["policies"]  # each policy's mean cost there
     assert 0 < work[0][6] < min(work[0][5].values())  # the bound, beneath them
+
+
+def test_a_sweep_with_no_policy_a_plan_can_follow_is_refused(tmp_path, capsys):
+    folder = tmp_path / "s"
+    folder.mkdir()
+    spec = SweepSpec(SQUARE, 1, ("full", "autonomous"), ("expert",), seed=0)
+    (folder / "sweep.json").write_text(json.dumps(spec.to_json()))
+    rows = [{"campaign": 0, "mission": 0, "seed": 1, "policy": p, "operator": "expert",
+             "status": "SUCCESS", "cost": 500.0, "failure_cost": 0.0, "time_bound": 130.0}
+            for p in spec.policies]  # fmt: skip
+    (folder / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["hindsight", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "no policy of the sweep has rules a plan can follow" in err and "Traceback" not in err
