@@ -215,3 +215,17 @@ def test_a_sweep_with_no_policy_a_plan_can_follow_is_refused(tmp_path, capsys):
     assert main(["hindsight", str(folder)]) == 2
     err = capsys.readouterr().err
     assert "no policy of the sweep has rules a plan can follow" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", ["lookahead", "oracle"])
+def test_a_campaigns_choices_followed_reproduce_it_for_the_policies_that_read_more(policy):
+    """lookahead reads the missions ahead and the outlook, the oracle the
+    truth simulated on copies of the world: neither may leave a trace the
+    replay lacks."""
+    campaign = Campaign(SQUARE, (mission_seed(7, 0, 0), mission_seed(7, 0, 1)), "novice")
+    own = replay(campaign, None, policy=policy)
+    followed = replay(campaign, own.plan)
+    assert followed.costs == own.costs and followed.made == own.made
+    own.close()
+    followed.close()
