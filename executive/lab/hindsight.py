@@ -64,7 +64,7 @@ EPSILON = 1e-9  # a flip must lower the cost by more than this
 SYSTEM, OPERATOR = Performer.SYSTEM, Performer.OPERATOR
 
 Key = tuple[int, str, int]  # (mission of the campaign, node id, occurrence in the mission)
-Plan_ = dict[Key, Performer]
+Assignment = dict[Key, Performer]
 
 
 # -- following a plan ----------------------------------------------------------
@@ -161,7 +161,7 @@ class Replay:
         return math.fsum(self.costs) / len(self.costs)
 
     @property
-    def plan(self) -> Plan_:
+    def plan(self) -> Assignment:
         return dict(self.made)
 
     def close(self) -> None:

@@ -384,7 +384,11 @@ def section(directory: str) -> str:
             "to save over the myopic choice on its own model (`expected_saving`), against "
             f"what it saved: `{savings.MYOPIC}`'s cost minus `lookahead`'s on the same seeds, "
             "summed over the campaign's missions. Below zero in the last interval: it "
-            "promised more than it delivered.",
+            "promised more than it delivered. Each decision's term is a one-decision "
+            "counterfactual on the policy's own valuation (this choice against the myopic "
+            "one, the tasks ahead valued as the policy values them), so their sum is not the "
+            "value of the whole policy: the two can differ even where the model is right, and "
+            "the table shows by how much.",
             "",
             table,
             "",
