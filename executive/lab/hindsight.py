@@ -12,13 +12,15 @@ flip earlier changes what comes after) falls back to `principled`'s choice,
 and the replay records every choice it made, so its plan is exactly what
 was followed. The same plan replayed gives the same cost, bit for bit.
 
-The search (`search`) is deterministic coordinate descent: it starts from
-the plan of the cheapest of the sweep's own runs on the seed (among the
-policies whose rules a plan can follow: the operator watches, no
-take-back), then flips one decision at a time, in the order they were
-made, keeping a flip when the replayed cost falls, until a whole pass
-finds none or the budget of replays is spent. Missions before the flipped
-one are not replayed: the model store before each mission is kept.
+The search (`search`) is deterministic descent: it starts from the plan
+of the cheapest of the sweep's own runs on the seed (among the policies
+whose rules a plan can follow: the operator watches, no take-back), tries
+a block move for each skill and performer (every decision of the skill to
+that performer), then flips one decision at a time, in the order they
+were made, keeping a move when the replayed cost falls, until a whole pass
+of flips finds none or the budget of replays is spent. Missions before the
+first one a move changes are not replayed: the model store before each
+mission is kept.
 
 The hindsight cost is reachable (a plan a team could have followed, had
 it known), so each policy's gap to it is regret that can close; the loose
@@ -254,7 +256,8 @@ class Found:
     best: Replay
     start_cost: float  # the starting plan's replayed cost
     replays: int
-    flips: int  # flips kept
+    flips: int  # single flips kept
+    blocks: int  # block moves kept (every decision of a skill to one performer)
     passes: int
     exhausted: bool  # stopped by the budget, not by a pass without a flip
 
@@ -272,13 +275,35 @@ def flippable(plan: Plan, key: Key, choice: Performer) -> bool:
 
 
 def search(campaign: Campaign, start: Mapping[Key, Performer], budget: int) -> Found:
-    """Coordinate descent from `start` (module docstring), at most `budget`
-    replays (the start's own included)."""
+    """Descent from `start` (module docstring), at most `budget` replays
+    (the start's own included): first a block move for each skill and
+    performer (every decision of the skill to that performer), then flips
+    of one decision at a time, each kept where the replayed cost falls."""
     from trees.plan import load_plan
 
     plan_of_mission = load_plan(campaign.mission)
+    skill_of = {t.id: t.skill for t in plan_of_mission.tasks()}
     best = replay(campaign, start)
-    start_cost, replays, flips, passes = best.cost, 1, 0, 0
+    start_cost, replays, flips, blocks, passes = best.cost, 1, 0, 0, 0
+
+    def better(changes: dict[Key, Performer]) -> bool:
+        nonlocal best, replays
+        candidate = replay(campaign, {**best.plan, **changes}, start=best,
+                           from_mission=min(k[0] for k in changes))  # fmt: skip
+        replays += 1
+        if candidate.cost < best.cost - EPSILON:
+            best.close()
+            best = candidate
+            return True
+        candidate.close()
+        return False
+
+    for skill in sorted({skill_of[k[1]] for k, _ in best.made}):
+        for performer in (OPERATOR, SYSTEM):
+            changes = {k: performer for k, p in best.made if skill_of[k[1]] == skill
+                       and p is not performer and flippable(plan_of_mission, k, p)}  # fmt: skip
+            if changes and replays < budget and better(changes):
+                blocks += 1
     improved = True
     while improved and replays < budget:
         improved, tried = False, set()
@@ -290,15 +315,9 @@ def search(campaign: Campaign, start: Mapping[Key, Performer], budget: int) -> F
                 break
             key, choice = todo[0]
             tried.add(key)
-            flipped = {**best.plan, key: OPERATOR if choice is SYSTEM else SYSTEM}
-            candidate = replay(campaign, flipped, start=best, from_mission=key[0])
-            replays += 1
-            if candidate.cost < best.cost - EPSILON:
-                best.close()
-                best, improved, flips = candidate, True, flips + 1
-            else:
-                candidate.close()
-    return Found(best, start_cost, replays, flips, passes, exhausted=replays >= budget)
+            if better({key: OPERATOR if choice is SYSTEM else SYSTEM}):
+                improved, flips = True, flips + 1
+    return Found(best, start_cost, replays, flips, blocks, passes, exhausted=replays >= budget)
 
 
 # -- over a sweep's folder -----------------------------------------------------
@@ -351,6 +370,7 @@ def campaign_unit(job: Job) -> dict:
         "start_cost_replayed": found.start_cost,  # its plan, followed
         "replays": found.replays,
         "flips": found.flips,
+        "block_moves": found.blocks,
         "passes": found.passes,
         "exhausted": found.exhausted,
         "decisions": len(best.made),
@@ -555,7 +575,8 @@ def per_seed_text(rows: list[dict]) -> str:
         lines.append(
             f"{r['operator'].rpartition(':')[2]} campaign {r['campaign']}: bound {r['bound']:.1f}, "
             f"hindsight {r['hindsight']:.1f} (from {r['start_policy']}'s "
-            f"{r['start_cost_replayed']:.1f}, {r['flips']} flips in {r['replays']} replays); "
+            f"{r['start_cost_replayed']:.1f}, {r['block_moves']} block moves and {r['flips']} "
+            f"flips kept of {r['replays']} replays); "
             f"regret {regrets}"
         )
     return "\n".join(lines)

@@ -229,3 +229,17 @@ def test_a_campaigns_choices_followed_reproduce_it_for_the_policies_that_read_mo
     assert followed.costs == own.costs and followed.made == own.made
     own.close()
     followed.close()
+
+
+@pytest.mark.slow
+def test_block_moves_hand_a_skill_to_the_faster_performer_at_once():
+    """An expert, from principled's plan (which keeps much of the work with
+    the system): a block move per skill and performer comes first, and
+    handing skills to the expert pays."""
+    campaign = Campaign(SQUARE, (mission_seed(5, 0, 0),), "expert")
+    own = replay(campaign, None, policy="principled")
+    found = search(campaign, own.plan, budget=13)
+    assert found.blocks >= 1 and found.best.cost < own.cost
+    assert found.replays == 13
+    own.close()
+    found.best.close()
