@@ -51,7 +51,7 @@ clean:
 # `make evaluate` is the full scale (100 campaigns of 4 missions, five
 # operators, ~75 min on 2 cores, then 50 campaigns each of the unseen
 # profiles and the ablation, ~25 min, then the horizons below, ~45 min: about
-# 150 min in all); `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2
+# 150 min in all on shared cores, about 100 on idle ones); `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2
 # HS_CAMPAIGNS=2 HS_BUDGET=20` is a quick one. --resume extends what
 # evaluation/square already holds instead of starting again.
 SEEDS ?= 100
@@ -84,14 +84,18 @@ evaluate: $(STAMP)
 # HS_CAMPAIGNS campaigns of each operator, at most HS_BUDGET replays each.
 # Campaigns per horizon: H1, H2, H4, H8 (fewer the longer).
 # The estimate, measured: a small run of this target (2, 2, 1, 1 campaigns,
-# hindsight 1 campaign of 10 replays: 2,240 missions, 5.6 min on the 2 shared
-# cores) took 0.25 to 0.32 s a mission a worker (lookahead at 8 missions the
-# most). At 0.27 s, the horizon sweeps below (16,128 missions) take about 36
-# min and the hindsight (4,096 missions) about 9 min: about 45 min in all.
-# The sweeps above took 100 min when they were run (their rows' wall
-# seconds: 0.49 s a mission in the main sweep, 0.17 to 0.19 s in the side
-# sweeps), the study and the bench a few: the whole `make evaluate` is about
-# 150 min on 2 cores.
+# hindsight 1 campaign of 10 replays: 2,240 missions, 5.6 min on the 2 cores
+# while other sweeps shared them) took 0.25 to 0.32 s a mission a worker
+# (lookahead at 8 missions the most); a 2-mission sweep of all 72 policy and
+# operator pairs on the cores alone, 0.14 s. At 0.27 s, the horizon sweeps
+# below (16,128 missions) take about 36 min and the hindsight (4,096
+# missions) about 9 min: about 45 min in all (about 25 on idle cores).
+# The sweeps above: 0.37 s a mission a worker in a sample of the main sweep
+# on idle cores (the oracle's 2.0 s the most), about 55 min, and the side
+# sweeps about 15 (their rows say 0.17 to 0.19 s); their rows' wall seconds
+# say 100 min for the three when they were run. With the study and the
+# bench, the whole `make evaluate` is about 100 min on 2 idle cores and
+# about 150 on 2 cores shared as they were for these measurements.
 # `make evaluate-horizons H1=2 H2=2 H4=1 H8=1 HS_CAMPAIGNS=1 HS_BUDGET=10` is a
 # quick one (HS_CAMPAIGNS must not exceed H1 or H2).
 H1 ?= 20

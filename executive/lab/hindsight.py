@@ -506,6 +506,7 @@ def summarize(spec: Any, rows: list[dict], sweep_rows: list[dict], prices: Any) 
             "exhausted": sum(r["exhausted"] for r in mine),
             "mean_replays": mean([r["replays"] for r in mine]),
             "mean_flips": mean([r["flips"] for r in mine]),
+            "mean_block_moves": mean([r.get("block_moves", 0) for r in mine]),
             "mean_decisions": mean([r["decisions"] for r in mine]),
             "policies": policies,
         })  # fmt: skip
