@@ -330,21 +330,24 @@ def hindsight_reading(sweeps: list[Sweep]) -> str:
         operators = h["operators"]
         campaigns = sum(o["campaigns"] for o in operators)
         ratios = [o["bound_over_hindsight"] for o in operators]
+        gaps = [o["hindsight_minus_bound"]["mean"] for o in operators]
+        exhausted = sum(o["exhausted"] for o in operators)
         beaten = [f"{report.operator_name(o['operator'])} `{p['policy']}` ({p['beats_hindsight']})"
                   for o in operators for p in o["policies"] if p["beats_hindsight"]]  # fmt: skip
         parts.append(
             f"- **{sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} a campaign, sweep "
             f"seed {sweep.seed}**: {counted(campaigns, 'campaign')} searched with at most "
-            f"{h['budget']} "
-            f"replays each ({sum(o['exhausted'] for o in operators)} stopped by that budget, "
-            "the rest when a whole pass of flips found nothing cheaper). The loose bound is "
-            f"{min(ratios):.2f} to {max(ratios):.2f} of the hindsight cost, by operator: "
-            "hindsight is far above the floor, so most of a policy's gap to the bound is out "
-            "of any plan's reach. The starting plan, followed, gave its own run's cost in "
+            f"{h['budget']} replays each ({exhausted} stopped by that budget, "
+            f"{campaigns - exhausted} when a whole pass of flips found nothing cheaper). The "
+            f"loose bound is {min(ratios):.2f} to {max(ratios):.2f} of the hindsight cost, by "
+            f"operator, and hindsight is {min(gaps):.1f} to {max(gaps):.1f} above it a mission: "
+            "that much of every policy's gap to the bound no plan found could close. The "
+            "starting plan, followed, gave its own run's cost in "
             f"{sum(o['start_reproduced'] for o in operators)} of {campaigns} campaigns; the "
             f"sweep's runs were the same today in {sum(o['start_as_in_sweep'] for o in operators)}"
-            f". Campaigns in which a policy was cheaper than hindsight (a local optimum, not "
-            f"the optimum): {'; '.join(beaten) if beaten else 'none'}."
+            ". Campaigns in which a policy was cheaper than hindsight (the search is local, and "
+            "a plan runs with the operator watching and no take-back, the rules `autonomous` "
+            f"and `full` do not keep): {'; '.join(beaten) if beaten else 'none'}."
         )
     return "\n".join(parts)
 

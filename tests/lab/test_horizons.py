@@ -174,11 +174,13 @@ def test_the_hindsight_table_and_reading(evaluation_dir):
     assert ("| novice | 1 | 3 | 4 | 130.0 | 520.0 [515.0, 525.0] | 0.25 | +80.0 [+75.0, +85.0] "
             "| - | +110.0 [+105.0, +115.0] | - | `operator` +130.0 [+125.0, +135.0] |") in table
     text = horizons.hindsight_reading(found)
-    assert "4 campaigns searched with at most 60 replays each (1 stopped by that budget" in text
-    assert "0.25 to 0.25 of the hindsight cost" in text
+    assert ("4 campaigns searched with at most 60 replays each (1 stopped by that budget, 3 "
+            "when a whole pass") in text
+    assert "0.25 to 0.25 of the hindsight cost, by operator, and hindsight is 390.0 to 390.0" \
+        in text
     assert "gave its own run's cost in 4 of 4 campaigns" in text
     assert "same today in 3." in text
-    assert "(a local optimum, not the optimum): novice `operator` (1)." in text
+    assert "do not keep): novice `operator` (1)." in text
 
 
 def _figures(text: str, policies) -> list[str]:
