@@ -50,9 +50,10 @@ clean:
 # -- evaluation (issue 6): EVALUATION.md from a sweep, the study and the bench --
 # `make evaluate` is the full scale (100 campaigns of 4 missions, five
 # operators, ~75 min on 2 cores, then 50 campaigns each of the unseen
-# profiles and the ablation, ~25 min, then the horizons below, ~45 min: about
-# 150 min in all on shared cores, about 100 on idle ones); `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2
-# HS_CAMPAIGNS=2 HS_BUDGET=20` is a quick one. --resume extends what
+# profiles and the ablation, ~25 min, then the horizons below, ~48 min:
+# about 150 min in all on shared cores, about 100 on idle ones);
+# `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2 HS_CAMPAIGNS=2
+# HS4_CAMPAIGNS=1 HS_BUDGET=20` is a quick one. --resume extends what
 # evaluation/square already holds instead of starting again.
 SEEDS ?= 100
 # lookahead on operator profiles written after it, and with each part off
@@ -80,29 +81,33 @@ evaluate: $(STAMP)
 # Every shipped operator and the unseen profiles, lookahead against principled,
 # full, the myopic rule on its own model and every fixed policy, on a first seed
 # set (horizons 1, 2, 4, 8) and a second (1, 2, 4); then the hindsight reference
-# (`executive hindsight`) on the first set's 1- and 2-mission campaigns:
-# HS_CAMPAIGNS campaigns of each operator, at most HS_BUDGET replays each.
+# (`executive hindsight`) on the first set's 1- and 2-mission campaigns
+# (HS_CAMPAIGNS campaigns of each operator) and 4-mission ones (HS4_CAMPAIGNS),
+# at most HS_BUDGET replays each.
 # Campaigns per horizon: H1, H2, H4, H8 (fewer the longer).
 # The estimate, measured: a small run of this target (2, 2, 1, 1 campaigns,
 # hindsight 1 campaign of 10 replays: 2,240 missions, 5.6 min on the 2 cores
 # while other sweeps shared them) took 0.25 to 0.32 s a mission a worker
 # (lookahead at 8 missions the most); a 2-mission sweep of all 72 policy and
 # operator pairs on the cores alone, 0.14 s. At 0.27 s, the horizon sweeps
-# below (16,128 missions) take about 36 min and the hindsight (4,096
-# missions) about 9 min: about 45 min in all (about 25 on idle cores).
+# below (14,976 missions) take about 34 min and the hindsight (about 6,200
+# missions: a replay from the flipped mission on) about 14 min: about 48 min
+# in all (about 25 on idle cores).
 # The sweeps above: 0.37 s a mission a worker in a sample of the main sweep
 # on idle cores (the oracle's 2.0 s the most), about 55 min, and the side
 # sweeps about 15 (their rows say 0.17 to 0.19 s); their rows' wall seconds
 # say 100 min for the three when they were run. With the study and the
 # bench, the whole `make evaluate` is about 100 min on 2 idle cores and
 # about 150 on 2 cores shared as they were for these measurements.
-# `make evaluate-horizons H1=2 H2=2 H4=1 H8=1 HS_CAMPAIGNS=1 HS_BUDGET=10` is a
-# quick one (HS_CAMPAIGNS must not exceed H1 or H2).
-H1 ?= 20
-H2 ?= 16
+# `make evaluate-horizons H1=2 H2=2 H4=1 H8=1 HS_CAMPAIGNS=1 HS4_CAMPAIGNS=1
+# HS_BUDGET=10` is a quick one (HS_CAMPAIGNS must not exceed H1 or H2, nor
+# HS4_CAMPAIGNS H4).
+H1 ?= 16
+H2 ?= 14
 H4 ?= 10
 H8 ?= 5
 HS_CAMPAIGNS ?= 4
+HS4_CAMPAIGNS ?= 2
 HS_BUDGET ?= 50
 HORIZON_DIR ?= evaluation/horizon
 HORIZON_OPERATORS := novice,intermediate,expert,noisy,tired,$(UNSEEN)
@@ -121,4 +126,6 @@ evaluate-horizons: $(STAMP)
 	$(BIN)/executive hindsight $(HORIZON_DIR)/first/K1 --campaigns $(HS_CAMPAIGNS) \
 		--budget $(HS_BUDGET) --quiet > /dev/null
 	$(BIN)/executive hindsight $(HORIZON_DIR)/first/K2 --campaigns $(HS_CAMPAIGNS) \
+		--budget $(HS_BUDGET) --quiet > /dev/null
+	$(BIN)/executive hindsight $(HORIZON_DIR)/first/K4 --campaigns $(HS4_CAMPAIGNS) \
 		--budget $(HS_BUDGET) --quiet > /dev/null
