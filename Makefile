@@ -50,7 +50,7 @@ clean:
 # -- evaluation (issue 6): EVALUATION.md from a sweep, the study and the bench --
 # `make evaluate` is the full scale (100 campaigns of 4 missions, five
 # operators, ~75 min on 2 cores, then 50 campaigns each of the unseen
-# profiles and the ablation, ~25 min, then the horizons below, ~48 min:
+# profiles and the ablation, ~25 min, then the horizons below, ~49 min:
 # about 150 min in all on shared cores, about 100 on idle ones);
 # `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2 HS_CAMPAIGNS=2
 # HS4_CAMPAIGNS=1 HS_BUDGET=20` is a quick one. --resume extends what
@@ -90,9 +90,9 @@ evaluate: $(STAMP)
 # while other sweeps shared them) took 0.25 to 0.32 s a mission a worker
 # (lookahead at 8 missions the most); a 2-mission sweep of all 72 policy and
 # operator pairs on the cores alone, 0.14 s. At 0.27 s, the horizon sweeps
-# below (14,976 missions) take about 34 min and the hindsight (about 6,200
-# missions: a replay from the flipped mission on) about 14 min: about 48 min
-# in all (about 25 on idle cores).
+# below (14,976 missions) take about 34 min and the hindsight (about 6,600
+# missions: a block move replays a whole campaign, a flip from its mission
+# on) about 15 min: about 49 min in all (about 25 on idle cores).
 # The sweeps above: 0.37 s a mission a worker in a sample of the main sweep
 # on idle cores (the oracle's 2.0 s the most), about 55 min, and the side
 # sweeps about 15 (their rows say 0.17 to 0.19 s); their rows' wall seconds
