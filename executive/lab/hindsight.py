@@ -14,7 +14,8 @@ was followed. The same plan replayed gives the same cost, bit for bit.
 
 The search (`search`) is deterministic descent: it starts from the plan
 of the cheapest of the sweep's own runs on the seed (among the policies
-whose rules a plan can follow: the operator watches, no take-back), tries
+whose rules a plan can follow: the operator watches, and control is taken
+back only at a deadline a decision set, which the plan keeps), tries
 a block move for each skill and performer (every decision of the skill to
 that performer), then flips one decision at a time, in the order they
 were made, keeping a move when the replayed cost falls, until a whole pass
@@ -75,14 +76,22 @@ Assignment = dict[Key, Performer]
 class PlanFollower(Policy):
     """The policy of one arbitrated task in a replay: its n-th decision in
     mission `mission` goes to `plan[(mission, node, n)]`, or to the
-    fallback's choice where the plan has none. Its estimates are the
-    fallback's (so the log line has every key a policy's has); each choice
-    goes into the log as a policy's does (`ChoiceRecorder` reads it)."""
+    fallback's choice where the plan has none. A decision of the plan that
+    hands the task to the operator keeps the take-back deadline the plan
+    has for it (`deadlines`: a policy's own, `Decision.take_back_after`,
+    as the policy's run set it), so a plan replays a policy that takes
+    back. Its estimates are the fallback's (so the log line has every key a
+    policy's has); each choice goes into the log as a policy's does
+    (`ChoiceRecorder` reads it)."""
 
-    def __init__(self, node: str, mission: int, plan: Mapping[Key, Performer], fallback: Policy):
+    def __init__(
+        self, node: str, mission: int, plan: Mapping[Key, Performer], fallback: Policy,
+        deadlines: Mapping[Key, float] | None = None,
+    ):  # fmt: skip
         self.name = "hindsight"
         self.node, self.mission = node, mission
         self.plan, self.fallback = plan, fallback
+        self.deadlines = deadlines or {}
         self.occurrence = 0
 
     def decide(self, situation: Situation) -> Decision:
@@ -90,9 +99,12 @@ class PlanFollower(Policy):
         self.occurrence += 1
         informed = self.fallback.decide(situation)
         planned = self.plan.get(key)
-        choice = informed.choice if planned is None else planned
-        reason = "hindsight: not in the plan, the fallback's" if planned is None else "hindsight"
-        return replace(informed, policy=self.name, choice=choice, reason=reason)
+        if planned is None:
+            return replace(informed, policy=self.name,
+                           reason="hindsight: not in the plan, the fallback's")  # fmt: skip
+        deadline = self.deadlines.get(key) if planned is OPERATOR else None
+        return replace(informed, policy=self.name, choice=planned, reason="hindsight",
+                       take_back_after=deadline)  # fmt: skip
 
 
 class _FollowingRuntime(Runtime):
@@ -115,11 +127,13 @@ def follow(runtime: Runtime, followers: dict[str, Policy]) -> None:
 
 
 class ChoiceRecorder:
-    """An observer keeping each policy decision's choice by its plan key."""
+    """An observer keeping each policy decision's choice by its plan key,
+    and the take-back deadline of those that set one."""
 
     def __init__(self, mission: int):
         self.mission = mission
         self.made: list[tuple[Key, Performer]] = []
+        self.deadlines: dict[Key, float] = {}
         self._seen: dict[str, int] = {}
 
     def callback(self, event: Event) -> None:
@@ -127,7 +141,11 @@ class ChoiceRecorder:
             node = event.task.node
             n = self._seen.get(node, 0)
             self._seen[node] = n + 1
-            self.made.append(((self.mission, node, n), event.decision.choice))
+            key = (self.mission, node, n)
+            self.made.append((key, event.decision.choice))
+            deadline = event.decision.take_back_after
+            if deadline is not None and event.decision.choice is OPERATOR:
+                self.deadlines[key] = deadline
 
     def flush(self) -> None:
         pass
@@ -156,6 +174,7 @@ class Replay:
     statuses: list[str]
     made: list[tuple[Key, Performer]]
     stores: list[ModelStore] = field(repr=False)
+    deadlines: dict[Key, float] = field(default_factory=dict)  # the operator's take-backs
 
     @property
     def cost(self) -> float:
@@ -173,10 +192,12 @@ class Replay:
 
 
 def _run_mission(
-    campaign: Campaign, m: int, store: ModelStore, policy: str, plan: Mapping[Key, Performer] | None
-) -> tuple[float, str, list[tuple[Key, Performer]]]:
+    campaign: Campaign, m: int, store: ModelStore, policy: str,
+    plan: Mapping[Key, Performer] | None, deadlines: Mapping[Key, float],
+) -> tuple[float, str, ChoiceRecorder]:  # fmt: skip
     """Mission m of the campaign on `store` (which it changes): under
-    `policy` itself when `plan` is None, else following `plan`."""
+    `policy` itself when `plan` is None, else following `plan` (with its
+    take-back `deadlines`)."""
     from executive.run import MissionSession, RunCrashed, RunSpec
 
     spec = RunSpec(
@@ -191,7 +212,7 @@ def _run_mission(
         if plan is not None:
             fallback = session.runtime.policy
             follow(session.runtime, {
-                t.id: PlanFollower(t.id, m, plan, fallback)
+                t.id: PlanFollower(t.id, m, plan, fallback, deadlines)
                 for t in session.plan.tasks() if t.mode is None
             })  # fmt: skip
         try:
@@ -205,20 +226,22 @@ def _run_mission(
         raise KeyboardInterrupt
     cost = result.summary.cost()
     assert cost is not None, "a finished run has its cost"
-    return cost, result.status, recorder.made
+    return cost, result.status, recorder
 
 
 def replay(
     campaign: Campaign,
     plan: Mapping[Key, Performer] | None,
     *,
+    deadlines: Mapping[Key, float] | None = None,
     policy: str = FALLBACK,
     start: Replay | None = None,
     from_mission: int = 0,
 ) -> Replay:
-    """The campaign under `plan` (under `policy` itself when None), from
-    `from_mission` on, the missions before it and their stores taken from
-    `start` (whose plan is the same there)."""
+    """The campaign under `plan` with its take-back `deadlines` (under
+    `policy` itself when `plan` is None), from `from_mission` on, the
+    missions before it and their stores taken from `start` (whose plan is
+    the same there)."""
     from executive.run import open_store
     from trees.plan import load_plan
 
@@ -229,21 +252,25 @@ def replay(
         statuses: list[str] = []
         made: list[tuple[Key, Performer]] = []
         stores: list[ModelStore] = []
+        kept: dict[Key, float] = {}
     else:
         store = start.stores[from_mission].copy_in_memory()
         costs, statuses = start.costs[:from_mission], start.statuses[:from_mission]
         made = [(k, p) for k, p in start.made if k[0] < from_mission]
+        kept = {k: d for k, d in start.deadlines.items() if k[0] < from_mission}
         stores = [s.copy_in_memory() for s in start.stores[:from_mission]]
     try:
         for m in range(from_mission, len(campaign.seeds)):
             stores.append(store.copy_in_memory())
-            cost, status, choices = _run_mission(campaign, m, store, policy, plan)
+            cost, status, recorder = _run_mission(campaign, m, store, policy, plan,
+                                                  deadlines or {})  # fmt: skip
             costs.append(cost)
             statuses.append(status)
-            made += choices
+            made += recorder.made
+            kept.update(recorder.deadlines)
     finally:
         store.close()
-    return Replay(costs, statuses, made, stores)
+    return Replay(costs, statuses, made, stores, kept)
 
 
 # -- the search ----------------------------------------------------------------
@@ -274,21 +301,27 @@ def flippable(plan: Plan, key: Key, choice: Performer) -> bool:
     return spec is None or spec.autonomous
 
 
-def search(campaign: Campaign, start: Mapping[Key, Performer], budget: int) -> Found:
+def search(
+    campaign: Campaign, start: Mapping[Key, Performer], budget: int,
+    deadlines: Mapping[Key, float] | None = None,
+) -> Found:  # fmt: skip
     """Descent from `start` (module docstring), at most `budget` replays
     (the start's own included): first a block move for each skill and
     performer (every decision of the skill to that performer), then flips
-    of one decision at a time, each kept where the replayed cost falls."""
+    of one decision at a time, each kept where the replayed cost falls.
+    A decision a move changes loses its take-back deadline (`deadlines`,
+    the start's); the others keep theirs."""
     from trees.plan import load_plan
 
     plan_of_mission = load_plan(campaign.mission)
     skill_of = {t.id: t.skill for t in plan_of_mission.tasks()}
-    best = replay(campaign, start)
+    best = replay(campaign, start, deadlines=deadlines)
     start_cost, replays, flips, blocks, passes = best.cost, 1, 0, 0, 0
 
     def better(changes: dict[Key, Performer]) -> bool:
         nonlocal best, replays
-        candidate = replay(campaign, {**best.plan, **changes}, start=best,
+        kept = {k: d for k, d in best.deadlines.items() if k not in changes}
+        candidate = replay(campaign, {**best.plan, **changes}, deadlines=kept, start=best,
                            from_mission=min(k[0] for k in changes))  # fmt: skip
         replays += 1
         if candidate.cost < best.cost - EPSILON:
@@ -325,8 +358,10 @@ def search(campaign: Campaign, start: Mapping[Key, Performer], budget: int) -> F
 
 def eligible(plan: Plan, policy: str) -> bool:
     """Can a plan follow `policy`'s runs? Its rules must be a plan's: the
-    operator watches (takeovers as in a replay) and no take-back (a plan
-    decides only the policy's decisions)."""
+    operator watches (takeovers as in a replay) and no take-back but the
+    deadlines of its own decisions (`Decision.take_back_after`, which a plan
+    keeps); a c*N rule (`full`) also cuts trials a takeover began, which a
+    plan does not decide."""
     from executive.run import policy_for
 
     made = policy_for(plan, policy)
@@ -350,7 +385,7 @@ def campaign_unit(job: Job) -> dict:
                                    if eligible(plan, p))  # fmt: skip (jobs checked there is one)
     own = replay(campaign, None, policy=start_policy)
     try:
-        found = search(campaign, own.plan, budget)
+        found = search(campaign, own.plan, budget, own.deadlines)
     finally:
         own.close()
     best = found.best
@@ -374,7 +409,9 @@ def campaign_unit(job: Job) -> dict:
         "passes": found.passes,
         "exhausted": found.exhausted,
         "decisions": len(best.made),
-        "plan": [[m, node, n, p.value] for (m, node, n), p in best.made],
+        # (mission, node, occurrence, performer, take-back deadline or null)
+        "plan": [[m, node, n, p.value, best.deadlines.get((m, node, n))]
+                 for (m, node, n), p in best.made],
     }
     best.close()
     return row

@@ -243,3 +243,60 @@ def test_block_moves_hand_a_skill_to_the_faster_performer_at_once():
     assert found.replays == 13
     own.close()
     found.best.close()
+
+
+def take_backs(campaign: Campaign, plan, deadlines) -> list:
+    from arbitration.cost import DecisionKind
+    from executive.lab.hindsight import PlanFollower, follow
+    from trees.events import DecisionEvent, Recorder
+
+    recorder = Recorder()
+    spec = RunSpec(SQUARE, seed=campaign.seeds[0], operator=campaign.operator)
+    with MissionSession.prepare(spec, observers=[recorder]) as session:
+        fallback = session.runtime.policy
+        follow(session.runtime, {t.id: PlanFollower(t.id, 0, plan, fallback, deadlines)
+                                 for t in session.plan.tasks() if t.mode is None})  # fmt: skip
+        session.run()
+    return [e for e in recorder.of(DecisionEvent) if e.decision.kind is DecisionKind.TAKE_BACK]
+
+
+def test_a_plans_take_back_deadline_cuts_the_operators_trial_and_is_kept():
+    campaign = one_mission(seed=4, operator="novice")
+    own = replay(campaign, None, policy="operator")
+    key = next(k for k, p in own.made if p is OPERATOR)
+    assert take_backs(campaign, own.plan, {}) == []
+    (cut,) = take_backs(campaign, own.plan, {key: 2.0})
+    assert cut.task.node == key[1] and "the policy's deadline 2.0 s" in cut.decision.reason
+    followed = replay(campaign, own.plan, deadlines={key: 2.0})
+    assert followed.deadlines == {key: 2.0} and followed.cost != own.cost
+    again = replay(campaign, followed.plan, deadlines=followed.deadlines)
+    assert again.costs == followed.costs
+    for r in (own, followed, again):
+        r.close()
+
+
+@pytest.mark.slow
+def test_a_policy_that_takes_back_is_replayed_with_its_deadlines(monkeypatch):
+    """A stand-in for lookahead's own deadlines (Decision.take_back_after):
+    every trial it gives the operator is cut after 3 s of work. Followed
+    with the deadlines its run recorded, the plan gives the run again."""
+    from dataclasses import replace as replaced
+
+    from arbitration import policies
+
+    decide = policies.decide_lookahead
+
+    def impatient(*args, **kwargs):
+        d = decide(*args, **kwargs)
+        return replaced(d, take_back_after=3.0) if d.choice is OPERATOR else d
+
+    monkeypatch.setattr(policies, "decide_lookahead", impatient)
+    campaign = one_mission(seed=4, operator="novice")
+    own = replay(campaign, None, policy="lookahead")
+    assert own.deadlines and set(own.deadlines.values()) == {3.0}
+    followed = replay(campaign, own.plan, deadlines=own.deadlines)
+    assert followed.costs == own.costs and followed.made == own.made
+    without = replay(campaign, own.plan)
+    assert without.costs != own.costs  # the deadlines are what made the run
+    for r in (own, followed, without):
+        r.close()
