@@ -474,12 +474,32 @@ def prepare(spec: SweepSpec, out: str, resume: bool) -> list[tuple[int, str, str
                     f"({before.get(key)!r} there, {now!r} now)"
                 )
         _check_same_inputs(out, before.get("inputs_sha256"), inputs)
+        _check_nothing_left_out(out, before, spec)
     if existing:
         done = _repair(runs_path, spec)
     spec_text = json.dumps({**spec.to_json(), "mission_sha256": _sha256(spec.mission),
                             "inputs_sha256": inputs}, indent=1)  # fmt: skip
     _write_atomically(spec_path, spec_text)
     return [u for u in spec.units() if u not in done]
+
+
+def _check_nothing_left_out(out: str, before: dict, spec: SweepSpec) -> None:
+    """A resume writes the folder's summary from what it is asked for: one
+    asking for fewer policies, operators or campaigns than the folder holds
+    would leave the others out of summary.json (their runs still there)."""
+    for key, what in (("policies", "policy"), ("operators", "operator")):
+        missing = [name for name in before.get(key, []) if name not in getattr(spec, key)]
+        if missing:
+            raise BadInput(
+                f"{out}: --resume without the {what} {', '.join(missing)} the folder holds: "
+                f"its summary would leave them out; name every {what} it holds (and any new "
+                "ones), or choose another --out"
+            )
+    if isinstance(before.get("runs"), int) and spec.runs < before["runs"]:
+        raise BadInput(
+            f"{out}: --resume with --runs {spec.runs}, fewer than the {before['runs']} "
+            "campaigns the folder holds: its summary would leave the others out"
+        )
 
 
 def _input_digests(spec: SweepSpec) -> dict[str, str]:

@@ -228,6 +228,25 @@ def test_an_existing_sweep_needs_resume_and_the_same_seed(reference, tmp_path, c
     assert "different seed" in capsys.readouterr().err
 
 
+def test_a_resume_may_add_but_not_leave_out_what_the_folder_holds(reference, tmp_path, capsys):
+    out = tmp_path / "again"
+    out.mkdir()
+    for name in (RUNS_FILE, "sweep.json"):
+        Path(out, name).write_text(Path(reference, name).read_text())
+    args = ["sweep", SQUARE, "--operators", "expert", "--campaign", "2", "--seed", "5",
+            "--out", str(out), "--quiet", "--no-plots", "--resume"]  # fmt: skip
+    # one of the folder's two policies: summary.json would have held it alone
+    assert main([*args, "--runs", "2", "--policies", "operator"]) == 2
+    assert "without the policy autonomous the folder holds" in capsys.readouterr().err
+    assert main([*args, "--runs", "1", "--policies", "autonomous,operator"]) == 2
+    assert "fewer than the 2 campaigns the folder holds" in capsys.readouterr().err
+    assert json.loads(Path(out, "sweep.json").read_text())["policies"] == ["autonomous", "operator"]
+    # naming them all, the summary has every one
+    assert main([*args, "--runs", "2", "--policies", "autonomous,operator"]) == 0
+    summary = json.loads(Path(out, "summary.json").read_text())
+    assert sorted(r["policy"] for r in summary["rows"]) == ["autonomous", "operator"]
+
+
 def test_a_bad_mission_is_located(tmp_path, capsys):
     bad = ROOT / "tests" / "trees" / "data" / "five_mistakes.yaml"
     assert main(["sweep", str(bad), "--runs", "1", "--out", str(tmp_path)]) == 2
