@@ -62,6 +62,9 @@ class Runtime:
     # setting can only forbid it further: `TaskPlan.takeover`.)
     takeovers: bool = True
     task_policies: dict[str, Policy] = field(default_factory=dict)  # tasks' own, by name
+    # a policy for one task by its node id, before any other (the lab's
+    # hindsight replays give each arbitrated task its plan's follower)
+    node_policies: dict[str, Policy] = field(default_factory=dict)
     _owner: str | None = None  # node id of the task the operator works on
     _queue: deque[str] = field(default_factory=deque)  # node ids waiting for the operator
     _watched: dict[str, Watched] = field(default_factory=dict)
@@ -99,7 +102,10 @@ class Runtime:
         return self.world.now
 
     def policy_for(self, task: TaskPlan) -> Policy:
-        """The policy deciding `task`: its own, if it names one, else the run's."""
+        """The policy deciding `task`: the one given for its node, else its
+        own if it names one, else the run's."""
+        if task.id in self.node_policies:
+            return self.node_policies[task.id]
         if task.policy is None:
             return self.policy
         if task.policy not in self.task_policies:

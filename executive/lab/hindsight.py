@@ -44,7 +44,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -58,7 +58,7 @@ from trees.runtime import Runtime
 
 if TYPE_CHECKING:
     from arbitration.store import ModelStore
-    from trees.plan import Plan, TaskPlan
+    from trees.plan import Plan
 
 ROWS_FILE, SUMMARY_FILE = "hindsight.jsonl", "hindsight.json"
 FALLBACK = "principled"  # decides what a plan did not see, and names the replays' runs
@@ -107,23 +107,12 @@ class PlanFollower(Policy):
                        take_back_after=deadline)  # fmt: skip
 
 
-class _FollowingRuntime(Runtime):
-    """A run's Runtime whose arbitrated tasks (those without a policy of
-    their own) are decided by their PlanFollower: `follow` turns a prepared
-    session's runtime into one (the tree holds the runtime it was set up
-    with, so the object stays and its class changes)."""
-
-    followers: dict[str, Policy]
-
-    def policy_for(self, task: TaskPlan) -> Policy:
-        if task.policy is None and task.id in self.followers:
-            return self.followers[task.id]
-        return super().policy_for(task)
-
-
-def follow(runtime: Runtime, followers: dict[str, Policy]) -> None:
-    runtime.__class__ = _FollowingRuntime
-    runtime.followers = followers  # type: ignore[attr-defined]
+def follow(runtime: Runtime, plan: Plan, make: Callable[[str], Policy]) -> None:
+    """Give each arbitrated task of the run without a policy of its own its
+    PlanFollower, `make(node id)` (Runtime.node_policies)."""
+    runtime.node_policies.update(
+        {t.id: make(t.id) for t in plan.tasks() if t.mode is None and t.policy is None}
+    )
 
 
 class ChoiceRecorder:
@@ -211,10 +200,8 @@ def _run_mission(
     with MissionSession.prepare(spec, store=store, observers=[recorder]) as session:
         if plan is not None:
             fallback = session.runtime.policy
-            follow(session.runtime, {
-                t.id: PlanFollower(t.id, m, plan, fallback, deadlines)
-                for t in session.plan.tasks() if t.mode is None
-            })  # fmt: skip
+            follow(session.runtime, session.plan,
+                   lambda node: PlanFollower(node, m, plan, fallback, deadlines))  # fmt: skip
         try:
             result = session.run()
         except RunCrashed as exc:

@@ -254,8 +254,8 @@ def take_backs(campaign: Campaign, plan, deadlines) -> list:
     spec = RunSpec(SQUARE, seed=campaign.seeds[0], operator=campaign.operator)
     with MissionSession.prepare(spec, observers=[recorder]) as session:
         fallback = session.runtime.policy
-        follow(session.runtime, {t.id: PlanFollower(t.id, 0, plan, fallback, deadlines)
-                                 for t in session.plan.tasks() if t.mode is None})  # fmt: skip
+        follow(session.runtime, session.plan,
+               lambda node: PlanFollower(node, 0, plan, fallback, deadlines))  # fmt: skip
         session.run()
     return [e for e in recorder.of(DecisionEvent) if e.decision.kind is DecisionKind.TAKE_BACK]
 
