@@ -34,7 +34,8 @@ from world.interface import WorldLike
 
 MARKS = {"INVALID": ("-", "dim"), "RUNNING": ("*", "bold yellow"), "SUCCESS": ("✓", "green"),
          "FAILURE": ("✕", "bold red")}  # fmt: skip
-LATEST = 6  # decisions and attempts shown
+LATEST = 6  # decisions and attempts shown (fewer where the terminal is short)
+SIDE_BY_SIDE = 120  # columns from which the tree stands beside the tables, not above them
 
 
 class PacedRunner(TreeRunner):
@@ -87,6 +88,8 @@ class WatchView:
         self._decisions: deque[DecisionEvent] = deque(maxlen=LATEST)
         self._attempts: deque[AttemptEvent] = deque(maxlen=LATEST)
         self._title = ""
+        self._operator = "the operator"
+        self._holders: dict[str, str] = {}  # task node -> who has it now
         self._t = 0.0
         self._end: str | None = None
         self._live: Live | None = None
@@ -100,6 +103,9 @@ class WatchView:
             elif isinstance(event, DecisionEvent):
                 self._decisions.append(event)
                 self._t = max(self._t, event.t)
+                line = event.to_json()
+                who = self._operator if line["choice"] == "operator" else "system"
+                self._holders[event.task.node] = who
             elif isinstance(event, AttemptEvent):
                 self._attempts.append(event)
                 self._t = max(self._t, event.t_end)
@@ -118,6 +124,7 @@ class WatchView:
         elif isinstance(event, EndEvent) and self._live is not None:
             self._live.refresh()
             self._live.stop()
+            self.console.print()  # the summary after it starts on a line of its own
 
     def flush(self) -> None:
         pass
@@ -128,6 +135,7 @@ class WatchView:
         for node in header.tree:
             self._children.setdefault(node["parent"], []).append(node)
         self._state = {node["id"]: "INVALID" for node in header.tree}
+        self._operator = header.operator
         self._title = (
             f"{header.mission}  seed {header.seed}  policy {header.policy}  "
             f"operator {header.operator}"
@@ -135,18 +143,33 @@ class WatchView:
 
     # -- the picture ----------------------------------------------------
     def render(self) -> RenderableType:
+        """The frame, fitted to the terminal: the tree beside the tables on a
+        wide one, above them on a narrow one, and on a short one as many of
+        the latest rows as leave every pane in view (one line a row)."""
         with self._lock:
             status = f"  {self._end}" if self._end else ""
             t = self._t if self._end or self.sim_clock is None else max(self._t, self.sim_clock())
             head = Text(f"{self._title}   sim {t:7.1f} s{status}", style="bold")
+            width, height = self.console.size
+            tree = self._tree()
+            wide = width >= SIDE_BY_SIDE
+            # a table is its title, its header and its rows; the legend a line
+            room = height - 1 - 1 - (0 if wide else len(tree.plain.splitlines())) - 4
+            rows = max(1, min(LATEST, room // 2))
+            tables = Group(self._decision_table(rows), self._attempt_table(rows))
+            legend = Text("(+N): N nodes folded inside; by: who performs the running task",
+                          style="dim")  # fmt: skip
+            if not wide:
+                return Group(head, tree, tables, legend)
             body = Table.grid(padding=(0, 3))
             body.add_column(no_wrap=True)
             body.add_column()
-            body.add_row(self._tree(), Group(self._decision_table(), self._attempt_table()))
-            return Group(head, body)
+            body.add_row(tree, tables)
+            return Group(head, body, legend)
 
     def _tree(self) -> Text:
         text = Text()
+        performer = self._performers()
 
         def visit(node: dict[str, Any], depth: int) -> None:
             state = self._state.get(node["id"], "INVALID")
@@ -156,7 +179,10 @@ class WatchView:
             more = f" (+{len(kids)})" if folded else ""
             text.append(f"{'  ' * depth}{node['name']} ")
             text.append(f"[{mark}]", style=style)
-            text.append(f"{more}\n", style="dim")
+            text.append(more, style="dim")
+            if state == "RUNNING" and node["id"] in performer:
+                text.append(f" by {performer[node['id']]}", style="cyan")
+            text.append("\n")
             if not folded:
                 for child in kids:
                     visit(child, depth + 1)
@@ -166,26 +192,39 @@ class WatchView:
         text.rstrip()
         return text
 
-    def _decision_table(self) -> Table:
+    def _performers(self) -> dict[str, str]:
+        """Who has each task now, by the last change of performer seen."""
+        return dict(self._holders)
+
+    def _decision_table(self, rows: int = LATEST) -> Table:
         table = Table(title="latest decisions", title_justify="left", box=None, padding=(0, 1))
         for column in ("t", "node", "choice", "initiator", "reason"):
-            table.add_column(column, justify="right" if column == "t" else "left")
-        for d in self._decisions:
+            table.add_column(column, justify="right" if column == "t" else "left",
+                             no_wrap=True, overflow="ellipsis")  # fmt: skip
+        for d in list(self._decisions)[-rows:]:
             line = d.to_json()
             table.add_row(
                 f"{d.t:.1f}",
-                d.task.node,
+                _short(d.task.node),
                 str(line["choice"]),
                 str(line["initiator"]),
                 str(line["reason"]),
             )
         return table
 
-    def _attempt_table(self) -> Table:
+    def _attempt_table(self, rows: int = LATEST) -> Table:
         table = Table(title="latest attempts", title_justify="left", box=None, padding=(0, 1))
         for column in ("t_end", "node", "by", "outcome", "detail"):
-            table.add_column(column, justify="right" if column == "t_end" else "left")
-        for a in self._attempts:
+            table.add_column(column, justify="right" if column == "t_end" else "left",
+                             no_wrap=True, overflow="ellipsis")  # fmt: skip
+        for a in list(self._attempts)[-rows:]:
             style = "" if a.outcome == "success" else "red"
-            table.add_row(f"{a.t_end:.1f}", a.task.node, a.by, Text(a.outcome, style), a.detail)
+            table.add_row(f"{a.t_end:.1f}", _short(a.task.node), a.by, Text(a.outcome, style),
+                          a.detail)  # fmt: skip
         return table
+
+
+def _short(node: str) -> str:
+    """A node id without the mission's root (`side[2]/dock_first`): the
+    column a narrow terminal can spare."""
+    return node.split("/", 1)[1] if "/" in node else node

@@ -69,7 +69,7 @@ def test_the_view_shows_tree_decisions_and_attempts():
     shown = console.export_text()
     assert f"sim {result.sim_time:7.1f} s  SUCCESS" in shown
     assert "square [✓]" in shown and "latest decisions" in shown and "latest attempts" in shown
-    assert "square/side[3]/move_on" in shown  # the last attempts are the latest ones
+    assert "side[3]/move_on" in shown  # the last attempts are the latest ones
 
 
 def test_watch_in_a_terminal(tmp_path):
@@ -104,3 +104,44 @@ def test_watch_in_a_terminal(tmp_path):
 def test_a_speed_without_watch_or_not_positive_is_bad_input(args, message):
     done = executive("run", SQUARE, *args)
     assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+class Midway:
+    """An observer that draws the view into an 80x24 console once, in the
+    middle of the run (a task running, decisions and attempts behind it)."""
+
+    def __init__(self, view: WatchView, at: float):
+        self.view, self.at, self.frame = view, at, None
+
+    def callback(self, event):
+        if self.frame is None and getattr(event, "t", -1.0) >= self.at:
+            small = Console(record=True, width=80, height=24, file=io.StringIO())
+            small.print(self.view.render())
+            self.frame = small.export_text()
+
+    def flush(self):
+        pass
+
+
+def test_at_80_by_24_every_pane_is_in_view_one_line_a_row():
+    view = WatchView(console=Console(width=80, height=24, file=io.StringIO()))
+    midway = Midway(view, at=400.0)
+    run_once(RunSpec(SQUARE), observers=[view, midway])
+    lines = midway.frame.rstrip("\n").splitlines()
+    assert len(lines) <= 24 and all(len(line) <= 80 for line in lines)
+    text = "\n".join(lines)
+    assert "latest decisions" in text and "latest attempts" in text  # nothing fell off
+    assert "(+N): N nodes folded inside" in text  # the (+9)s explained
+    # rows one line each: every attempt row starts with its time
+    at = lines.index(next(line for line in lines if "latest attempts" in line))
+    rows = [line for line in lines[at + 2 :] if line.strip() and not line.startswith("(+N)")]
+    assert rows and all(line.split()[0].replace(".", "").isdigit() for line in rows), rows
+    assert " by " in text  # who has the running task
+
+
+def test_piped_the_summary_starts_on_a_line_of_its_own(tmp_path):
+    done = executive("run", SQUARE, "--watch", "--log", tmp_path / "w.jsonl")
+    assert done.returncode == 0
+    before, _, _ = done.stdout.partition("mission square")
+    assert before.endswith("\n\n") or before.endswith("\n")
+    assert "\nmission square  seed" in done.stdout  # not glued to the frame's last line
