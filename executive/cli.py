@@ -160,21 +160,31 @@ def cmd_report(args: argparse.Namespace) -> int:
     from executive.outputs import check_output, starts_with
     from executive.report_html import write_report
 
+    trace = args.format == "trace"
+    if trace and args.store is not None:
+        raise BadInput("--store draws the page's learning curves: a trace has none")
     check_output(
-        args.out, "report", {"log": args.log, "store": args.store}, is_own_kind=starts_with(b"<!")
-    )
+        args.out, "trace" if trace else "report", {"log": args.log, "store": args.store},
+        is_own_kind=starts_with(b'{"traceEvents"' if trace else b"<!"),
+    )  # fmt: skip
     stages, log = _read_log_in_stages("executive report", args.log)
     size = _size(args.log)
     store = _open_store(args.store) if args.store is not None else None
     try:
         with stages.stage(f"writing {args.out}", size):
-            size = write_report(log, args.out, store, inspection.mission_prices(log))
+            if trace:
+                from executive.trace import write_trace
+
+                size = write_trace(log, args.out)
+            else:
+                size = write_report(log, args.out, store, inspection.mission_prices(log))
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     finally:
         if store is not None:
             store.close()
-    print(f"report of {len(log.events)} events written to {args.out} ({size / 1e6:.1f} MB)")
+    what = "trace" if trace else "report"
+    print(f"{what} of {len(log.events)} events written to {args.out} ({size / 1e6:.1f} MB)")
     return EXIT_OK
 
 
@@ -377,8 +387,12 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     )
     p = command("report", cmd_report, "one self-contained HTML page of a run, for a browser")
     p.add_argument("log", metavar="LOG")
-    p.add_argument("-o", "--out", required=True, metavar="FILE.html", help="the page to write")
+    p.add_argument("-o", "--out", required=True, metavar="FILE", help="the page or trace to write")
     p.add_argument("--store", metavar="PATH", help="a model store: the operator's learning curves")
+    p.add_argument(
+        "--format", choices=("html", "trace"), default="html",
+        help="html: the page (default); trace: a Chrome trace (chrome://tracing, Perfetto)",
+    )  # fmt: skip
     p = command(
         "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
     )
