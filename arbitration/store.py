@@ -1,75 +1,87 @@
-"""The model store: every recorded attempt and trial, on SQLite.
+"""The model store: every recorded attempt and trial, on SQLite or PostgreSQL.
 
 The store is where the models' data lives between missions (docs/model.md,
 "Updating the models"). It keeps each performer's part of each trial of a
-task (a `TrialRecord` of `arbitration.records`, with its task's parameters)
-and hands back what the models are built from: the system's attempts of an
-(agent, skill), of all its tasks or of one task context (the trials whose
-parameters agree with it, `arbitration.context`), an operator's history of
-an (agent, skill), and the first-trial prior of the other operators.
-`revision()` says when any of it changed.
+task (a `TrialRecord` of `arbitration.records`, with its task's parameters
+and the team the run was for) and hands back what the models are built
+from: the system's attempts of an (agent, skill), of all its tasks or of
+one task context (the trials whose parameters agree with it,
+`arbitration.context`), an operator's history of an (agent, skill), and the
+first-trial prior of the other operators. `revision()` says when any of it
+changed.
+
+One API, two backends, chosen by the location: a path (or `:memory:`) is an
+SQLite file (`arbitration.store_sqlite`, the default), a URL
+`postgresql://...` a PostgreSQL database (`arbitration.store_pg`, for many
+writers on many machines). The logic here (what is written together, the
+queries, the cache) is the same on both; the backend owns the connection,
+the transactions, the schema and its checks.
 
 Guarantees:
 
-- Every write is one transaction (`BEGIN IMMEDIATE` ... `COMMIT`, rolled back
-  on any exception, `KeyboardInterrupt` included), so a crash, a kill or a
-  Ctrl-C leaves the store as it was before the write or after it, never in
-  between. `record_trials` writes a task's segments together.
-- Files are in WAL mode with a busy timeout, so several processes can write
-  to one store at once without losing or corrupting rows.
-- The schema version is `PRAGMA user_version` (`SCHEMA_VERSION`). A store
-  of an older version is migrated when opened, in one transaction (version
-  1 had no task parameters: its trials keep none, so they belong to no
-  context; version 2 had no table of run ids). A store written by a newer
-  version, or a file that is not a store, is refused with a `ValueError` at
-  open, as is a path that cannot be written, a file that fails SQLite's
-  `quick_check` (cut off, overwritten) and one holding a row no model could
-  come from (a negative, infinite or text duration, a failure count or seq
-  its trial's attempts do not back, params no task has...): the message
-  names the path and the first bad row, its table and columns. So nothing
-  read later is sized by a number in the file.
-- A store holds only what its schema makes: a file with another table, a
-  view, a trigger or an index (or without one of its own, or with other
-  columns) is refused at open naming the object, and a write refuses a
-  schema changed since (a trigger added by another program). No SQL
-  function in a file's schema runs (`PRAGMA trusted_schema = OFF`).
+- Every write is one transaction (rolled back on any exception,
+  `KeyboardInterrupt` included), so a crash, a kill or a Ctrl-C leaves the
+  store as it was before the write or after it, never in between.
+  `record_trials` writes a task's segments together. On PostgreSQL a write
+  is retried whole after a serialization failure or a lost connection,
+  each trial with the id the client made for it (no retry duplicates one);
+  a database gone for the whole timeout raises `StoreUnavailable`.
+- SQLite files are in WAL mode with a busy timeout, so several processes
+  can write to one store at once without losing or corrupting rows.
+- The schema version is `SCHEMA_VERSION` (`PRAGMA user_version` of a file, a
+  `store_meta` row of a database). A store of an older version is migrated
+  when opened, in one transaction (version 1 had no task parameters: its
+  trials keep none, so they belong to no context; version 2 had no table
+  of run ids; version 3 no teams: its trials have none). A store written by
+  a newer version, or a file or database that is not a store, is refused
+  with a `ValueError` at open, as is a path that cannot be written, a file
+  that fails SQLite's `quick_check` (cut off, overwritten) and one holding a
+  row no model could come from (a negative, infinite or text duration, a
+  failure count or seq its trial's attempts do not back, params no task
+  has...): the message names the store and the first bad row, its table
+  and columns. So nothing read later is sized by a number in the store.
+- A store holds only what its schema makes: a file (or a database schema)
+  with another table, a view, a trigger or an index (or without one of its
+  own, or with other columns) is refused at open naming the object, and a
+  write refuses a schema changed since (a trigger added by another
+  program). No SQL function in a file's schema runs (`PRAGMA
+  trusted_schema = OFF`).
 - `record_trials_once` looks for a run-id prefix and records in one write
-  transaction: several first runs seeding one fresh store import its
-  calibration once.
+  transaction (on PostgreSQL under an advisory lock): several first runs
+  seeding one fresh store import its calibration once.
 - `new_run_id` hands out run ids in a write transaction: two runs on one
   store, in two processes at once, never get the same one.
 - Queries are parameterised; nothing from a record is ever formatted into SQL.
 
 `import_jsonl` / `export_jsonl` exchange calibration data in the JSON-lines
 format of `arbitration.calibration`; an import is one transaction, and
-imports nothing if any line is bad.
+imports nothing if any line is bad. `copy_store` copies one store into an
+empty other, of either backend (`executive store migrate`).
 """
 
 from __future__ import annotations
 
 import enum
-import functools
 import math
 import os
-import sqlite3
 import threading
-import time
+import uuid
 from collections.abc import Callable, Iterable, Iterator
-from contextlib import contextmanager, suppress
-from pathlib import Path
+from contextlib import contextmanager
 from typing import IO, Any, TypeVar, cast
 
 from arbitration import calibration, checks, context
 from arbitration.context import Params
-from arbitration.files import not_regular
 from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
+from arbitration.store_pg import PostgresDatabase, StoreUnavailable, is_url
+from arbitration.store_sqlite import SCHEMA_VERSION, SqliteDatabase
 from arbitration.system import Attempt, SystemModel
 
-SCHEMA_VERSION = 3
-APPLICATION_ID = 0x534C4154  # "SLAT": marks an SQLite file as a model store
-BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock
+__all__ = ["ALL", "SCHEMA_VERSION", "ModelStore", "StoreUnavailable", "copy_store", "is_url"]
+
+BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock, or for the server
 
 _T = TypeVar("_T")
 
@@ -85,321 +97,46 @@ ALL = _Everyone.ALL
 """`operator=ALL` selects the system's trials and every operator's."""
 
 
-_SCHEMA = (
-    """
-    CREATE TABLE trials (
-        id          INTEGER PRIMARY KEY,
-        run_id      TEXT    NOT NULL,
-        node        TEXT,
-        params      TEXT,   -- the task's parameters, arbitration.context's text; NULL: unknown
-        agent       TEXT    NOT NULL,
-        skill       TEXT    NOT NULL,
-        operator    TEXT,
-        completed   INTEGER NOT NULL CHECK (completed IN (0, 1)),
-        prediction  REAL    CHECK (prediction IS NULL OR prediction >= 0),
-        duration    REAL    NOT NULL CHECK (duration >= 0),
-        t_start     REAL    NOT NULL CHECK (t_start >= 0)
-    )
-    """,
-    """
-    CREATE TABLE attempts (
-        id              INTEGER PRIMARY KEY,
-        trial_id        INTEGER NOT NULL REFERENCES trials (id) ON DELETE CASCADE,
-        seq             INTEGER NOT NULL CHECK (seq >= 0),
-        failures_before INTEGER NOT NULL CHECK (failures_before >= 0),
-        outcome         TEXT    NOT NULL
-                        CHECK (outcome IN ('success', 'failure', 'catastrophic')),
-        duration        REAL    NOT NULL CHECK (duration >= 0),
-        t_start         REAL    NOT NULL CHECK (t_start >= 0),
-        UNIQUE (trial_id, seq)
-    )
-    """,
-    # system_attempts / human_history / first_trial_mean: by (agent, skill,
-    # operator) in insertion order; attempts by their trial via UNIQUE above.
-    "CREATE INDEX trials_by_skill ON trials (agent, skill, operator, id)",
-    "CREATE INDEX trials_by_operator ON trials (operator)",
-    "CREATE INDEX trials_by_run ON trials (run_id)",
-    # every run id handed out by new_run_id, so two runs never share one
-    "CREATE TABLE runs (run_id TEXT PRIMARY KEY)",
-)
-_TABLES = ("attempts", "trials")
-_MIGRATIONS: dict[int, tuple[str, ...]] = {
-    # version -> the statements that make it the next version
-    1: ("ALTER TABLE trials ADD COLUMN params TEXT",),
-    2: ("CREATE TABLE runs (run_id TEXT PRIMARY KEY)",),
-}
-# The first row no model could come from, per table: what the CHECK
-# constraints say, for a file written around them (or by another program).
-_IMPOSSIBLE_ROWS = (
-    (
-        "trials",
-        "SELECT id, duration, t_start, prediction, completed, typeof(operator),"
-        " typeof(node), typeof(params) FROM trials WHERE NOT ("
-        " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
-        " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
-        " AND (prediction IS NULL OR (typeof(prediction) IN ('real', 'integer')"
-        "  AND prediction >= 0 AND prediction < 1e308))"
-        " AND completed IN (0, 1) AND typeof(completed) = 'integer'"
-        " AND typeof(agent) = 'text' AND typeof(skill) = 'text' AND typeof(run_id) = 'text'"
-        " AND typeof(operator) IN ('text', 'null') AND typeof(node) IN ('text', 'null')"
-        " AND typeof(params) IN ('text', 'null'))"
-        " ORDER BY id LIMIT 1",
-    ),
-    (
-        "attempts",
-        "SELECT id, duration, t_start, failures_before, outcome FROM attempts WHERE NOT ("
-        " typeof(duration) IN ('real', 'integer') AND duration >= 0 AND duration < 1e308"
-        " AND typeof(t_start) IN ('real', 'integer') AND t_start >= 0 AND t_start < 1e308"
-        " AND typeof(failures_before) = 'integer' AND failures_before >= 0"
-        " AND outcome IN ('success', 'failure', 'catastrophic'))"
-        " ORDER BY id LIMIT 1",
-    ),
-    # A trial's attempts are its seq 0..n-1, each counting the failures
-    # before it (failures_before == seq, as TrialRecord says): so no stored
-    # count is larger than the rows that back it, and nothing the models
-    # build is sized by a number read from the file.
-    (
-        "attempts",
-        "SELECT a.id, a.seq, a.failures_before FROM attempts AS a WHERE NOT ("
-        " typeof(a.seq) = 'integer' AND a.failures_before = a.seq AND a.seq >= 0"
-        " AND a.seq < (SELECT COUNT(*) FROM attempts AS b WHERE b.trial_id = a.trial_id))"
-        " ORDER BY a.id LIMIT 1",
-    ),
-)
-
-
 class ModelStore:
-    """The persistent model store; `":memory:"` or a file path.
+    """The persistent model store: `":memory:"`, a file path, or a
+    `postgresql://` URL.
 
     One connection per store object (guarded by a lock, so threads may share
     it); open one store per process. Use as a context manager or `close()`.
     """
 
     def __init__(self, path: str | os.PathLike[str] = ":memory:", *, timeout: float = BUSY_TIMEOUT):
-        if isinstance(path, str) and path == ":memory:":
-            self.path = ":memory:"
+        if isinstance(path, str) and (path == ":memory:" or is_url(path)):
+            location = path
         else:
             if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
                 raise ValueError(f"the store path must be ':memory:' or a file path, got {path!r}")
-            self.path = os.fspath(path)
+            location = os.fspath(path)
         self.timeout = checks.positive_or_inf(timeout, "timeout")
         if math.isinf(self.timeout):
             raise ValueError("timeout must be finite")
         self._lock = threading.RLock()
-        self._conn: sqlite3.Connection | None = None
         self._writes = 0
         # What the models read, kept in memory and appended to by this
         # store's own writes; dropped whenever another connection commits.
         self._cache: dict[tuple[str, ...], Any] = {}
         self._cache_version: int | None = None
         self._one_state = 0  # inside `one_state`: the version was asked at its start
-        self._pid = os.getpid()  # SQLite: a connection must not be used across fork()
-        self._schema_version: int | None = None  # the file's, when its schema was checked
-        if self.path != ":memory:":
-            _check_path(Path(self.path))
-        try:
-            conn = sqlite3.connect(
-                self.path, timeout=self.timeout, isolation_level=None, check_same_thread=False
-            )
-        except sqlite3.Error as e:
-            raise ValueError(f"{self.path}: cannot open the model store: {e}") from None
-        try:
-            self._open(conn)
-        except UnicodeDecodeError:  # SQLite's message quotes damaged schema bytes
-            conn.close()
-            raise ValueError(f"{self.path}: damaged model store (its schema is garbled)") from None
-        except ValueError:
-            conn.close()
-            raise
-        except sqlite3.DatabaseError as e:
-            conn.close()
-            if "not a database" in str(e) or "malformed" in str(e):
-                raise ValueError(
-                    f"{self.path}: not a model store (not an SQLite database)"
-                ) from None
-            raise ValueError(f"{self.path}: cannot open the model store: {e}") from None
-        except BaseException:
-            conn.close()
-            raise
-        self._conn = conn
-
-    # ----------------------------------------------------------------- opening
-
-    def _open(self, conn: sqlite3.Connection) -> None:
-        conn.execute("PRAGMA foreign_keys = ON")
-        # No SQL function runs from the file's schema (a generated column, a
-        # CHECK, an index expression a foreign program put there).
-        conn.execute("PRAGMA trusted_schema = OFF")
-        # Refuse foreign files before touching them. One read transaction, so
-        # the version, the id and the tables are of one moment even while
-        # another process is creating the same store.
-        self._retry_busy(lambda: conn.execute("BEGIN"))
-        try:
-            if self._check_header(conn) and self.path != ":memory:":
-                self._check_rows(conn)
-        finally:
-            _rollback(conn)
-        if self.path != ":memory:":
-            mode = self._retry_busy(lambda: conn.execute("PRAGMA journal_mode = WAL").fetchone()[0])
-            if str(mode).lower() != "wal":
-                raise ValueError(f"{self.path}: cannot put the store in WAL mode (got {mode!r})")
-            conn.execute("PRAGMA synchronous = FULL")
-        # BEGIN IMMEDIATE also proves the file is writable now, not mid-mission.
-        self._retry_busy(lambda: conn.execute("BEGIN IMMEDIATE"))
-        try:
-            version = self._check_header(conn)
-            if version == 0:
-                for statement in _SCHEMA:
-                    conn.execute(statement)
-                conn.execute(f"PRAGMA application_id = {APPLICATION_ID:d}")
-                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION:d}")
-            for old in range(version or SCHEMA_VERSION, SCHEMA_VERSION):
-                for statement in _MIGRATIONS[old]:
-                    conn.execute(statement)
-                conn.execute(f"PRAGMA user_version = {old + 1:d}")
-            self._check_schema(conn)
-            conn.execute("COMMIT")
-        except BaseException:
-            _rollback(conn)
-            raise
-
-    def _check_header(self, conn: sqlite3.Connection) -> int:
-        """The file's schema version; 0 for an empty database. Refuses
-        anything that is not a store of a version this code reads or
-        migrates."""
-        version = conn.execute("PRAGMA user_version").fetchone()[0]
-        app = conn.execute("PRAGMA application_id").fetchone()[0]
-        objects = conn.execute("SELECT type, name FROM sqlite_master ORDER BY name").fetchall()
-        names = [name for _, name in objects if not name.startswith("sqlite_")]
-        if version == 0 and app == 0 and not objects:
-            return 0
-        if app != APPLICATION_ID:
-            listed = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
-            raise ValueError(
-                f"{self.path}: not a model store (an SQLite database of something else"
-                + (f", with {listed}" if names else "")
-                + ")"
-            )
-        if version > SCHEMA_VERSION:
-            raise ValueError(
-                f"{self.path}: the store has schema version {version}, newer than this code "
-                f"reads ({SCHEMA_VERSION}); use a newer version of the code"
-            )
-        if version not in _MIGRATIONS and version != SCHEMA_VERSION:
-            raise ValueError(
-                f"{self.path}: the store has unknown schema version {version} "
-                f"(this code reads {SCHEMA_VERSION})"
-            )
-        self._check_objects(objects)
-        missing = [t for t in _TABLES if t not in names]
-        if missing:
-            raise ValueError(
-                f"{self.path}: damaged model store: missing table(s) {', '.join(missing)}"
-            )
-        if version == SCHEMA_VERSION:
-            self._check_schema(conn)
-        return version
-
-    def _check_objects(self, objects: Iterable[tuple[str, str]]) -> None:
-        """Refuse a file holding a (type, name) the schema does not make: a
-        trigger would run on our writes (one deleted every trial but one on
-        the first insert), a view or table is not ours to read."""
-        made = _made_objects()
-        for kind, name in objects:
-            if made.get(name, (None,))[0] != kind:
-                raise ValueError(
-                    f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
-                    "does not make (a store holds its own tables and indexes only: no "
-                    "triggers, no views)"
-                )
-
-    def _check_schema(self, conn: sqlite3.Connection) -> None:
-        """Refuse a store of this version that holds an object the schema
-        does not make, lacks one it makes, or whose table has other columns
-        than the schema's (a table made by another program under our name):
-        every query after the open may then rely on them. Remembers the
-        file's schema version, so a write finds a schema changed since."""
-        objects = conn.execute("SELECT type, name FROM sqlite_master").fetchall()
-        self._check_objects(objects)
-        present = {name for _, name in objects}
-        for name, (kind, columns) in _made_objects().items():
-            if name not in present:
-                raise ValueError(f"{self.path}: damaged model store: missing {kind} {name!r}")
-            if kind == "table" and _columns(conn, name) != columns:
-                raise ValueError(
-                    f"{self.path}: damaged model store: table {name!r} has columns "
-                    f"{', '.join(c[0] for c in _columns(conn, name))}, not the store's "
-                    f"{', '.join(c[0] for c in columns)}"
-                )
-        self._schema_version = conn.execute("PRAGMA schema_version").fetchone()[0]
-
-    def _check_rows(self, conn: sqlite3.Connection) -> None:
-        """Refuse a damaged file: the first row of each table that breaks
-        what the schema's CHECKs say (named, so it can be mended), then
-        SQLite's quick check of the whole file."""
-        for table, query in _IMPOSSIBLE_ROWS:
-            try:
-                cursor = conn.execute(query)
-                row = cursor.fetchone()
-            except sqlite3.DatabaseError:
-                break  # the file itself is damaged: the quick check says how
-            if row is not None:
-                names = [d[0] for d in cursor.description]
-                values = ", ".join(f"{n}={v!r}" for n, v in zip(names[1:], row[1:], strict=True))
-                raise ValueError(
-                    f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
-                    f"({values})"
-                )
-        self._check_params(conn)
-        try:
-            problems = [r[0] for r in conn.execute("PRAGMA quick_check(1)").fetchall()]
-        except sqlite3.DatabaseError as exc:
-            problems = [str(exc)]
-        if problems != ["ok"]:
-            raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
-
-    def _check_params(self, conn: sqlite3.Connection) -> None:
-        """Refuse, at open, the first trial whose params text is no task's
-        parameters: found mid-run it would end a mission. Each distinct
-        text is parsed once (a store holds a few contexts many times)."""
-        try:
-            rows = conn.execute(
-                "SELECT MIN(id), params FROM trials WHERE params IS NOT NULL"
-                " GROUP BY params ORDER BY MIN(id)"
-            ).fetchall()
-        except sqlite3.DatabaseError:
-            return  # the file itself is damaged: the quick check says how
-        for trial_id, text in rows:
-            try:
-                context.from_text(text)
-            except ValueError as e:
-                shown = text if len(text) <= 60 else text[:60] + "..."
-                raise ValueError(
-                    f"{self.path}: damaged model store: trials row {trial_id} is impossible "
-                    f"(params={shown!r}: {e})"
-                ) from None
-
-    def _retry_busy(self, action: Callable[[], _T]) -> _T:
-        # Changing the journal mode can report SQLITE_BUSY without waiting
-        # on the busy handler when another process is opening the file too.
-        deadline = time.monotonic() + self.timeout
-        while True:
-            try:
-                return action()
-            except sqlite3.OperationalError as e:
-                if "locked" not in str(e) and "busy" not in str(e):
-                    raise
-                if time.monotonic() > deadline:
-                    raise ValueError(
-                        f"{self.path}: the store stayed locked for {self.timeout} s"
-                    ) from None
-                time.sleep(0.01)
+        self._pid = os.getpid()  # a connection must not be used across fork()
+        self._db: SqliteDatabase | PostgresDatabase | None
+        self._db = None
+        if is_url(location):
+            self._db = PostgresDatabase(location, self.timeout)
+        else:
+            self._db = SqliteDatabase(location, self.timeout)
+        self.path = self._db.location  # what messages name (a URL without its password)
+        self.backend = self._db.kind  # "sqlite" or "postgresql"
 
     def close(self) -> None:
         with self._lock:
-            if self._conn is not None:
-                self._conn.close()
-                self._conn = None
+            if self._db is not None:
+                self._db.close()
+                self._db = None
 
     def __enter__(self) -> ModelStore:
         return self
@@ -408,72 +145,52 @@ class ModelStore:
         self.close()
 
     def __repr__(self) -> str:
-        state = "" if self._conn is not None else ", closed"
+        state = "" if self._db is not None else ", closed"
         return f"ModelStore({self.path!r}{state})"
 
-    def _connection(self) -> sqlite3.Connection:
-        if self._conn is None:
+    def _database(self) -> SqliteDatabase | PostgresDatabase:
+        if self._db is None:
             raise ValueError(f"the model store {self.path!r} is closed")
         if os.getpid() != self._pid:
             raise RuntimeError(
                 f"the model store {self.path!r} was opened in another process: a forked "
-                "process opens its own (SQLite's connections must not cross fork())"
+                "process opens its own (a connection must not cross fork())"
             )
-        return self._conn
+        return self._db
 
-    @contextmanager
-    def _writing(self) -> Iterator[sqlite3.Connection]:
-        """One write transaction; rolled back on any exception (Ctrl-C too)."""
+    @property
+    def _conn(self) -> Any:
+        """The backend's raw connection (for tests and tools that look in)."""
+        return self._database().connection()
+
+    def _write(self, body: Callable[[Any], _T]) -> _T:
+        """`body(conn)` in one write transaction; on PostgreSQL perhaps run
+        more than once (a retry), so it must be safe to run again."""
         with self._lock:
-            conn = self._connection()
-            conn.execute("BEGIN IMMEDIATE")
-            try:
-                # Another program may have changed the schema since the open
-                # (a trigger added): write only through the store's own.
-                if conn.execute("PRAGMA schema_version").fetchone()[0] != self._schema_version:
-                    self._check_schema(conn)
-                yield conn
-                conn.execute("COMMIT")
-            except sqlite3.DatabaseError as e:
-                _rollback(conn)
-                raise self._damaged(e) from None
-            except BaseException:
-                _rollback(conn)
-                raise
+            return self._database().write(body)
 
-    @contextmanager
-    def _reading(self) -> Iterator[sqlite3.Connection]:
-        """One read transaction: every query inside sees the same snapshot."""
+    def _read(self, body: Callable[[Any], _T]) -> _T:
+        """`body(conn)` in one read transaction: every query sees one snapshot."""
         with self._lock:
-            conn = self._connection()
-            conn.execute("BEGIN")
-            try:
-                yield conn
-            except sqlite3.DatabaseError as e:
-                raise self._damaged(e) from None
-            finally:
-                _rollback(conn)
-
-    def _damaged(self, error: sqlite3.DatabaseError) -> Exception:
-        """A damaged file found by a read or write after the open checks
-        (pages they did not reach) as a ValueError naming the store; other
-        database errors (a lock held too long) as they are."""
-        text = str(error)
-        if any(sign in text for sign in ("malformed", "corrupt", "not a database", "decode")):
-            return ValueError(f"{self.path}: damaged model store: {text}")
-        return error
+            return self._database().read(body)
 
     # ----------------------------------------------------------------- writing
 
-    def record_trials(self, records: Iterable[TrialRecord]) -> int:
+    def record_trials(self, records: Iterable[TrialRecord], *, team: str | None = None) -> int:
         """Record trials in ONE transaction (a task's segments land together
-        or not at all). Returns how many were recorded."""
+        or not at all), each with the `team` the run was for (None: none
+        said). Returns how many were recorded."""
         records = _records(records)
+        team = _team(team)
         if not records:
             return 0
-        with self._writing() as conn:
-            for record in records:
-                self._insert_trial(conn, record)
+        uids = [uuid.uuid4().hex for _ in records]  # made once: a retry sends the same
+
+        def write(conn: Any) -> None:
+            for record, uid in zip(records, uids, strict=True):
+                self._insert_trial(conn, record, uid, team)
+
+        self._write(write)
         self._writes += 1
         self._append_to_cache(records)
         return len(records)
@@ -488,15 +205,20 @@ class ModelStore:
         prefix = checks.name(run_id_prefix, "run_id_prefix")
         if not records:
             return 0
-        with self._writing() as conn:
+        uids = [uuid.uuid4().hex for _ in records]
+
+        def write(conn: Any) -> bool:
             there = conn.execute(
-                "SELECT 1 FROM trials WHERE substr(run_id, 1, ?) = ? LIMIT 1",
-                (len(prefix), prefix),
+                "SELECT 1 FROM trials WHERE substr(run_id, 1, length(CAST(? AS TEXT))) = ?"
+                " LIMIT 1",
+                (prefix, prefix),
             ).fetchone()
             if there is None:
-                for record in records:
-                    self._insert_trial(conn, record)
-        if there is not None:
+                for record, uid in zip(records, uids, strict=True):
+                    self._insert_trial(conn, record, uid, None)
+            return there is None
+
+        if not self._write(write):
             return 0
         self._writes += 1
         self._append_to_cache(records)
@@ -507,7 +229,7 @@ class ModelStore:
         the runs known (those whose id starts with `not_counting` aside), or
         the next free k. Taken in one write transaction and kept, so runs in
         other processes on the same file get other ids."""
-        with self._writing() as conn:
+        def write(conn: Any) -> str:
             known = {
                 r[0]
                 for r in conn.execute("SELECT run_id FROM runs UNION SELECT run_id FROM trials")
@@ -516,7 +238,9 @@ class ModelStore:
             while f"{name}#{k}" in known:
                 k += 1
             conn.execute("INSERT INTO runs (run_id) VALUES (?)", (f"{name}#{k}",))
-        return f"{name}#{k}"
+            return f"{name}#{k}"
+
+        return self._write(write)
 
     def record_trial(self, record: TrialRecord) -> None:
         self.record_trials([record])
@@ -533,10 +257,10 @@ class ModelStore:
         """
         return self.record_trials(calibration.read_trials(source, run_id_prefix))
 
-    def _insert_trial(self, conn: sqlite3.Connection, record: TrialRecord) -> int:
-        cursor = conn.execute(
-            "INSERT INTO trials (run_id, node, params, agent, skill, operator, completed,"
-            " prediction, duration, t_start) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    def _insert_trial(self, conn: Any, record: TrialRecord, uid: str, team: str | None) -> int:
+        trial_id = self._database().insert_trial(
+            conn,
+            uid,
             (
                 record.run_id,
                 record.node,
@@ -548,20 +272,16 @@ class ModelStore:
                 record.prediction,
                 record.duration,
                 record.t_start,
+                team,
             ),
         )
-        trial_id = cursor.lastrowid
-        assert trial_id is not None  # every INSERT into a rowid table sets it
         for seq, attempt in enumerate(record.attempts):
             self._insert_attempt(conn, trial_id, seq, attempt)
         return trial_id
 
-    def _insert_attempt(
-        self, conn: sqlite3.Connection, trial_id: int, seq: int, attempt: AttemptRecord
-    ) -> None:
-        conn.execute(
-            "INSERT INTO attempts (trial_id, seq, failures_before, outcome, duration, t_start)"
-            " VALUES (?, ?, ?, ?, ?, ?)",
+    def _insert_attempt(self, conn: Any, trial_id: int, seq: int, attempt: AttemptRecord) -> None:
+        self._database().insert_attempt(
+            conn,
             (
                 trial_id,
                 seq,
@@ -579,15 +299,18 @@ class ModelStore:
         holds the calibration data)."""
         copy = ModelStore(":memory:", timeout=self.timeout)
         with self._lock:
-            conn = self._connection()
-            conn.backup(copy._connection())
+            db = self._database()
+            if not isinstance(db, SqliteDatabase):  # a server's store: its rows
+                copy_store(self, copy)
+                return copy
+            target = copy._database()
+            assert isinstance(target, SqliteDatabase)
+            db.backup_into(target)
             # What this store has read holds for the copy too (the values are
             # immutable), as long as nobody else wrote in between.
-            if conn.execute("PRAGMA data_version").fetchone()[0] == self._cache_version:
+            if db.data_version() == self._cache_version:
                 copy._cache = dict(self._cache)
-                copy._cache_version = copy._connection().execute(
-                    "PRAGMA data_version"
-                ).fetchone()[0]
+                copy._cache_version = target.data_version()
         return copy
 
     def warm(self, contexts: Iterable[tuple[str, str, Params]] = ()) -> None:
@@ -632,7 +355,7 @@ class ModelStore:
                 self._one_state -= 1
 
     def _drop_cache_if_written_elsewhere(self) -> None:
-        version = self._connection().execute("PRAGMA data_version").fetchone()[0]
+        version = self._database().data_version()
         if version != self._cache_version:
             self._cache.clear()
             self._cache_version = version
@@ -734,7 +457,7 @@ class ModelStore:
         return self._cached(("system", agent, skill), lambda: self._system(agent, skill))
 
     def _system(self, agent: str, skill: str) -> tuple[tuple[Params | None, Attempt], ...]:
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT t.params, a.failures_before, a.outcome, a.duration FROM attempts AS a"
                 " JOIN trials AS t ON a.trial_id = t.id"
@@ -742,6 +465,9 @@ class ModelStore:
                 " ORDER BY t.id, a.seq",
                 (agent, skill),
             ).fetchall()
+            return rows
+
+        rows = self._read(read)
         parsed = _ParsedParams()
         return tuple((parsed(text), Attempt.from_outcome(*row)) for text, *row in rows)
 
@@ -788,7 +514,7 @@ class ModelStore:
         return self._cached(key, lambda: self._human(operator, agent, skill))
 
     def _human(self, operator: str, agent: str, skill: str) -> HumanHistory:
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             trials = conn.execute(
                 "SELECT t.duration, t.prediction, t.completed, t.run_id, t.node,"
                 " (SELECT COUNT(*) FROM attempts AS a"
@@ -804,6 +530,9 @@ class ModelStore:
                 " ORDER BY t.id, a.seq",
                 (agent, skill, operator),
             ).fetchall()
+            return trials, attempts
+
+        trials, attempts = self._read(read)
         return HumanHistory(
             trials=tuple(
                 HumanTrial(d, p, bool(c), task_key(run, node), repairs)
@@ -826,15 +555,19 @@ class ModelStore:
         return self._cached(key, lambda: self._first_trial_mean(agent, skill, excluding))
 
     def _first_trial_mean(self, agent: str, skill: str, excluding: str | None) -> float | None:
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT duration FROM trials WHERE id IN ("
                 " SELECT MIN(id) FROM trials"
-                " WHERE agent = ? AND skill = ? AND operator IS NOT NULL AND operator IS NOT ?"
+                " WHERE agent = ? AND skill = ? AND operator IS NOT NULL"
+                " AND operator IS DISTINCT FROM CAST(? AS TEXT)"
                 " AND completed = 1 GROUP BY operator)"
                 " ORDER BY id",
                 (agent, skill, excluding),
             ).fetchall()
+            return rows
+
+        rows = self._read(read)
         if not rows:
             return None
         return math.fsum(r[0] for r in rows) / len(rows)
@@ -861,7 +594,7 @@ class ModelStore:
                 params.append(checks.name(value, column))
                 where.append(f"t.{column} = ?")  # column names are ours, values are parameters
         condition = (" WHERE " + " AND ".join(where)) if where else ""
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             trial_rows = conn.execute(
                 "SELECT t.id, t.run_id, t.node, t.params, t.agent, t.skill, t.operator,"
                 " t.completed, t.prediction, t.duration FROM trials AS t"
@@ -876,6 +609,9 @@ class ModelStore:
                 + " ORDER BY a.trial_id, a.seq",
                 params,
             ).fetchall()
+            return trial_rows, attempt_rows
+
+        trial_rows, attempt_rows = self._read(read)
         with self._rows_of_records():
             return self._records_of(trial_rows, attempt_rows)
 
@@ -916,34 +652,46 @@ class ModelStore:
 
     def operators(self) -> list[str]:
         """Every operator with a recorded trial, sorted."""
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT DISTINCT operator FROM trials WHERE operator IS NOT NULL ORDER BY operator"
             ).fetchall()
+            return rows
+
+        rows = self._read(read)
         return [r[0] for r in rows]
 
     def skills(self) -> list[tuple[str, str]]:
         """Every (agent, skill) with a recorded trial, by anyone, sorted."""
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT DISTINCT agent, skill FROM trials ORDER BY agent, skill"
             ).fetchall()
+            return rows
+
+        rows = self._read(read)
         return [(a, s) for a, s in rows]
 
     def runs(self) -> list[str]:
         """Every run id, in the order runs were first recorded (to check
         whether a run or a calibration file is already in the store)."""
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT run_id FROM trials GROUP BY run_id ORDER BY MIN(id)"
             ).fetchall()
+            return rows
+
+        rows = self._read(read)
         return [r[0] for r in rows]
 
     def counts(self) -> dict[str, int]:
         """{"trials": ..., "attempts": ...}."""
-        with self._reading() as conn:
+        def read(conn: Any) -> Any:
             trials = conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
             attempts = conn.execute("SELECT COUNT(*) FROM attempts").fetchone()[0]
+            return trials, attempts
+
+        trials, attempts = self._read(read)
         return {"trials": trials, "attempts": attempts}
 
     def revision(self) -> tuple[int, int]:
@@ -952,23 +700,112 @@ class ModelStore:
         built from the store until the token changes (building a system
         model from thousands of attempts takes milliseconds)."""
         with self._lock:
-            conn = self._connection()
             # data_version changes on other connections' commits only.
-            return (self._writes, conn.execute("PRAGMA data_version").fetchone()[0])
+            return (self._writes, self._database().data_version())
 
     def integrity_check(self) -> str:
-        """SQLite's `PRAGMA integrity_check` plus the foreign-key check:
-        "ok" for an intact store, otherwise the problems found."""
+        """The backend's check of the whole store: SQLite's `PRAGMA
+        integrity_check` and foreign-key check, or the open's checks again
+        on PostgreSQL. "ok" for an intact store, otherwise the problems."""
         with self._lock:
-            conn = self._connection()
-            problems = [r[0] for r in conn.execute("PRAGMA integrity_check").fetchall()]
-            if problems == ["ok"]:
-                problems = []
-            problems += [f"foreign key: {r}" for r in conn.execute("PRAGMA foreign_key_check")]
-        return "\n".join(problems) if problems else "ok"
+            return self._database().integrity_check()
+
+    # ----------------------------------------------------------------- teams
+
+    def teams(self, operator: str | None = None) -> list[tuple[str | None, int, int]]:
+        """(team, trials, completed trials) of `operator` (or of everyone),
+        by team, sorted (no team, None, first): which teams an operator's
+        history was made for. Learning is shared across teams: the models
+        read every trial whatever its team."""
+        if operator is not None:
+            checks.name(operator, "operator")
+
+        def read(conn: Any) -> Any:
+            return conn.execute(
+                "SELECT team, COUNT(*), SUM(completed) FROM trials"
+                " WHERE operator IS NOT NULL AND (CAST(? AS TEXT) IS NULL OR operator = ?)"
+                " GROUP BY team ORDER BY team IS NOT NULL, team",
+                (operator, operator),
+            ).fetchall()
+
+        return [(team, int(n), int(done or 0)) for team, n, done in self._read(read)]
+
+    def team_history(self, operator: str) -> list[tuple[str | None, str, str, float, bool]]:
+        """One operator's trials in the order recorded: (team, agent, skill,
+        duration, completed)."""
+        checks.name(operator, "operator")
+
+        def read(conn: Any) -> Any:
+            return conn.execute(
+                "SELECT team, agent, skill, duration, completed FROM trials"
+                " WHERE operator = ? ORDER BY id",
+                (operator,),
+            ).fetchall()
+
+        return [(t, a, s, d, bool(c)) for t, a, s, d, c in self._read(read)]
+
+    # ----------------------------------------------------------------- copying
+
+    def dump(self) -> tuple[list[tuple[TrialRecord, str | None]], list[str]]:
+        """Everything the store holds, in its order: every trial with its
+        team, and the run ids handed out (`copy_store`)."""
+
+        def read(conn: Any) -> Any:
+            trial_rows = conn.execute(
+                "SELECT t.id, t.run_id, t.node, t.params, t.agent, t.skill, t.operator,"
+                " t.completed, t.prediction, t.duration FROM trials AS t ORDER BY t.id"
+            ).fetchall()
+            attempt_rows = conn.execute(
+                "SELECT a.trial_id, a.failures_before, a.outcome, a.duration, a.t_start"
+                " FROM attempts AS a ORDER BY a.trial_id, a.seq"
+            ).fetchall()
+            teams = conn.execute("SELECT team FROM trials ORDER BY id").fetchall()
+            runs = conn.execute("SELECT run_id FROM runs ORDER BY run_id").fetchall()
+            return trial_rows, attempt_rows, teams, runs
+
+        trial_rows, attempt_rows, teams, runs = self._read(read)
+        with self._rows_of_records():
+            records = self._records_of(trial_rows, attempt_rows)
+        return [(r, t[0]) for r, t in zip(records, teams, strict=True)], [r[0] for r in runs]
+
+    def load(self, trials: list[tuple[TrialRecord, str | None]], runs: list[str]) -> None:
+        """Record a `dump` into this store, empty, in ONE transaction."""
+        uids = [uuid.uuid4().hex for _ in trials]
+
+        def write(conn: Any) -> None:
+            there = conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+            there += conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            if there:
+                raise ValueError(
+                    f"{self.path}: the store is not empty: copy only into an empty one"
+                )
+            for (record, team), uid in zip(trials, uids, strict=True):
+                self._insert_trial(conn, record, uid, team)
+            for run_id in runs:
+                conn.execute("INSERT INTO runs (run_id) VALUES (?)", (run_id,))
+
+        self._write(write)
+        self._writes += 1
+        self._cache.clear()
+
 
 
 # --------------------------------------------------------------------- helpers
+
+
+def copy_store(source: ModelStore, target: ModelStore) -> dict[str, int]:
+    """Copy every trial (its attempts and team) and run id of `source` into
+    `target`, which must be empty, in order, in one write transaction; then
+    check the counts agree. Returns the target's counts (with "runs")."""
+    trials, runs = source.dump()
+    target.load(trials, runs)
+    want = {**source.counts(), "runs": len(runs)}
+    got = {**target.counts(), "runs": len(target.dump()[1])}
+    if want != got:
+        raise ValueError(
+            f"{target.path}: the copy holds {got}, not the {want} of {source.path}"
+        )
+    return got
 
 
 class _ParsedParams:
@@ -987,31 +824,6 @@ class _ParsedParams:
         return params
 
 
-@functools.cache
-def _made_objects() -> dict[str, tuple[str, tuple[tuple[Any, ...], ...]]]:
-    """Every object `_SCHEMA` makes, SQLite's own indexes of its keys too:
-    name -> (type, a table's columns). Read off an in-memory store made
-    with it, so the schema is the one place that says what a store holds."""
-    conn = sqlite3.connect(":memory:")
-    try:
-        for statement in _SCHEMA:
-            conn.execute(statement)
-        return {
-            name: (kind, _columns(conn, name) if kind == "table" else ())
-            for kind, name in conn.execute("SELECT type, name FROM sqlite_master")
-        }
-    finally:
-        conn.close()
-
-
-def _columns(conn: sqlite3.Connection, table: str) -> tuple[tuple[Any, ...], ...]:
-    """A table's columns, hidden and generated ones too: (name, declared
-    type, not null, default, primary key, hidden), by name (a migration's
-    ALTER TABLE adds its column last)."""
-    rows = conn.execute("SELECT * FROM pragma_table_xinfo(?)", (table,)).fetchall()
-    return tuple(sorted(tuple(r[1:]) for r in rows))
-
-
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     if isinstance(records, TrialRecord):
         raise ValueError("record_trials takes a list of TrialRecord; use record_trial for one")
@@ -1025,25 +837,7 @@ def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     return items
 
 
-def _rollback(conn: sqlite3.Connection) -> None:
-    if conn.in_transaction:
-        # The original error matters more; SQLite rolls back on close anyway.
-        with suppress(sqlite3.Error):
-            conn.execute("ROLLBACK")
-
-
-def _check_path(path: Path) -> None:
-    """Refuse, at open, a path the store could not be written at."""
-    kind = not_regular(path)
-    if kind:  # a FIFO would block SQLite's open, a device be written to
-        raise ValueError(f"{path}: {kind}, not a store file")
-    parent = path.parent
-    if not parent.exists():
-        raise ValueError(f"{path}: the directory {parent} does not exist")
-    if not parent.is_dir():
-        raise ValueError(f"{path}: {parent} is not a directory")
-    # WAL mode needs the directory writable too (the -wal and -shm files).
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{path}: the directory {parent} is not writable")
-    if path.exists() and not os.access(path, os.R_OK | os.W_OK):
-        raise ValueError(f"{path}: the file is not readable and writable")
+def _team(team: object) -> str | None:
+    if team is None:
+        return None
+    return checks.name(team, "team")

@@ -19,7 +19,7 @@
         `seed_trials()` once (`record_trials_once`), as a first run imports
         its calibration. Prints how many trials it recorded.
 
-    python store_worker.py hang STORE MARKER
+    python store_worker.py hang STORE MARKER    (STORE: a file or a PostgreSQL URL)
         Records `committed_tasks()`, then starts the transaction of
         `victim_task()` with ModelStore._insert_attempt patched so that, after
         the victim's first trial and some attempts of its second trial are
@@ -194,7 +194,8 @@ def _hang(path: str, marker: str) -> None:
     store = ModelStore(path)
     for task in committed_tasks():
         store.record_trials(task)
-    store._conn.execute("PRAGMA cache_size = 1")  # spill uncommitted pages to the WAL file
+    if store.backend == "sqlite":
+        store._conn.execute("PRAGMA cache_size = 1")  # spill uncommitted pages to the WAL file
     original = ModelStore._insert_attempt
     inserted = []
 
@@ -210,7 +211,7 @@ def _hang(path: str, marker: str) -> None:
 
     ModelStore._insert_attempt = insert_then_hang
     wal = Path(path + "-wal")
-    wal_before = wal.stat().st_size if wal.exists() else 0
+    wal_before = wal.stat().st_size if store.backend == "sqlite" and wal.exists() else 0
     try:
         store.record_trials(victim_task())
     except KeyboardInterrupt:

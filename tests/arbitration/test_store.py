@@ -1,7 +1,8 @@
 """The model store (arbitration/store.py): round trips, calibration data in
-and out, bad input, and real processes on a real file (concurrent writers, a
-writer's commit seen by another, a writer killed or interrupted in the
-middle of a transaction)."""
+and out, bad input, and real processes on a real file and a real
+PostgreSQL database (concurrent writers, a writer's commit seen by another,
+a writer killed or interrupted in the middle of a transaction). Tests that
+take `store`, `locate` or `backend` run on both backends (tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -34,9 +35,12 @@ WORKER = Path(store_worker.__file__).resolve()
 DOCK = ("manipulator", "manipulator.dock")
 
 
-@pytest.fixture(params=["memory", "file"])
+@pytest.fixture(params=["memory", "file", "postgresql"])
 def store(request, tmp_path):
-    path = ":memory:" if request.param == "memory" else tmp_path / "store.db"
+    if request.param == "postgresql":
+        path = request.getfixturevalue("pg_cluster").new_database()
+    else:
+        path = ":memory:" if request.param == "memory" else tmp_path / "store.db"
     with ModelStore(path) as s:
         yield s
 
@@ -323,8 +327,8 @@ def test_trials_come_back_as_equal_records_with_filters(store):
     assert store.trials("bob", agent="manipulator") == []
 
 
-def test_file_store_keeps_its_data_when_reopened(tmp_path):
-    path = tmp_path / "models.db"
+def test_a_store_keeps_its_data_when_reopened(locate, backend):
+    path = locate("models.db")
     records = [
         trial(["failure", "success"], [9.0, 11.0]),
         trial(["success"], [30.0], operator="alice", prediction=31.0),
@@ -335,9 +339,21 @@ def test_file_store_keeps_its_data_when_reopened(tmp_path):
         assert s.trials() == records
         assert s.system_attempts(*DOCK) == [Attempt(0, False, 9.0), Attempt(1, True, 11.0)]
         assert s.integrity_check() == "ok"
+        assert s.backend == backend
+    if backend == "postgresql":
+        import psycopg
+
+        with psycopg.connect(path) as raw:
+            assert raw.execute("SELECT schema_version FROM store_meta").fetchall() == [
+                (SCHEMA_VERSION,)
+            ]
+            tables = {r[0] for r in raw.execute("SELECT tablename FROM pg_tables"
+                                                " WHERE schemaname = 'public'")}  # fmt: skip
+        assert tables == {"trials", "attempts", "runs", "store_meta"}
+        return
     raw = sqlite3.connect(path)
     assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 3
+    assert raw.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 4
     tables = {r[0] for r in raw.execute("SELECT name FROM sqlite_master WHERE type='table'")}
     assert tables == {"trials", "attempts", "runs"}
     raw.close()
@@ -385,8 +401,8 @@ def test_ctrl_c_inside_a_write_rolls_it_back(store, monkeypatch):
     assert store.counts() == {"trials": 1, "attempts": 1}
 
 
-def test_revision_changes_on_every_commit_by_anyone(tmp_path):
-    path = tmp_path / "s.db"
+def test_revision_changes_on_every_commit_by_anyone(locate):
+    path = locate("s.db")
     with ModelStore(path) as s, ModelStore(path) as other:
         first = s.revision()
         s.counts()
@@ -401,10 +417,10 @@ def test_revision_changes_on_every_commit_by_anyone(tmp_path):
         assert s.revision() != second
 
 
-def test_another_connection_s_commit_changes_revision_and_the_models(tmp_path):
+def test_another_connection_s_commit_changes_revision_and_the_models(locate):
     # The runtime keeps models until revision() changes: a write by another
     # store object must change data_version and be read by the next query.
-    path = tmp_path / "s.db"
+    path = locate("s.db")
     with ModelStore(path) as reader, ModelStore(path) as writer:
         writer.record_trials([trial(["failure", "success"], [5.0, 7.0])])
         before = reader.revision()
@@ -418,8 +434,8 @@ def test_another_connection_s_commit_changes_revision_and_the_models(tmp_path):
         assert (group.attempts, group.p, group.s, group.f) == (2, 0.5, 3.0, 5.0)
 
 
-def test_a_closed_store_says_so(tmp_path):
-    s = ModelStore(tmp_path / "s.db")
+def test_a_closed_store_says_so(locate):
+    s = ModelStore(locate("s.db"))
     s.close()
     s.close()  # twice is fine
     with pytest.raises(ValueError, match="closed"):
@@ -431,13 +447,13 @@ def test_a_closed_store_says_so(tmp_path):
 # ------------------------------------------------------- calibration data
 
 
-def test_export_import_round_trips_exactly(tmp_path):
+def test_export_import_round_trips_exactly(tmp_path, locate):
     path = tmp_path / "calib.jsonl"
     with ModelStore() as a:
         a.record_trials(mixed_records())
         assert a.export_jsonl(path) == 4
     first = path.read_text()
-    with ModelStore(tmp_path / "b.db") as b:
+    with ModelStore(locate("b.db")) as b:
         assert b.import_jsonl(path) == 4
         assert b.trials() == mixed_records()
         again = io.StringIO()
@@ -669,8 +685,8 @@ def _finish(procs: list[subprocess.Popen], timeout: float = 60) -> list[str]:
 # pause 0: the writers contend for every transaction (SQLite's busy handler
 # lets one of them run ahead); pause 0.5 ms: their transactions interleave.
 @pytest.mark.parametrize("pause", [0.0, 0.0005])
-def test_two_processes_writing_at_once_lose_no_row(tmp_path, pause):
-    path = tmp_path / "shared.db"  # does not exist yet: both writers create it at once
+def test_two_processes_writing_at_once_lose_no_row(tmp_path, locate, pause):
+    path = locate("shared.db")  # does not exist yet: both writers create it at once
     go = tmp_path / "go"
     count = 300
     procs = [
@@ -712,8 +728,8 @@ def _open_all_at_once(tmp_path, paths, processes: int) -> None:
     _finish(procs)
 
 
-def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
-    paths = [tmp_path / f"fresh{n}.db" for n in range(30)]
+def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path, locate, backend):
+    paths = [locate(f"fresh{n}.db") for n in range(30 if backend == "sqlite" else 8)]
     _open_all_at_once(tmp_path, paths, 6)
     (task,) = store_worker.make_tasks(9, 1)
     for path in paths:
@@ -722,10 +738,10 @@ def test_many_processes_creating_the_same_fresh_stores_at_once(tmp_path):
             assert s.integrity_check() == "ok"
 
 
-def test_eight_first_runs_at_once_seed_a_fresh_store_once(tmp_path):
+def test_eight_first_runs_at_once_seed_a_fresh_store_once(tmp_path, locate):
     # Issue 28: "is it seeded?" and the seeding were two transactions, so
     # two or three of eight processes each imported the calibration.
-    path = tmp_path / "fresh.db"
+    path = locate("fresh.db")
     go = tmp_path / "go"
     procs = [_start("seed", tmp_path / f"ready{k}", go, path) for k in range(8)]
     for k, proc in enumerate(procs):
@@ -763,8 +779,8 @@ def test_many_processes_opening_the_same_version_1_stores_migrate_each_once(tmp_
             assert s.integrity_check() == "ok"
 
 
-def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
-    path = tmp_path / "shared.db"
+def test_another_process_s_commit_changes_revision_and_the_models(tmp_path, locate):
+    path = locate("shared.db")
     go = tmp_path / "go"
     own = [
         trial(["failure", "success"], [5.0, 7.0], skill="manipulator.grasp"),
@@ -804,8 +820,7 @@ def test_another_process_s_commit_changes_revision_and_the_models(tmp_path):
                 assert context.groups != contexts[skill].groups
 
 
-def _hang(tmp_path):
-    path = tmp_path / "victim.db"
+def _hang(tmp_path, path):
     marker = tmp_path / "marker"
     proc = subprocess.Popen(
         [sys.executable, str(WORKER), "hang", str(path), str(marker)],
@@ -816,6 +831,23 @@ def _hang(tmp_path):
     )
     _wait_for(marker, proc)
     state = json.loads(marker.read_text())
+    if str(path).startswith("postgresql://"):
+        # The worker is inside its transaction: it holds the writers' lock,
+        # and none of its rows is visible to another session.
+        import psycopg
+
+        with psycopg.connect(str(path), autocommit=True) as raw:
+            held = raw.execute(
+                "SELECT COUNT(*) FROM pg_locks WHERE locktype = 'advisory' AND granted"
+            ).fetchone()[0]
+            assert held == 1
+            assert (
+                raw.execute(
+                    "SELECT COUNT(*) FROM trials WHERE run_id = %s", (store_worker.VICTIM_RUN,)
+                ).fetchone()[0]
+                == 0
+            )
+        return path, proc
     # The worker is inside its transaction: it holds the write lock, its rows
     # are on disk in the WAL file, and none of them is visible to a reader.
     assert Path(f"{path}-wal").stat().st_size > state["wal_before"]
@@ -849,16 +881,16 @@ def _check_after_victim(path):
         assert s.trials() == committed + victim
 
 
-def test_a_writer_killed_mid_transaction_leaves_no_partial_trial(tmp_path):
-    path, proc = _hang(tmp_path)
+def test_a_writer_killed_mid_transaction_leaves_no_partial_trial(tmp_path, locate):
+    path, proc = _hang(tmp_path, locate("victim.db"))
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=20)
     assert proc.returncode == -signal.SIGKILL
     _check_after_victim(path)
 
 
-def test_a_writer_interrupted_mid_transaction_rolls_back(tmp_path):
-    path, proc = _hang(tmp_path)
+def test_a_writer_interrupted_mid_transaction_rolls_back(tmp_path, locate):
+    path, proc = _hang(tmp_path, locate("victim.db"))
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=20)
     assert proc.returncode == 130, err

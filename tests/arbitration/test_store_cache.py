@@ -1,14 +1,14 @@
 """The store's in-memory reads: what a store object serves after its own
 writes (appended to its cache) is exactly what a fresh read of the file
 gives, the models of task contexts included, and another connection's
-commit is seen at once."""
+commit is seen at once; on both backends (tests/conftest.py's `locate`)."""
 
 from __future__ import annotations
 
 import math
 import random
 
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from arbitration import system
@@ -55,10 +55,16 @@ def reads(store: ModelStore) -> tuple:
     )
 
 
-@settings(max_examples=25, deadline=None)
+_EXAMPLE = iter(range(10**6))
+
+
+# `locate` gives a new store for each new name, so one function-scoped
+# fixture serves every example
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
 @given(TRIALS)
-def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials):
-    path = str(tmp_path_factory.mktemp("cache") / "s.sqlite")
+def test_reads_after_own_writes_are_what_the_file_holds(locate, trials):
+    path = locate(f"s{next(_EXAMPLE)}.sqlite")  # a fresh store for each example
     with ModelStore(path) as store:
         reads(store)  # fill the cache before the writes, so they append to it
         for n, (operator, outcomes, duration, node, params) in enumerate(trials):
@@ -81,8 +87,8 @@ def test_reads_after_own_writes_are_what_the_file_holds(tmp_path_factory, trials
         assert reads(fresh) == cached
 
 
-def test_another_connections_commit_is_seen_at_once(tmp_path):
-    path = str(tmp_path / "s.sqlite")
+def test_another_connections_commit_is_seen_at_once(locate):
+    path = locate("s.sqlite")
     rng = random.Random(4)
     with ModelStore(path) as mine, ModelStore(path) as theirs:
         mine.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
@@ -102,8 +108,8 @@ def test_another_connections_commit_is_seen_at_once(tmp_path):
         assert mine.first_trial_mean(*DOCK, excluding="ann") == 12.0
 
 
-def test_inside_one_state_the_lookups_read_the_store_as_it_was_when_it_began(tmp_path):
-    path = str(tmp_path / "s.sqlite")
+def test_inside_one_state_the_lookups_read_the_store_as_it_was_when_it_began(locate):
+    path = locate("s.sqlite")
     with ModelStore(path) as mine, ModelStore(path) as theirs:
         mine.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
         with mine.one_state():
@@ -120,8 +126,8 @@ def test_inside_one_state_the_lookups_read_the_store_as_it_was_when_it_began(tmp
             assert mine.human_history("ann", *DOCK).times == (30.0, 20.0, 25.0, 15.0)
 
 
-def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(tmp_path):
-    path = str(tmp_path / "s.sqlite")
+def test_an_in_memory_copy_holds_the_same_and_goes_its_own_way(locate):
+    path = locate("s.sqlite")
     with ModelStore(path) as original:
         calibration = trial(["failure", "success"], [3.0, 4.0], run_id="calibration:1")
         practice = trial(["success"], [20.0], operator="ann", run_id="m#1")
@@ -182,10 +188,10 @@ def _read_the_inherited_store() -> str:
     return "read"
 
 
-def test_a_store_is_never_used_from_a_forked_process(tmp_path):
+def test_a_store_is_never_used_from_a_forked_process(locate):
     import multiprocessing
 
-    with ModelStore(str(tmp_path / "s.sqlite")) as store:
+    with ModelStore(locate("s.sqlite")) as store:
         store.record_trials([trial(["success"], [30.0], operator="ann", run_id="a")])
         _FORKED[:] = [store]
         try:

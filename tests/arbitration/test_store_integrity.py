@@ -113,8 +113,8 @@ def _take_ids(path: str, n: int) -> list[str]:
         return [store.new_run_id("square") for _ in range(n)]
 
 
-def test_run_ids_are_unique_across_processes(tmp_path):
-    path = str(tmp_path / "s.db")
+def test_run_ids_are_unique_across_processes(locate):
+    path = locate("s.db")
     ModelStore(path).close()
     with multiprocessing.get_context("fork").Pool(4) as pool:
         taken = pool.starmap(_take_ids, [(path, 15)] * 4)
@@ -128,11 +128,13 @@ def test_a_version_2_store_gets_the_runs_table_and_keeps_its_ids(tmp_path):
     filled(path, 3)
     raw = sqlite3.connect(path)
     raw.execute("DROP TABLE runs")
+    raw.execute("ALTER TABLE trials DROP COLUMN team")  # version 3 added it
     raw.execute("PRAGMA user_version = 2")
     raw.commit()
     raw.close()
     with ModelStore(path) as store:
         assert store.new_run_id("r") == "r#4"  # r0, r1, r2 are runs already
+        assert [team for _, team in store.dump()[0]] == [None, None, None]  # made before teams
 
 
 # ------------------------------------------- hostile schema objects (issue 28)
