@@ -78,6 +78,15 @@ def path(text: str) -> str:
     return text
 
 
+def name(text: str) -> str:
+    """A name (a team's): printable, no surrounding blanks, at most 100 characters."""
+    if not text or text != text.strip() or not text.isprintable() or len(text) > 100:
+        raise argparse.ArgumentTypeError(
+            f"a name is 1 to 100 printable characters without surrounding blanks, got {text!r}"
+        )
+    return text
+
+
 def _integer(text: str) -> int:
     # int() takes any Unicode digit ("٣") and underscores; a command takes ASCII digits
     stripped = text.strip()

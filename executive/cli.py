@@ -94,7 +94,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(str(exc)) from None
         seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
     try:
-        with MissionSession.prepare(spec, store=args.store, log_path=args.log, **seams) as run:
+        with MissionSession.prepare(
+            spec, store=args.store, log_path=args.log, team=args.team, **seams
+        ) as run:
             _print_warnings(run.plan.warnings)  # what validate warns of, before it matters
             result = run.run()
     except RunCrashed as exc:
@@ -113,7 +115,12 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         if args.log is not None:
             raise BadInput("give a LOG to read, or --store with --operator for a learning "
                            "curve, not both")
+        if args.by_team:
+            return _inspect_teams(args)
         return _inspect_learning(args)
+    if args.by_team:
+        raise BadInput("--by-team shows an operator's history of --store: give --store and "
+                       "--operator")
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
     if args.operator is not None:
@@ -186,31 +193,34 @@ def _size(path: str) -> int:
 
 
 def _open_store(path: str) -> ModelStore:
-    from arbitration.store import ModelStore
+    from executive.stores import open_existing
 
-    if not os.path.exists(path):
-        raise BadInput(f"{path}: no such model store")
-    try:
-        return ModelStore(path)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    return open_existing(path)
+
+
+def _inspect_teams(args: argparse.Namespace) -> int:
+    from executive.stores import team_table
+
+    if not args.operator:
+        raise BadInput("--by-team needs --operator: whose history to show")
+    if args.plot:
+        raise BadInput("--by-team prints a table: give --plot without it")
+    with _open_store(args.store) as store:
+        print(team_table(store, args.operator))
+    return EXIT_OK
 
 
 def _inspect_learning(args: argparse.Namespace) -> int:
-    from arbitration.store import ModelStore
     from executive import inspection
+    from executive.stores import is_url
 
     if not (args.operator and args.plot):
         raise BadInput("a learning curve needs --store, --operator and --plot FILE.png")
-    if not os.path.isfile(args.store):  # opening would create an empty store
+    if not is_url(args.store) and not os.path.isfile(args.store):  # would make an empty store
         raise BadInput(f"{args.store}: no such model store")
     check_plot_path(args.plot, inputs={"store": args.store})
     agent = args.skill.split(".", 1)[0]
-    try:
-        store = ModelStore(args.store)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
-    with store:
+    with _open_store(args.store) as store:
         skills = [skill for _, skill in store.skills()]
         if args.skill not in skills:  # an empty plot would say nothing
             raise BadInput(f"the store holds no trial of skill {args.skill!r}"
@@ -322,8 +332,17 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p.add_argument(
         "--store",
         type=argtypes.path,
-        metavar="PATH",
-        help="a model store file kept across runs (default: fresh, in memory)",
+        metavar="PATH|URL",
+        help="a model store kept across runs: a file (SQLite) or a postgresql://USER@HOST/DB "
+        "URL (default: fresh, in memory)",
+    )
+    p.add_argument(
+        "--team",
+        type=argtypes.name,
+        default="default",
+        metavar="NAME",
+        help="the team (robot cell, site) the run is for, kept with its trials in the store "
+        "(default 'default'; the models learn from every team's)",
     )
     p.add_argument(
         "--missions-ahead",
@@ -365,7 +384,15 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         help="a timeline of who did each task when (.png, .svg or .pdf)",
     )
     p.add_argument(
-        "--store", type=argtypes.path, metavar="PATH", help="with --operator: plot a learning curve"
+        "--store",
+        type=argtypes.path,
+        metavar="PATH|URL",
+        help="with --operator: plot a learning curve (a file or a postgresql:// URL)",
+    )
+    p.add_argument(
+        "--by-team",
+        action="store_true",
+        help="with --store and --operator: the operator's history by team",
     )
     p.add_argument("--operator", help="the operator whose learning curve to plot")
     p.add_argument(
@@ -377,7 +404,9 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     p = command("report", cmd_report, "one self-contained HTML page of a run, for a browser")
     p.add_argument("log", metavar="LOG")
     p.add_argument("-o", "--out", required=True, metavar="FILE.html", help="the page to write")
-    p.add_argument("--store", metavar="PATH", help="a model store: the operator's learning curves")
+    p.add_argument(
+        "--store", metavar="PATH|URL", help="a model store: the operator's learning curves"
+    )
     p = command(
         "calibrate", cmd_calibrate, "autonomous-only trials that build the system model's data"
     )
@@ -392,8 +421,10 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         "--out", type=argtypes.path, required=True, metavar="FILE", help="JSON-lines output"
     )
     p.add_argument("--seed", type=argtypes.seed, default=1000, help="first seed (default 1000)")
-    from executive import examples
+    from executive import examples, stores
 
+    p = command("store", stores.cmd_store, "model stores: copy one between backends (migrate)")
+    stores.add_arguments(p)
     examples.add_arguments(
         command("examples", examples.cmd_examples, "list the bundled example missions; copy them")
     )

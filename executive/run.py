@@ -373,12 +373,15 @@ class MissionSession:
         tree_runner: TreeRunner | None = None,
         progress: bool = False,
         person: Person | None = None,
+        team: str | None = None,
     ) -> MissionSession:
         """Check every input and build everything; nothing runs yet.
         `store` is an open ModelStore (the caller keeps it open), a path to
         a store file, or None for a fresh in-memory store. `person`, if
         given, is the operator (a person at the console, under their own
-        name) instead of `spec.operator`'s simulated profile."""
+        name) instead of `spec.operator`'s simulated profile. `team` is the
+        team (robot cell, site) the run is for, kept with its trials in the
+        store (the models read every team's)."""
         plan = load_plan(spec.mission, need_calibration=spec.need_calibration)
         policy = policy_for(plan, spec.policy)
         # the world owns every draw; its seed is the first child of the run's
@@ -461,6 +464,7 @@ class MissionSession:
                 takeovers=spec.takeovers and policy.operator_watches,
                 tasks=tuple(plan.tasks()),
                 missions_ahead=spec.missions_ahead,
+                team=team,
                 task_policies={name: policy_for(plan, name) for name in plan.task_policies()},
                 switch=SwitchCosts(
                     switch_in=switch_in,

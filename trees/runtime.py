@@ -84,6 +84,7 @@ class Runtime:
     # context), until a system trial of the skill is recorded
     _ahead_models: dict[tuple[str, str], TaskAhead] = field(default_factory=dict)
     missions_ahead: int = 0  # missions the operator is scheduled for after this one
+    team: str | None = None  # the team (robot cell, site) the run is for, kept with its trials
     # The outlook's parts kept between decisions, each rebuilt only when
     # what it is made of changes (the same objects also let the lookahead
     # keep what it derives from them): every task as a TaskAhead (until a
@@ -207,7 +208,7 @@ class Runtime:
         return self.store.system_model(agent, skill, context)
 
     def record_trials(self, trials: list[TrialRecord]) -> None:
-        self.store.record_trials(trials)
+        self.store.record_trials(trials, team=self.team)
         for t in trials:
             if t.operator is None:
                 for key in [k for k in self._ahead_models if k[0] == t.skill]:
