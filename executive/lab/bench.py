@@ -40,7 +40,10 @@ they mean the same on a fast and a slow machine (docs/design.md's `bench`):
   machine's two cores allow at the time (a shared VM's are not always two
   whole cores).
 
-The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`.
+The peak memory of a 2000-run sweep is `benchmarks/sweep_memory.py`. The
+model store's figures on both backends, 1 and 8 writers (trials written and
+decisions a second), are `--stores` (`executive.lab.store_bench`): a bench
+of their own, not in the default one, since they take minutes.
 """
 
 from __future__ import annotations
@@ -428,6 +431,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="runs of the lookahead's mission, each decision's least time kept "
         f"(default {LOOKAHEAD_REPEATS})",
     )
+    p.add_argument(
+        "--stores",
+        action="store_true",
+        help="instead: the model store's trials written and decisions a second, on SQLite "
+        "(and PostgreSQL with --postgresql), with 1 and 8 writers",
+    )
+    p.add_argument(
+        "--postgresql",
+        metavar="URL",
+        help="with --stores: an empty PostgreSQL database to measure (postgresql://...)",
+    )
 
 
 def command(args: argparse.Namespace) -> int:
@@ -436,6 +450,15 @@ def command(args: argparse.Namespace) -> int:
     if not 1 <= args.repeats <= 100:
         raise BadInput(f"--repeats must be at least 1 and at most 100, got {args.repeats}")
     mission = resolve_mission(args.mission)
+    if args.postgresql is not None and not args.stores:
+        raise BadInput("--postgresql is the database of --stores: give both")
+    if args.stores:
+        from executive.lab import store_bench
+
+        load_plan(mission)  # a bad mission is said before any timing
+        stores = store_bench.store_figures(mission, args.postgresql)
+        print(json.dumps({"stores": stores}) if args.json else store_bench.text(stores))
+        return EXIT_OK
     figures = run_bench(
         mission, seed=args.seed, sweep_runs=args.sweep_runs, repeats=args.repeats
     )
