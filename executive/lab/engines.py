@@ -124,12 +124,21 @@ class LocalEngine:
 
 
 class DaskEngine:
-    """A Dask distributed cluster: the scheduler at `address`, or a local
-    cluster of `workers` single-threaded worker processes when none is given."""
+    """A Dask distributed cluster: the scheduler at `address`
+    (`tcp://HOST:PORT`) or the one a scheduler file names (what `dask
+    scheduler --scheduler-file F` writes, and dask-jobqueue's clusters on
+    SLURM), or a local cluster of `workers` single-threaded worker processes
+    when neither is given. The workers must import this package (the same
+    version: a chunk's function is shipped by name)."""
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, workers: int | None = None):
+    def __init__(
+        self,
+        address: str | None = None,
+        workers: int | None = None,
+        scheduler_file: str | None = None,
+    ):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
@@ -137,8 +146,14 @@ class DaskEngine:
                 "--engine dask needs dask.distributed: pip install 'sliding-autonomy[dask]'"
             ) from None
         self._cluster = None
+        if address and scheduler_file:
+            raise BadInput("give --scheduler or --scheduler-file, not both")
+        if scheduler_file and not os.path.isfile(scheduler_file):
+            raise BadInput(f"{scheduler_file}: no such scheduler file")
         try:
-            if address:
+            if scheduler_file:
+                self._client = Client(scheduler_file=scheduler_file, timeout="10s")
+            elif address:
                 self._client = Client(address, timeout="10s")
             else:
                 self._cluster = LocalCluster(
@@ -148,10 +163,11 @@ class DaskEngine:
                     dashboard_address=None,
                 )
                 self._client = Client(self._cluster)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             if self._cluster is not None:
                 self._cluster.close()
-            raise BadInput(f"cannot reach the Dask scheduler {address!r}: {exc}") from None
+            where = scheduler_file or address
+            raise BadInput(f"cannot reach the Dask scheduler {where!r}: {exc}") from None
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def map_unordered(self, fn: Callable[[Any], Any], chunks: Iterable[Any]) -> Iterator[Any]:
@@ -188,11 +204,16 @@ def _take(iterator: Iterator[T], n: int) -> list[T]:
     return out
 
 
-def make_engine(name: str, workers: int | None = None, scheduler: str | None = None) -> Engine:
+def make_engine(
+    name: str,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    scheduler_file: str | None = None,
+) -> Engine:
     if name == "local":
-        if scheduler:
-            raise BadInput("--scheduler goes with --engine dask")
+        if scheduler or scheduler_file:
+            raise BadInput("--scheduler and --scheduler-file go with --engine dask")
         return LocalEngine(workers)
     if name == "dask":
-        return DaskEngine(scheduler, workers)
+        return DaskEngine(scheduler, workers, scheduler_file)
     raise BadInput(f"unknown engine {name!r} (engines: {', '.join(ENGINES)})")

@@ -576,6 +576,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler (default: local cluster)")
     p.add_argument(
+        "--scheduler-file", metavar="FILE", help="Dask scheduler named by its scheduler file"
+    )
+    p.add_argument(
         "--chunk",
         type=int,
         default=None,
@@ -616,7 +619,7 @@ def command(args: argparse.Namespace) -> int:
     from executive.run import RunCrashed
 
     with folder_lock(args.out):  # for the driver's life: the units and the summary
-        engine = make_engine(args.engine, args.workers, args.scheduler)
+        engine = make_engine(args.engine, args.workers, args.scheduler, args.scheduler_file)
         try:
             counts = execute(spec, args.out, engine, resume=args.resume, chunk=args.chunk,
                              progress=progress)  # fmt: skip
