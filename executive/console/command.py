@@ -41,8 +41,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("mission", metavar="MISSION")
     p.add_argument("--operator", type=person_name, default="person",
                    help="the person's name: their trials are kept under it (default person)")
-    p.add_argument("--store", type=argtypes.path, metavar="PATH",
-                   help="a model store file kept across runs (default: fresh, in memory)")
+    p.add_argument("--store", type=argtypes.path, metavar="PATH|URL",
+                   help="a model store kept across runs: a file or a postgresql:// URL "
+                   "(default: fresh, in memory)")
+    p.add_argument("--team", type=argtypes.name, default="default", metavar="NAME",
+                   help="the team (robot cell, site) the run is for (default 'default')")
     p.add_argument("--policy", default=None, help="the policy (default: the mission's)")
     p.add_argument("--log", type=argtypes.path, metavar="PATH",
                    help="write the JSON-lines log here")
@@ -66,7 +69,7 @@ def command(args: argparse.Namespace) -> int:
     spec = RunSpec(resolve_mission(args.mission), seed=args.seed, operator=args.operator,
                    policy=args.policy)  # fmt: skip
     hub, person = Hub(), Person(args.operator)
-    session, runner = prepare(spec, person, hub, args.speed, args.store, args.log)
+    session, runner = prepare(spec, person, hub, args.speed, args.store, args.log, args.team)
     with session:
         server = ConsoleServer(hub, args.host, args.port)
         try:

@@ -175,9 +175,16 @@ class ConsoleRunner(TreeRunner):
 
 
 def prepare(
-    spec: RunSpec, person: Person, hub: Hub, speed: float, store: str | None, log: str | None
+    spec: RunSpec,
+    person: Person,
+    hub: Hub,
+    speed: float,
+    store: str | None,
+    log: str | None,
+    team: str | None = None,
 ) -> tuple[MissionSession, ConsoleRunner]:
-    """The session of a console mission (BadInput or MissionError: nothing ran)."""
+    """The session of a console mission (BadInput or MissionError: nothing
+    ran); `team`: the team the person works for, kept with their trials."""
     runner = ConsoleRunner(hub, person, speed)
     session = MissionSession.prepare(
         spec,
@@ -187,6 +194,7 @@ def prepare(
         tree_runner=runner,
         person=person,
         world_factory=World,
+        team=team,
     )
     runner.session = session
     return session, runner
