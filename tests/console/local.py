@@ -51,13 +51,15 @@ def run_local(
     name: str = "ada",
     decline: bool = False,
     seed: int = 0,
+    team: str | None = None,
 ) -> tuple[RunResult, LocalHub]:
     steering = Steering(decline)
     hub = LocalHub(steering)
     clock = {"now": 0.0}
     person = Person(name, clock=lambda: clock["now"])
     session, runner = prepare(
-        RunSpec(mission, seed=seed, operator=name, policy=policy), person, hub, 1.0, store, log
+        RunSpec(mission, seed=seed, operator=name, policy=policy), person, hub, 1.0, store, log,
+        team,
     )  # type: ignore[arg-type]
     runner.clock = lambda: clock["now"]
     runner.sleep = lambda seconds: None
