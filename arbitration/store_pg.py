@@ -28,8 +28,9 @@ What it guarantees, beyond what the SQLite backend does:
 - A database holds only what the store makes: at open, its schema (the
   connection's current schema, `public` by default) must hold exactly the
   tables, indexes, sequences and constraints the store's DDL makes, read
-  off a probe schema made and rolled back, with no trigger, rule, policy,
-  view or function; every write checks the objects again.
+  off a probe made of the same DDL among the session's temporary tables
+  and rolled back, with no trigger, rule, policy, view or function; every
+  write checks the objects again.
 - The schema version is a row of `store_meta` (with the application id),
   as `PRAGMA user_version` is for a file.
 """
@@ -37,7 +38,6 @@ What it guarantees, beyond what the SQLite backend does:
 from __future__ import annotations
 
 import functools
-import os
 import re
 import time
 import uuid
@@ -498,21 +498,27 @@ def _said(error: BaseException) -> str:
 
 @functools.cache
 def _made_objects(url: str, query: str) -> frozenset[tuple[str, str, str, str]]:
-    """What the store's DDL makes, read off a probe schema made with it in a
-    transaction that is rolled back (so the DDL is the one place that says
-    what a store holds, on the server's own version)."""
+    """What the store's DDL makes, read off a probe made with it among the
+    session's temporary tables (`pg_temp`: no privilege beyond a session's
+    own) in a transaction that is rolled back, so the DDL is the one place
+    that says what a store holds, on the server's own version."""
     import psycopg
 
     with psycopg.connect(url, autocommit=True, connect_timeout=10) as raw:
         conn = _Conn(raw)
-        probe = f"slat_probe_{os.getpid()}_{uuid.uuid4().hex[:8]}"
         conn.execute("BEGIN")
         try:
-            conn.execute(f"CREATE SCHEMA {probe}")
-            conn.execute(f"SET LOCAL search_path = {probe}")
+            conn.execute("SET LOCAL search_path = pg_temp")
             for statement in SCHEMA:
                 conn.execute(statement)
+            probe = conn.execute("SELECT current_schema()").fetchone()[0]
             rows = conn.execute(query).fetchall()
         finally:
             conn.execute("ROLLBACK")
-    return frozenset(tuple(re.sub(rf"\b{probe}\.", "", str(v)) for v in r) for r in rows)  # type: ignore[misc]
+    qualified = re.compile(rf"\b(?:{re.escape(probe)}|pg_temp)\.")
+    made = set()
+    for kind, table, name, definition in rows:
+        kind, table, name, definition = (qualified.sub("", str(v))
+                                         for v in (kind, table, name, definition))  # fmt: skip
+        made.add((kind, table, name, definition))
+    return frozenset(made)

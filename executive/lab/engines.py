@@ -211,8 +211,10 @@ def make_engine(
     scheduler_file: str | None = None,
 ) -> Engine:
     if name == "local":
-        if scheduler or scheduler_file:
-            raise BadInput("--scheduler and --scheduler-file go with --engine dask")
+        if scheduler:
+            raise BadInput("--scheduler goes with --engine dask")
+        if scheduler_file:
+            raise BadInput("--scheduler-file goes with --engine dask")
         return LocalEngine(workers)
     if name == "dask":
         return DaskEngine(scheduler, workers, scheduler_file)

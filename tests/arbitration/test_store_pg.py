@@ -206,3 +206,24 @@ def test_a_database_gone_for_the_whole_timeout_says_so(url, pg_cluster):
         assert [t.run_id for t in store.trials()] == ["a", "c"]
     finally:
         store.close()
+
+
+def test_a_role_that_may_only_read_and_append_uses_a_store(url, pg_cluster):
+    """The open's probe needs no privilege beyond a session's own (its
+    temporary tables): a clerk who may not create anything in the
+    database opens the store another role made, reads and appends."""
+    filled(url, 3)
+    clerk = f"clerk_{urlsplit(url).path.lstrip('/')}"
+    raw(
+        url,
+        f"CREATE ROLE {clerk} LOGIN",
+        f"GRANT SELECT, INSERT ON trials, attempts, runs TO {clerk}",
+        f"GRANT SELECT ON store_meta TO {clerk}",
+        f"GRANT USAGE ON ALL SEQUENCES IN SCHEMA public TO {clerk}",
+    )
+    as_clerk = url.replace(f"{pg_cluster.role}@", f"{clerk}@")
+    with ModelStore(as_clerk) as store:
+        store.record_trials([trial(["success"], [2.0], run_id="by-clerk")])
+        assert store.counts()["trials"] == 4 and store.integrity_check() == "ok"
+    with pytest.raises(psycopg.errors.InsufficientPrivilege):
+        raw(as_clerk, "CREATE TABLE mine (x integer)")  # the clerk really may not create
