@@ -227,3 +227,30 @@ def test_a_role_that_may_only_read_and_append_uses_a_store(url, pg_cluster):
         assert store.counts()["trials"] == 4 and store.integrity_check() == "ok"
     with pytest.raises(psycopg.errors.InsufficientPrivilege):
         raw(as_clerk, "CREATE TABLE mine (x integer)")  # the clerk really may not create
+
+
+@pytest.mark.parametrize(
+    "failure", [psycopg.errors.SerializationFailure, psycopg.errors.DeadlockDetected]
+)
+def test_a_transaction_the_server_aborts_is_retried_whole(url, monkeypatch, failure):
+    """The server aborts the write after its first trial went in (as it
+    does a serializable transaction that lost a race, or a deadlock's
+    victim): the whole transaction is run again, and lands once."""
+    aborted = []
+    execute = store_pg._Conn.execute
+
+    def abort_once(self, sql, params=()):
+        result = execute(self, sql, params)
+        if sql.startswith("INSERT INTO attempts") and not aborted:
+            aborted.append(sql)
+            raise failure("could not serialize access due to concurrent update")
+        return result
+
+    with ModelStore(url) as store:
+        monkeypatch.setattr(store_pg._Conn, "execute", abort_once)
+        records = [trial(["failure", "success"], [1.0, 2.0], run_id="a"),
+                   trial(["success"], [3.0], run_id="b")]  # fmt: skip
+        assert store.record_trials(records) == 2
+        monkeypatch.undo()
+        assert len(aborted) == 1
+        assert store.trials() == records and store.counts() == {"trials": 2, "attempts": 3}
