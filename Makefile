@@ -72,4 +72,10 @@ evaluate: $(STAMP)
 	$(BIN)/executive study --operators 200 --trials 20 --out evaluation/study > /dev/null
 	$(BIN)/executive study --dataset missions/data/laptrain/laptrain.csv --out evaluation/study > /dev/null
 	$(BIN)/executive bench missions/square.yaml --json > evaluation/bench.json
+# the model store's figures on both backends (docs/fleet.md), given an empty
+# PostgreSQL database: make evaluate PG_URL=postgresql://USER@HOST/DB
+ifdef PG_URL
+	$(BIN)/executive bench missions/square.yaml --stores --postgresql $(PG_URL) --json \
+		> evaluation/bench_stores.json
+endif
 	$(BIN)/python -m executive.lab.evaluation evaluation EVALUATION.md

@@ -165,3 +165,21 @@ def text(figures: dict) -> str:
     if "postgresql" not in figures:
         lines.append("postgresql: not measured (give --postgresql URL of an empty database)")
     return "\n".join(lines)
+
+
+def markdown(figures: dict) -> str:
+    """The figures as a Markdown table (for EVALUATION.md's speed section:
+    `executive bench --stores --json` writes `{"stores": figures}`)."""
+    lines = [
+        "| backend | writers | trials written/s | decisions/s |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    for backend, by in figures.items():
+        for writers in WRITERS:
+            row = by[str(writers)]
+            lines.append(
+                f"| {backend} | {writers} | {row['trials_per_s']:.0f} | "
+                f"{row['decisions_per_s']:.0f} |"
+            )
+    return "\n".join(lines)
+

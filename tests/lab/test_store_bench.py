@@ -32,6 +32,12 @@ def test_store_figures_on_both_backends_with_1_and_8_writers(pg_cluster):
             )
     text = store_bench.text(figures)
     assert "postgresql        8" in text and "sqlite            1" in text
+    table = store_bench.markdown(figures).splitlines()
+    assert len(table) == 2 + 2 * len(store_bench.WRITERS)
+    row = figures["postgresql"]["8"]
+    assert table[-1] == (
+        f"| postgresql | 8 | {row['trials_per_s']:.0f} | {row['decisions_per_s']:.0f} |"
+    )
 
 
 def test_bench_stores_refuses_a_database_that_is_not_empty(pg_cluster, capsys):
