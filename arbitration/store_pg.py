@@ -44,7 +44,6 @@ import uuid
 from collections.abc import Callable
 from contextlib import suppress
 from typing import Any, TypeVar
-from urllib.parse import urlsplit, urlunsplit
 
 from arbitration.store_sqlite import APPLICATION_ID, PARAMS_QUERY, SCHEMA_VERSION, check_params
 
@@ -178,13 +177,10 @@ def is_url(location: object) -> bool:
 
 
 def shown(url: str) -> str:
-    """The URL as messages show it: without a password."""
-    parts = urlsplit(url)
-    if parts.password is None:
-        return url
-    host = parts.netloc.rsplit("@", 1)[-1]
-    user = parts.username or ""
-    return urlunsplit(parts._replace(netloc=f"{user}:***@{host}"))
+    """The URL as messages show it: without a password (in the user part
+    or as a `password=` parameter)."""
+    url = re.sub(r"^([a-z]+://[^:/@?]*):[^@/?]*@", r"\1:***@", url)
+    return re.sub(r"([?&])password=[^&]*", r"\1password=***", url)
 
 
 class _Conn:

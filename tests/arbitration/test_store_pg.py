@@ -145,6 +145,10 @@ def test_a_password_is_never_shown():
     assert store_pg.shown("postgresql://ann:secret@db.example/x") == (
         "postgresql://ann:***@db.example/x"
     )
+    assert store_pg.shown("postgresql:///x?host=/s&password=secret&sslmode=off") == (
+        "postgresql:///x?host=/s&password=***&sslmode=off"
+    )
+    assert store_pg.shown("postgresql://ann@/x?host=/s") == "postgresql://ann@/x?host=/s"
 
 
 def _backend_pid(store: ModelStore) -> int:
