@@ -82,6 +82,8 @@ from arbitration.system import Attempt, SystemModel
 __all__ = ["ALL", "SCHEMA_VERSION", "ModelStore", "StoreUnavailable", "copy_store", "is_url"]
 
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock, or for the server
+CATCH_UP_LIMIT = 2000  # trials by others appended to the cache; more: read anew
+_NO_BOUND = 2**63 - 1
 
 _T = TypeVar("_T")
 
@@ -121,6 +123,12 @@ class ModelStore:
         # store's own writes; dropped whenever another connection commits.
         self._cache: dict[tuple[str, ...], Any] = {}
         self._cache_version: int | None = None
+        # The highest trial id the cache holds every trial up to (ids grow in
+        # commit order on both backends: writers take turns), or None when
+        # it is not known to be such a prefix (then the next commit noticed
+        # drops the whole cache). Another writer's commit is then read as
+        # the trials after it, appended, instead of everything anew.
+        self._seen: int | None = None
         self._one_state = 0  # inside `one_state`: the version was asked at its start
         self._pid = os.getpid()  # a connection must not be used across fork()
         self._db: SqliteDatabase | PostgresDatabase | None
@@ -186,13 +194,15 @@ class ModelStore:
             return 0
         uids = [uuid.uuid4().hex for _ in records]  # made once: a retry sends the same
 
-        def write(conn: Any) -> None:
-            for record, uid in zip(records, uids, strict=True):
+        def write(conn: Any) -> list[int]:
+            return [
                 self._insert_trial(conn, record, uid, team)
+                for record, uid in zip(records, uids, strict=True)
+            ]
 
-        self._write(write)
+        ids = self._write(write)
         self._writes += 1
-        self._append_to_cache(records)
+        self._appended(records, ids)
         return len(records)
 
     def record_trials_once(self, records: Iterable[TrialRecord], run_id_prefix: str) -> int:
@@ -207,21 +217,24 @@ class ModelStore:
             return 0
         uids = [uuid.uuid4().hex for _ in records]
 
-        def write(conn: Any) -> bool:
+        def write(conn: Any) -> list[int]:
             there = conn.execute(
                 "SELECT 1 FROM trials WHERE substr(run_id, 1, length(CAST(? AS TEXT))) = ?"
                 " LIMIT 1",
                 (prefix, prefix),
             ).fetchone()
-            if there is None:
-                for record, uid in zip(records, uids, strict=True):
-                    self._insert_trial(conn, record, uid, None)
-            return there is None
+            if there is not None:
+                return []
+            return [
+                self._insert_trial(conn, record, uid, None)
+                for record, uid in zip(records, uids, strict=True)
+            ]
 
-        if not self._write(write):
+        ids = self._write(write)
+        if not ids:
             return 0
         self._writes += 1
-        self._append_to_cache(records)
+        self._appended(records, ids)
         return len(records)
 
     def new_run_id(self, name: str, *, not_counting: str = "") -> str:
@@ -311,6 +324,7 @@ class ModelStore:
             if db.data_version() == self._cache_version:
                 copy._cache = dict(self._cache)
                 copy._cache_version = target.data_version()
+                copy._seen = self._seen  # a page copy: the same ids
         return copy
 
     def warm(self, contexts: Iterable[tuple[str, str, Params]] = ()) -> None:
@@ -327,8 +341,13 @@ class ModelStore:
     # A decision reads the system's attempts and the operator's history of
     # one skill; read from SQL every time, that costs O(trials) per decision.
     # So reads are cached, and this store's own writes append to the cache.
-    # SQLite's data_version changes when another connection (another
-    # process) commits: then every cached read is dropped and read anew.
+    # The backend's data_version changes when another connection (another
+    # process) commits: then the trials recorded since the cache's last
+    # (`_seen`, ids growing in commit order) are read and appended as this
+    # store's own are; when the cache is not such a prefix (another's commit
+    # landed between its reads and this store's own write), or thousands of
+    # trials came, every cached read is dropped and read anew. Trials are
+    # immutable: the store appends, never updates or deletes.
     #
     # The keys: ("system", agent, skill) the system's (params, attempt)s;
     # ("system_model", agent, skill) the skill's model; per context (its
@@ -357,8 +376,59 @@ class ModelStore:
     def _drop_cache_if_written_elsewhere(self) -> None:
         version = self._database().data_version()
         if version != self._cache_version:
-            self._cache.clear()
             self._cache_version = version
+            self._catch_up()
+
+    def _catch_up(self) -> None:
+        """Bring the cache up to the store's last trial: append the trials
+        after `_seen`, or drop everything when that is not known."""
+        seen = self._seen
+
+        def read(conn: Any) -> Any:
+            top = conn.execute("SELECT MAX(id) FROM trials").fetchone()[0] or 0
+            if seen is None or not self._cache or not seen <= top <= seen + CATCH_UP_LIMIT:
+                return top, None
+            return top, self._rows_between(conn, seen, top)
+
+        top, rows = self._read(read)
+        if rows is None:
+            self._cache.clear()
+        elif rows[0]:
+            with self._rows_of_records():
+                self._append_to_cache(self._records_of(*rows))
+        self._seen = top
+
+    @staticmethod
+    def _rows_between(conn: Any, low: int, high: int) -> tuple[list[Any], list[Any]]:
+        """The trial and attempt rows of the trials low < id <= high."""
+        trial_rows = conn.execute(
+            "SELECT t.id, t.run_id, t.node, t.params, t.agent, t.skill, t.operator,"
+            " t.completed, t.prediction, t.duration FROM trials AS t"
+            " WHERE t.id > ? AND t.id <= ? ORDER BY t.id",
+            (low, high),
+        ).fetchall()
+        attempt_rows = conn.execute(
+            "SELECT a.trial_id, a.failures_before, a.outcome, a.duration, a.t_start"
+            " FROM attempts AS a WHERE a.trial_id > ? AND a.trial_id <= ?"
+            " ORDER BY a.trial_id, a.seq",
+            (low, high),
+        ).fetchall()
+        return trial_rows, attempt_rows
+
+    def _appended(self, records: list[TrialRecord], ids: list[int]) -> None:
+        """This store's own trials, just committed with `ids`, into the cache:
+        right after what it holds, unless another writer's trials came in
+        between (then the cache is no prefix, and is read anew at the next
+        commit noticed)."""
+        with self._lock:
+            if self._seen is not None:
+                self._seen = max(ids) if min(ids) == self._seen + 1 else None
+            self._append_to_cache(records)
+
+    @property
+    def _bound(self) -> int:
+        """The highest trial id a read for the cache may take."""
+        return _NO_BOUND if self._seen is None else self._seen
 
     def _cached(self, key: tuple[str, ...], load: Callable[[], _T]) -> _T:
         with self._lock:
@@ -457,13 +527,15 @@ class ModelStore:
         return self._cached(("system", agent, skill), lambda: self._system(agent, skill))
 
     def _system(self, agent: str, skill: str) -> tuple[tuple[Params | None, Attempt], ...]:
+        bound = self._bound  # what the cache holds, no later trial
+
         def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT t.params, a.failures_before, a.outcome, a.duration FROM attempts AS a"
                 " JOIN trials AS t ON a.trial_id = t.id"
-                " WHERE t.agent = ? AND t.skill = ? AND t.operator IS NULL"
+                " WHERE t.agent = ? AND t.skill = ? AND t.operator IS NULL AND t.id <= ?"
                 " ORDER BY t.id, a.seq",
-                (agent, skill),
+                (agent, skill, bound),
             ).fetchall()
             return rows
 
@@ -514,21 +586,24 @@ class ModelStore:
         return self._cached(key, lambda: self._human(operator, agent, skill))
 
     def _human(self, operator: str, agent: str, skill: str) -> HumanHistory:
+        bound = self._bound  # what the cache holds, no later trial
+
         def read(conn: Any) -> Any:
             trials = conn.execute(
                 "SELECT t.duration, t.prediction, t.completed, t.run_id, t.node,"
                 " (SELECT COUNT(*) FROM attempts AS a"
                 "  WHERE a.trial_id = t.id AND a.outcome = 'catastrophic')"
                 " FROM trials AS t"
-                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ? ORDER BY t.id",
-                (agent, skill, operator),
+                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ? AND t.id <= ?"
+                " ORDER BY t.id",
+                (agent, skill, operator, bound),
             ).fetchall()
             attempts = conn.execute(
                 "SELECT a.failures_before, a.outcome, a.duration FROM attempts AS a"
                 " JOIN trials AS t ON a.trial_id = t.id"
-                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ?"
+                " WHERE t.agent = ? AND t.skill = ? AND t.operator = ? AND t.id <= ?"
                 " ORDER BY t.id, a.seq",
-                (agent, skill, operator),
+                (agent, skill, operator, bound),
             ).fetchall()
             return trials, attempts
 
@@ -555,15 +630,17 @@ class ModelStore:
         return self._cached(key, lambda: self._first_trial_mean(agent, skill, excluding))
 
     def _first_trial_mean(self, agent: str, skill: str, excluding: str | None) -> float | None:
+        bound = self._bound  # what the cache holds, no later trial
+
         def read(conn: Any) -> Any:
             rows = conn.execute(
                 "SELECT duration FROM trials WHERE id IN ("
                 " SELECT MIN(id) FROM trials"
                 " WHERE agent = ? AND skill = ? AND operator IS NOT NULL"
                 " AND operator IS DISTINCT FROM CAST(? AS TEXT)"
-                " AND completed = 1 GROUP BY operator)"
+                " AND completed = 1 AND id <= ? GROUP BY operator)"
                 " ORDER BY id",
-                (agent, skill, excluding),
+                (agent, skill, excluding, bound),
             ).fetchall()
             return rows
 
@@ -787,6 +864,7 @@ class ModelStore:
         self._write(write)
         self._writes += 1
         self._cache.clear()
+        self._seen = None
 
 
 

@@ -201,3 +201,56 @@ def test_a_store_is_never_used_from_a_forked_process(locate):
             _FORKED.clear()
         assert "was opened in another process" in said
         assert store.human_history("ann", *DOCK).times == (30.0,)  # the parent's still reads
+
+
+# Two writers on one store, interleaved at random: the cache of the one that
+# reads (appending the other's trials as it notices them, or reading anew
+# when its own write landed after theirs) always serves what a fresh read of
+# the store gives.
+STEPS = st.lists(
+    st.tuples(
+        st.sampled_from(["mine", "theirs", "read", "read_in_state"]),
+        st.sampled_from([None, "ann", "bob"]),
+        OUTCOME_CHAINS,
+        st.sampled_from([None, {"end": "first"}, {"end": "second", "side": 1}]),
+    ),
+    min_size=1,
+    max_size=14,
+)
+
+
+@settings(max_examples=20, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(STEPS)
+def test_two_writers_interleaved_the_readers_cache_is_what_the_store_holds(locate, steps):
+    path = locate(f"two{next(_EXAMPLE)}.sqlite")
+    with ModelStore(path) as mine, ModelStore(path) as theirs:
+        reads(mine)
+        for n, (who, operator, outcomes, params) in enumerate(steps):
+            if who in ("mine", "theirs"):
+                writer = mine if who == "mine" else theirs
+                record = trial(outcomes, [5.0 + n + i for i in range(len(outcomes))],
+                               operator=operator, run_id=f"r{n}", params=params,
+                               prediction=3.0 if operator else None)  # fmt: skip
+                writer.record_trials([record])
+            elif who == "read_in_state":
+                with mine.one_state():
+                    reads(mine)
+            else:
+                with ModelStore(path) as fresh:
+                    assert reads(mine) == reads(fresh), n
+        with ModelStore(path) as fresh:
+            assert reads(mine) == reads(fresh)
+
+
+def test_another_writers_trials_are_appended_not_read_anew(locate, monkeypatch):
+    path = locate("s.sqlite")
+    with ModelStore(path) as mine, ModelStore(path) as theirs:
+        mine.record_trials([trial(["failure", "success"], [3.0, 4.0], run_id="a")] * 30)
+        assert len(mine.system_attempts(*DOCK)) == 60 and groups(mine)[0].attempts == 30
+        loads = []
+        system = ModelStore._system
+        monkeypatch.setattr(ModelStore, "_system", lambda s, *a: loads.append(a) or system(s, *a))
+        theirs.record_trials([trial(["success"], [5.0], run_id="b")])
+        assert len(mine.system_attempts(*DOCK)) == 61 and groups(mine)[0].attempts == 31
+        assert loads == []  # appended: the 60 attempts before were not read again
