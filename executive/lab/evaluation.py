@@ -696,6 +696,19 @@ def render(directory: str) -> str:
             memory_section(os.path.join(directory, "sweep_memory.json")),
             "",
         ]
+    stores = _json_file(os.path.join(directory, "bench_stores.json"))
+    if stores is not None:
+        from executive.lab import store_bench
+
+        parts += [
+            "### The model store on each backend (`executive bench --stores`)",
+            "",
+            "Trials written and decisions made per second, with one writer and with "
+            "several at once on one store:",
+            "",
+            store_bench.markdown(stores["stores"]),
+            "",
+        ]
     return "\n".join(parts)
 
 

@@ -206,3 +206,20 @@ def test_the_renderer_refuses_a_bad_output_or_a_missing_folder(tmp_path, capsys)
     assert evaluation.main([str(tmp_path / "nothing"), str(tmp_path / "E.md")]) == 2
     assert "not a folder of the evaluation's results" in capsys.readouterr().err
     assert not (tmp_path / "E.md").exists()
+
+
+def test_the_store_figures_are_rendered_when_measured(tmp_path):
+    import shutil
+
+    for name in ("square", "study"):
+        if (COMMITTED / name).exists():
+            shutil.copytree(COMMITTED / name, tmp_path / name)
+    shutil.copy(COMMITTED / "bench.json", tmp_path / "bench.json")
+    assert "The model store on each backend" not in evaluation.render(str(tmp_path))
+    figures = {backend: {str(w): {"trials_per_s": 100.0 * w + k, "decisions_per_s": 10.0 + k}
+                         for w in (1, 8)}
+               for k, backend in enumerate(("sqlite", "postgresql"))}  # fmt: skip
+    (tmp_path / "bench_stores.json").write_text(json.dumps({"stores": figures}))
+    text = evaluation.render(str(tmp_path))
+    assert "The model store on each backend" in text
+    assert "| postgresql | 8 | 801 | 11 |" in text and "| sqlite | 1 | 100 | 10 |" in text
