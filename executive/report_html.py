@@ -209,7 +209,8 @@ break)</span><span style="color:var(--repair)">&#9660; catastrophic failure</spa
 <div id="timeline-box"><svg id="timeline" xmlns="http://www.w3.org/2000/svg"></svg></div>
 <div class="scrub"><label for="scrubber">time</label>
 <input type="range" id="scrubber" min="0" max="{scrub_max}" step="{step}" value="0">
-<span><input type="number" id="scrub-input" min="0" step="{step}" style="width:7em">
+<span><input type="number" id="scrub-input" min="0" step="{step}" style="width:7em"
+aria-label="time in simulated seconds">
 <span id="scrub-time"></span></span></div>
 </section>
 <section class="two">

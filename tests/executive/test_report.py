@@ -396,3 +396,41 @@ def test_in_chromium_a_lookahead_run_reads_as_inspect_shows_it_by_keys_and_at_42
             "return [r.left, r.right, document.documentElement.clientWidth];"
         )
         assert box[0] >= 0 and box[1] <= box[2] + 1, box
+
+
+AXE = "axe_selenium_python"  # ships axe-core's axe.min.js (MPL-2.0)
+
+
+def _axe_violations(driver) -> list[dict]:
+    """axe-core's violations on the page as it is now (its rules run in the
+    page, with the file injected from the installed package)."""
+    from importlib import resources
+
+    script = resources.files(AXE).joinpath("node_modules/axe-core/axe.min.js").read_text()
+    driver.execute_script(script)
+    result = driver.execute_async_script(
+        "const done = arguments[arguments.length - 1];"
+        "axe.run(document, {resultTypes: ['violations']}).then(r => done(r.violations),"
+        " e => done({error: String(e)}));"
+    )
+    assert not isinstance(result, dict), result
+    return result
+
+
+@pytest.mark.parametrize("width", [1400, 420])
+def test_in_chromium_the_report_has_no_serious_accessibility_violation(square_run, width, tmp_path):
+    _, _, page = square_run
+    with headless_chromium() as driver:
+        driver.set_window_size(width, 1000)
+        _open(driver, page)
+        violations = _axe_violations(driver)
+        bad = [(v["id"], v["impact"], v["help"], len(v["nodes"])) for v in violations
+               if v["impact"] in ("critical", "serious")]  # fmt: skip
+        assert bad == [], bad
+        shot = tmp_path / f"report-{width}.png"
+        driver.execute_script("window.scrollTo(0, 0)")  # axe's checks scroll the page
+        driver.save_screenshot(str(shot))
+        assert _has_colour(shot, SYSTEM_BLUE)
+        if os.environ.get("UPDATE_DOCS_SCREENSHOT") and width == 420:
+            # docs/report.png is the 1400 px page (the scrubber's test takes it)
+            shutil.copy(shot, ROOT / "docs" / "report-420.png")
