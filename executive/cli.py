@@ -129,12 +129,17 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     size = _size(args.log)
     if args.plot:
         check_plot_path(args.plot, inputs={"log": args.log})
+    if args.format != "unicode" and (args.at is None or args.json):
+        raise BadInput("--format draws the tree of --at T (and --json is its own format)")
     if args.at is not None:
         if args.json:
             print(inspection.state_json(log, args.at))
+        elif args.format == "dot":
+            print(inspection.tree_dot(log, inspection.state_at(log, args.at), args.at), end="")
         else:
             print(f"tree at t = {args.at:g} s")
-            print(inspection.tree_text(log, inspection.state_at(log, args.at)))
+            state = inspection.state_at(log, args.at)
+            print(inspection.tree_text(log, state, unicode=args.format == "unicode"))
     if args.plot:
         with stages.stage(f"drawing {args.plot}", size):
             inspection.plot_timeline(log, args.plot)
@@ -388,6 +393,13 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         "--at", type=argtypes.finite, metavar="T", help="the tree's state at simulated time T"
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument(
+        "--format",
+        choices=("unicode", "ascii", "dot"),
+        default="unicode",
+        help="with --at: the tree's marks in unicode (default) or ascii, or a Graphviz "
+        "dot drawing coloured by status",
+    )
     p.add_argument(
         "--plot",
         type=argtypes.path,

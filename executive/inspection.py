@@ -264,6 +264,38 @@ def tree_text(log: LogContents, state: dict[str, str], unicode: bool = True) -> 
     return "\n".join(lines)
 
 
+# a node's fill by its status, as the report's tree colours it
+STATUS_FILL = {"INVALID": "#eeeeee", "RUNNING": "#ffd27a", "SUCCESS": "#b7e1b0",
+               "FAILURE": "#f3a5a5"}  # fmt: skip
+
+
+def tree_dot(log: LogContents, state: dict[str, str], t: float) -> str:
+    """Graphviz dot of the run's tree at time t, each node filled by its
+    status then (`executive inspect LOG --at T --format dot`)."""
+
+    def quoted(text: str) -> str:
+        escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+        return f'"{escaped}"'
+
+    header = _header(log)
+    lines = [
+        "digraph mission {",
+        f"  label={quoted(f'{header.mission} at t = {t:g} s')}; labelloc=t;",
+        "  rankdir=LR; ordering=out; ranksep=0.3; nodesep=0.1;",
+        '  node [fontname="Helvetica", fontsize=9, margin="0.05,0.02", shape=box, '
+        'style="rounded,filled"];',
+    ]
+    for node in header.tree:
+        status = state[node["id"]]
+        label = f"{node['name']}\n{status.lower()}"
+        lines.append(f"  {quoted(node['id'])} [label={quoted(label)}, "
+                     f"fillcolor={quoted(STATUS_FILL[status])}];")  # fmt: skip
+        if node["parent"] is not None:
+            lines.append(f"  {quoted(node['parent'])} -> {quoted(node['id'])};")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
 def _header(log: LogContents) -> HeaderEvent:
     if log.header is None:
         raise ValueError(f"{log.path}: no header")

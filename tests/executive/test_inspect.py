@@ -152,3 +152,24 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
                        "--skill", "crane.release", "--plot", plot)  # fmt: skip
     assert unheld.returncode == 2 and "holds no trial of skill 'crane.release'" in unheld.stderr
     assert not plot.exists()
+
+
+def test_the_tree_at_a_time_in_ascii_or_as_a_status_coloured_dot(tmp_path):
+    import pydot
+
+    log = tmp_path / "run.jsonl"
+    assert executive("run", SQUARE, "--log", log).returncode == 0
+    ascii_tree = executive("inspect", log, "--at", "300", "--format", "ascii")
+    assert ascii_tree.returncode == 0 and ascii_tree.stdout.isascii()
+    assert "[o]" in ascii_tree.stdout and "[*]" in ascii_tree.stdout
+    drawn = executive("inspect", log, "--at", "300", "--format", "dot")
+    assert drawn.returncode == 0
+    (graph,) = pydot.graph_from_dot_data(drawn.stdout)
+    state = inspection.state_at(read_log(str(log)), 300.0)
+    fills = {n.get_name().strip('"'): n.get("fillcolor").strip('"') for n in graph.get_nodes()
+             if n.get("fillcolor")}  # fmt: skip
+    assert fills == {node: inspection.STATUS_FILL[status] for node, status in state.items()}
+    assert {"RUNNING", "SUCCESS", "INVALID"} <= set(state.values())  # the colours differ
+    assert len(graph.get_edges()) == len(state) - 1  # a tree: every node but the root
+    refused = executive("inspect", log, "--format", "dot")
+    assert refused.returncode == 2 and "--format draws the tree of --at T" in refused.stderr
