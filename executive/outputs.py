@@ -133,3 +133,14 @@ def starts_with(prefix: bytes) -> Callable[[str], bool]:
             return False
 
     return test
+
+
+def write_text(path: str, text: str, what: str) -> int:
+    """Write `text` to `path` (a path `check_output` has passed); its size in
+    bytes. Raises ValueError, naming `what`, if the file cannot be written."""
+    try:
+        with open(path, "w", encoding="utf-8") as out:
+            out.write(text)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot write the {what}: {exc.strerror}") from None
+    return len(text.encode("utf-8"))

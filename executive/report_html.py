@@ -258,10 +258,6 @@ def write_report(
 ) -> int:
     """Write the page of `log` to `path`; returns its size in bytes. Raises
     ValueError if the file cannot be written."""
-    page = render_report(report_data(log, store, prices))
-    try:
-        with open(path, "w", encoding="utf-8") as out:
-            out.write(page)
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot write the report: {exc.strerror}") from None
-    return len(page.encode("utf-8"))
+    from executive.outputs import write_text
+
+    return write_text(path, render_report(report_data(log, store, prices)), "report")

@@ -73,10 +73,7 @@ def trace_events(log: LogContents) -> dict[str, Any]:
 def write_trace(log: LogContents, path: str) -> int:
     """Write the trace of `log` to `path`; returns its size in bytes. Raises
     ValueError if the file cannot be written."""
+    from executive.outputs import write_text
+
     text = json.dumps(trace_events(log), separators=(",", ":"), allow_nan=False)
-    try:
-        with open(path, "w", encoding="utf-8") as out:
-            out.write(text)
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot write the trace: {exc.strerror}") from None
-    return len(text.encode("utf-8"))
+    return write_text(path, text, "trace")
