@@ -75,6 +75,7 @@ from arbitration.context import Params
 from arbitration.human import HumanHistory, HumanTrial, task_key
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
+from arbitration.store_errors import StoreError
 from arbitration.store_pg import PostgresDatabase, StoreUnavailable, is_url
 from arbitration.store_sqlite import SCHEMA_VERSION, SqliteDatabase
 from arbitration.system import Attempt, SystemModel
@@ -112,11 +113,11 @@ class ModelStore:
             location = path
         else:
             if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
-                raise ValueError(f"the store path must be ':memory:' or a file path, got {path!r}")
+                raise StoreError(f"the store path must be ':memory:' or a file path, got {path!r}")
             location = os.fspath(path)
         self.timeout = checks.positive_or_inf(timeout, "timeout")
         if math.isinf(self.timeout):
-            raise ValueError("timeout must be finite")
+            raise StoreError("timeout must be finite")
         self._lock = threading.RLock()
         self._writes = 0
         # What the models read, kept in memory and appended to by this
@@ -158,7 +159,7 @@ class ModelStore:
 
     def _database(self) -> SqliteDatabase | PostgresDatabase:
         if self._db is None:
-            raise ValueError(f"the model store {self.path!r} is closed")
+            raise StoreError(f"the model store {self.path!r} is closed")
         if os.getpid() != self._pid:
             raise RuntimeError(
                 f"the model store {self.path!r} was opened in another process: a forked "
@@ -448,7 +449,7 @@ class ModelStore:
         except ValueError as e:
             if str(e).startswith(f"{self.path}: "):
                 raise
-            raise ValueError(f"{self.path}: damaged model store: {e}") from None
+            raise StoreError(f"{self.path}: damaged model store: {e}") from None
 
     def _append_to_cache(self, records: list[TrialRecord]) -> None:
         system: dict[tuple[str, str], list[tuple[Params | None, Attempt]]] = {}
@@ -853,7 +854,7 @@ class ModelStore:
             there = conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
             there += conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
             if there:
-                raise ValueError(
+                raise StoreError(
                     f"{self.path}: the store is not empty: copy only into an empty one"
                 )
             for (record, team), uid in zip(trials, uids, strict=True):
@@ -880,7 +881,7 @@ def copy_store(source: ModelStore, target: ModelStore) -> dict[str, int]:
     want = {**source.counts(), "runs": len(runs)}
     got = {**target.counts(), "runs": len(target.dump()[1])}
     if want != got:
-        raise ValueError(
+        raise StoreError(
             f"{target.path}: the copy holds {got}, not the {want} of {source.path}"
         )
     return got
@@ -904,14 +905,14 @@ class _ParsedParams:
 
 def _records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     if isinstance(records, TrialRecord):
-        raise ValueError("record_trials takes a list of TrialRecord; use record_trial for one")
+        raise StoreError("record_trials takes a list of TrialRecord; use record_trial for one")
     try:
         items = list(records)
     except TypeError:
-        raise ValueError(f"records must be a sequence of TrialRecord, got {records!r}") from None
+        raise StoreError(f"records must be a sequence of TrialRecord, got {records!r}") from None
     for n, r in enumerate(items):
         if not isinstance(r, TrialRecord):
-            raise ValueError(f"records[{n}] must be a TrialRecord, got {r!r}")
+            raise StoreError(f"records[{n}] must be a TrialRecord, got {r!r}")
     return items
 
 

@@ -45,6 +45,7 @@ from collections.abc import Callable
 from contextlib import suppress
 from typing import Any, TypeVar
 
+from arbitration.store_errors import StoreError
 from arbitration.store_sqlite import APPLICATION_ID, PARAMS_QUERY, SCHEMA_VERSION, check_params
 
 _T = TypeVar("_T")
@@ -205,7 +206,7 @@ class PostgresDatabase:
         try:
             import psycopg
         except ImportError:
-            raise ValueError(
+            raise StoreError(
                 f"{shown(url)}: a PostgreSQL store needs the psycopg driver: "
                 "pip install 'sliding-autonomy[postgres]'"
             ) from None
@@ -230,10 +231,10 @@ class PostgresDatabase:
         try:
             raw = psycopg.connect(self.url, autocommit=True, connect_timeout=10)
         except psycopg.ProgrammingError as e:  # a malformed URL
-            raise ValueError(f"{self.location}: not a PostgreSQL URL: {e}") from None
+            raise StoreError(f"{self.location}: not a PostgreSQL URL: {e}") from None
         except psycopg.OperationalError as e:
             if first:
-                raise ValueError(
+                raise StoreError(
                     f"{self.location}: cannot open the model store: {_said(e)}"
                 ) from None
             raise
@@ -248,7 +249,7 @@ class PostgresDatabase:
 
     def connection(self) -> Any:
         if self.raw is None:
-            raise ValueError(f"the model store {self.location!r} is closed")
+            raise StoreError(f"the model store {self.location!r} is closed")
         return self.raw
 
     # ---------------------------------------------------------------- opening
@@ -286,22 +287,22 @@ class PostgresDatabase:
         tables = sorted(name for kind, _, name, _ in objects if kind == "relation:r")
         if "store_meta" not in tables:
             listed = ", ".join(tables[:5]) + (", ..." if len(tables) > 5 else "")
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: not a model store (a database of something else"
                 + (f", with {listed}" if tables else "")
                 + "); give an empty database or another schema"
             )
         rows = conn.execute("SELECT application_id, schema_version FROM store_meta").fetchall()
         if len(rows) != 1 or rows[0][0] != APPLICATION_ID:
-            raise ValueError(f"{self.location}: not a model store (its store_meta is not ours)")
+            raise StoreError(f"{self.location}: not a model store (its store_meta is not ours)")
         version = rows[0][1]
         if version > SCHEMA_VERSION:
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: the store has schema version {version}, newer than this "
                 f"code reads ({SCHEMA_VERSION}); use a newer version of the code"
             )
         if version not in MIGRATIONS and version != SCHEMA_VERSION:
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
             )
@@ -317,7 +318,7 @@ class PostgresDatabase:
             what = _KIND_NAMES.get(kind, kind)
             on = f" on {table}" if table else ""
             detail = f" ({definition})" if definition else ""
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: damaged model store: it holds a {what} {name!r}{on}{detail} "
                 "the store does not make (a store holds its own tables, indexes and "
                 "constraints only: no triggers, rules, policies, views or functions)"
@@ -325,7 +326,7 @@ class PostgresDatabase:
         for kind, table, name, definition in sorted(made - present, key=_first_said):
             what = _KIND_NAMES.get(kind, kind)
             on = f" of {table}" if table else ""
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: damaged model store: missing {what} {name!r}{on}"
                 + (f" ({definition})" if definition else "")
             )
@@ -333,7 +334,7 @@ class PostgresDatabase:
     def _check_rows(self, conn: _Conn) -> None:
         row = conn.execute(_IMPOSSIBLE_ATTEMPTS).fetchone()
         if row is not None:
-            raise ValueError(
+            raise StoreError(
                 f"{self.location}: damaged model store: attempts row {row[0]} is impossible "
                 f"(seq={row[1]!r}, failures_before={row[2]!r})"
             )
@@ -359,7 +360,7 @@ class PostgresDatabase:
             try:
                 if self.raw is None or self.raw.closed:
                     if self.raw is None and what != "open":
-                        raise ValueError(f"the model store {self.location!r} is closed")
+                        raise StoreError(f"the model store {self.location!r} is closed")
                     self._connect()
                 return attempt(_Conn(self.raw))
             except (errors.SerializationFailure, errors.DeadlockDetected) as e:
@@ -374,7 +375,7 @@ class PostgresDatabase:
                 error = e
             except psycopg.DatabaseError as e:
                 self._rollback()
-                raise ValueError(f"{self.location}: the model store refused a {what}: "
+                raise StoreError(f"{self.location}: the model store refused a {what}: "
                                  f"{_said(e)}") from None
             except BaseException:
                 self._rollback()

@@ -24,6 +24,7 @@ from typing import Any, TypeVar
 
 from arbitration import context
 from arbitration.files import not_regular
+from arbitration.store_errors import StoreError
 
 SCHEMA_VERSION = 4
 APPLICATION_ID = 0x534C4154  # "SLAT": marks an SQLite file as a model store
@@ -128,7 +129,7 @@ def check_params(location: str, rows: Iterable[tuple[Any, str]]) -> None:
             context.from_text(text)
         except ValueError as e:
             shown = text if len(text) <= 60 else text[:60] + "..."
-            raise ValueError(
+            raise StoreError(
                 f"{location}: damaged model store: trials row {trial_id} is impossible "
                 f"(params={shown!r}: {e})"
             ) from None
@@ -152,20 +153,20 @@ class SqliteDatabase:
                 path, timeout=timeout, isolation_level=None, check_same_thread=False
             )
         except sqlite3.Error as e:
-            raise ValueError(f"{path}: cannot open the model store: {e}") from None
+            raise StoreError(f"{path}: cannot open the model store: {e}") from None
         try:
             self._open(conn)
         except UnicodeDecodeError:  # SQLite's message quotes damaged schema bytes
             conn.close()
-            raise ValueError(f"{path}: damaged model store (its schema is garbled)") from None
+            raise StoreError(f"{path}: damaged model store (its schema is garbled)") from None
         except ValueError:
             conn.close()
             raise
         except sqlite3.DatabaseError as e:
             conn.close()
             if "not a database" in str(e) or "malformed" in str(e):
-                raise ValueError(f"{path}: not a model store (not an SQLite database)") from None
-            raise ValueError(f"{path}: cannot open the model store: {e}") from None
+                raise StoreError(f"{path}: not a model store (not an SQLite database)") from None
+            raise StoreError(f"{path}: cannot open the model store: {e}") from None
         except BaseException:
             conn.close()
             raise
@@ -190,7 +191,7 @@ class SqliteDatabase:
         if not self.in_memory:
             mode = self._retry_busy(lambda: conn.execute("PRAGMA journal_mode = WAL").fetchone()[0])
             if str(mode).lower() != "wal":
-                raise ValueError(f"{self.path}: cannot put the store in WAL mode (got {mode!r})")
+                raise StoreError(f"{self.path}: cannot put the store in WAL mode (got {mode!r})")
             conn.execute("PRAGMA synchronous = FULL")
         # BEGIN IMMEDIATE also proves the file is writable now, not mid-mission.
         self._retry_busy(lambda: conn.execute("BEGIN IMMEDIATE"))
@@ -223,25 +224,25 @@ class SqliteDatabase:
             return 0
         if app != APPLICATION_ID:
             listed = ", ".join(names[:5]) + (", ..." if len(names) > 5 else "")
-            raise ValueError(
+            raise StoreError(
                 f"{self.path}: not a model store (an SQLite database of something else"
                 + (f", with {listed}" if names else "")
                 + ")"
             )
         if version > SCHEMA_VERSION:
-            raise ValueError(
+            raise StoreError(
                 f"{self.path}: the store has schema version {version}, newer than this code "
                 f"reads ({SCHEMA_VERSION}); use a newer version of the code"
             )
         if version not in _MIGRATIONS and version != SCHEMA_VERSION:
-            raise ValueError(
+            raise StoreError(
                 f"{self.path}: the store has unknown schema version {version} "
                 f"(this code reads {SCHEMA_VERSION})"
             )
         self._check_objects(objects)
         missing = [t for t in _TABLES if t not in names]
         if missing:
-            raise ValueError(
+            raise StoreError(
                 f"{self.path}: damaged model store: missing table(s) {', '.join(missing)}"
             )
         if version == SCHEMA_VERSION:
@@ -255,7 +256,7 @@ class SqliteDatabase:
         made = _made_objects()
         for kind, name in objects:
             if made.get(name, (None,))[0] != kind:
-                raise ValueError(
+                raise StoreError(
                     f"{self.path}: damaged model store: it holds a {kind} {name!r} the store "
                     "does not make (a store holds its own tables and indexes only: no "
                     "triggers, no views)"
@@ -272,9 +273,9 @@ class SqliteDatabase:
         present = {name for _, name in objects}
         for name, (kind, columns) in _made_objects().items():
             if name not in present:
-                raise ValueError(f"{self.path}: damaged model store: missing {kind} {name!r}")
+                raise StoreError(f"{self.path}: damaged model store: missing {kind} {name!r}")
             if kind == "table" and _columns(conn, name) != columns:
-                raise ValueError(
+                raise StoreError(
                     f"{self.path}: damaged model store: table {name!r} has columns "
                     f"{', '.join(c[0] for c in _columns(conn, name))}, not the store's "
                     f"{', '.join(c[0] for c in columns)}"
@@ -294,7 +295,7 @@ class SqliteDatabase:
             if row is not None:
                 names = [d[0] for d in cursor.description]
                 values = ", ".join(f"{n}={v!r}" for n, v in zip(names[1:], row[1:], strict=True))
-                raise ValueError(
+                raise StoreError(
                     f"{self.path}: damaged model store: {table} row {row[0]} is impossible "
                     f"({values})"
                 )
@@ -308,7 +309,7 @@ class SqliteDatabase:
         except sqlite3.DatabaseError as exc:
             problems = [str(exc)]
         if problems != ["ok"]:
-            raise ValueError(f"{self.path}: damaged model store: {problems[0]}")
+            raise StoreError(f"{self.path}: damaged model store: {problems[0]}")
 
     def _retry_busy(self, action: Callable[[], _T]) -> _T:
         # Changing the journal mode can report SQLITE_BUSY without waiting
@@ -321,7 +322,7 @@ class SqliteDatabase:
                 if "locked" not in str(e) and "busy" not in str(e):
                     raise
                 if time.monotonic() > deadline:
-                    raise ValueError(
+                    raise StoreError(
                         f"{self.path}: the store stayed locked for {self.timeout} s"
                     ) from None
                 time.sleep(0.01)
@@ -330,7 +331,7 @@ class SqliteDatabase:
 
     def connection(self) -> sqlite3.Connection:
         if self.conn is None:
-            raise ValueError(f"the model store {self.path!r} is closed")
+            raise StoreError(f"the model store {self.path!r} is closed")
         return self.conn
 
     def write(self, body: Callable[[Any], _T]) -> _T:
@@ -371,7 +372,7 @@ class SqliteDatabase:
         database errors (a lock held too long) as they are."""
         text = str(error)
         if any(sign in text for sign in ("malformed", "corrupt", "not a database", "decode")):
-            return ValueError(f"{self.path}: damaged model store: {text}")
+            return StoreError(f"{self.path}: damaged model store: {text}")
         return error
 
     def insert_trial(self, conn: sqlite3.Connection, uid: str, values: tuple[Any, ...]) -> int:
@@ -454,14 +455,14 @@ def _check_path(path: Path) -> None:
     """Refuse, at open, a path the store could not be written at."""
     kind = not_regular(path)
     if kind:  # a FIFO would block SQLite's open, a device be written to
-        raise ValueError(f"{path}: {kind}, not a store file")
+        raise StoreError(f"{path}: {kind}, not a store file")
     parent = path.parent
     if not parent.exists():
-        raise ValueError(f"{path}: the directory {parent} does not exist")
+        raise StoreError(f"{path}: the directory {parent} does not exist")
     if not parent.is_dir():
-        raise ValueError(f"{path}: {parent} is not a directory")
+        raise StoreError(f"{path}: {parent} is not a directory")
     # WAL mode needs the directory writable too (the -wal and -shm files).
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{path}: the directory {parent} is not writable")
+        raise StoreError(f"{path}: the directory {parent} is not writable")
     if path.exists() and not os.access(path, os.R_OK | os.W_OK):
-        raise ValueError(f"{path}: the file is not readable and writable")
+        raise StoreError(f"{path}: the file is not readable and writable")

@@ -41,6 +41,7 @@ from arbitration.handoff import SwitchCosts
 from arbitration.policies import Policy, get_policy
 from arbitration.records import TrialRecord
 from arbitration.store import ModelStore
+from arbitration.store_errors import StoreError
 from executive.errors import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
@@ -276,7 +277,7 @@ def open_store(path: str | None, plan: Plan, calibrate: bool = True) -> ModelSto
         return _calibrated(plan, plan.calibration).copy_in_memory()
     try:
         store = ModelStore(":memory:" if path is None else path)
-    except ValueError as exc:
+    except StoreError as exc:
         raise BadInput(str(exc)) from None
     # A cheap look first (most runs find the calibration there); the import
     # looks again in its own write transaction, for runs starting at once.

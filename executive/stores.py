@@ -15,6 +15,7 @@ import os
 from contextlib import suppress
 from typing import TYPE_CHECKING
 
+from arbitration.store_errors import StoreError
 from executive import argtypes
 from executive.errors import EXIT_OK, BadInput
 
@@ -39,7 +40,7 @@ def open_existing(location: str) -> ModelStore:
         raise BadInput(f"{location}: no such model store")
     try:
         return ModelStore(location)
-    except ValueError as exc:
+    except StoreError as exc:
         raise BadInput(str(exc)) from None
 
 
@@ -57,7 +58,7 @@ def migrate(source: str, target: str) -> dict[str, int]:
     with open_existing(source) as src:
         try:
             dst = ModelStore(target)
-        except ValueError as exc:
+        except StoreError as exc:
             raise BadInput(str(exc)) from None
         try:
             with dst:
