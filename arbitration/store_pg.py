@@ -46,7 +46,13 @@ from contextlib import suppress
 from typing import Any, TypeVar
 
 from arbitration.store_errors import StoreError
-from arbitration.store_sqlite import APPLICATION_ID, PARAMS_QUERY, SCHEMA_VERSION, check_params
+from arbitration.store_sqlite import (
+    APPLICATION_ID,
+    PARAMS_QUERY,
+    SCHEMA_VERSION,
+    check_params,
+    check_version,
+)
 
 _T = TypeVar("_T")
 
@@ -296,16 +302,7 @@ class PostgresDatabase:
         if len(rows) != 1 or rows[0][0] != APPLICATION_ID:
             raise StoreError(f"{self.location}: not a model store (its store_meta is not ours)")
         version = rows[0][1]
-        if version > SCHEMA_VERSION:
-            raise StoreError(
-                f"{self.location}: the store has schema version {version}, newer than this "
-                f"code reads ({SCHEMA_VERSION}); use a newer version of the code"
-            )
-        if version not in MIGRATIONS and version != SCHEMA_VERSION:
-            raise StoreError(
-                f"{self.location}: the store has unknown schema version {version} "
-                f"(this code reads {SCHEMA_VERSION})"
-            )
+        check_version(self.location, version, MIGRATIONS)
         return int(version)
 
     def check_schema(self, conn: _Conn, query: str = _OBJECTS) -> None:

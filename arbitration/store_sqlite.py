@@ -17,7 +17,7 @@ import functools
 import os
 import sqlite3
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from contextlib import suppress
 from pathlib import Path
 from typing import Any, TypeVar
@@ -119,6 +119,22 @@ _IMPOSSIBLE_ROWS = (
 PARAMS_QUERY = (
     "SELECT MIN(id), params FROM trials WHERE params IS NOT NULL GROUP BY params ORDER BY MIN(id)"
 )
+
+
+def check_version(location: str, version: int, migrations: Mapping[int, object]) -> None:
+    """Refuse a store whose schema version this code neither reads nor
+    migrates (either backend's: `migrations` are its steps from each old
+    version)."""
+    if version > SCHEMA_VERSION:
+        raise StoreError(
+            f"{location}: the store has schema version {version}, newer than this code "
+            f"reads ({SCHEMA_VERSION}); use a newer version of the code"
+        )
+    if version not in migrations and version != SCHEMA_VERSION:
+        raise StoreError(
+            f"{location}: the store has unknown schema version {version} "
+            f"(this code reads {SCHEMA_VERSION})"
+        )
 
 
 def check_params(location: str, rows: Iterable[tuple[Any, str]]) -> None:
@@ -229,16 +245,7 @@ class SqliteDatabase:
                 + (f", with {listed}" if names else "")
                 + ")"
             )
-        if version > SCHEMA_VERSION:
-            raise StoreError(
-                f"{self.path}: the store has schema version {version}, newer than this code "
-                f"reads ({SCHEMA_VERSION}); use a newer version of the code"
-            )
-        if version not in _MIGRATIONS and version != SCHEMA_VERSION:
-            raise StoreError(
-                f"{self.path}: the store has unknown schema version {version} "
-                f"(this code reads {SCHEMA_VERSION})"
-            )
+        check_version(self.path, version, _MIGRATIONS)
         self._check_objects(objects)
         missing = [t for t in _TABLES if t not in names]
         if missing:

@@ -169,7 +169,7 @@ class WatchView:
 
     def _tree(self) -> Text:
         text = Text()
-        performer = self._performers()
+        performer = self._holders
 
         def visit(node: dict[str, Any], depth: int) -> None:
             state = self._state.get(node["id"], "INVALID")
@@ -191,10 +191,6 @@ class WatchView:
             visit(root, 0)
         text.rstrip()
         return text
-
-    def _performers(self) -> dict[str, str]:
-        """Who has each task now, by the last change of performer seen."""
-        return dict(self._holders)
 
     def _decision_table(self, rows: int = LATEST) -> Table:
         table = Table(title="latest decisions", title_justify="left", box=None, padding=(0, 1))

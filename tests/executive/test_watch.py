@@ -142,6 +142,5 @@ def test_at_80_by_24_every_pane_is_in_view_one_line_a_row():
 def test_piped_the_summary_starts_on_a_line_of_its_own(tmp_path):
     done = executive("run", SQUARE, "--watch", "--log", tmp_path / "w.jsonl")
     assert done.returncode == 0
-    before, _, _ = done.stdout.partition("mission square")
-    assert before.endswith("\n\n") or before.endswith("\n")
-    assert "\nmission square  seed" in done.stdout  # not glued to the frame's last line
+    before, found, _ = done.stdout.partition("mission square  seed")
+    assert found and before.endswith("\n")  # not glued to the frame's last line
