@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from arbitration.policies import is_fixed
-from executive.lab import report, savings
+from executive.lab import losses, report, savings
 from executive.lab.report import LOOKAHEAD, PRINCIPLED
 
 FOLDER = "horizon"
@@ -415,6 +415,23 @@ def section(directory: str) -> str:
         "",
         horizon_reading(sweeps),
     ]
+    lost, found = losses.table(directory, sweeps, standings)
+    if lost:
+        parts += [
+            "",
+            "### Where a rival is clearly cheaper, what differs",
+            "",
+            "For each rival clearly cheaper than `lookahead` above, per mission of each policy "
+            "on the same seeds: the operator's requests and working time, the stuck cranes "
+            "(the world's ground truth: a brace of the system's that stopped short, which a "
+            "watching operator frees by taking over), and the rival's mean cost per mission "
+            "minus `lookahead`'s, over the campaigns in which `lookahead` met no stuck crane "
+            "and over those in which it met one.",
+            "",
+            lost,
+            "",
+            losses.reading(found),
+        ]
     table, over = savings_table(directory, sweeps)
     if table:
         parts += [

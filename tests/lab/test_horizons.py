@@ -5,6 +5,7 @@ the prose from the data, and a page without the folders as it was."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 
 from arbitration.cost import Decision, DecisionKind
 from arbitration.performer import Performer
-from executive.lab import evaluation, horizons, report, savings
+from executive.lab import evaluation, horizons, losses, report, savings
 from executive.lab.sweep import RUNS_FILE, SPEC_FILE, ExpectedSavings, SweepSpec, mission_seed
 from tests.lab.test_evaluation import NUMBER
 from trees.events import DecisionEvent, TaskRef
@@ -203,6 +204,9 @@ def test_every_figure_of_the_section_comes_from_the_data(evaluation_dir):
         data += [sweep.summary, sweep.seed, sweep.horizon, sweep.campaigns,
                  horizons.savings_of(str(evaluation_dir), sweep)]  # fmt: skip
     data.append(horizons.take_backs(str(evaluation_dir), found))
+    _, lost = losses.table(str(evaluation_dir), found, horizons.standings)
+    assert lost  # principled is clearly cheaper at 1 mission
+    data += [dataclasses.asdict(loss) for _, loss in lost]
     from tests.lab.test_evaluation import renderings
 
     allowed = renderings({"all": data}) | {"1", "2", "4", "three"}
@@ -314,3 +318,61 @@ def test_the_take_backs_are_counted_and_an_inert_deadline_is_said(evaluation_dir
     said = horizons.take_back_reading(str(cuts), horizons.find(str(cuts)))
     assert said.startswith("Take-backs") and "`lookahead` 8 in 8 missions; `full` 16 in 8" in said
     assert "never cut" not in said
+
+
+def _row(campaign, mission, policy, cost, requests, jams, operator="expert"):
+    return {"campaign": campaign, "mission": mission, "policy": policy, "operator": operator,
+            "status": "SUCCESS", "cost": cost, "failure_cost": 0.0, "requests": requests,
+            "operator_time": 10.0 * requests, "crane_jams": jams}  # fmt: skip
+
+
+def test_a_loss_splits_the_rivals_gap_by_whether_lookahead_met_a_stuck_crane():
+    # 3 campaigns of 2 missions; lookahead's crane stuck in campaign 1 (once)
+    # and campaign 2 (twice), never in campaign 0
+    rows = []
+    for c, (mine, jams) in enumerate([((400.0, 410.0), (0, 0)), ((450.0, 430.0), (1, 0)),
+                                      ((480.0, 470.0), (1, 1))]):  # fmt: skip
+        for m in range(2):
+            rows.append(_row(c, m, "lookahead", mine[m], 25, jams[m]))
+            rows.append(_row(c, m, "operator", 405.0 + c, 29, 0))
+    rows.append(_row(0, 0, "operator", 1.0, 0, 0, operator="novice"))  # another operator's
+    (loss,) = losses.losses_of(rows, [("expert", "operator")], PRICES)
+    assert (loss.operator, loss.rival) == ("expert", "operator")
+    assert loss.requests == (25.0, 29.0) and loss.operator_time == (250.0, 290.0)
+    assert loss.jams == (pytest.approx(3 / 6), 0.0)
+    # campaign 0: (405 + 405 - 400 - 410) / 2 = 0
+    assert loss.without_jam == losses.Split(0.0, 1)
+    # campaign 1: (812 - 880) / 2 = -34; campaign 2: (814 - 950) / 2 = -68
+    assert loss.with_jam.campaigns == 2 and loss.with_jam.gap == pytest.approx(-51.0)
+    # a failed mission is priced as the summary prices it
+    failed = [{**r, "status": "FAILURE"} if r["policy"] == "operator" and r["campaign"] == 0
+              else r for r in rows]  # fmt: skip
+    (priced,) = losses.losses_of(failed, [("expert", "operator")], PRICES)
+    assert priced.without_jam.gap == pytest.approx(900.0)
+    assert losses.losses_of(rows, [("tired", "operator")], PRICES) == []
+
+
+def test_the_section_says_what_differs_where_a_rival_is_clearly_cheaper(evaluation_dir, tmp_path):
+    section = horizons.section(str(evaluation_dir))
+    assert "### Where a rival is clearly cheaper, what differs" in section
+    table, found = losses.table(str(evaluation_dir), horizons.find(str(evaluation_dir)),
+                                horizons.standings)  # fmt: skip
+    # full is 15 s cheaper a mission everywhere, principled 25 s at 1; no crane sticks
+    assert [(s.seed_set, s.horizon, x.rival) for s, x in found] == [
+        ("first", 1, "principled"), ("first", 1, "full"), ("first", 4, "full"),
+        ("second", 4, "full")]
+    assert "| novice | 1 | 3 | `principled` | 1.0, 1.0 | 100.0, 100.0 | 0.00, 0.00 |" in table
+    assert found[0][1].with_jam == losses.Split(None, 0) and "| - |" in table
+    assert found[1][1].without_jam.gap == pytest.approx(-15.0, abs=3.0)
+    # requests and jams equal: the reading has nothing to say of either
+    assert losses.reading(found) == ""
+    fewer = dataclasses.replace(found[0][1], requests=(4.0, 0.5), jams=(0.5, 0.0))
+    said = losses.reading([(found[0][0], fewer)])
+    assert "the rival asks the operator less often a mission than `lookahead` " in said
+    assert "(novice `principled` 0.5 against 4.0)" in said
+    assert "stuck more often a mission under `lookahead`" in said
+
+    alone = tmp_path / "alone"  # the fixture's folder is tmp_path itself
+    made_up_sweep(alone / "horizon" / "first" / "K2", 2, 3,
+                  offsets={k: v for k, v in OFFSETS.items() if k != "full"})  # fmt: skip
+    assert "what differs" not in horizons.section(str(alone))
