@@ -81,6 +81,7 @@ evaluate: $(STAMP)
 		--policies $(ABLATION) --operators novice,intermediate,expert,noisy,tired \
 		--out evaluation/ablation --resume --quiet
 	$(MAKE) evaluate-horizons
+	$(MAKE) evaluate-takeback
 	$(BIN)/executive study --operators 200 --trials 20 --out evaluation/study > /dev/null
 	$(BIN)/executive study --dataset missions/data/laptrain/laptrain.csv --out evaluation/study > /dev/null
 	$(BIN)/executive bench missions/square.yaml --json > evaluation/bench.json
@@ -129,6 +130,21 @@ HORIZON_OPERATORS := novice,intermediate,expert,noisy,tired,$(UNSEEN)
 HORIZON_POLICIES := lookahead,lookahead:no-practice+no-information,principled,full,autonomous,operator,threshold:1,threshold:2,threshold:3
 HORIZON := $(BIN)/executive sweep missions/square.yaml --policies $(HORIZON_POLICIES) \
 	--operators $(HORIZON_OPERATORS) --resume --quiet --no-plots
+# -- the take-back (issue 24): lookahead's deadline on an operator whose trials
+# now and then run many times their usual length (a profile of the tests' own,
+# tests/arbitration/data/heavy_tailed.yaml), against the same policy without
+# it, full and principled; campaigns of 1 and of 4 missions (about 90 s).
+TB_CAMPAIGNS ?= 40
+TB4_CAMPAIGNS ?= 10
+TAKEBACK := $(BIN)/executive sweep missions/square.yaml \
+	--policies lookahead,lookahead:no-takeback,full,principled \
+	--operators tests/arbitration/data/heavy_tailed.yaml:heavy_tailed --seed 5 --no-plots \
+	--resume --quiet
+.PHONY: evaluate-takeback
+evaluate-takeback: $(STAMP)
+	$(TAKEBACK) --runs $(TB_CAMPAIGNS) --campaign 1 --out evaluation/takeback/heavy_tailed/K1
+	$(TAKEBACK) --runs $(TB4_CAMPAIGNS) --campaign 4 --out evaluation/takeback/heavy_tailed/K4
+
 .PHONY: evaluate-horizons
 evaluate-horizons: $(STAMP)
 	$(HORIZON) --seed 3 --campaign 1 --runs $(H1) --out $(HORIZON_DIR)/first/K1

@@ -67,10 +67,10 @@ def _json(path: str) -> Any:
         return json.load(f)
 
 
-def find(directory: str) -> list[Sweep]:
-    """Every horizon sweep under `directory/horizon/` with a summary, by
-    seed set (name order) then horizon."""
-    root = os.path.join(directory, FOLDER)
+def find(directory: str, folder: str = FOLDER) -> list[Sweep]:
+    """Every sweep under `directory/folder/SET/K<n>/` with a summary (the
+    horizon sweeps by default), by set (name order) then horizon."""
+    root = os.path.join(directory, folder)
     if not os.path.isdir(root):
         return []
     found = []
@@ -79,12 +79,12 @@ def find(directory: str) -> list[Sweep]:
             continue
         for name in os.listdir(os.path.join(root, seed_set)):
             match = SWEEP.fullmatch(name)
-            folder = os.path.join(FOLDER, seed_set, name)
-            summary = _json(os.path.join(directory, folder, report.SUMMARY_FILE))
+            where = os.path.join(folder, seed_set, name)
+            summary = _json(os.path.join(directory, where, report.SUMMARY_FILE))
             if match is None or summary is None:
                 continue
-            hindsight = _json(os.path.join(directory, folder, "hindsight.json"))
-            found.append(Sweep(seed_set, int(match.group(1)), folder, summary, hindsight))
+            hindsight = _json(os.path.join(directory, where, "hindsight.json"))
+            found.append(Sweep(seed_set, int(match.group(1)), where, summary, hindsight))
     return sorted(found, key=lambda s: (s.seed_set, s.horizon))
 
 
@@ -326,6 +326,55 @@ def take_back_reading(directory: str, sweeps: list[Sweep]) -> str:
     return text
 
 
+TAKEBACK_FOLDER = "takeback"  # DIR/takeback/PROFILE/K<n>/: the take-back's own sweeps
+NO_TAKEBACK = f"{LOOKAHEAD}:no-takeback"
+
+
+def _difference(row: dict) -> str:
+    """A rival's mean cost minus `lookahead`'s, its interval and what it says."""
+    interval = None if row["cost_vs_lookahead"] is None else {
+        "mean": row["cost_vs_lookahead"], "low": row["cost_vs_lookahead_ci_low"],
+        "high": row["cost_vs_lookahead_ci_high"]}  # fmt: skip
+    if interval is None or interval["low"] is None:
+        return "-"
+    text = _interval_text(interval)
+    if interval["low"] > 0:
+        return f"{text}, `lookahead` clearly cheaper"
+    if interval["high"] < 0:
+        return f"{text}, `lookahead` clearly costlier"
+    return f"{text}, no clear difference"
+
+
+def heavy_tailed_reading(directory: str) -> str:
+    """The take-back on operators whose trials now and then run long (the
+    sweeps of `DIR/takeback/`): how many trials `lookahead` cut, and its
+    cost against the same policy without the take-back and its rivals."""
+    sweeps = find(directory, TAKEBACK_FOLDER)
+    parts = []
+    for sweep in sweeps:
+        counts = take_backs(directory, [sweep])
+        if LOOKAHEAD not in counts:
+            continue
+        backs, missions = counts[LOOKAHEAD]
+        rows = [r for r in sweep.summary["rows"] if r["policy"] != LOOKAHEAD]
+        against = "; ".join(f"`{r['policy']}` − `lookahead` {_difference(r)}" for r in rows)
+        parts.append(
+            f"- **{sweep.seed_set}, {sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} "
+            f"a campaign** ({counted(sweep.campaigns, 'campaign')}, sweep seed {sweep.seed}): "
+            f"`lookahead` cut {backs:,} trials in {missions:,} missions; {against}."
+        )
+    if not parts:
+        return ""
+    head = (
+        f"The same deadline on operators of the tests' own whose trials now and then run many "
+        f"times their usual length (`evaluation/{TAKEBACK_FOLDER}/`; `heavy_tailed` is an "
+        "intermediate's curves with a far larger trial-to-trial noise, tests/arbitration/data/"
+        f"heavy_tailed.yaml), against `{NO_TAKEBACK}` and the paper's rules (mean cost per "
+        "mission, paired 95% BCa intervals over campaigns; positive: `lookahead` is cheaper):"
+    )
+    return "\n".join([head, "", *parts])
+
+
 # -- the hindsight reference -----------------------------------------------------
 
 
@@ -454,8 +503,10 @@ def section(directory: str) -> str:
             + ("; ".join(over) if over else "none") + ".",
         ]
     backs = take_back_reading(directory, sweeps)
-    if backs:
-        parts += ["", "### Take-backs", "", backs]
+    heavy = heavy_tailed_reading(directory)
+    if backs or heavy:
+        parts += ["", "### Take-backs", *(["", backs] if backs else []),
+                  *(["", heavy] if heavy else [])]  # fmt: skip
     hindsight = hindsight_table(sweeps)
     if hindsight:
         parts += [

@@ -128,3 +128,35 @@ def test_a_plan_priced_again_at_another_speed_is_the_plan_walked_at_it(tmp_path,
     run_once(spec, log_path=str(tmp_path / "walked.jsonl"))
     assert sum(priced_again) > 100 and not all(priced_again)  # both ways were taken
     assert _decisions(tmp_path / "priced.jsonl") == _decisions(tmp_path / "walked.jsonl")
+
+
+HEAVY_TAILED = str(ROOT / "tests" / "arbitration" / "data" / "heavy_tailed.yaml") + ":heavy_tailed"
+
+
+def test_lookahead_cuts_an_operators_trial_at_its_own_deadline(tmp_path):
+    """An operator whose trials now and then run many times their usual
+    length (a profile of the tests' own): each trial `lookahead` takes back
+    was cut within one control step of the deadline its decision logged,
+    counted on the operator's working time, and the system finished the
+    task."""
+    path = tmp_path / "heavy.jsonl"
+    run_once(RunSpec(SQUARE, seed=1, operator=HEAVY_TAILED, policy="lookahead"),
+             log_path=str(path))  # fmt: skip
+    log = [json.loads(line) for line in path.read_text().splitlines()]
+    step = log[0]["control_dt"]
+    backs = [i for i, e in enumerate(log) if e["event"] == "decision" and e["kind"] == "take_back"]
+    assert len(backs) == 2
+    for i in backs:
+        node = log[i]["node"]
+        asked = [e for e in log[:i] if e["event"] == "decision" and e["node"] == node
+                 and e["choice"] == "operator" and e["kind"] == "policy"]  # fmt: skip
+        deadline = asked[-1]["lookahead"]["take_back_after"]
+        assert deadline > asked[-1]["lookahead"]["model_time"]
+        cut = [e for e in log[:i] if e["event"] == "attempt" and e["node"] == node][-1]
+        assert cut["outcome"] == "aborted" and cut["by"] == "heavy_tailed"
+        worked = cut["t_end"] - cut["t_start"] - cut["switch_wait"]
+        assert deadline <= worked + 1e-9 < deadline + step + 1e-6
+        assert f"deadline {deadline:.1f} s" in log[i]["reason"]
+        after = [e for e in log[i:] if e["event"] == "attempt" and e["node"] == node]
+        assert after[0]["by"] == "system" and after[-1]["outcome"] == "success"
+    assert log[-1]["event"] == "end"

@@ -376,3 +376,21 @@ def test_the_section_says_what_differs_where_a_rival_is_clearly_cheaper(evaluati
     made_up_sweep(alone / "horizon" / "first" / "K2", 2, 3,
                   offsets={k: v for k, v in OFFSETS.items() if k != "full"})  # fmt: skip
     assert "what differs" not in horizons.section(str(alone))
+
+
+def test_the_take_back_on_heavy_tailed_operators_is_read_from_its_own_sweeps(evaluation_dir):
+    assert horizons.heavy_tailed_reading(str(evaluation_dir)) == ""  # no takeback/ folder
+    offsets = {"lookahead": 0.0, horizons.NO_TAKEBACK: 40.0, "full": -30.0, "principled": 1.0}
+    made_up_sweep(evaluation_dir / "takeback" / "heavy_tailed" / "K1", 1, 5, offsets=offsets,
+                  operators=("x.yaml:heavy_tailed",), take_backs={"lookahead": 3})  # fmt: skip
+    said = horizons.heavy_tailed_reading(str(evaluation_dir))
+    assert "- **heavy_tailed, 1 mission a campaign** (4 campaigns, sweep seed 5): " in said
+    assert "`lookahead` cut 12 trials in 4 missions; " in said  # 3 a mission
+    assert "`lookahead:no-takeback` − `lookahead` +40.0 [" in said
+    assert "`lookahead` clearly cheaper; `full` − `lookahead` -30.0 [" in said
+    assert "`lookahead` clearly costlier; `principled` − `lookahead` +1.0 [" in said
+    assert said.endswith("], no clear difference.")  # principled's wobble spans zero
+    section = horizons.section(str(evaluation_dir))
+    assert section.index("### Take-backs") < section.index(said)
+    # the take-back's sweeps are not horizon sweeps
+    assert all(s.folder.startswith("horizon") for s in horizons.find(str(evaluation_dir)))
