@@ -12,6 +12,7 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 from pydantic_core import ErrorDetails
 
 from trees.errors import MissionError, SourceError, did_you_mean
+from trees.kinds import KINDS
 from trees.schema import (
     NODE_KINDS,
     TAG_PREFIX,
@@ -196,10 +197,19 @@ def _salvage_node(raw: object) -> Any:
             body["children"] = [_salvage_node(child) for child in body["children"]]
         if "child" in body:
             body["child"] = _salvage_node(body["child"])
+        model = KINDS[kinds[0]].model
         try:  # the salvaged children are models already: kept as they are
-            return TypeAdapter(Node).validate_python(body)
-        except ValidationError:
-            pass
+            return model.model_validate(body)
+        except ValidationError as error:
+            # Its own fields that do not fit are left out (a default stands
+            # in for each), so that its children are checked; where one
+            # without a default does not fit (its name, a retry's attempts),
+            # the node is the stand-in.
+            bad = {e["loc"][0] for e in error.errors() if e["loc"]} - {"children", "child"}
+            try:
+                return model.model_validate({k: v for k, v in body.items() if k not in bad})
+            except ValidationError:
+                pass
     return SubtreeNode.model_construct(subtree=BROKEN_NODE, name=None, args={})
 
 

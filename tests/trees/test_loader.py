@@ -98,6 +98,40 @@ tree:
     assert "missing key 'skill'" in errors[5]  # the broken child is dropped, not the sequence
 
 
+def test_a_composite_whose_own_fields_break_the_schema_still_has_its_children_checked():
+    # Before: a composite with a key or value that does not fit stood in whole
+    # for its children too, so their mistakes came one fix later.
+    text = """mission: m
+agents: [manipulator]
+tree:
+  sequence: s
+  memroy: false
+  children:
+    - parallel: both
+      success: most
+      children:
+        - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+        - {task: move, skill: manipulator.move, params: {side: 0}}
+    - {task: place, skill: manipulator.plase, params: {side: 0}}
+    - retry: again
+      attempts: 0
+      child: {task: grip, skill: manipulator.gasp, params: {side: 0}}
+"""
+    errors = errors_of(text)
+    two_branches = "agent manipulator is in two branches of parallel 'both'"
+    assert [e.split(": ", 1)[0] for e in errors] == [
+        "m.yaml:5:3", "m.yaml:8:16", "m.yaml:10:11", "m.yaml:11:11", "m.yaml:12:28",
+        "m.yaml:14:17",
+    ]  # fmt: skip
+    assert "unknown key 'memroy'" in errors[0] and "success" in errors[1]
+    assert two_branches in errors[2] and two_branches in errors[3]
+    assert "manipulator cannot 'plase'" in errors[4]
+    assert "attempts: Input should be greater than or equal to 1" in errors[5]
+    # a retry whose attempts do not fit has no default to stand in: the whole
+    # node is the stand-in, so its child's unknown action waits for that fix
+    assert not any("gasp" in e for e in errors)
+
+
 def test_two_uses_of_unknown_subtrees_are_two_mistakes_not_a_name_clash():
     text = """mission: m
 agents: [eye]
