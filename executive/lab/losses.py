@@ -123,7 +123,8 @@ def table(
              "requests a mission (`lookahead`, rival)",
              "operator time a mission, s (`lookahead`, rival)",
              "stuck cranes a mission (`lookahead`, rival)",
-             "rival − `lookahead`, campaigns with no stuck crane for `lookahead` (campaigns)",
+             "rival − `lookahead` a mission, campaigns with no stuck crane for `lookahead` "
+             "(campaigns)",
              "the same, campaigns with one (campaigns)"]  # fmt: skip
     lines = ["| " + " | ".join(heads) + " |", "|---|---:|---:|---|" + "---:|" * (len(heads) - 4)]
     for sweep, loss in found:
@@ -137,7 +138,7 @@ def table(
 
 def reading(found: Found) -> str:
     """What the table says, rival by rival: where the rival asks the
-    operator less, and where `lookahead` alone met stuck cranes."""
+    operator less, and where `lookahead` met stuck cranes more often."""
     parts = []
     fewer = [loss for _, loss in found if loss.requests[1] < loss.requests[0]]
     jams = [loss for _, loss in found if loss.jams[1] < loss.jams[0]]
