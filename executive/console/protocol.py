@@ -13,8 +13,12 @@ import json
 import math
 from typing import Any
 
-AGENTS = ["manipulator", "crane", "eye"]
-ACTIONS = ["grip", "acquire", "clamp", "release", "insert"]
+from world.actions import AGENTS as WORLD_AGENTS
+from world.person import ACTS
+
+AGENTS = list(WORLD_AGENTS)
+# a person's actions (the `act` op): each skill's, as the world takes them, once each
+ACTIONS = list(dict.fromkeys(act for acts in ACTS.values() for act in acts))
 MAX_VELOCITY = 100.0  # |vx|, |vy|, |w| a drive may carry (the world clamps to its top speeds)
 MAX_MESSAGE = 4096  # characters of a client's message
 

@@ -93,3 +93,19 @@ def test_docs_console_md_holds_the_schema_as_the_code_has_it():
     assert len(block) == 2 and block[1].split("\n```")[0] == schema_text()
     assert "![the console" in text and (Path(__file__).resolve().parents[2] / "docs"
                                         / "console.png").is_file()  # fmt: skip
+
+
+def test_the_agents_and_actions_are_the_worlds():
+    """One place for each: a person may act as the world's skills take
+    actions and drive the world's agents, and nothing else."""
+    from world.actions import AGENTS
+    from world.person import ACTS
+
+    for act in {a for acts in ACTS.values() for a in acts}:
+        assert parse(json.dumps({"op": "act", "action": act})) == {"op": "act", "action": act}
+    for agent in AGENTS:
+        assert parse(json.dumps({"op": "take_over", "agent": agent}))["agent"] == agent
+    with pytest.raises(ProtocolError, match="unknown action 'dock'"):
+        parse(json.dumps({"op": "act", "action": "dock"}))  # a skill, not an action
+    act_enum = SCHEMA["$defs"]["act"]["properties"]["action"]["enum"]
+    assert sorted(act_enum) == sorted({a for acts in ACTS.values() for a in acts})
