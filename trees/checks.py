@@ -268,8 +268,8 @@ def _made(fact: Fact, s: _State, t: _Task) -> _State:
             return replace(s, held=t.side)
         case Latched(end=end):
             return replace(s, latched=s.latched | {(t.side, end or t.end)})
-        case Acquired():
-            return replace(s, acquired=s.acquired | {(t.side, t.end)})
+        case Acquired():  # the eye holds one estimate: the newest
+            return replace(s, acquired=frozenset({(t.side, t.end)}))
         case Braced():
             return replace(s, braced=t.node)
         case Unbraced():

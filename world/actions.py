@@ -132,7 +132,7 @@ _DECLARED: dict[str, ActionSpec] = {
             {"side": int},
             "the operator places beam `side` in the manipulator's grip (step 1)",
             autonomous=False,
-            needs=(AtStation("manipulator"), GripEmpty()),
+            needs=(GripEmpty(), AtStation("manipulator")),
             makes=(Holding(),),
         ),
         _spec(

@@ -58,7 +58,9 @@ class Latched:
 class Acquired:
     """The eye holds a pose estimate of the task's beam end. `system_only`:
     only the system's attempts need it (an operator sees the workspace), so a
-    check holds a task to it only when its mode is fixed autonomous."""
+    check holds a task to it only when its mode is fixed autonomous. As an
+    effect it is the eye's only estimate: an acquisition moves the eye, which
+    loses the others."""
 
     system_only: bool = False
 

@@ -155,6 +155,38 @@ def test_a_skill_is_checked_by_what_it_declares_alone(wave):
     assert "manipulator.wave" in schema["definitions"]["TaskNode"]["properties"]["skill"]["enum"]
 
 
+def test_an_acquisition_loses_the_eyes_other_estimates():
+    # world/skills_eye.py: the eye moves to acquire, and holds only its newest
+    # estimate; a dock the system must do needs its own end's
+    tree = """
+    tree:
+      sequence: s
+      children:
+        - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+        - {task: look_first, skill: eye.acquire, params: {side: 0, end: first}}
+        - {task: look_second, skill: eye.acquire, params: {side: 0, end: second}}
+        - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}, mode: autonomous}
+    """
+    assert warnings_of(tree) == [
+        f"m.yaml:{line_of(tree, 'task: dock')}:7: task 'dock' (manipulator.dock side=0 "
+        "end=first) cannot succeed where it runs: by then no pose estimate of beam 0's first "
+        "end (acquire it first), so every attempt would fail",
+    ]
+
+
+def test_a_grasp_with_a_full_grip_at_the_wrong_station_is_told_what_it_is_refused_for():
+    # both needs fail: the first declared is the controller's first refusal
+    tree = """
+    tree:
+      sequence: s
+      children:
+        - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+        - {task: again, skill: manipulator.grasp, params: {side: 1}}
+    """
+    (warning,) = warnings_of(tree)
+    assert "by then the gripper holds beam 0 still" in warning
+
+
 def test_a_selector_is_fine_when_one_branch_is_and_force_success_is_quiet():
     tree = """
     tree:

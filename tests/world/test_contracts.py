@@ -52,3 +52,19 @@ def test_a_controller_refuses_to_start_without_a_declared_need(skill, need):
         assert world.run(first, first_params, op if first_by == OP else None).success
     out = world.run(skill, params, op if by == OP else None)
     assert (out.result, out.detail, out.duration) == ("failure", refusal, 0.0)
+
+
+# (skill, params, by): a world where the grasp of beam 0 leaves the grip full
+# and the base at side 0, so a task of side 1 fails both of its two needs
+BOTH_UNMET = [("manipulator.grasp", {"side": 1}, OP), ("manipulator.move", {"side": 1}, None)]
+
+
+@pytest.mark.parametrize(("skill", "params", "by"), BOTH_UNMET, ids=lambda v: str(v))
+def test_the_first_declared_need_is_the_one_the_controller_refuses_first(skill, params, by):
+    """trees/checks.py reports the first need that does not hold, in the
+    order declared: it must be the controller's own order of refusals."""
+    world, op = World(settings(), 0), helper_operator()
+    assert world.run(*GRASP_0[:2], op).success
+    out = world.run(skill, params, op if by == OP else None)
+    first = ACTIONS[skill].needs[0]
+    assert out.result == "failure" and out.detail == CASES[skill, first][3]
