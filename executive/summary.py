@@ -10,6 +10,7 @@ from typing import Any
 
 from arbitration.cost import DecisionKind, Prices
 from arbitration.performer import Performer
+from executive.text_table import Column, text_table
 from trees.events import (
     AttemptEvent,
     DecisionEvent,
@@ -21,6 +22,11 @@ from trees.events import (
     StalledEvent,
 )
 
+# the summary's table of skills: (title, least width, right-aligned)
+SKILL_COLUMNS: tuple[Column, ...] = (
+    ("skill", 22, False), ("by system", 9, True), ("by operator", 11, True),
+    ("failures", 8, True), ("aborted", 7, True), ("catastrophic", 12, True),
+)  # fmt: skip
 
 @dataclass
 class SkillCounts:
@@ -186,16 +192,13 @@ class Summary:
             f"repairs {len(self.mended)} ({math.fsum(r.duration for r in self.mended):.1f} s)",
             *([f"cause {self.cause}"] if self.cause else []),
             "",
-            f"{'skill':22s} {'by system':>9s} {'by operator':>11s} {'failures':>8s} "
-            f"{'aborted':>7s} {'catastrophic':>12s}",
-        ]
-        for skill in sorted(self.skills):
-            c = self.skills[skill]
-            lines.append(
-                f"{skill:22s} {c.completed_by[Performer.SYSTEM]:9d} "
-                f"{c.completed_by[Performer.OPERATOR]:11d} {c.failures:8d} {c.aborted:7d} "
-                f"{c.catastrophic:12d}"
-            )
+            text_table(SKILL_COLUMNS, (
+                (skill, str(c.completed_by[Performer.SYSTEM]),
+                 str(c.completed_by[Performer.OPERATOR]), str(c.failures), str(c.aborted),
+                 str(c.catastrophic))
+                for skill, c in sorted(self.skills.items())
+            )),
+        ]  # fmt: skip
         cost, failure = self.cost(), self.failure_cost()
         if cost is not None:
             failed = f", failed mission {failure:.1f}" if failure else ""

@@ -114,3 +114,17 @@ def test_aborted_attempts_are_not_failures_and_every_repair_is_counted():
     assert "catastrophic failures 0" in text
     row = next(line for line in text.splitlines() if line.startswith("manipulator.dock"))
     assert row.split()[1:] == ["0", "1", "1", "1", "0"]
+
+
+def test_the_skill_table_keeps_its_columns_in_line_for_a_long_skill_name():
+    summary = Summary()
+    summary.skills["manipulator.release"].failures = 2
+    summary.skills["a_very_long_agent_name.and_its_action"].catastrophic = 1
+    table = summary.text().split("\n\n")[1].splitlines()
+    assert table[0].split() == ["skill", "by", "system", "by", "operator", "failures",
+                                "aborted", "catastrophic"]  # fmt: skip
+    # every column ends where its title does, the long name's row too
+    ends = [table[0].index(title) + len(title) for title in ("by system", "catastrophic")]
+    for row in table[1:]:
+        assert len(row) == ends[1] and row[ends[0] - 1] in "0123456789"
+    assert table[1].split() == ["a_very_long_agent_name.and_its_action", "0", "0", "0", "0", "1"]
