@@ -75,6 +75,28 @@ def _tally(tasks: tuple[TaskAhead, ...], memo: Memo[_Tally]) -> _Tally:
     return memo.of(tasks, tally)
 
 
+def _rollout(
+    costs: Costs,
+    outlook: Outlook,
+    trials: Mapping[str, int],
+    caches: LookaheadCaches,
+    repricing: bool,
+) -> Rollout:
+    """The rollout of these costs, tasks ahead, last performers and
+    trials, kept while they stay the same (a retry after the system's
+    failure decides on the same ones): its plans are kept with it."""
+    key = (
+        tuple(costs.first.items()), costs.slope, costs.factor, costs.switch_in, costs.re_engage,
+        id(outlook.ahead), id(outlook.later), outlook.missions_ahead,
+        tuple(outlook.lasts.items()), tuple(trials.items()), repricing,
+    )  # fmt: skip
+    return caches.rollouts.get(
+        key,
+        lambda: Rollout(costs, outlook, trials, caches.speeds, repricing),
+        (outlook.ahead, outlook.later),
+    )
+
+
 class _Ahead(NamedTuple):
     """What the tasks ahead add to a decision: the best plan's expected
     time after each branch, the practice value (their difference), the
@@ -118,7 +140,7 @@ def _value_ahead(
     rollout: Rollout | None = None
     if settings.practice and any(tasks for tasks, n in repeats if n):
         trials = {s: len(own.get(s, ())) for s in skills}
-        rollout = Rollout(costs, outlook, trials, caches.speeds, settings.information)
+        rollout = _rollout(costs, outlook, trials, caches, settings.information)
         # each branch is followed by the best of its plans
         after_op, after_sys = (rollout.plans(skill, p) for p in (OPERATOR, SYSTEM))
         future_op, future_sys = best_total(after_op), best_total(after_sys)

@@ -64,3 +64,4 @@ class LookaheadCaches:
         self.fitted: Memo[Any] = Memo(64)  # an outlook's histories' model
         self.tallies: Memo[Any] = Memo(64)  # a task tuple's counts
         self.places: Memo[Any] = Memo(64)  # a task tuple's positions
+        self.rollouts: Memo[Any] = Memo(4)  # a decision's rollout, with its plans

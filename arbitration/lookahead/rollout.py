@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import reduce
+from operator import add
 from typing import Any, Literal, NamedTuple
 
 from arbitration.lookahead.memo import Memo
@@ -109,17 +111,24 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
 # can price, with no level and a plan that hands off, is the same in every
-# branch and left out):
-_FIXED = 0  # pre-scripted: (_FIXED, agent, skill, its performer, None)
-_PRICED = 1  # (_PRICED, agent, skill, first trial's time, envelope lines)
-_SYSTEM_ONLY = 2  # no level, never hands off: (_SYSTEM_ONLY, agent, skill, E(t_r), None)
-_Step = tuple[int, int, int, Any, Any]  # (kind, agent, skill, value, lines)
+# branch and left out), with where its cost is among its mission's addends
+# and its costs at each trial number k (`_PRICED`: filled in as walked):
+_FIXED = 0  # pre-scripted: (at, _FIXED, skill, its performer, None, None)
+_PRICED = 1  # (at, _PRICED, skill, first trial's time, envelope lines, costs by k)
+_SYSTEM_ONLY = 2  # no level, never hands off: (at, _SYSTEM_ONLY, skill, E(t_r), None, None)
+_Step = tuple[int, int, int, Any, Any, Any]
+# one agent's part of a mission: the mission's addends with every other
+# agent's cost in its place (theirs do not depend on this agent's choices),
+# and this agent's steps
+_Part = tuple[list[float], tuple[_Step, ...]]
 # a priced task of the decision's skill in a walk: (where its cost is among
-# the mission's addends, its first trial's time, its trial number k, the
-# agent's last performer before it, its envelope lines, whether it was the
-# operator's)
-_Mine = tuple[int, float, int, Performer, Any, bool]
-_Trace = list[tuple[list[float], list[_Mine]]]  # per mission: addends, and its _Mine
+# the mission's addends, the operator's time at it at the model's speed,
+# the agent's last performer before it, its envelope lines, whether it was
+# the operator's)
+_Mine = tuple[int, float, Performer, Any, bool]
+# per mission of a walk: its addends, its _Mine, the sum of its addends
+# before its first _Mine, and its sum
+_Trace = list[tuple[list[float], list[_Mine], float, float]]
 
 
 class Rollout:
@@ -129,11 +138,11 @@ class Rollout:
     operator's trials and each agent's last performer following the
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
-    time is the same whatever is decided now). Built once per decision: its
-    `_walk` is the lookahead's hot loop, on plain lists, each task priced as
-    far as the decision allows before it starts (its kind, its first
-    trial's time and its system model's envelope), the other agents' tasks
-    once for every branch (`_merged`)."""
+    time is the same whatever is decided now). Built once per decision. A
+    skill is one agent's, so an agent's choices, trials and hand-offs follow
+    its own tasks only: each agent's tasks are walked apart (`_chain`, the
+    lookahead's hot loop), the other agents' once for every branch
+    (`_parts`), each mission's costs then summed in tree order."""
 
     def __init__(
         self,
@@ -155,37 +164,41 @@ class Rollout:
         skill_no = {s: i for i, s in enumerate(self.skills)}
         agent_no = {a: i for i, a in enumerate(self.agents)}
         first = costs.first
+        # the most trials of a skill the rollout can reach, and one more
+        most = max(trials.values(), default=0) + len(outlook.ahead) + 2
+        most += outlook.missions_ahead * len(outlook.later)
 
-        def step(t: TaskAhead) -> _Step | None:
+        def step(t: TaskAhead) -> tuple[int, _Step] | None:
             agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
             if t.mode is not None:
-                return (_FIXED, agent, skill, t.mode, None)
+                return agent, (0, _FIXED, skill, t.mode, None, None)
             lines = None if t.system is None else costs.system.lines(t.system)
             base = first.get(t.skill)
             if base is not None:
-                return (_PRICED, agent, skill, base, lines or ())
+                return agent, (0, _PRICED, skill, base, lines or (), [None] * (most + 1))
             if lines is not None and lines[-1][1] == 0.0:
-                return (_SYSTEM_ONLY, agent, skill, lines[-1][0], None)  # never hands off
+                return agent, (0, _SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
             return None  # nobody can be priced: the same in every branch
 
         # The tree hands the same TaskAhead for the tasks of one skill and
         # context, so each is priced once.
-        distinct = {id(t): t for t in (*outlook.ahead, *outlook.later)}
-        steps = {i: step(t) for i, t in distinct.items()}
+        tasks = (*outlook.ahead, *outlook.later)
+        steps = {i: step(t) for i, t in dict(zip(map(id, tasks), tasks, strict=True)).items()}
 
-        def plan(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
-            return tuple(s for s in map(steps.__getitem__, map(id, mission)) if s is not None)
+        def plan(mission: Sequence[TaskAhead]) -> tuple[tuple[int, _Step], ...]:
+            kept = filter(None, map(steps.__getitem__, map(id, mission)))
+            return tuple((agent, (at, *s[1:])) for at, (agent, s) in enumerate(kept))
 
         later = plan(outlook.later)
         self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
         self.trials = [trials[s] for s in self.skills]
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
-        most = max(self.trials, default=0) + sum(len(m) for m in self.plan) + 2
         # k**slope * fatigue for every trial number k the rollout can reach
         tables: Memo[list[float]] = Memo(64) if speeds is None else speeds
         self.speed = _speeds(costs.slope, costs.factor, most, tables)
         self.skill_no, self.agent_no = skill_no, agent_no
-        self._merged_for: dict[int, tuple[tuple[_Step | float, ...], ...]] = {}
+        self._parts_of: dict[int, tuple[_Part, ...]] = {}
+        self._plans: dict[tuple[str, Performer, float], dict[PlanName, Plan]] = {}
         # each plan's walk at the model's own speeds, step by step (`_Trace`)
         self._traces: dict[tuple[str, Performer, PlanName], tuple[Plan, _Trace]] = {}
 
@@ -200,12 +213,15 @@ class Rollout:
         the plan that spares them it (every one the system can do, the
         system's: one release instead of a chain of tasks the myopic rule
         leaves with the operator only to save a re-engage each time)."""
-        myopic = self.run(skill, performer, MYOPIC, scale)
-        plans: dict[PlanName, Plan] = {MYOPIC: myopic}
-        for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
-            plan = self.run(skill, performer, name, scale) if differs else myopic
-            if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
-                plans[name] = plan
+        key = (skill, performer, scale)
+        plans = self._plans.get(key)
+        if plans is None:
+            myopic = self.run(skill, performer, MYOPIC, scale)
+            plans = self._plans[key] = {MYOPIC: myopic}
+            for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
+                plan = self.run(skill, performer, name, scale) if differs else myopic
+                if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
+                    plans[name] = plan
         return plans
 
     def run(
@@ -214,11 +230,7 @@ class Rollout:
         """The rollout of the tasks ahead after `performer` does this trial
         of `skill`, the tasks of `skill` by `plan` (MYOPIC, TRAIN, SPARE)."""
         agent = self.agent_no[agent_of(skill)]
-        trials, lasts = list(self.trials), list(self.lasts)
         me = self.skill_no[skill]
-        lasts[agent] = performer
-        if performer is OPERATOR:
-            trials[me] += 1
         trained = me if plan == TRAIN else -1
         spared = me if plan == SPARE else -1
         key = (skill, performer, plan)
@@ -227,8 +239,12 @@ class Rollout:
             repriced = self._repriced(base, steps, trained, spared, scale)
             if repriced is not None:
                 return repriced
+        trials = list(self.trials)
+        if performer is OPERATOR:
+            trials[me] += 1
         trace: _Trace | None = [] if scale == 1.0 and self.repricing else None
-        walked = self._walk(self._merged(agent), trials, lasts, me, trained, spared, scale, trace)
+        walked = self._walk(self._parts(agent), trials, performer, me, trained, spared, scale,
+                            trace)  # fmt: skip
         if trace is not None:
             self._traces[key] = (walked, trace)
         return walked
@@ -242,145 +258,148 @@ class Rollout:
         walk's order, which is what a walk at `scale` adds, as long as no
         task of the skill is decided otherwise at it (the choices, and so
         every trial count and hand-off after, are then the walk's). None
-        where one is: the plan must be walked."""
-        speed, switch_in, re_engage = self.speed, self.costs.switch_in, self.costs.re_engage
+        where one is: the plan must be walked. A mission's sum is taken up
+        at its sum before its first task of the skill (the same additions,
+        in the same order, as the walk's), and a mission without one adds
+        the walk's own sum."""
+        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
         total = 0.0
-        for addends, mine in trace:
+        for addends, mine, before, subtotal in trace:
             if mine:
-                addends = list(addends)
-                for at, value, k, last, lines, gave in mine:
-                    operator, system = _price(value * speed[k] * scale, lines, last,
-                                              switch_in, re_engage)  # fmt: skip
+                first = mine[0][0]
+                part = addends[first:]
+                for at, human, last, lines, gave in mine:
+                    # a trained task is the operator's whatever the system's time
+                    costs = _prices(human * scale, () if trained >= 0 else lines, switch_in,
+                                    re_engage)  # fmt: skip
+                    operator, system = costs[:2] if last is SYSTEM else costs[2:]
                     if spared >= 0:
                         to_operator = system == math.inf
                     else:
                         to_operator = trained >= 0 or operator < system
                     if to_operator is not gave:
                         return None
-                    addends[at] = operator if to_operator else system
-            subtotal = 0.0
-            for addend in addends:  # in order, as the walk added them
-                subtotal += addend
+                    part[at - first] = operator if to_operator else system
+                subtotal = reduce(add, part, before)  # in order, as the walk added
             total += subtotal
         return Plan(total, walked.kept, walked.gave)
 
-    def _merged(self, agent: int) -> tuple[tuple[_Step | float, ...], ...]:
-        """The plan with each task of the other agents replaced by what it
-        costs: a skill is one agent's, so their choices, trials and
-        hand-offs follow their own tasks only, the same in every branch of
-        the decision, and are priced once (the sums still add every task's
-        cost in tree order)."""
-        merged = self._merged_for.get(agent)
-        if merged is None:
-            theirs = [tuple(s for s in mission if s[1] != agent) for mission in self.plan]
-            walked: _Trace = []
-            self._walk(theirs, list(self.trials), list(self.lasts), -1, -1, -1, trace=walked)
-            cost = iter([c for addends, _ in walked for c in addends])
-            merged = tuple(
-                tuple(s if s[1] == agent else next(cost) for s in mission) for mission in self.plan
-            )
-            self._merged_for[agent] = merged
-        return merged
+    def _parts(self, agent: int) -> tuple[_Part, ...]:
+        """`agent`'s part of each mission (`_Part`): the other agents'
+        tasks walked, once for every branch of the decision."""
+        parts = self._parts_of.get(agent)
+        if parts is None:
+            addends = [[0.0] * len(mission) for mission in self.plan]
+            mine: dict[int, tuple[_Step, ...]] = {}  # per mission tuple
+            for mission in self.plan:
+                if id(mission) not in mine:
+                    mine[id(mission)] = tuple(s for a, s in mission if a == agent)
+            for other in range(len(self.agents)):
+                if other == agent:
+                    continue
+                trials, last = list(self.trials), self.lasts[other]
+                for n, mission in enumerate(self.plan):
+                    theirs = [s for a, s in mission if a == other]
+                    if theirs:
+                        self._chain(theirs, addends[n], trials, SYSTEM if n else last)
+            parts = tuple((a, mine[id(m)]) for a, m in zip(addends, self.plan, strict=True))
+            self._parts_of[agent] = parts
+        return parts
 
-    def _walk(self, plan: Sequence[Sequence[_Step | float]], trials: list[int],
-              lasts: list[Performer], me: int, trained: int, spared: int, scale: float = 1.0,
+    def _walk(self, parts: Sequence[_Part], trials: list[int], last: Performer, me: int,
+              trained: int, spared: int, scale: float = 1.0,
               trace: _Trace | None = None) -> Plan:  # fmt: skip
-        """The hot loop: each mission's tasks in order (a number: priced
-        already), by the myopic rule (skill `trained` the operator's, skill
-        `spared` the system's where it can); `trace` gets each mission's
-        addends and its priced tasks of skill `me` (`_Trace`)."""
-        speed, inf = self.speed, math.inf
-        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        """One agent's tasks walked after `last` (its performer now), each
+        mission's addends then summed in order; `trace` gets each mission's
+        addends, its priced tasks of skill `me`, its sum before the first
+        of them and its sum (`_Trace`)."""
         total, kept, gave = 0.0, False, False
-        for n, mission in enumerate(plan):
-            if n:
-                lasts = [SYSTEM] * len(lasts)
-            # one mission's sum, then added to the run's (as the logs were made)
-            subtotal = 0.0
-            addends: list[float] = []
-            mine: list[_Mine] = []
-            for step in mission:
-                if step.__class__ is not tuple:
-                    subtotal += step  # type: ignore[operator]
-                    if trace is not None:
-                        addends.append(step)  # type: ignore[arg-type]
-                    continue
-                kind, agent, task_skill, value, lines = step
-                last = lasts[agent]
-                if kind == _PRICED:
-                    # `_price`, inline: this is the hot loop
-                    k = trials[task_skill] + 1
-                    human = value * speed[k]
-                    if task_skill == me and scale != 1.0:
-                        human *= scale
-                    h, system = human + switch_in, inf
-                    for a, b in lines:
-                        at = a + b * h
-                        if at < system:
-                            system = at
-                    if last is SYSTEM:
-                        operator = human + switch_in
-                    else:
-                        operator = human + 0.0
-                        system += re_engage
-                elif kind == _FIXED:
-                    # adding 0.0 (no hand-off) leaves the sum as it is
-                    cost = 0.0 if value is last else switch_in if value is OPERATOR else re_engage
-                    subtotal += cost
-                    if value is OPERATOR:
-                        trials[task_skill] += 1
-                    lasts[agent] = value
-                    if trace is not None:
-                        addends.append(cost)
-                    continue
-                else:  # _SYSTEM_ONLY
-                    operator = human = inf
-                    system = value + re_engage if last is OPERATOR else value
-                if task_skill == spared:
-                    to_operator = system == inf  # only if the system cannot
-                else:
-                    to_operator = task_skill == trained or operator < system
-                if to_operator:
-                    cost = operator
-                    trials[task_skill] += 1
-                    lasts[agent] = OPERATOR
-                    if task_skill == me:
-                        gave = True
-                else:
-                    cost = system
-                    lasts[agent] = SYSTEM
-                    if task_skill == me:
-                        kept = True
-                subtotal += cost
-                if trace is not None:
-                    if kind == _PRICED and task_skill == me:
-                        mine.append((len(addends), value, k, last, lines, to_operator))
-                    addends.append(cost)
-            total += subtotal
+        for n, (template, steps) in enumerate(parts):
+            addends = template.copy()
+            mine: list[_Mine] | None = [] if trace is not None else None
+            _, k, g = self._chain(steps, addends, trials, SYSTEM if n else last, me, trained,
+                                  spared, scale, mine)  # fmt: skip
+            kept, gave = kept or k, gave or g
+            # one mission's sum, in order, then added to the run's (as the logs were made)
+            subtotal = reduce(add, addends, 0.0)
             if trace is not None:
-                trace.append((addends, mine))
+                assert mine is not None
+                before = reduce(add, addends[: mine[0][0]], 0.0) if mine else 0.0
+                trace.append((addends, mine, before, subtotal))
+            total += subtotal
         return Plan(total, kept, gave)
 
+    def _chain(self, steps: Sequence[_Step], addends: list[float], trials: list[int],
+               last: Performer, me: int = -1, trained: int = -1, spared: int = -1,
+               scale: float = 1.0, mine: list[_Mine] | None = None,
+               ) -> tuple[Performer, bool, bool]:  # fmt: skip
+        """The hot loop: one agent's steps of one mission in order after
+        `last`, by the myopic rule (skill `trained` the operator's, skill
+        `spared` the system's where it can), each cost put in its place in
+        `addends`, `trials` counted on; `mine` gets its priced tasks of
+        skill `me`. Its last performer, whether it kept a task of `me` with
+        the system and whether it gave one to the operator."""
+        speed, inf = self.speed, math.inf
+        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        kept = gave = False
+        for at, kind, skill, value, lines, priced in steps:
+            if kind == _PRICED:
+                k = trials[skill] + 1
+                if skill == me and scale != 1.0:
+                    costs = _prices(value * speed[k] * scale, lines, switch_in, re_engage)
+                else:
+                    costs = priced[k]
+                    if costs is None:
+                        costs = priced[k] = _prices(value * speed[k], lines, switch_in, re_engage)
+                if last is SYSTEM:
+                    operator, system = costs[0], costs[1]
+                else:
+                    operator, system = costs[2], costs[3]
+            elif kind == _FIXED:
+                # adding 0.0 (no hand-off) leaves the sum as it is
+                addends[at] = 0.0 if value is last else switch_in if value is OPERATOR \
+                    else re_engage  # fmt: skip
+                if value is OPERATOR:
+                    trials[skill] += 1
+                last = value
+                continue
+            else:  # _SYSTEM_ONLY
+                operator = inf
+                system = value + re_engage if last is OPERATOR else value
+            if skill == spared:
+                to_operator = system == inf  # only if the system cannot
+            else:
+                to_operator = skill == trained or operator < system
+            if to_operator:
+                addends[at] = operator
+                trials[skill] += 1
+            else:
+                addends[at] = system
+            if skill == me:
+                if to_operator:
+                    gave = True
+                else:
+                    kept = True
+                if mine is not None and kind == _PRICED:
+                    mine.append((at, value * speed[k], last, lines, to_operator))
+            last = OPERATOR if to_operator else SYSTEM
+        return last, kept, gave
 
-def _price(
-    human: float,
-    lines: Sequence[tuple[float, float]],
-    last: Performer,
-    switch_in: float,
-    re_engage: float,
-) -> tuple[float, float]:
-    """A task's (operator, system) costs in the rollout, the operator's time
-    at it `human`: the system's from its lines at the operator's time with
-    the switch-in (where the system hands off), each with the hand-off the
-    agent's last performer makes it cost (`_walk` prices so, inline)."""
+
+def _prices(
+    human: float, lines: Sequence[tuple[float, float]], switch_in: float, re_engage: float
+) -> tuple[float, float, float, float]:
+    """A task's costs in the rollout, the operator's time at it `human`:
+    (operator, system) after the system, then after the operator (the
+    hand-off the agent's last performer makes each cost); the system's from
+    its lines at the operator's time with the switch-in (where the system
+    hands off)."""
     h, system = human + switch_in, math.inf
     for a, b in lines:
         at = a + b * h
         if at < system:
             system = at
-    if last is SYSTEM:
-        return human + switch_in, system
-    return human + 0.0, system + re_engage
+    return human + switch_in, system, human + 0.0, system + re_engage
 
 
 def _speeds(slope: float, factor: float, most: int, tables: Memo[list[float]]) -> list[float]:
