@@ -88,12 +88,15 @@ def found_out(
 
 class _Places(NamedTuple):
     """Where the tasks of a tuple of tasks ahead are: each arbitrated
-    task's positions (by id, in order of first), its task, and the first
-    position of a scripted task of the operator's of each skill."""
+    task's positions (by id, in order of first), its task, the first
+    position of a scripted task of the operator's of each skill, the first
+    position of an arbitrated task of each skill, and every task's skill."""
 
     positions: dict[int, list[int]]
     tasks: dict[int, TaskAhead]
     scripted: dict[str, int]
+    firsts: dict[str, int]
+    skills: frozenset[str]
 
 
 def _places(tasks: tuple[TaskAhead, ...], memo: Memo[_Places]) -> _Places:
@@ -104,13 +107,15 @@ def _places(tasks: tuple[TaskAhead, ...], memo: Memo[_Places]) -> _Places:
         positions: dict[int, list[int]] = {}
         by_id: dict[int, TaskAhead] = {}
         scripted: dict[str, int] = {}
+        firsts: dict[str, int] = {}
         for at, task in enumerate(tasks):
             if task.mode is None:
                 positions.setdefault(id(task), []).append(at)
                 by_id[id(task)] = task
+                firsts.setdefault(task.skill, at)
             elif task.mode is OPERATOR:
                 scripted.setdefault(task.skill, at)
-        return _Places(positions, by_id, scripted)
+        return _Places(positions, by_id, scripted, firsts, frozenset(t.skill for t in tasks))
 
     return memo.of(tasks, place)
 
@@ -142,13 +147,15 @@ def information_parts(
     this trial adds to those (`marginal_improvement`). The scheduled
     missions after the first are alike: every skill the operator does in
     one has been done before them."""
-    reading = _Reading(model, costs, outlook, own, switch_in, max(0.0, excess))
     kept: Memo[_Places] = Memo(64) if places is None else places
-    reading.walk(_places(outlook.ahead, kept), 1, True)
+    ahead, later = _places(outlook.ahead, kept), _places(outlook.later, kept)
+    skills = sorted({outlook.skill} | ahead.skills | later.skills)
+    reading = _Reading(model, costs, outlook.skill, skills, own, switch_in, max(0.0, excess))
+    reading.walk(ahead, 1, True)
     if outlook.missions_ahead:
-        reading.walk(_places(outlook.later, kept), 1, True)
+        reading.walk(later, 1, True)
     if outlook.missions_ahead > 1:
-        reading.walk(_places(outlook.later, kept), outlook.missions_ahead - 1, False)
+        reading.walk(later, outlook.missions_ahead - 1, False)
     anyway_first = reading.anyway_first
     return reading.mine, reading.theirs, 0.0 if anyway_first is None else anyway_first
 
@@ -163,15 +170,15 @@ class _Reading:
         self,
         model: TrialTimeModel,
         costs: Costs,
-        outlook: Outlook,
+        skill: str,
+        skills: list[str],
         own: Mapping[str, tuple[float, ...]],
         switch_in: float,
         cheaper: float,
     ):
         self.model, self.costs, self.own = model, costs, own
         self.switch_in, self.cheaper = switch_in, cheaper
-        self.skill = skill = outlook.skill
-        self.skills = sorted({skill, *(t.skill for t in (*outlook.ahead, *outlook.later))})
+        self.skill, self.skills = skill, skills
         self.learned = {s: model.learned_var(s, skill) for s in self.skills}
         self.anyway = dict.fromkeys(self.skills, 0.0)
         self.seen: set[str] = set()
@@ -231,14 +238,15 @@ class _Reading:
         # up to and with its own
         segments: list[list[tuple[int, TaskAhead, int]]] = [[] for _ in range(len(events) + 1)]
         for i, task in places.tasks.items():
-            counts: dict[int, int] = {}
-            for at in places.positions[i]:
-                n = bisect.bisect_left(ends, at)
-                counts[n] = counts.get(n, 0) + 1
-            for n, count in counts.items():
-                segments[n].append((i, task, count))
-        firsts = [p[0] for i, p in places.positions.items() if places.tasks[i].skill == self.skill]
-        own_first = min(firsts, default=None)
+            at_task, done = places.positions[i], 0
+            for n, end in enumerate(ends):
+                upto = bisect.bisect_right(at_task, end, done)  # its places up to the event
+                if upto > done:
+                    segments[n].append((i, task, upto - done))
+                    done = upto
+            if done < len(at_task):
+                segments[-1].append((i, task, len(at_task) - done))
+        own_first = places.firsts.get(self.skill)
         for n, segment in enumerate(segments):
             end = ends[n] if n < len(ends) else 2**62
             if self.anyway_first is None and own_first is not None and own_first <= end:

@@ -12,6 +12,7 @@ tests/executive/test_outlook_kept.py).
 from __future__ import annotations
 
 from collections.abc import Callable
+from operator import is_
 from typing import Any, Generic, TypeVar
 
 _V = TypeVar("_V")
@@ -32,21 +33,23 @@ class Memo(Generic[_V]):
 
     def get(self, key: object, make: Callable[[], _V], held: tuple[object, ...] = ()) -> _V:
         hit = self._items.get(key)
-        if (
-            hit is not None
-            and len(hit[0]) == len(held)
-            and all(a is b for a, b in zip(hit[0], held, strict=True))
-        ):
+        if hit is not None and len(hit[0]) == len(held) and all(map(is_, hit[0], held)):
             return hit[1]
+        return self._made(key, make, held)
+
+    def of(self, obj: object, make: Callable[[], _V]) -> _V:
+        """What is made of this very object."""
+        hit = self._items.get(id(obj))
+        if hit is not None and len(hit[0]) == 1 and hit[0][0] is obj:
+            return hit[1]
+        return self._made(id(obj), make, (obj,))
+
+    def _made(self, key: object, make: Callable[[], _V], held: tuple[object, ...]) -> _V:
         value = make()
         if len(self._items) >= self._size:
             self._items.clear()
         self._items[key] = (held, value)
         return value
-
-    def of(self, obj: object, make: Callable[[], _V]) -> _V:
-        """What is made of this very object."""
-        return self.get(id(obj), make, (obj,))
 
     def clear(self) -> None:
         self._items.clear()
