@@ -15,7 +15,7 @@ from typing import NamedTuple
 from arbitration.lookahead.memo import Memo
 from arbitration.lookahead.model import TrialTimeModel
 from arbitration.lookahead.outlook import Outlook, TaskAhead
-from arbitration.lookahead.rollout import OPERATOR, Costs, Rollout, best_total
+from arbitration.lookahead.rollout import OPERATOR, Costs, Rollout
 from arbitration.performer import Performer
 
 
@@ -80,7 +80,7 @@ def found_out(
     scales = [math.exp(sd * z) for z, _ in NODES]
     mean = math.fsum(w * x for (_, w), x in zip(NODES, scales, strict=True))
     expected = math.fsum(
-        w * best_total(rollout.plans(skill, performer, x / mean))
+        w * rollout.best(skill, performer, x / mean)
         for (_, w), x in zip(NODES, scales, strict=True)
     )
     return max(0.0, point - expected)

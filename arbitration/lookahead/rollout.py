@@ -199,6 +199,10 @@ class Rollout:
         self.skill_no, self.agent_no = skill_no, agent_no
         self._parts_of: dict[int, tuple[_Part, ...]] = {}
         self._plans: dict[tuple[str, Performer, float], dict[PlanName, Plan]] = {}
+        self._best: dict[tuple[str, Performer, float], float] = {}
+        # a traced plan's total, its addends' sizes, its operator's time at
+        # the skill's tasks and its additions (`_above`)
+        self._sums: dict[tuple[str, Performer, PlanName], tuple[float, float, float, int]] = {}
         # each plan's walk at the model's own speeds, step by step (`_Trace`)
         self._traces: dict[tuple[str, Performer, PlanName], tuple[Plan, _Trace]] = {}
 
@@ -223,6 +227,50 @@ class Rollout:
                 if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
                     plans[name] = plan
         return plans
+
+    def best(self, skill: str, performer: Performer, scale: float = 1.0) -> float:
+        """best_total(self.plans(skill, performer, scale)), without pricing
+        a plan that a rounding-safe bound shows to cost more than the
+        myopic one (`_above`)."""
+        key = (skill, performer, scale)
+        best = self._best.get(key)
+        if best is None:
+            if scale == 1.0 or key in self._plans:
+                best = best_total(self.plans(skill, performer, scale))
+            else:
+                myopic = self.run(skill, performer, MYOPIC, scale)
+                best = myopic.total
+                for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
+                    if differs and not self._above(skill, performer, name, scale, best):
+                        best = min(best, self.run(skill, performer, name, scale).total)
+            self._best[key] = best
+        return best
+
+    def _above(
+        self, skill: str, performer: Performer, plan: PlanName, scale: float, bound: float
+    ) -> bool:
+        """Whether `plan` at `scale` is sure to cost more than `bound`: the
+        trained plan's tasks of the skill are the operator's at any speed,
+        so its total at `scale` is its walk's at the model's speed plus
+        (scale - 1) times their operator's time, give or take what rounding
+        makes of the sums (less than N ulps of the sum of the addends' sizes
+        both ways, N the additions: the margin is twice that)."""
+        key = (skill, performer, plan)
+        if plan != TRAIN or key not in self._traces:
+            return False
+        sums = self._sums.get(key)
+        if sums is None:
+            walked, trace = self._traces[key]
+            sums = self._sums[key] = (
+                walked.total,
+                math.fsum(math.fsum(map(abs, addends)) for addends, *_ in trace),
+                math.fsum(abs(m[1]) for _, mine, *_ in trace for m in mine),
+                sum(len(addends) for addends, *_ in trace) + len(trace),
+            )
+        total, sizes, human, additions = sums
+        margin = (additions + 8) * 2.0**-51 * (sizes + abs(scale - 1.0) * human)
+        lower = total + (scale - 1.0) * human - margin
+        return math.isfinite(lower) and lower > bound
 
     def run(
         self, skill: str, performer: Performer, plan: PlanName = MYOPIC, scale: float = 1.0
