@@ -111,16 +111,18 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
 # can price, with no level and a plan that hands off, is the same in every
-# branch and left out), with where its cost is among its mission's addends
-# and its costs at each trial number k (`_PRICED`: filled in as walked):
-_FIXED = 0  # pre-scripted: (at, _FIXED, skill, its performer, None, None)
-_PRICED = 1  # (at, _PRICED, skill, first trial's time, envelope lines, costs by k)
-_SYSTEM_ONLY = 2  # no level, never hands off: (at, _SYSTEM_ONLY, skill, E(t_r), None, None)
-_Step = tuple[int, int, int, Any, Any, Any]
+# branch and left out), each with where its cost is among its mission's
+# addends: (at, (kind, skill, value, lines, costs by k)):
+_FIXED = 0  # pre-scripted: value its performer, no lines, no costs
+_PRICED = 1  # value its first trial's time; its envelope lines, costs by k filled in as walked
+_SYSTEM_ONLY = 2  # no level, never hands off: value its E(t_r), no lines, no costs
+_Step = tuple[int, tuple[int, int, Any, Any, Any]]
+# a mission as the rollout reads it: its addends' count, each agent's steps
+_Layout = tuple[int, list[list[_Step]]]
 # one agent's part of a mission: the mission's addends with every other
 # agent's cost in its place (theirs do not depend on this agent's choices),
 # and this agent's steps
-_Part = tuple[list[float], tuple[_Step, ...]]
+_Part = tuple[list[float], list[_Step]]
 # a priced task of the decision's skill in a walk: (where its cost is among
 # the mission's addends, the operator's time at it at the model's speed,
 # the agent's last performer before it, its envelope lines, whether it was
@@ -168,16 +170,16 @@ class Rollout:
         most = max(trials.values(), default=0) + len(outlook.ahead) + 2
         most += outlook.missions_ahead * len(outlook.later)
 
-        def step(t: TaskAhead) -> tuple[int, _Step] | None:
+        def step(t: TaskAhead) -> tuple[int, tuple[int, int, Any, Any, Any]] | None:
             agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
             if t.mode is not None:
-                return agent, (0, _FIXED, skill, t.mode, None, None)
+                return agent, (_FIXED, skill, t.mode, None, None)
             lines = None if t.system is None else costs.system.lines(t.system)
             base = first.get(t.skill)
             if base is not None:
-                return agent, (0, _PRICED, skill, base, lines or (), [None] * (most + 1))
+                return agent, (_PRICED, skill, base, lines or (), [None] * (most + 1))
             if lines is not None and lines[-1][1] == 0.0:
-                return agent, (0, _SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
+                return agent, (_SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
             return None  # nobody can be priced: the same in every branch
 
         # The tree hands the same TaskAhead for the tasks of one skill and
@@ -185,12 +187,16 @@ class Rollout:
         tasks = (*outlook.ahead, *outlook.later)
         steps = {i: step(t) for i, t in dict(zip(map(id, tasks), tasks, strict=True)).items()}
 
-        def plan(mission: Sequence[TaskAhead]) -> tuple[tuple[int, _Step], ...]:
-            kept = filter(None, map(steps.__getitem__, map(id, mission)))
-            return tuple((agent, (at, *s[1:])) for at, (agent, s) in enumerate(kept))
+        def layout(mission: Sequence[TaskAhead]) -> _Layout:
+            each: list[list[_Step]] = [[] for _ in self.agents]
+            at = 0
+            for priced in filter(None, map(steps.__getitem__, map(id, mission))):
+                each[priced[0]].append((at, priced[1]))
+                at += 1
+            return at, each
 
-        later = plan(outlook.later)
-        self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
+        later = layout(outlook.later)
+        self.plan = (layout(outlook.ahead), *(later,) * outlook.missions_ahead)
         self.trials = [trials[s] for s in self.skills]
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
         # k**slope * fatigue for every trial number k the rollout can reach
@@ -337,20 +343,15 @@ class Rollout:
         tasks walked, once for every branch of the decision."""
         parts = self._parts_of.get(agent)
         if parts is None:
-            addends = [[0.0] * len(mission) for mission in self.plan]
-            mine: dict[int, tuple[_Step, ...]] = {}  # per mission tuple
-            for mission in self.plan:
-                if id(mission) not in mine:
-                    mine[id(mission)] = tuple(s for a, s in mission if a == agent)
+            addends = [[0.0] * count for count, _ in self.plan]
             for other in range(len(self.agents)):
                 if other == agent:
                     continue
                 trials, last = list(self.trials), self.lasts[other]
-                for n, mission in enumerate(self.plan):
-                    theirs = [s for a, s in mission if a == other]
-                    if theirs:
-                        self._chain(theirs, addends[n], trials, SYSTEM if n else last)
-            parts = tuple((a, mine[id(m)]) for a, m in zip(addends, self.plan, strict=True))
+                for n, (_, each) in enumerate(self.plan):
+                    if each[other]:
+                        self._chain(each[other], addends[n], trials, SYSTEM if n else last)
+            parts = tuple((a, each[agent]) for a, (_, each) in zip(addends, self.plan, strict=True))
             self._parts_of[agent] = parts
         return parts
 
@@ -390,7 +391,7 @@ class Rollout:
         speed, inf = self.speed, math.inf
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
         kept = gave = False
-        for at, kind, skill, value, lines, priced in steps:
+        for at, (kind, skill, value, lines, priced) in steps:
             if kind == _PRICED:
                 k = trials[skill] + 1
                 if skill == me and scale != 1.0:
