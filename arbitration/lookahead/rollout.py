@@ -112,7 +112,7 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
 # can price, with no level and a plan that hands off, is the same in every
 # branch and left out), each with where its cost is among its mission's
-# addends: (at, (kind, skill, value, lines, costs by k)):
+# addends: (at, (kind, skill, value, lines, costs by k and last performer)):
 _FIXED = 0  # pre-scripted: value its performer, no lines, no costs
 _PRICED = 1  # value its first trial's time; its envelope lines, costs by k filled in as walked
 _SYSTEM_ONLY = 2  # no level, never hands off: value its E(t_r), no lines, no costs
@@ -177,7 +177,7 @@ class Rollout:
             lines = None if t.system is None else costs.system.lines(t.system)
             base = first.get(t.skill)
             if base is not None:
-                return agent, (_PRICED, skill, base, lines or (), [None] * (most + 1))
+                return agent, (_PRICED, skill, base, lines or (), [None] * (2 * most + 2))
             if lines is not None and lines[-1][1] == 0.0:
                 return agent, (_SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
             return None  # nobody can be priced: the same in every branch
@@ -317,6 +317,7 @@ class Rollout:
         in the same order, as the walk's), and a mission without one adds
         the walk's own sum."""
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        inf, training, sparing = math.inf, trained >= 0, spared >= 0
         total = 0.0
         for addends, mine, before, subtotal in trace:
             if mine:
@@ -324,13 +325,9 @@ class Rollout:
                 part = addends[first:]
                 for at, human, last, lines, gave in mine:
                     # a trained task is the operator's whatever the system's time
-                    costs = _prices(human * scale, () if trained >= 0 else lines, switch_in,
-                                    re_engage)  # fmt: skip
-                    operator, system = costs[:2] if last is SYSTEM else costs[2:]
-                    if spared >= 0:
-                        to_operator = system == math.inf
-                    else:
-                        to_operator = trained >= 0 or operator < system
+                    operator, system = _price(human * scale, () if training else lines, last,
+                                              switch_in, re_engage)  # fmt: skip
+                    to_operator = system == inf if sparing else training or operator < system
                     if to_operator is not gave:
                         return None
                     part[at - first] = operator if to_operator else system
@@ -395,15 +392,15 @@ class Rollout:
             if kind == _PRICED:
                 k = trials[skill] + 1
                 if skill == me and scale != 1.0:
-                    costs = _prices(value * speed[k] * scale, lines, switch_in, re_engage)
+                    operator, system = _price(value * speed[k] * scale, lines, last, switch_in,
+                                              re_engage)  # fmt: skip
                 else:
-                    costs = priced[k]
+                    at_k = 2 * k if last is SYSTEM else 2 * k + 1
+                    costs = priced[at_k]
                     if costs is None:
-                        costs = priced[k] = _prices(value * speed[k], lines, switch_in, re_engage)
-                if last is SYSTEM:
-                    operator, system = costs[0], costs[1]
-                else:
-                    operator, system = costs[2], costs[3]
+                        costs = priced[at_k] = _price(value * speed[k], lines, last, switch_in,
+                                                      re_engage)  # fmt: skip
+                    operator, system = costs
             elif kind == _FIXED:
                 # adding 0.0 (no hand-off) leaves the sum as it is
                 addends[at] = 0.0 if value is last else switch_in if value is OPERATOR \
@@ -435,20 +432,25 @@ class Rollout:
         return last, kept, gave
 
 
-def _prices(
-    human: float, lines: Sequence[tuple[float, float]], switch_in: float, re_engage: float
-) -> tuple[float, float, float, float]:
-    """A task's costs in the rollout, the operator's time at it `human`:
-    (operator, system) after the system, then after the operator (the
-    hand-off the agent's last performer makes each cost); the system's from
-    its lines at the operator's time with the switch-in (where the system
-    hands off)."""
+def _price(
+    human: float,
+    lines: Sequence[tuple[float, float]],
+    last: Performer,
+    switch_in: float,
+    re_engage: float,
+) -> tuple[float, float]:
+    """A task's (operator, system) costs in the rollout, the operator's time
+    at it `human`: the system's from its lines at the operator's time with
+    the switch-in (where the system hands off), each with the hand-off the
+    agent's last performer makes it cost."""
     h, system = human + switch_in, math.inf
     for a, b in lines:
         at = a + b * h
         if at < system:
             system = at
-    return human + switch_in, system, human + 0.0, system + re_engage
+    if last is SYSTEM:
+        return h, system
+    return human + 0.0, system + re_engage
 
 
 def _speeds(slope: float, factor: float, most: int, tables: Memo[list[float]]) -> list[float]:
