@@ -195,7 +195,7 @@ def decide_lookahead(
     pred = model.predict(skill, j + 1)
     if pred is None:
         return replace(decision, reason="lookahead: no level for this skill: system acts")
-    fatigue = (fit_fatigue(model, outlook, settings.model) if settings.fatigue
+    fatigue = (fit_fatigue(model, outlook, settings.model, caches.residuals) if settings.fatigue
                else Fatigue(0.0, 0.0, 0, 0.0))  # fmt: skip
     factor = fatigue.factor
     if not settings.handoff:

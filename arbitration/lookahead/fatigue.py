@@ -9,8 +9,10 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import attrgetter
 
 from arbitration import exact
+from arbitration.lookahead.memo import Memo
 from arbitration.lookahead.model import TrialTimeModel
 from arbitration.lookahead.outlook import Outlook, WorkSpan
 from arbitration.lookahead.settings import DEFAULTS, ModelSettings
@@ -61,7 +63,10 @@ class Fatigue:
 
 
 def fit_fatigue(
-    model: TrialTimeModel, outlook: Outlook, settings: ModelSettings = DEFAULTS
+    model: TrialTimeModel,
+    outlook: Outlook,
+    settings: ModelSettings = DEFAULTS,
+    kept: Memo[_Residuals] | None = None,
 ) -> Fatigue:
     """Regress the residuals ln x - (level + beta*ln k) of the operator's
     completed trials in this run on W at their start and on ln k and its
@@ -70,38 +75,29 @@ def fit_fatigue(
     fatigue); alpha = e^slope - 1 (the factor at W = 1) from W's slope,
     shrunk toward 0 by its prior (`fatigue_slope_sd`), when it is positive and
     its t statistic at least `fatigue_t`, with at least `fatigue_min_trials`
-    trials; else 0."""
-    every = sorted(outlook.work, key=lambda s: s.start)
+    trials; else 0. `kept` keeps the residuals for the next decisions on the
+    same model and work (the policy's, or none)."""
+    every = sorted(outlook.work, key=attrgetter("start"))
     at_starts = _work_at_starts(every, outlook.now, settings.fatigue_time)
     now_w = at_starts[-1]
-    spans = [(s, w) for s, w in zip(every, at_starts, strict=False) if s.completed]
-    if len(spans) < settings.fatigue_min_trials:
-        return Fatigue(0.0, now_w, len(spans), 0.0)
-    seen: dict[str, int] = {}
-    for span, _ in spans:
-        seen[span.skill] = seen.get(span.skill, 0) + 1
-    ws, lks, ys = [], [], []
-    index: dict[str, int] = {}
-    for span, work in spans:
-        history = outlook.histories.get(span.skill)
-        own = model.own_levels.get(span.skill)
-        if history is None or own is None:
-            continue
-        j = history.j
-        # this run's trials are the last ones of the skill's history
-        k = j - seen[span.skill] + index.get(span.skill, 0) + 1
-        index[span.skill] = index.get(span.skill, 0) + 1
-        if k < 1:
-            continue
-        assert span.success_time is not None  # a completed trial's
-        residual = math.log(span.success_time) - own[0] - model.slope * math.log(k)
-        ws.append(work)
-        lks.append(math.log(k))
-        ys.append(residual)
-    n = len(ws)
+    # each span begun before now with W at its start (and the first one not
+    # begun, if any, with W now: as zip pairs them)
+    started = every[: len(at_starts)]
+    completed = sum(1 for s in started if s.completed)
+    if completed < settings.fatigue_min_trials:
+        return Fatigue(0.0, now_w, completed, 0.0)
+    trials = tuple((s, h.j) for s, h in outlook.histories.items())
+    key = (id(model), id(outlook.work), len(at_starts), trials)
+
+    def read() -> _Residuals:
+        return _residuals(model, outlook, started)
+
+    used, lks, ys = read() if kept is None else kept.get(key, read, (model, outlook.work))
+    n = len(used)
     if n < settings.fatigue_min_trials:
         return Fatigue(0.0, now_w, n, 0.0)
-    slope, t_stat = _fatigue_slope(tuple(ws), tuple(lks), tuple(ys))
+    ws = tuple(at_starts[i] for i in used)
+    slope, t_stat = _fatigue_slope(ws, lks, ys)
     if t_stat > 0.0:
         # the slope's posterior mean under its prior N(0, fatigue_slope_sd^2):
         # one noisy fit in a run does not make a rested operator look tired
@@ -109,6 +105,38 @@ def fit_fatigue(
         slope *= data_precision / (data_precision + settings.fatigue_slope_sd**-2)
     alpha = math.expm1(slope) if slope > 0 and t_stat >= settings.fatigue_t else 0.0
     return Fatigue(alpha, now_w, n, t_stat)
+
+
+# the completed trials a fit reads (their places among the spans), ln k and
+# their residuals
+_Residuals = tuple[tuple[int, ...], tuple[float, ...], tuple[float, ...]]
+
+
+def _residuals(model: TrialTimeModel, outlook: Outlook, started: Sequence[WorkSpan]) -> _Residuals:
+    """The residuals of the operator's completed trials among `started` (in
+    order of start) that the model has a level for, with ln k: this run's
+    trials are the last ones of each skill's history."""
+    spans = [(at, s) for at, s in enumerate(started) if s.completed]
+    seen: dict[str, int] = {}
+    for _, span in spans:
+        seen[span.skill] = seen.get(span.skill, 0) + 1
+    used, lks, ys = [], [], []
+    index: dict[str, int] = {}
+    for at, span in spans:
+        history = outlook.histories.get(span.skill)
+        own = model.own_levels.get(span.skill)
+        if history is None or own is None:
+            continue
+        j = history.j
+        k = j - seen[span.skill] + index.get(span.skill, 0) + 1
+        index[span.skill] = index.get(span.skill, 0) + 1
+        if k < 1:
+            continue
+        assert span.success_time is not None  # a completed trial's
+        used.append(at)
+        lks.append(math.log(k))
+        ys.append(math.log(span.success_time) - own[0] - model.slope * math.log(k))
+    return tuple(used), tuple(lks), tuple(ys)
 
 
 @functools.lru_cache(maxsize=256)

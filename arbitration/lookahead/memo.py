@@ -68,3 +68,4 @@ class LookaheadCaches:
         self.tallies: Memo[Any] = Memo(64)  # a task tuple's counts
         self.places: Memo[Any] = Memo(64)  # a task tuple's positions
         self.rollouts: Memo[Any] = Memo(4)  # a decision's rollout, with its plans
+        self.residuals: Memo[Any] = Memo(16)  # the fatigue fit's residuals of a model and work
