@@ -160,6 +160,7 @@ class TrialTimeModel:
         # what the decisions ask of a model, kept: it does not change once made
         self._predictions: dict[tuple[str, int], TimePrediction | None] = {}
         self._learned: dict[tuple[str, str], float] = {}
+        self._after: dict[str, tuple[float, float]] = {}  # u_o after one more trial of a skill
 
     def _weight(self, skill: str, n: int) -> float:
         return 1.0 / (self.skill_var[skill] + self.noise_var / n)
@@ -240,7 +241,9 @@ class TrialTimeModel:
         now = self._level(skill, (self.factor, self.factor_var))[1]
         if math.isinf(now):
             return 0.0
-        after_factor = self._operator_factor(extra=about)
+        after_factor = self._after.get(about)
+        if after_factor is None:  # the same for every skill it is asked of
+            after_factor = self._after[about] = self._operator_factor(extra=about)
         extra = 1 if skill == about else 0
         after = self._level(skill, after_factor, extra)[1]
         learned = max(0.0, now - after)
