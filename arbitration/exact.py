@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import mul
 
 Matrix = list[list[float]]
 
@@ -30,7 +31,9 @@ def mean(values: Sequence[float]) -> float:
 
 
 def dot(xs: Sequence[float], ys: Sequence[float]) -> float:
-    return math.fsum(x * y for x, y in zip(xs, ys, strict=True))
+    if len(xs) != len(ys):
+        raise ValueError(f"dot of {len(xs)} and {len(ys)} values")
+    return math.fsum(map(mul, xs, ys))
 
 
 def line_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
@@ -43,8 +46,15 @@ def line_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
 
 
 def gram(columns: Sequence[Sequence[float]]) -> Matrix:
-    """X^T X for X given by its columns."""
-    return [[dot(a, b) for b in columns] for a in columns]
+    """X^T X for X given by its columns, each entry once above the diagonal
+    and mirrored (a product does not depend on the order of its factors,
+    nor an fsum on the order of its terms)."""
+    n = len(columns)
+    product = [[0.0] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i, n):
+            product[i][j] = product[j][i] = dot(columns[i], columns[j])
+    return product
 
 
 def condition_number(symmetric: Matrix) -> float:
