@@ -76,12 +76,13 @@ def condition_number(symmetric: Matrix) -> float:
                 t = math.copysign(1.0, theta) / (abs(theta) + math.sqrt(theta * theta + 1.0))
                 c = 1.0 / math.sqrt(t * t + 1.0)
                 s = t * c
-                for k in range(n):  # columns p and q
-                    akp, akq = a[k][p], a[k][q]
-                    a[k][p], a[k][q] = c * akp - s * akq, s * akp + c * akq
+                for row in a:  # columns p and q
+                    akp, akq = row[p], row[q]
+                    row[p], row[q] = c * akp - s * akq, s * akp + c * akq
+                row_p, row_q = a[p], a[q]
                 for k in range(n):  # rows p and q
-                    apk, aqk = a[p][k], a[q][k]
-                    a[p][k], a[q][k] = c * apk - s * aqk, s * apk + c * aqk
+                    apk, aqk = row_p[k], row_q[k]
+                    row_p[k], row_q[k] = c * apk - s * aqk, s * apk + c * aqk
     eigen = [abs(a[i][i]) for i in range(n)]
     smallest = min(eigen)
     return math.inf if smallest == 0.0 else max(eigen) / smallest
