@@ -166,9 +166,6 @@ class Rollout:
         skill_no = {s: i for i, s in enumerate(self.skills)}
         agent_no = {a: i for i, a in enumerate(self.agents)}
         first = costs.first
-        # the most trials of a skill the rollout can reach, and one more
-        most = max(trials.values(), default=0) + len(outlook.ahead) + 2
-        most += outlook.missions_ahead * len(outlook.later)
 
         def step(t: TaskAhead) -> tuple[int, tuple[int, int, Any, Any, Any]] | None:
             agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
@@ -177,7 +174,7 @@ class Rollout:
             lines = None if t.system is None else costs.system.lines(t.system)
             base = first.get(t.skill)
             if base is not None:
-                return agent, (_PRICED, skill, base, lines or (), [None] * (2 * most + 2))
+                return agent, (_PRICED, skill, base, lines or (), [])
             if lines is not None and lines[-1][1] == 0.0:
                 return agent, (_SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
             return None  # nobody can be priced: the same in every branch
@@ -187,17 +184,29 @@ class Rollout:
         tasks = (*outlook.ahead, *outlook.later)
         steps = {i: step(t) for i, t in dict(zip(map(id, tasks), tasks, strict=True)).items()}
 
+        counts = [0] * len(self.skills)  # each skill's tasks, the later missions' once
+
         def layout(mission: Sequence[TaskAhead]) -> _Layout:
             each: list[list[_Step]] = [[] for _ in self.agents]
             at = 0
             for priced in filter(None, map(steps.__getitem__, map(id, mission))):
                 each[priced[0]].append((at, priced[1]))
+                counts[priced[1][1]] += 1
                 at += 1
             return at, each
 
         later = layout(outlook.later)
+        later_counts, counts = counts, [0] * len(self.skills)
         self.plan = (layout(outlook.ahead), *(later,) * outlook.missions_ahead)
         self.trials = [trials[s] for s in self.skills]
+        # the most trials of each skill the rollout can reach (its trials so
+        # far, this one and one a task of it ahead), and one more
+        reach = [t + n + outlook.missions_ahead * m + 2
+                 for t, n, m in zip(self.trials, counts, later_counts, strict=True)]  # fmt: skip
+        most = max(reach, default=2)
+        for step_of in steps.values():
+            if step_of is not None and step_of[1][0] == _PRICED:
+                step_of[1][4].extend([None] * (2 * reach[step_of[1][1]] + 2))  # by k and last
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
         # k**slope * fatigue for every trial number k the rollout can reach
         tables: Memo[list[float]] = Memo(64) if speeds is None else speeds
