@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import reduce
+from operator import add
 from typing import Any, Literal, NamedTuple
 
 from arbitration.lookahead.memo import Memo
@@ -109,17 +111,26 @@ def best_total(plans: Mapping[PlanName, Plan]) -> float:
 
 # A task ahead as the rollout reads it, one of three kinds (a task nobody
 # can price, with no level and a plan that hands off, is the same in every
-# branch and left out):
-_FIXED = 0  # pre-scripted: (_FIXED, agent, skill, its performer, None)
-_PRICED = 1  # (_PRICED, agent, skill, first trial's time, envelope lines)
-_SYSTEM_ONLY = 2  # no level, never hands off: (_SYSTEM_ONLY, agent, skill, E(t_r), None)
-_Step = tuple[int, int, int, Any, Any]  # (kind, agent, skill, value, lines)
+# branch and left out), each with where its cost is among its mission's
+# addends: (at, (kind, skill, value, lines, costs by k and last performer)):
+_FIXED = 0  # pre-scripted: value its performer, no lines, no costs
+_PRICED = 1  # value its first trial's time; its envelope lines, costs by k filled in as walked
+_SYSTEM_ONLY = 2  # no level, never hands off: value its E(t_r), no lines, no costs
+_Step = tuple[int, tuple[int, int, Any, Any, Any]]
+# a mission as the rollout reads it: its addends' count, each agent's steps
+_Layout = tuple[int, list[list[_Step]]]
+# one agent's part of a mission: the mission's addends with every other
+# agent's cost in its place (theirs do not depend on this agent's choices),
+# and this agent's steps
+_Part = tuple[list[float], list[_Step]]
 # a priced task of the decision's skill in a walk: (where its cost is among
-# the mission's addends, its first trial's time, its trial number k, the
-# agent's last performer before it, its envelope lines, whether it was the
-# operator's)
-_Mine = tuple[int, float, int, Performer, Any, bool]
-_Trace = list[tuple[list[float], list[_Mine]]]  # per mission: addends, and its _Mine
+# the mission's addends, the operator's time at it at the model's speed,
+# the agent's last performer before it, its envelope lines, whether it was
+# the operator's)
+_Mine = tuple[int, float, Performer, Any, bool]
+# per mission of a walk: its addends, its _Mine, the sum of its addends
+# before its first _Mine, and its sum
+_Trace = list[tuple[list[float], list[_Mine], float, float]]
 
 
 class Rollout:
@@ -129,11 +140,11 @@ class Rollout:
     operator's trials and each agent's last performer following the
     rollout's own choices; each later mission starts with the robot
     autonomous. A pre-scripted task adds only its hand-off wait (its own
-    time is the same whatever is decided now). Built once per decision: its
-    `_walk` is the lookahead's hot loop, on plain lists, each task priced as
-    far as the decision allows before it starts (its kind, its first
-    trial's time and its system model's envelope), the other agents' tasks
-    once for every branch (`_merged`)."""
+    time is the same whatever is decided now). Built once per decision. A
+    skill is one agent's, so an agent's choices, trials and hand-offs follow
+    its own tasks only: each agent's tasks are walked apart (`_chain`, the
+    lookahead's hot loop), the other agents' once for every branch
+    (`_parts`), each mission's costs then summed in tree order."""
 
     def __init__(
         self,
@@ -156,36 +167,57 @@ class Rollout:
         agent_no = {a: i for i, a in enumerate(self.agents)}
         first = costs.first
 
-        def step(t: TaskAhead) -> _Step | None:
+        def step(t: TaskAhead) -> tuple[int, tuple[int, int, Any, Any, Any]] | None:
             agent, skill = agent_no[agent_of(t.skill)], skill_no[t.skill]
             if t.mode is not None:
-                return (_FIXED, agent, skill, t.mode, None)
+                return agent, (_FIXED, skill, t.mode, None, None)
             lines = None if t.system is None else costs.system.lines(t.system)
             base = first.get(t.skill)
             if base is not None:
-                return (_PRICED, agent, skill, base, lines or ())
+                return agent, (_PRICED, skill, base, lines or (), [])
             if lines is not None and lines[-1][1] == 0.0:
-                return (_SYSTEM_ONLY, agent, skill, lines[-1][0], None)  # never hands off
+                return agent, (_SYSTEM_ONLY, skill, lines[-1][0], None, None)  # never hands off
             return None  # nobody can be priced: the same in every branch
 
         # The tree hands the same TaskAhead for the tasks of one skill and
         # context, so each is priced once.
-        distinct = {id(t): t for t in (*outlook.ahead, *outlook.later)}
-        steps = {i: step(t) for i, t in distinct.items()}
+        tasks = (*outlook.ahead, *outlook.later)
+        steps = {i: step(t) for i, t in dict(zip(map(id, tasks), tasks, strict=True)).items()}
 
-        def plan(mission: Sequence[TaskAhead]) -> tuple[_Step, ...]:
-            return tuple(s for s in map(steps.__getitem__, map(id, mission)) if s is not None)
+        counts = [0] * len(self.skills)  # each skill's tasks, the later missions' once
 
-        later = plan(outlook.later)
-        self.plan = (plan(outlook.ahead), *(later,) * outlook.missions_ahead)
+        def layout(mission: Sequence[TaskAhead]) -> _Layout:
+            each: list[list[_Step]] = [[] for _ in self.agents]
+            at = 0
+            for priced in filter(None, map(steps.__getitem__, map(id, mission))):
+                each[priced[0]].append((at, priced[1]))
+                counts[priced[1][1]] += 1
+                at += 1
+            return at, each
+
+        later = layout(outlook.later)
+        later_counts, counts = counts, [0] * len(self.skills)
+        self.plan = (layout(outlook.ahead), *(later,) * outlook.missions_ahead)
         self.trials = [trials[s] for s in self.skills]
+        # the most trials of each skill the rollout can reach (its trials so
+        # far, this one and one a task of it ahead), and one more
+        reach = [t + n + outlook.missions_ahead * m + 2
+                 for t, n, m in zip(self.trials, counts, later_counts, strict=True)]  # fmt: skip
+        most = max(reach, default=2)
+        for step_of in steps.values():
+            if step_of is not None and step_of[1][0] == _PRICED:
+                step_of[1][4].extend([None] * (2 * reach[step_of[1][1]] + 2))  # by k and last
         self.lasts = [outlook.lasts.get(a, SYSTEM) for a in self.agents]
-        most = max(self.trials, default=0) + sum(len(m) for m in self.plan) + 2
         # k**slope * fatigue for every trial number k the rollout can reach
         tables: Memo[list[float]] = Memo(64) if speeds is None else speeds
         self.speed = _speeds(costs.slope, costs.factor, most, tables)
         self.skill_no, self.agent_no = skill_no, agent_no
-        self._merged_for: dict[int, tuple[tuple[_Step | float, ...], ...]] = {}
+        self._parts_of: dict[int, tuple[_Part, ...]] = {}
+        self._plans: dict[tuple[str, Performer, float], dict[PlanName, Plan]] = {}
+        self._best: dict[tuple[str, Performer, float], float] = {}
+        # a traced plan's total, its addends' sizes, its operator's time at
+        # the skill's tasks and its additions (`_above`)
+        self._sums: dict[tuple[str, Performer, PlanName], tuple[float, float, float, int]] = {}
         # each plan's walk at the model's own speeds, step by step (`_Trace`)
         self._traces: dict[tuple[str, Performer, PlanName], tuple[Plan, _Trace]] = {}
 
@@ -200,13 +232,60 @@ class Rollout:
         the plan that spares them it (every one the system can do, the
         system's: one release instead of a chain of tasks the myopic rule
         leaves with the operator only to save a re-engage each time)."""
-        myopic = self.run(skill, performer, MYOPIC, scale)
-        plans: dict[PlanName, Plan] = {MYOPIC: myopic}
-        for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
-            plan = self.run(skill, performer, name, scale) if differs else myopic
-            if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
-                plans[name] = plan
+        key = (skill, performer, scale)
+        plans = self._plans.get(key)
+        if plans is None:
+            myopic = self.run(skill, performer, MYOPIC, scale)
+            plans = self._plans[key] = {MYOPIC: myopic}
+            for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
+                plan = self.run(skill, performer, name, scale) if differs else myopic
+                if plan != myopic:  # e.g. no task of theirs the system can do: nothing to spare
+                    plans[name] = plan
         return plans
+
+    def best(self, skill: str, performer: Performer, scale: float = 1.0) -> float:
+        """best_total(self.plans(skill, performer, scale)), without pricing
+        a plan that a rounding-safe bound shows to cost more than the
+        myopic one (`_above`)."""
+        key = (skill, performer, scale)
+        best = self._best.get(key)
+        if best is None:
+            if scale == 1.0 or key in self._plans:
+                best = best_total(self.plans(skill, performer, scale))
+            else:
+                myopic = self.run(skill, performer, MYOPIC, scale)
+                best = myopic.total
+                for name, differs in ((TRAIN, myopic.kept), (SPARE, myopic.gave)):
+                    if differs and not self._above(skill, performer, name, scale, best):
+                        best = min(best, self.run(skill, performer, name, scale).total)
+            self._best[key] = best
+        return best
+
+    def _above(
+        self, skill: str, performer: Performer, plan: PlanName, scale: float, bound: float
+    ) -> bool:
+        """Whether `plan` at `scale` is sure to cost more than `bound`: the
+        trained plan's tasks of the skill are the operator's at any speed,
+        so its total at `scale` is its walk's at the model's speed plus
+        (scale - 1) times their operator's time, give or take what rounding
+        makes of the sums (less than N ulps of the sum of the addends' sizes
+        both ways, N the additions: the margin is twice that)."""
+        key = (skill, performer, plan)
+        if plan != TRAIN or key not in self._traces:
+            return False
+        sums = self._sums.get(key)
+        if sums is None:
+            walked, trace = self._traces[key]
+            sums = self._sums[key] = (
+                walked.total,
+                math.fsum(math.fsum(map(abs, addends)) for addends, *_ in trace),
+                math.fsum(abs(m[1]) for _, mine, *_ in trace for m in mine),
+                sum(len(addends) for addends, *_ in trace) + len(trace),
+            )
+        total, sizes, human, additions = sums
+        margin = (additions + 8) * 2.0**-51 * (sizes + abs(scale - 1.0) * human)
+        lower = total + (scale - 1.0) * human - margin
+        return math.isfinite(lower) and lower > bound
 
     def run(
         self, skill: str, performer: Performer, plan: PlanName = MYOPIC, scale: float = 1.0
@@ -214,11 +293,7 @@ class Rollout:
         """The rollout of the tasks ahead after `performer` does this trial
         of `skill`, the tasks of `skill` by `plan` (MYOPIC, TRAIN, SPARE)."""
         agent = self.agent_no[agent_of(skill)]
-        trials, lasts = list(self.trials), list(self.lasts)
         me = self.skill_no[skill]
-        lasts[agent] = performer
-        if performer is OPERATOR:
-            trials[me] += 1
         trained = me if plan == TRAIN else -1
         spared = me if plan == SPARE else -1
         key = (skill, performer, plan)
@@ -227,8 +302,12 @@ class Rollout:
             repriced = self._repriced(base, steps, trained, spared, scale)
             if repriced is not None:
                 return repriced
+        trials = list(self.trials)
+        if performer is OPERATOR:
+            trials[me] += 1
         trace: _Trace | None = [] if scale == 1.0 and self.repricing else None
-        walked = self._walk(self._merged(agent), trials, lasts, me, trained, spared, scale, trace)
+        walked = self._walk(self._parts(agent), trials, performer, me, trained, spared, scale,
+                            trace)  # fmt: skip
         if trace is not None:
             self._traces[key] = (walked, trace)
         return walked
@@ -242,124 +321,124 @@ class Rollout:
         walk's order, which is what a walk at `scale` adds, as long as no
         task of the skill is decided otherwise at it (the choices, and so
         every trial count and hand-off after, are then the walk's). None
-        where one is: the plan must be walked."""
-        speed, switch_in, re_engage = self.speed, self.costs.switch_in, self.costs.re_engage
+        where one is: the plan must be walked. A mission's sum is taken up
+        at its sum before its first task of the skill (the same additions,
+        in the same order, as the walk's), and a mission without one adds
+        the walk's own sum."""
+        switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
+        inf, training, sparing = math.inf, trained >= 0, spared >= 0
         total = 0.0
-        for addends, mine in trace:
+        for addends, mine, before, subtotal in trace:
             if mine:
-                addends = list(addends)
-                for at, value, k, last, lines, gave in mine:
-                    operator, system = _price(value * speed[k] * scale, lines, last,
+                first = mine[0][0]
+                part = addends[first:]
+                for at, human, last, lines, gave in mine:
+                    # a trained task is the operator's whatever the system's time
+                    operator, system = _price(human * scale, () if training else lines, last,
                                               switch_in, re_engage)  # fmt: skip
-                    if spared >= 0:
-                        to_operator = system == math.inf
-                    else:
-                        to_operator = trained >= 0 or operator < system
+                    to_operator = system == inf if sparing else training or operator < system
                     if to_operator is not gave:
                         return None
-                    addends[at] = operator if to_operator else system
-            subtotal = 0.0
-            for addend in addends:  # in order, as the walk added them
-                subtotal += addend
+                    part[at - first] = operator if to_operator else system
+                subtotal = reduce(add, part, before)  # in order, as the walk added
             total += subtotal
         return Plan(total, walked.kept, walked.gave)
 
-    def _merged(self, agent: int) -> tuple[tuple[_Step | float, ...], ...]:
-        """The plan with each task of the other agents replaced by what it
-        costs: a skill is one agent's, so their choices, trials and
-        hand-offs follow their own tasks only, the same in every branch of
-        the decision, and are priced once (the sums still add every task's
-        cost in tree order)."""
-        merged = self._merged_for.get(agent)
-        if merged is None:
-            theirs = [tuple(s for s in mission if s[1] != agent) for mission in self.plan]
-            walked: _Trace = []
-            self._walk(theirs, list(self.trials), list(self.lasts), -1, -1, -1, trace=walked)
-            cost = iter([c for addends, _ in walked for c in addends])
-            merged = tuple(
-                tuple(s if s[1] == agent else next(cost) for s in mission) for mission in self.plan
-            )
-            self._merged_for[agent] = merged
-        return merged
+    def _parts(self, agent: int) -> tuple[_Part, ...]:
+        """`agent`'s part of each mission (`_Part`): the other agents'
+        tasks walked, once for every branch of the decision."""
+        parts = self._parts_of.get(agent)
+        if parts is None:
+            addends = [[0.0] * count for count, _ in self.plan]
+            for other in range(len(self.agents)):
+                if other == agent:
+                    continue
+                trials, last = list(self.trials), self.lasts[other]
+                for n, (_, each) in enumerate(self.plan):
+                    if each[other]:
+                        self._chain(each[other], addends[n], trials, SYSTEM if n else last)
+            parts = tuple((a, each[agent]) for a, (_, each) in zip(addends, self.plan, strict=True))
+            self._parts_of[agent] = parts
+        return parts
 
-    def _walk(self, plan: Sequence[Sequence[_Step | float]], trials: list[int],
-              lasts: list[Performer], me: int, trained: int, spared: int, scale: float = 1.0,
+    def _walk(self, parts: Sequence[_Part], trials: list[int], last: Performer, me: int,
+              trained: int, spared: int, scale: float = 1.0,
               trace: _Trace | None = None) -> Plan:  # fmt: skip
-        """The hot loop: each mission's tasks in order (a number: priced
-        already), by the myopic rule (skill `trained` the operator's, skill
-        `spared` the system's where it can); `trace` gets each mission's
-        addends and its priced tasks of skill `me` (`_Trace`)."""
+        """One agent's tasks walked after `last` (its performer now), each
+        mission's addends then summed in order; `trace` gets each mission's
+        addends, its priced tasks of skill `me`, its sum before the first
+        of them and its sum (`_Trace`)."""
+        total, kept, gave = 0.0, False, False
+        for n, (template, steps) in enumerate(parts):
+            addends = template.copy()
+            mine: list[_Mine] | None = [] if trace is not None else None
+            _, k, g = self._chain(steps, addends, trials, SYSTEM if n else last, me, trained,
+                                  spared, scale, mine)  # fmt: skip
+            kept, gave = kept or k, gave or g
+            # one mission's sum, in order, then added to the run's (as the logs were made)
+            subtotal = reduce(add, addends, 0.0)
+            if trace is not None:
+                assert mine is not None
+                before = reduce(add, addends[: mine[0][0]], 0.0) if mine else 0.0
+                trace.append((addends, mine, before, subtotal))
+            total += subtotal
+        return Plan(total, kept, gave)
+
+    def _chain(self, steps: Sequence[_Step], addends: list[float], trials: list[int],
+               last: Performer, me: int = -1, trained: int = -1, spared: int = -1,
+               scale: float = 1.0, mine: list[_Mine] | None = None,
+               ) -> tuple[Performer, bool, bool]:  # fmt: skip
+        """The hot loop: one agent's steps of one mission in order after
+        `last`, by the myopic rule (skill `trained` the operator's, skill
+        `spared` the system's where it can), each cost put in its place in
+        `addends`, `trials` counted on; `mine` gets its priced tasks of
+        skill `me`. Its last performer, whether it kept a task of `me` with
+        the system and whether it gave one to the operator."""
         speed, inf = self.speed, math.inf
         switch_in, re_engage = self.costs.switch_in, self.costs.re_engage
-        total, kept, gave = 0.0, False, False
-        for n, mission in enumerate(plan):
-            if n:
-                lasts = [SYSTEM] * len(lasts)
-            # one mission's sum, then added to the run's (as the logs were made)
-            subtotal = 0.0
-            addends: list[float] = []
-            mine: list[_Mine] = []
-            for step in mission:
-                if step.__class__ is not tuple:
-                    subtotal += step  # type: ignore[operator]
-                    if trace is not None:
-                        addends.append(step)  # type: ignore[arg-type]
-                    continue
-                kind, agent, task_skill, value, lines = step
-                last = lasts[agent]
-                if kind == _PRICED:
-                    # `_price`, inline: this is the hot loop
-                    k = trials[task_skill] + 1
-                    human = value * speed[k]
-                    if task_skill == me and scale != 1.0:
-                        human *= scale
-                    h, system = human + switch_in, inf
-                    for a, b in lines:
-                        at = a + b * h
-                        if at < system:
-                            system = at
-                    if last is SYSTEM:
-                        operator = human + switch_in
-                    else:
-                        operator = human + 0.0
-                        system += re_engage
-                elif kind == _FIXED:
-                    # adding 0.0 (no hand-off) leaves the sum as it is
-                    cost = 0.0 if value is last else switch_in if value is OPERATOR else re_engage
-                    subtotal += cost
-                    if value is OPERATOR:
-                        trials[task_skill] += 1
-                    lasts[agent] = value
-                    if trace is not None:
-                        addends.append(cost)
-                    continue
-                else:  # _SYSTEM_ONLY
-                    operator = human = inf
-                    system = value + re_engage if last is OPERATOR else value
-                if task_skill == spared:
-                    to_operator = system == inf  # only if the system cannot
+        kept = gave = False
+        for at, (kind, skill, value, lines, priced) in steps:
+            if kind == _PRICED:
+                k = trials[skill] + 1
+                if skill == me and scale != 1.0:
+                    operator, system = _price(value * speed[k] * scale, lines, last, switch_in,
+                                              re_engage)  # fmt: skip
                 else:
-                    to_operator = task_skill == trained or operator < system
+                    at_k = 2 * k if last is SYSTEM else 2 * k + 1
+                    costs = priced[at_k]
+                    if costs is None:
+                        costs = priced[at_k] = _price(value * speed[k], lines, last, switch_in,
+                                                      re_engage)  # fmt: skip
+                    operator, system = costs
+            elif kind == _FIXED:
+                # adding 0.0 (no hand-off) leaves the sum as it is
+                addends[at] = 0.0 if value is last else switch_in if value is OPERATOR \
+                    else re_engage  # fmt: skip
+                if value is OPERATOR:
+                    trials[skill] += 1
+                last = value
+                continue
+            else:  # _SYSTEM_ONLY
+                operator = inf
+                system = value + re_engage if last is OPERATOR else value
+            if skill == spared:
+                to_operator = system == inf  # only if the system cannot
+            else:
+                to_operator = skill == trained or operator < system
+            if to_operator:
+                addends[at] = operator
+                trials[skill] += 1
+            else:
+                addends[at] = system
+            if skill == me:
                 if to_operator:
-                    cost = operator
-                    trials[task_skill] += 1
-                    lasts[agent] = OPERATOR
-                    if task_skill == me:
-                        gave = True
+                    gave = True
                 else:
-                    cost = system
-                    lasts[agent] = SYSTEM
-                    if task_skill == me:
-                        kept = True
-                subtotal += cost
-                if trace is not None:
-                    if kind == _PRICED and task_skill == me:
-                        mine.append((len(addends), value, k, last, lines, to_operator))
-                    addends.append(cost)
-            total += subtotal
-            if trace is not None:
-                trace.append((addends, mine))
-        return Plan(total, kept, gave)
+                    kept = True
+                if mine is not None and kind == _PRICED:
+                    mine.append((at, value * speed[k], last, lines, to_operator))
+            last = OPERATOR if to_operator else SYSTEM
+        return last, kept, gave
 
 
 def _price(
@@ -372,14 +451,14 @@ def _price(
     """A task's (operator, system) costs in the rollout, the operator's time
     at it `human`: the system's from its lines at the operator's time with
     the switch-in (where the system hands off), each with the hand-off the
-    agent's last performer makes it cost (`_walk` prices so, inline)."""
+    agent's last performer makes it cost."""
     h, system = human + switch_in, math.inf
     for a, b in lines:
         at = a + b * h
         if at < system:
             system = at
     if last is SYSTEM:
-        return human + switch_in, system
+        return h, system
     return human + 0.0, system + re_engage
 
 
