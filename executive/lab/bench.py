@@ -32,7 +32,8 @@ they mean the same on a fast and a slow machine (docs/design.md's `bench`):
   then deciding), at each decision it made, with three missions scheduled
   after it (the evaluation's campaigns: its rollouts cover them too),
   each decision's least time over LOOKAHEAD_REPEATS runs of the mission
-  in fresh processes (target: well under 1000).
+  in fresh processes, and `decision_lookahead_us_p90` its 90th percentile
+  (targets, issue 24: at most 100 and 200).
 - `sweep_speedup`: wall time of a small sweep on one worker / on two
   (the local engine), the median ratio of SWEEP_PAIRS pairs run back to
   back. Target: at least 1.9 on two idle cores. `machine_speedup` is the

@@ -490,7 +490,12 @@ def bench_section(figures: dict) -> str:
             "decision_lookahead_us_median",
             "`lookahead`'s decision with its outlook, three missions ahead, median over "
             "its decisions of each one's least of {decision_lookahead_repeats} runs (µs)",
-            "well under 1000",
+            "≤ 100 (issue 24)",
+        ),
+        (
+            "decision_lookahead_us_p90",
+            "the same, 90th percentile (µs)",
+            "≤ 200 (issue 24)",
         ),
         ("floor_ratio", "mission CPU / the sum of its floors (physics, ticks, decisions)", "≤ 5"),
         (

@@ -177,9 +177,11 @@ def test_every_figure_of_the_lookahead_prose_comes_from_summary_json():
 
 def test_the_speed_table_says_over_how_many_repeats_each_figure_was_taken():
     figures = {"decision_lookahead_us_median": 512.0, "decision_lookahead_repeats": 7,
-               "sweep_speedup": 1.95, "sweep_pairs": 3}  # fmt: skip
+               "decision_lookahead_us_p90": 640.0, "sweep_speedup": 1.95,
+               "sweep_pairs": 3}  # fmt: skip
     table = evaluation.bench_section(figures)
-    assert "each one's least of 7 runs (µs) | 512.00 | well under 1000 |" in table
+    assert "each one's least of 7 runs (µs) | 512.00 | ≤ 100 (issue 24) |" in table
+    assert "| the same, 90th percentile (µs) | 640.00 | ≤ 200 (issue 24) |" in table
     assert "the median of 3 pairs run back to back | 1.95 | ≥ 1.9 |" in table
     # a bench run from before the repeats were recorded does not claim a number
     older = evaluation.bench_section({"sweep_speedup": 1.95})
