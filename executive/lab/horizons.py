@@ -19,9 +19,11 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from arbitration.cost import Prices
 from arbitration.policies import is_fixed
 from executive.lab import losses, report, savings
 from executive.lab.report import LOOKAHEAD, PRINCIPLED
+from executive.lab.sweep import SweepSpec
 
 FOLDER = "horizon"
 SWEEP = re.compile(r"K([0-9]+)")
@@ -145,6 +147,18 @@ def _named(rows: list[dict]) -> str:
     )
 
 
+def rival_losses(directory: str, sweeps: list[Sweep]) -> list[tuple[Sweep, losses.Loss]]:
+    """Each rival clearly cheaper than `lookahead`, with what differs in
+    the runs (`losses.losses_of`), sweep by sweep, where the runs are here."""
+    found = []
+    for sweep in sweeps:
+        beaten = [(s.operator, r["policy"]) for s in standings(sweep) for r in s.beaten_by]
+        runs = runs_of(directory, sweep) if beaten else None
+        if runs is not None:
+            found += [(sweep, x) for x in losses.losses_of(runs[1], beaten, _prices(sweep))]
+    return found
+
+
 def horizon_table(sweeps: list[Sweep]) -> str:
     heads = [
         "operator", "missions per campaign", "sweep seed", "campaigns",
@@ -248,15 +262,27 @@ def _interval_text(interval: dict | None) -> str:
     return f"{interval['mean']:+.1f} [{interval['low']:+.1f}, {interval['high']:+.1f}]"
 
 
+def runs_of(directory: str, sweep: Sweep) -> tuple[SweepSpec, list[dict]] | None:
+    """The sweep's spec and runs' rows, or None if the runs are not here
+    (a page may be rendered from the summaries alone)."""
+    folder = os.path.join(directory, sweep.folder)
+    if not os.path.isfile(os.path.join(folder, report.RUNS_FILE)):
+        return None
+    spec = report.spec_of(folder)
+    return spec, report.load(spec, folder)
+
+
+def _prices(sweep: Sweep) -> Prices:
+    return Prices(**sweep.summary["prices"])
+
+
 def savings_of(directory: str, sweep: Sweep) -> list[dict]:
     """The sweep's expected and realised savings (executive.lab.savings),
     from its runs; none if the runs are not here."""
-    folder = os.path.join(directory, sweep.folder)
-    if not os.path.isfile(os.path.join(folder, report.RUNS_FILE)):
+    runs = runs_of(directory, sweep)
+    if runs is None:
         return []
-    spec = report.spec_of(folder)
-    prices = report.Prices(**sweep.summary["prices"])
-    return savings.expected_against_realised(spec, report.load(spec, folder), prices)
+    return savings.expected_against_realised(*runs, _prices(sweep))
 
 
 def savings_table(directory: str, sweeps: list[Sweep]) -> tuple[str, list[str]]:
@@ -295,10 +321,8 @@ def take_backs(directory: str, sweeps: list[Sweep]) -> dict[str, tuple[int, int]
     runs that are here."""
     counts = {policy: (0, 0) for policy in TAKE_BACK_POLICIES}
     for sweep in sweeps:
-        folder = os.path.join(directory, sweep.folder)
-        if not os.path.isfile(os.path.join(folder, report.RUNS_FILE)):
-            continue
-        for row in report.load(report.spec_of(folder), folder):
+        runs = runs_of(directory, sweep)
+        for row in runs[1] if runs is not None else ():
             if row["policy"] in counts:
                 backs, missions = counts[row["policy"]]
                 counts[row["policy"]] = (backs + int(row.get("take_backs", 0)), missions + 1)
@@ -332,15 +356,12 @@ NO_TAKEBACK = f"{LOOKAHEAD}:no-takeback"
 
 def _difference(row: dict) -> str:
     """A rival's mean cost minus `lookahead`'s, its interval and what it says."""
-    interval = None if row["cost_vs_lookahead"] is None else {
-        "mean": row["cost_vs_lookahead"], "low": row["cost_vs_lookahead_ci_low"],
-        "high": row["cost_vs_lookahead_ci_high"]}  # fmt: skip
-    if interval is None or interval["low"] is None:
-        return "-"
-    text = _interval_text(interval)
-    if interval["low"] > 0:
+    text = _cell(row, "cost_vs_lookahead", "cost_vs_lookahead_ci")
+    if text == "-":
+        return text
+    if _clearly_costlier(row):
         return f"{text}, `lookahead` clearly cheaper"
-    if interval["high"] < 0:
+    if _clearly_cheaper(row):
         return f"{text}, `lookahead` clearly costlier"
     return f"{text}, no clear difference"
 
@@ -464,8 +485,8 @@ def section(directory: str) -> str:
         "",
         horizon_reading(sweeps),
     ]
-    lost, found = losses.table(directory, sweeps, standings)
-    if lost:
+    found = rival_losses(directory, sweeps)
+    if found:
         parts += [
             "",
             "### Where a rival is clearly cheaper, what differs",
@@ -477,7 +498,7 @@ def section(directory: str) -> str:
             "minus `lookahead`'s, over the campaigns in which `lookahead` met no stuck crane "
             "and over those in which it met one.",
             "",
-            lost,
+            losses.table(found),
             "",
             losses.reading(found),
         ]

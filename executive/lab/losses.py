@@ -7,14 +7,12 @@ and the rival's gap split by whether `lookahead`'s campaign had a stuck
 crane at all. A watching operator frees a stuck crane by taking over, so
 a policy that leaves braces to the system pays for every jam, and
 `operator`, which leaves it none, for no jam: the split says how much of
-a gap that is. Every figure is computed here from `runs.jsonl`.
+a gap that is. Every figure is computed here from a sweep's rows (its `runs.jsonl`).
 """
 
 from __future__ import annotations
 
-import os
 from collections import defaultdict
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -23,7 +21,7 @@ from executive.lab import report
 from executive.lab.report import LOOKAHEAD
 
 if TYPE_CHECKING:
-    from executive.lab.horizons import Standing, Sweep
+    from executive.lab.horizons import Sweep
 
 
 @dataclass(frozen=True)
@@ -103,22 +101,10 @@ def _gap(split: Split) -> str:
 Found = list[tuple["Sweep", Loss]]
 
 
-def table(
-    directory: str, sweeps: list[Sweep], standings_of: Callable[[Sweep], list[Standing]]
-) -> tuple[str, Found]:
-    """The table of every clearly cheaper rival of `sweeps` (horizons'
-    `Sweep`s, `standings_of` their standings), and its rows' losses."""
-    found: Found = []
-    for sweep in sweeps:
-        beaten = [(s.operator, r["policy"]) for s in standings_of(sweep) for r in s.beaten_by]
-        folder = os.path.join(directory, sweep.folder)
-        if not beaten or not os.path.isfile(os.path.join(folder, report.RUNS_FILE)):
-            continue
-        rows = report.load(report.spec_of(folder), folder)
-        prices = Prices(**sweep.summary["prices"])
-        found += [(sweep, loss) for loss in losses_of(rows, beaten, prices)]
+def table(found: Found) -> str:
+    """The table of the losses of `found` (each with its sweep)."""
     if not found:
-        return "", []
+        return ""
     heads = ["operator", "missions per campaign", "sweep seed", "rival",
              "requests a mission (`lookahead`, rival)",
              "operator time a mission, s (`lookahead`, rival)",
@@ -133,7 +119,7 @@ def table(
                  "{:.1f}, {:.1f}".format(*loss.operator_time), "{:.2f}, {:.2f}".format(*loss.jams),
                  _gap(loss.without_jam), _gap(loss.with_jam)]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines), found
+    return "\n".join(lines)
 
 
 def reading(found: Found) -> str:

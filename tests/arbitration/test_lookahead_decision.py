@@ -104,20 +104,22 @@ def test_a_system_with_no_attempt_left_hands_the_task_over():
 def test_take_back_after_works_at_any_scale(mean, sd, threshold):
     """Small means, spreads and thresholds (below one second) are no edge:
     the deadline is the least working time whose expected rest reaches the
-    threshold, by the residual life's own formula."""
+    threshold (the rest by scipy's quadrature, not the code's formula)."""
+    from scipy import stats
+
     deadline = lookahead.take_back_after(mean, sd, threshold)
     log_var = math.log1p((sd / mean) ** 2)
-    s, mu = math.sqrt(log_var), math.log(mean) - log_var / 2.0
+    t = stats.lognorm(s=math.sqrt(log_var), scale=mean * math.exp(-log_var / 2))
 
-    def rest(d):
-        z = (math.log(d) - mu) / s
-        return mean * math.erfc((z - s) / math.sqrt(2)) / math.erfc(z / math.sqrt(2)) - d
+    def rest(d):  # E[T - d | T > d]
+        return t.expect(lambda x: x - d, lb=d, conditional=True)
 
     if threshold < mean:  # handing back is cheap from the start: cut at once
         assert deadline < 1e-9 * mean
         return
     assert math.isfinite(deadline) and deadline > mean
-    assert rest(deadline) >= threshold > rest(deadline * (1 - 1e-9))
+    assert rest(deadline) == pytest.approx(threshold, rel=1e-4)
+    assert rest(0.99 * deadline) < threshold
 
 
 def test_take_back_after_never_for_no_threshold_or_no_spread():

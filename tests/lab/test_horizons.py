@@ -204,7 +204,7 @@ def test_every_figure_of_the_section_comes_from_the_data(evaluation_dir):
         data += [sweep.summary, sweep.seed, sweep.horizon, sweep.campaigns,
                  horizons.savings_of(str(evaluation_dir), sweep)]  # fmt: skip
     data.append(horizons.take_backs(str(evaluation_dir), found))
-    _, lost = losses.table(str(evaluation_dir), found, horizons.standings)
+    lost = horizons.rival_losses(str(evaluation_dir), found)
     assert lost  # principled is clearly cheaper at 1 mission
     data += [dataclasses.asdict(loss) for _, loss in lost]
     from tests.lab.test_evaluation import renderings
@@ -355,8 +355,8 @@ def test_a_loss_splits_the_rivals_gap_by_whether_lookahead_met_a_stuck_crane():
 def test_the_section_says_what_differs_where_a_rival_is_clearly_cheaper(evaluation_dir, tmp_path):
     section = horizons.section(str(evaluation_dir))
     assert "### Where a rival is clearly cheaper, what differs" in section
-    table, found = losses.table(str(evaluation_dir), horizons.find(str(evaluation_dir)),
-                                horizons.standings)  # fmt: skip
+    found = horizons.rival_losses(str(evaluation_dir), horizons.find(str(evaluation_dir)))
+    table = losses.table(found)
     # full is 15 s cheaper a mission everywhere, principled 25 s at 1; no crane sticks
     assert [(s.seed_set, s.horizon, x.rival) for s, x in found] == [
         ("first", 1, "principled"), ("first", 1, "full"), ("first", 4, "full"),
