@@ -59,8 +59,9 @@ mutation: $(STAMP)
 # -- evaluation (issue 6): EVALUATION.md from a sweep, the study and the bench --
 # `make evaluate` is the full scale (100 campaigns of 4 missions, five
 # operators, ~75 min on 2 cores, then 50 campaigns each of the unseen
-# profiles and the ablation, ~25 min, then the horizons below, ~49 min:
-# about 150 min in all on shared cores, about 100 on idle ones);
+# profiles and the ablation, ~25 min, then the horizons below, ~49 min, and
+# the take-back's sweeps, ~1.5 min: about 150 min in all on shared cores, about
+# 100 on idle ones);
 # `make evaluate SEEDS=20 SIDE_SEEDS=10 H1=4 H2=4 H4=2 H8=2 HS_CAMPAIGNS=2
 # HS4_CAMPAIGNS=1 HS_BUDGET=20` is a quick one. --resume extends what
 # evaluation/square already holds instead of starting again.
