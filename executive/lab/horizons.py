@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from arbitration.cost import Prices
@@ -152,10 +152,12 @@ def rival_losses(directory: str, sweeps: list[Sweep]) -> list[tuple[Sweep, losse
     the runs (`losses.losses_of`), sweep by sweep, where the runs are here."""
     found = []
     for sweep in sweeps:
-        beaten = [(s.operator, r["policy"]) for s in standings(sweep) for r in s.beaten_by]
-        runs = runs_of(directory, sweep) if beaten else None
+        rows = {(s.operator, r["policy"]): r for s in standings(sweep) for r in s.beaten_by}
+        runs = runs_of(directory, sweep) if rows else None
         if runs is not None:
-            found += [(sweep, x) for x in losses.losses_of(runs[1], beaten, _prices(sweep))]
+            found += [(sweep, replace(x, over_principled=losses.over_principled(
+                          rows[(x.operator, x.rival)])))
+                      for x in losses.losses_of(runs[1], list(rows), _prices(sweep))]  # fmt: skip
     return found
 
 
@@ -496,7 +498,9 @@ def section(directory: str) -> str:
             "(the world's ground truth: a brace of the system's that stopped short, which a "
             "watching operator frees by taking over), and the rival's mean cost per mission "
             "minus `lookahead`'s, over the campaigns in which `lookahead` met no stuck crane "
-            "and over those in which it met one.",
+            "and over those in which it met one; last, the rival's mean cost per mission minus "
+            "`principled`'s, with its paired interval: whether the paper's own rule loses to "
+            "the rival too.",
             "",
             losses.table(found),
             "",

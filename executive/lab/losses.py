@@ -7,7 +7,9 @@ and the rival's gap split by whether `lookahead`'s campaign had a stuck
 crane at all. A watching operator frees a stuck crane by taking over, so
 a policy that leaves braces to the system pays for every jam, and
 `operator`, which leaves it none, for no jam: the split says how much of
-a gap that is. Every figure is computed here from a sweep's rows (its `runs.jsonl`).
+a gap that is. Beside them, the rival's paired interval against `principled`
+(from the sweep's summary): whether the paper's own rule loses to it too.
+Every figure is computed here from a sweep's rows (its `runs.jsonl`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,9 @@ class Loss:
     jams: tuple[float, float]
     without_jam: Split
     with_jam: Split
+    # the rival's cost a mission minus `principled`'s, (mean, low, high) of
+    # its paired interval in the sweep's summary; None for `principled`
+    over_principled: tuple[float, float, float] | None = None
 
 
 def _per_campaign(rows: list[dict], operator: str, policy: str, prices: Prices) -> dict[int, dict]:
@@ -94,6 +99,18 @@ def losses_of(rows: list[dict], beaten: list[tuple[str, str]], prices: Prices) -
     return out
 
 
+def over_principled(row: dict) -> tuple[float, float, float] | None:
+    """A summary row's cost minus `principled`'s, with its interval."""
+    if row["cost_vs_principled"] is None:
+        return None
+    return (row["cost_vs_principled"], row["cost_vs_principled_ci_low"],
+            row["cost_vs_principled_ci_high"])  # fmt: skip
+
+
+def _interval(values: tuple[float, float, float] | None) -> str:
+    return "-" if values is None else "{:+.1f} [{:+.1f}, {:+.1f}]".format(*values)
+
+
 def _gap(split: Split) -> str:
     return "-" if split.gap is None else f"{split.gap:+.1f} ({split.campaigns})"
 
@@ -111,38 +128,56 @@ def table(found: Found) -> str:
              "stuck cranes a mission (`lookahead`, rival)",
              "rival − `lookahead` a mission, campaigns with no stuck crane for `lookahead` "
              "(campaigns)",
-             "the same, campaigns with one (campaigns)"]  # fmt: skip
+             "the same, campaigns with one (campaigns)",
+             "rival − `principled` a mission"]  # fmt: skip
     lines = ["| " + " | ".join(heads) + " |", "|---|---:|---:|---|" + "---:|" * (len(heads) - 4)]
     for sweep, loss in found:
         cells = [report.operator_name(loss.operator), str(sweep.horizon), str(sweep.seed),
                  f"`{loss.rival}`", "{:.1f}, {:.1f}".format(*loss.requests),
                  "{:.1f}, {:.1f}".format(*loss.operator_time), "{:.2f}, {:.2f}".format(*loss.jams),
-                 _gap(loss.without_jam), _gap(loss.with_jam)]  # fmt: skip
+                 _gap(loss.without_jam), _gap(loss.with_jam),
+                 _interval(loss.over_principled)]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
+def _where(sweep: Sweep, loss: Loss) -> str:
+    missions = "mission" if sweep.horizon == 1 else "missions"
+    return (f"{report.operator_name(loss.operator)} ({sweep.horizon} {missions}, seed "
+            f"{sweep.seed}) `{loss.rival}`")
+
+
 def reading(found: Found) -> str:
     """What the table says, rival by rival: where the rival asks the
-    operator less, and where `lookahead` met stuck cranes more often."""
+    operator less, where `lookahead` met stuck cranes more often, and where
+    `principled` loses to the rival too."""
     parts = []
-    fewer = [loss for _, loss in found if loss.requests[1] < loss.requests[0]]
-    jams = [loss for _, loss in found if loss.jams[1] < loss.jams[0]]
+    fewer = [(s, x) for s, x in found if x.requests[1] < x.requests[0]]
+    jams = [(s, x) for s, x in found if x.jams[1] < x.jams[0]]
+    ahead = [(s, x) for s, x in found if x.over_principled is not None
+             and x.over_principled[2] < 0]  # fmt: skip
     if fewer:
-        asks = [f"{report.operator_name(x.operator)} `{x.rival}` {x.requests[1]:.1f} "
-                f"against {x.requests[0]:.1f}" for x in fewer]  # fmt: skip
+        asks = [f"{_where(s, x)} {x.requests[1]:.1f} against {x.requests[0]:.1f}"
+                for s, x in fewer]  # fmt: skip
         parts.append(
             f"In {len(fewer)} of the {len(found)} the rival asks the operator less often a "
             f"mission than `lookahead` ({'; '.join(asks)}): there `lookahead` pays for "
             "the operator's trials it asks for beyond the rival's."
         )
     if jams:
-        split = [f"{report.operator_name(x.operator)} `{x.rival}` {_gap(x.without_jam)} "
-                 f"without against {_gap(x.with_jam)} with" for x in jams]  # fmt: skip
+        split = [f"{_where(s, x)} {_gap(x.without_jam)} without against {_gap(x.with_jam)} with"
+                 for s, x in jams]  # fmt: skip
         parts.append(
             f"In {len(jams)} the crane stuck more often a mission under `lookahead` than under "
             "the rival; the rival's gap per mission, over `lookahead`'s campaigns without a "
             "stuck crane and with one: "
             f"{'; '.join(split)}."
+        )
+    if ahead:
+        leads = [f"{_where(s, x)} {_interval(x.over_principled)}" for s, x in ahead]
+        parts.append(
+            f"In {len(ahead)} of the {len(found)} the rival is clearly cheaper than "
+            f"`principled` too ({'; '.join(leads)}): there the paper's own rule loses to "
+            "it as well."
         )
     return " ".join(parts)

@@ -364,13 +364,26 @@ def test_the_section_says_what_differs_where_a_rival_is_clearly_cheaper(evaluati
     assert "| novice | 1 | 3 | `principled` | 1.0, 1.0 | 100.0, 100.0 | 0.00, 0.00 |" in table
     assert found[0][1].with_jam == losses.Split(None, 0) and "| - |" in table
     assert found[1][1].without_jam.gap == pytest.approx(-15.0, abs=3.0)
-    # requests and jams equal: the reading has nothing to say of either
-    assert losses.reading(found) == ""
+    # against principled: full is 10 s dearer at 1 mission, 45 s cheaper at 4
+    # (the summary's interval); principled has no such cell
+    assert found[0][1].over_principled is None
+    assert found[1][1].over_principled[0] == pytest.approx(10.0, abs=3.0)
+    assert [x.over_principled[0] for _, x in found[2:]] == [pytest.approx(-45.0, abs=3.0)] * 2
+    assert table.splitlines()[2].endswith("| - |")
+    assert table.splitlines()[4].endswith(" | -45.0 [-45.0, -45.0] |")
+    # requests and jams equal: the reading says only where principled loses too
+    said = losses.reading(found)
+    assert said.startswith("In 2 of the 4 the rival is clearly cheaper than `principled` too "
+                           "(novice (4 missions, seed 3) `full` -45.0 [-45.0, -45.0]; novice "
+                           "(4 missions, seed 4) `full` -45.0")  # fmt: skip
+    assert said.endswith("]): there the paper's own rule loses to it as well.")
+    assert "asks the operator less" not in said and "stuck" not in said
     fewer = dataclasses.replace(found[0][1], requests=(4.0, 0.5), jams=(0.5, 0.0))
     said = losses.reading([(found[0][0], fewer)])
     assert "the rival asks the operator less often a mission than `lookahead` " in said
-    assert "(novice `principled` 0.5 against 4.0)" in said
+    assert "(novice (1 mission, seed 3) `principled` 0.5 against 4.0)" in said
     assert "stuck more often a mission under `lookahead`" in said
+    assert "`principled` too" not in said
 
     alone = tmp_path / "alone"  # the fixture's folder is tmp_path itself
     made_up_sweep(alone / "horizon" / "first" / "K2", 2, 3,
