@@ -21,7 +21,7 @@ from typing import Any
 
 from arbitration.cost import Prices
 from arbitration.policies import is_fixed
-from executive.lab import losses, report, savings
+from executive.lab import losses, report, savings, worst
 from executive.lab.report import LOOKAHEAD, PRINCIPLED
 from executive.lab.sweep import SweepSpec
 
@@ -274,6 +274,19 @@ def runs_of(directory: str, sweep: Sweep) -> tuple[SweepSpec, list[dict]] | None
     return spec, report.load(spec, folder)
 
 
+def largest_losses(directory: str, sweeps: list[Sweep]) -> worst.Found:
+    """Each policy's largest clear loss on a shipped operator, sweep by
+    sweep, where the runs are here (`worst.largest_losses`)."""
+    found = []
+    for sweep in sweeps:
+        runs = runs_of(directory, sweep)
+        if runs is not None:
+            shipped = [o for o in runs[0].operators if ":" not in o]
+            found.append((sweep.horizon, sweep.seed,
+                          worst.largest_losses(*runs, _prices(sweep), shipped)))  # fmt: skip
+    return found
+
+
 def _prices(sweep: Sweep) -> Prices:
     return Prices(**sweep.summary["prices"])
 
@@ -487,6 +500,25 @@ def section(directory: str) -> str:
         "",
         horizon_reading(sweeps),
     ]
+    largest = largest_losses(directory, sweeps)
+    if largest:
+        parts += [
+            "",
+            "### Each policy's largest clear loss",
+            "",
+            "The issue's test put to every policy of the sweeps, with every other policy of "
+            "the sweep as its rival: for each policy (a column) and each sweep (a row), the "
+            "largest mean cost a mission by which another policy is clearly cheaper on some "
+            "shipped operator (the paired 95% interval below zero), with that operator and "
+            "policy; `none` where no policy is clearly cheaper on any. A fixed policy counts "
+            "only where it fails no more missions than the policy it is set against.",
+            "",
+            worst.table(largest),
+            "",
+            "*(Computed from each sweep's `runs.jsonl`.)*",
+            "",
+            worst.reading(largest),
+        ]
     found = rival_losses(directory, sweeps)
     if found:
         parts += [

@@ -207,6 +207,9 @@ def test_every_figure_of_the_section_comes_from_the_data(evaluation_dir):
     lost = horizons.rival_losses(str(evaluation_dir), found)
     assert lost  # principled is clearly cheaper at 1 mission
     data += [dataclasses.asdict(loss) for _, loss in lost]
+    largest = horizons.largest_losses(str(evaluation_dir), found)
+    assert [(k, seed) for k, seed, _ in largest] == [(1, 3), (4, 3), (4, 4)]
+    data += [dataclasses.asdict(w) for _, _, worst in largest for w in worst]
     from tests.lab.test_evaluation import renderings
 
     allowed = renderings({"all": data}) | {"1", "2", "4", "three"}
