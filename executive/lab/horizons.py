@@ -261,7 +261,7 @@ def _verdict(interval: dict | None) -> str:
 def _interval_text(interval: dict | None) -> str:
     if interval is None:
         return "-"
-    return f"{interval['mean']:+.1f} [{interval['low']:+.1f}, {interval['high']:+.1f}]"
+    return report.signed_interval(interval["mean"], interval["low"], interval["high"])
 
 
 def runs_of(directory: str, sweep: Sweep) -> tuple[SweepSpec, list[dict]] | None:

@@ -108,7 +108,7 @@ def over_principled(row: dict) -> tuple[float, float, float] | None:
 
 
 def _interval(values: tuple[float, float, float] | None) -> str:
-    return "-" if values is None else "{:+.1f} [{:+.1f}, {:+.1f}]".format(*values)
+    return "-" if values is None else report.signed_interval(*values)
 
 
 def _gap(split: Split) -> str:

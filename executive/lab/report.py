@@ -439,6 +439,11 @@ def _fmt(value: float | None, spec: str = ".1f") -> str:
     return "-" if value is None else format(value, spec)
 
 
+def signed_interval(mean: float, low: float, high: float) -> str:
+    """`+m [+l, +h]`: a difference with its interval, as the page writes one."""
+    return f"{mean:+.1f} [{low:+.1f}, {high:+.1f}]"
+
+
 def with_interval(row: dict, value_key: str, ci_prefix: str, spec: str = ".1f") -> str:
     """`value [low, high]` of a row's interval, or `-` where it has none."""
     if row[value_key] is None:

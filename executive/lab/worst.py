@@ -90,7 +90,8 @@ def _cell(worst: Worst) -> str:
 
 
 def _interval(worst: Worst) -> str:
-    return f"{worst.loss:+.1f} [{worst.low:+.1f}, {worst.high:+.1f}]"
+    assert worst.loss is not None and worst.low is not None and worst.high is not None
+    return report.signed_interval(worst.loss, worst.low, worst.high)
 
 
 # (missions per campaign, sweep seed, each policy's largest clear loss)
