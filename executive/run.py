@@ -401,6 +401,11 @@ class MissionSession:
         if status not in ("SUCCESS", "FAILURE") or stalled is not None:
             # Stop the tree (aborting its runs), and say why it stalled: an error
             # here is the run's crash too, and the log still gets its end.
+            self.runtime.stop_reason = (
+                "the run stalled" if stalled is not None
+                else "the run crashed" if crash is not None
+                else "the run was interrupted"
+            )  # fmt: skip
             try:
                 root.stop(Status.INVALID)
                 if stalled is not None:

@@ -77,6 +77,8 @@ __all__ = [  # the task's behaviours, whichever room holds them: their readers i
     "OperatorTask",
 ]
 
+STOPPED_BY_TREE = "stopped by the tree above it"  # a timeout, a parallel that ended
+
 MAX_AUTONOMY_CHANGES = 5
 """Changes of performer (a policy's hand-off, a takeover, a take-back) one
 trial of a task may have. Odd, so that the stuck-crane cycle (takeover,
@@ -194,11 +196,19 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 pass
 
     def terminate(self, new_status: Status) -> None:
+        # An attempt still under way is cut short, by either performer, and
+        # logged with why: the tree above stopped the task (a timeout, a
+        # parallel that ended), or the whole run is being stopped.
+        why = self.runtime.stop_reason or STOPPED_BY_TREE
         run = self._operator.run
         if self._operator.status == Status.RUNNING and run is not None and not run.done:
             outcome = run.abort()
-            self._log_attempt(OPERATOR, outcome, "aborted")
+            self._log_attempt(OPERATOR, outcome, "aborted", why)
             self.runtime.operator.ended(self.node_id, outcome, "aborted")
+        run = self.autonomous.run
+        if self.autonomous.status == Status.RUNNING and run is not None and not run.done:
+            self.autonomous.stop(Status.INVALID)  # aborts the autonomous attempt
+            self._log_attempt(SYSTEM, _ended(run), "aborted", why)
         # An interrupted trial is not saved: the store keeps whole trials only.
         # py_trees' Decorator.stop stops the decorated child (when stopped
         # itself, or when the child still runs); the other is stopped here
@@ -499,9 +509,12 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if trials:
             self.runtime.record_trials(trials)
 
-    def _log_attempt(self, performer: Performer, outcome: OutcomeLike, result: str) -> None:
+    def _log_attempt(
+        self, performer: Performer, outcome: OutcomeLike, result: str, detail: str | None = None
+    ) -> None:
         """The attempt's log line: from the start of the change of performer
-        it began with (if any) to its end. The model store's record of it
+        it began with (if any) to its end, its detail the outcome's unless
+        `detail` says more. The model store's record of it
         (`_attempt_record`) holds the attempt alone: a switch is no sample of
         the skill."""
         if performer is SYSTEM:
@@ -530,7 +543,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
                 operator=self.runtime.operator.name if performer is OPERATOR else None,
                 failures_before=failures,
                 outcome=result,
-                detail=outcome.detail,
+                detail=outcome.detail if detail is None else detail,
                 switch_wait=round(outcome.t_start - began, CLOCK_DIGITS),
                 repair=outcome.repair,
             )

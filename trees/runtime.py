@@ -105,6 +105,9 @@ class Runtime:
         self.inputs = ModelInputs(store, operator, {} if priors is None else priors, switch, team)
         self.outlooks = OutlookBuilder(tasks, self.inputs, self.queue, missions_ahead)
         self.world_log = WorldLog(world, events)
+        # why the whole tree is being stopped (the run interrupted, stalled or
+        # crashed), for the attempts it cuts short; None while it runs
+        self.stop_reason: str | None = None
         # the oracle's alone: asked only for a policy that needs the truth
         self._truth = TruthSimulator(world, operator, truth_trials)
 

@@ -335,6 +335,9 @@ class ActionRun:
 
     def _finish(self, verdict: Verdict) -> None:
         t_end = self.world.now
+        repair_detail = self.repair_detail
+        if repair_detail and t_end - self.t_start < self.repair:  # aborted while mending
+            repair_detail += " (cut short)"
         self.outcome = ActionOutcome(
             result=verdict.result,
             duration=round(t_end - self.t_start, CLOCK_DIGITS),
@@ -343,7 +346,7 @@ class ActionRun:
             detail=verdict.detail,
             by=self.by,
             repair=round(min(self.repair, t_end - self.t_start), CLOCK_DIGITS),
-            repair_detail=self.repair_detail,
+            repair_detail=repair_detail,
             noop=verdict.noop,
         )
         self.status, self.done = "done", True

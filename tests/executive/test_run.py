@@ -182,6 +182,34 @@ def test_the_sessions_seams_see_the_whole_run_and_change_nothing(tmp_path):
     assert without_wall_clock(plain) == without_wall_clock(seamed)
 
 
+class InterruptingRunner(TreeRunner):
+    """Ctrl-C as the world's clock passes `at`."""
+
+    def __init__(self, at):
+        self.at = at
+
+    def step(self, world):
+        super().step(world)
+        if world.now >= self.at:
+            raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize("policy", ["autonomous", "operator"])
+def test_an_interrupted_run_logs_the_attempt_it_cut_short_and_why(tmp_path, policy):
+    log = tmp_path / "run.jsonl"
+    result = run_mission(SQUARE, seed=2, policy=policy, log_path=str(log),
+                         tree_runner=InterruptingRunner(100.0))  # fmt: skip
+    assert result.status == "INTERRUPTED"
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    attempts = [e for e in events if e["event"] == "attempt"]
+    cut = attempts[-1]  # at 100 s an attempt of the performer's is under way
+    assert (cut["outcome"], cut["detail"]) == ("aborted", "the run was interrupted")
+    assert (cut["by"] == "system") == (policy == "autonomous")
+    assert cut["t_end"] == pytest.approx(result.sim_time)
+    assert [e for e in attempts[:-1] if e["outcome"] == "aborted"] == []
+    assert events[-1]["event"] == "end" and events[-1]["attempts"] == len(attempts)
+
+
 def test_bad_paths_fail_before_the_mission_starts(tmp_path):
     (tmp_path / "a_file").write_text("not a folder\n")
     with pytest.raises(BadInput, match="cannot write the log"):

@@ -12,6 +12,7 @@ from arbitration.policies import get_policy
 from arbitration.store import ModelStore
 from tests.trees.fakes import FakeOperator, FakeWorld, LineRecorder, ScriptedPolicy
 from trees import nodes
+from trees.arbitrated import STOPPED_BY_TREE
 from trees.compiler import compile_node, compile_plan, setup_tree
 from trees.errors import MissionError
 from trees.events import EventStream
@@ -190,10 +191,32 @@ def test_retry_fails_after_its_last_run():
 
 def test_timeout_is_simulated_seconds_and_stops_its_child():
     script = {(DOCK, "system"): [("success", 50.0)]}
-    root, _, world = run(seq(deco("timeout", task("dock"), seconds=20.0)), script)
+    root, rec, world = run(seq(deco("timeout", task("dock"), seconds=20.0)), script)
     assert root.status == Status.FAILURE
     assert world.now == pytest.approx(20.0)
     assert world.runs[0].done and world.runs[0].outcome.detail == "aborted"
+    # the attempt it cut short is in the log, with why
+    (attempt,) = rec.lines("attempt")
+    assert (attempt["by"], attempt["outcome"], attempt["detail"]) == (
+        "system", "aborted", STOPPED_BY_TREE)
+    assert attempt["t_end"] == pytest.approx(20.0)
+
+
+def test_a_parallel_that_ends_logs_the_attempt_it_stops_by_either_performer():
+    from types import MappingProxyType
+
+    look = PlanNode("m/look", "look", "task", (), skill="eye.acquire",
+                    params=MappingProxyType({"side": 0, "end": "first"}), attempts=20)  # fmt: skip
+    script = {("eye.acquire", "system"): [("success", 5.0)], (DOCK, "system"): [("success", 50.0)],
+              (DOCK, "alice"): [("success", 50.0)]}  # fmt: skip
+    for mode, by in (None, "system"), ("operator", "alice"):  # the dock the system's, alice's
+        root, rec, _ = run(seq(task("dock", mode=mode), look, kind="parallel", success="one"),
+                           script)  # fmt: skip
+        assert root.status == Status.SUCCESS
+        stopped = [a for a in rec.lines("attempt") if a["node"] == "m/dock"]
+        assert [(a["by"], a["outcome"], a["detail"]) for a in stopped] == [
+            (by, "aborted", STOPPED_BY_TREE)]
+        assert stopped[0]["t_end"] == pytest.approx(5.0)
 
 
 def test_timeout_lets_a_quick_child_through():

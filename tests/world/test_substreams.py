@@ -75,6 +75,20 @@ def test_an_operator_drops_a_beam_at_the_profile_rate_and_the_repair_is_its_own_
     assert again.duration > again.repair  # then it docked, in its own time
 
 
+def test_a_repair_cut_short_says_so_and_counts_only_its_time():
+    world = World(settings(), 0)
+    clumsy = helper_operator(drop_rate=0.99)
+    ready_to_dock(world, clumsy)
+    assert world.run(*DOCK, clumsy).result == "catastrophic"
+    run = world.start(*DOCK, operator=helper_operator())
+    while world.now - run.t_start < 0.5 * world.settings.manipulator.repair_time:
+        world.step()
+    out = run.abort()
+    assert out.result == "failure" and out.detail == "aborted"
+    assert out.repair == out.duration < world.settings.manipulator.repair_time
+    assert out.repair_detail == "beam recovered into the grip (cut short)"
+
+
 def test_an_already_braced_node_is_no_practice():
     world, op = World(settings(), 0), helper_operator()
     assert world.run(*BRACE, op).success
