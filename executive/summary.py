@@ -20,6 +20,7 @@ from trees.events import (
     HeaderEvent,
     RepairEvent,
     StalledEvent,
+    StatusEvent,
 )
 
 # the summary's table of skills: (title, least width, right-aligned)
@@ -55,6 +56,7 @@ class Summary:
         self.gave_up: GiveUpEvent | None = None  # the first task that reached the attempt limit
         self.stalled: StalledEvent | None = None
         self._last_failure: dict[str, AttemptEvent] = {}  # node -> its last failed attempt
+        self._failed_at: dict[str, float] = {}  # node -> when it last turned FAILURE
 
     def callback(self, event: Event) -> None:
         if isinstance(event, AttemptEvent):
@@ -75,6 +77,9 @@ class Summary:
             self.gave_up = self.gave_up or event
         elif isinstance(event, StalledEvent):
             self.stalled = event
+        elif isinstance(event, StatusEvent):
+            if event.to == "FAILURE":
+                self._failed_at[event.node] = event.t
         elif isinstance(event, EndEvent):
             self.end = event
 
@@ -135,7 +140,29 @@ class Summary:
             return text
         if self.stalled is not None:
             return f"stalled at t = {self.stalled.t:.1f} s: {self.stalled.reason}"
-        return "the tree's root failed"
+        return self._failed_node() or "the tree's root failed"
+
+    def _failed_node(self) -> str | None:
+        """Where the root's failure began: the deepest node of the chain of
+        nodes that failed with it, from the root down (a timeout that fired,
+        a condition that did not hold), with its kind; None without the
+        tree."""
+        if self.header is None or self.end is None:
+            return None
+        kinds = {n["id"]: n["kind"] for n in self.header.tree}
+        children: dict[str | None, list[str]] = defaultdict(list)
+        for n in self.header.tree:
+            children[n["parent"]].append(n["id"])
+        t = self.end.sim_time
+        chain = [c for c in children[None] if self._failed_at.get(c) == t]
+        while chain:
+            below = [c for c in children[chain[-1]] if self._failed_at.get(c) == t]
+            if not below:
+                break
+            chain.append(below[0])
+        if len(chain) < 2:
+            return None
+        return f"{chain[-1]} ({kinds[chain[-1]]}) failed at t = {t:.1f} s"
 
     def spent_cost(self) -> float | None:
         """Eq 1's prices applied to what the run spent (time and repairs)."""

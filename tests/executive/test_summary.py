@@ -95,6 +95,28 @@ def test_a_failed_missions_summary_names_the_task_that_gave_up_and_why():
     assert succeeded.cause is None and "cause" not in succeeded.text()
 
 
+def test_a_failed_mission_with_no_task_giving_up_names_the_node_its_failure_began_at():
+    from trees.events import HeaderEvent, StatusEvent
+
+    tree = [{"id": "m", "parent": None, "kind": "Sequence", "name": "m"},
+            {"id": "m/ok", "parent": "m", "kind": "Arbitrated", "name": "ok"},
+            {"id": "m/quick", "parent": "m", "kind": "Timeout", "name": "quick"},
+            {"id": "m/quick/dock", "parent": "m/quick", "kind": "Arbitrated", "name": "dock"}]
+    summary = Summary()
+    summary.callback(HeaderEvent("m", "m.yaml", 0, "principled", "novice", 0, "m#1", {},
+                                 "BASELINE", 0.1, "", tree))  # fmt: skip
+    summary.callback(StatusEvent(3.0, "m/ok", "RUNNING", "FAILURE"))  # earlier, not the cause
+    summary.callback(StatusEvent(3.0, "m/ok", "FAILURE", "RUNNING"))
+    summary.callback(StatusEvent(25.0, "m", "RUNNING", "FAILURE"))
+    summary.callback(StatusEvent(25.0, "m/quick", "RUNNING", "FAILURE"))
+    summary.callback(StatusEvent(25.0, "m/quick/dock", "RUNNING", "INVALID"))  # stopped
+    summary.callback(EndEvent("FAILURE", 25.0, 0.0, 0, 1, 0.0))
+    assert summary.cause == "m/quick (Timeout) failed at t = 25.0 s"
+    alone = Summary()  # the root alone failed, or no tree to read: as before
+    alone.callback(EndEvent("FAILURE", 25.0, 0.0, 0, 1, 0.0))
+    assert alone.cause == "the tree's root failed"
+
+
 def test_aborted_attempts_are_not_failures_and_every_repair_is_counted():
     from trees.events import RepairEvent
 
