@@ -107,7 +107,6 @@ def report_data(
         d.update({title: terms.get(term) for title, term, _, _ in extra})
     waits = [vars(w) for w in inspection.queue_waits(log)]
     repairs = [r.to_json() for r in log.of(RepairEvent)]
-    sim_time = summary.end.sim_time if summary.end else max([*times, 0.0])
     curves: list[dict[str, Any]] = []
     if store is not None:
         inspection.check_operator(store, header.operator)
@@ -123,9 +122,9 @@ def report_data(
         },
         "summary": summary.text(),
         "cause": summary.cause,
-        "end_status": summary.end.status if summary.end else None,
+        "end_status": summary.status,
         "damage": log.damage,
-        "sim_time": sim_time,
+        "sim_time": summary.sim_time,
         "nodes": [
             {k: node[k] for k in ("id", "parent", "kind", "name")} for node in header.tree
         ],

@@ -28,6 +28,9 @@ SKILL_COLUMNS: tuple[Column, ...] = (
     ("failures", 8, True), ("aborted", 7, True), ("catastrophic", 12, True),
 )  # fmt: skip
 
+# the status of a log without its end event (cut off, or still being written)
+NO_END = "not ended (the log stops early)"
+
 @dataclass
 class SkillCounts:
     completed_by: dict[Performer, int] = field(default_factory=lambda: defaultdict(int))
@@ -55,8 +58,12 @@ class Summary:
         self.gave_up: GiveUpEvent | None = None  # the first task that reached the attempt limit
         self.stalled: StalledEvent | None = None
         self._last_failure: dict[str, AttemptEvent] = {}  # node -> its last failed attempt
+        self.last_t = 0.0  # the simulated time of the latest event seen
 
     def callback(self, event: Event) -> None:
+        t = getattr(event, "t_end", getattr(event, "t", None))
+        if isinstance(t, float | int):
+            self.last_t = max(self.last_t, float(t))
         if isinstance(event, AttemptEvent):
             self._attempt(event)
         elif isinstance(event, DecisionEvent):
@@ -103,6 +110,16 @@ class Summary:
     @property
     def system_time(self) -> float:
         return self.time[Performer.SYSTEM]
+
+    @property
+    def status(self) -> str:
+        """The end's status, or NO_END in words for a log that stops early."""
+        return self.end.status if self.end is not None else NO_END
+
+    @property
+    def sim_time(self) -> float:
+        """The end's simulated time, or, before an end, the latest event's."""
+        return self.end.sim_time if self.end is not None else self.last_t
 
     @property
     def catastrophic(self) -> int:
@@ -171,7 +188,7 @@ class Summary:
         return {
             "mission": h and h.mission, "seed": h and h.seed, "policy": h and h.policy,
             "operator": h and h.operator, "status": e and e.status,
-            "sim_time": e.sim_time if e else 0.0, "operator_time": self.operator_time,
+            "sim_time": self.sim_time, "operator_time": self.operator_time,
             "system_time": self.system_time, "requests": self.requests,
             "takeovers": self.takeovers, "take_backs": self.take_backs,
             "attempts": self.attempts, "repairs": len(self.mended),
@@ -181,11 +198,11 @@ class Summary:
         }  # fmt: skip
 
     def text(self) -> str:
-        h, e = self.header, self.end
+        h = self.header
         lines = [
             f"mission {h and h.mission}  seed {h and h.seed}  policy {h and h.policy}  "
             f"operator {h and h.operator}",
-            f"status {e and e.status}  sim time {e.sim_time if e else 0:.1f} s  "
+            f"status {self.status}  sim time {self.sim_time:.1f} s  "
             f"operator time {self.operator_time:.1f} s",
             f"requests {self.requests}  operator takeovers {self.takeovers}  "
             f"take-backs {self.take_backs}  attempts {self.attempts}  "

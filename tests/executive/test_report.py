@@ -106,6 +106,26 @@ def test_an_attempt_outcome_no_run_writes_is_damage_before_the_page(square_run, 
     assert all(a["outcome"] in ATTEMPT_OUTCOMES for a in data["attempts"])
 
 
+def test_a_log_cut_before_its_end_reads_as_not_ended_everywhere_on_the_page(
+    square_run, tmp_path
+):
+    """The facts line said `no end` and the log's time, the summary block
+    `status None  sim time 0.0 s`: both say not ended, at the last event."""
+    cut = tmp_path / "cut.jsonl"
+    cut.write_bytes(Path(square_run[0]).read_bytes()[:40000])
+    page = tmp_path / "cut.html"
+    made = executive("report", cut, "-o", page)
+    assert made.returncode == 0 and "Traceback" not in made.stderr
+    contents = read_log(str(cut))
+    last = max(getattr(e, "t_end", getattr(e, "t", 0.0)) for e in contents.events[1:])
+    text = page.read_text(encoding="utf-8")
+    facts = re.search(r'<div class="facts">(.*?)</div>', text, re.S)[1]
+    assert f"not ended (the log stops early),\n{last:.1f} simulated seconds" in facts
+    summary = re.search(r'<pre id="summary">(.*?)</pre>', text, re.S)[1]
+    assert f"status not ended (the log stops early)  sim time {last:.1f} s  " in summary
+    assert "None" not in summary
+
+
 def test_a_store_without_the_runs_operator_is_refused_naming_its_operators(square_run, tmp_path):
     log, store, _ = square_run
     other = tmp_path / "other.jsonl"

@@ -128,3 +128,19 @@ def test_the_skill_table_keeps_its_columns_in_line_for_a_long_skill_name():
     for row in table[1:]:
         assert len(row) == ends[1] and row[ends[0] - 1] in "0123456789"
     assert table[1].split() == ["a_very_long_agent_name.and_its_action", "0", "0", "0", "0", "1"]
+
+
+def test_a_log_without_its_end_reads_as_not_ended_at_its_last_events_time():
+    """A cut log's summary said `status None  sim time 0.0 s` beside the
+    time it had spent: it is not ended, at the time of its last event."""
+    from trees.events import StatusEvent
+
+    summary = Summary(Prices(operator=1.0, autonomous=1.0))
+    summary.callback(StatusEvent(0.0, "m", "INVALID", "RUNNING"))
+    summary.callback(AttemptEvent(0.0, 20.0, DOCK, Performer.SYSTEM, None, 0, "success", ""))
+    summary.callback(StatusEvent(25.5, "m/dock", "INVALID", "RUNNING"))
+    assert summary.sim_time == 25.5 and summary.to_json()["sim_time"] == 25.5
+    status = summary.text().splitlines()[1]
+    assert status.startswith("status not ended (the log stops early)  sim time 25.5 s  ")
+    summary.callback(EndEvent("SUCCESS", 30.0, 0.0, 0, 1, 0.0))
+    assert summary.text().splitlines()[1].startswith("status SUCCESS  sim time 30.0 s  ")
