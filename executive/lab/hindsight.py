@@ -407,16 +407,9 @@ def campaign_unit(job: Job) -> dict:
 def _sweep_inputs(folder: str, mission: str | None) -> tuple[Any, str, list[dict]]:
     """The sweep's spec, the mission file to replay (its own, or `mission`
     if given; the same content either way) and its rows."""
+    spec = report.sweep_folder_spec(folder)
     spec_path = os.path.join(folder, sweep.SPEC_FILE)
-    if not os.path.isdir(folder):
-        raise BadInput(f"{folder}: no such folder (a sweep's output folder is needed)")
-    if not os.path.isfile(spec_path):
-        raise BadInput(f"{folder}: not a sweep's folder (it has no {sweep.SPEC_FILE})")
     saved = sweep._read_spec(spec_path)
-    try:
-        spec = report.spec_of(folder)
-    except (TypeError, KeyError, ValueError) as exc:
-        raise BadInput(f"{spec_path}: not a sweep's spec ({exc})") from None
     chosen = mission or spec.mission
     if not os.path.isfile(chosen):
         raise BadInput(f"{spec_path}: the swept mission {spec.mission} is not here: "

@@ -63,6 +63,7 @@ from scipy import stats
 
 from arbitration.cost import Prices
 from arbitration.files import open_regular
+from executive.errors import EXIT_BAD_INPUT, BadInput
 from executive.lab.sweep import (
     CSV_FILE,
     REFERENCE_PLOT,
@@ -70,11 +71,13 @@ from executive.lab.sweep import (
     SPEC_FILE,
     SUMMARY_FILE,
     TIME_PLOT,
+    DamagedRows,
     SweepSpec,
     read_rows,
     unit_key,
 )
 from executive.text_table import text_table
+from trees.errors import MissionError
 from trees.events import plain
 
 CONFIDENCE = 0.95
@@ -662,6 +665,24 @@ def spec_of(out: str) -> SweepSpec:
     )
 
 
+def sweep_folder_spec(folder: str) -> SweepSpec:
+    """The SweepSpec of the sweep folder `folder`; BadInput, in one line,
+    where it is no folder, holds no sweep.json or a damaged one."""
+    from executive.lab.sweep import _read_spec
+
+    spec_path = os.path.join(folder, SPEC_FILE)
+    if not os.path.isdir(folder):
+        what = "not a folder" if os.path.lexists(folder) else "no such folder"
+        raise BadInput(f"{folder}: {what} (a sweep's output folder is needed)")
+    if not os.path.isfile(spec_path):
+        raise BadInput(f"{folder}: not a sweep's folder (it has no {SPEC_FILE})")
+    _read_spec(spec_path)  # damage located, as BadInput
+    try:
+        return spec_of(folder)
+    except (TypeError, KeyError, ValueError) as exc:
+        raise BadInput(f"{spec_path}: not a sweep's spec ({exc})") from None
+
+
 def main(argv: Iterable[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m executive.lab.report", description=__doc__)
     parser.add_argument("out", metavar="DIR", help="a sweep's output folder")
@@ -669,12 +690,19 @@ def main(argv: Iterable[str] | None = None) -> int:
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(None if argv is None else list(argv))
     start = time.perf_counter()
-    spec = spec_of(args.out)
-    mission = args.prices or spec.mission
-    if not os.path.exists(mission):
-        parser.error(f"{mission}: the swept mission is not here; price with --prices MISSION")
-    prices = mission_prices(mission)
-    summary = write_outputs(spec, args.out, plots=not args.no_plots, prices=prices)
+    try:
+        spec = sweep_folder_spec(args.out)
+        mission = args.prices or spec.mission
+        if not os.path.exists(mission):
+            parser.error(f"{mission}: the swept mission is not here; price with --prices MISSION")
+        prices = mission_prices(mission)
+        summary = write_outputs(spec, args.out, plots=not args.no_plots, prices=prices)
+    except (BadInput, DamagedRows) as exc:
+        print(f"{parser.prog}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MissionError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_BAD_INPUT
     print(table_text(summary))
     print(f"\n{summary['runs']} runs aggregated in {time.perf_counter() - start:.1f} s")
     return 0

@@ -230,3 +230,24 @@ def test_too_few_campaigns_for_a_bootstrap_get_students_t():
     spec, rows = made_up_rows()
     note = report.interval_note(report.summarize(spec, rows, PRICES))
     assert "With fewer than 10 campaigns a bootstrap is no interval: Student's t instead." in note
+
+
+@pytest.mark.parametrize("what", ["missing", "file", "folder", "damaged"])
+def test_re_aggregating_what_is_no_sweep_folder_is_one_line_and_exit_2(what, tmp_path, capsys):
+    """`python -m executive.lab.report DIR` raised FileNotFoundError on a
+    folder without sweep.json and NotADirectoryError on a file."""
+    target = tmp_path / "out"
+    expected = {"missing": "no such folder", "file": "not a folder",
+                "folder": "not a sweep's folder (it has no sweep.json)",
+                "damaged": "sweep.json:1:1: damaged"}[what]  # fmt: skip
+    if what == "file":
+        target.write_text("mission: mine\n")
+    elif what != "missing":
+        target.mkdir()
+        (target / "notes.txt").write_text("mine\n")
+        if what == "damaged":
+            (target / "sweep.json").write_text("not json\n")
+    assert report.main([str(target), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"python -m executive.lab.report: {target}") and expected in err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
