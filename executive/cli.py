@@ -93,13 +93,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.speed is not None and not args.watch:
         raise BadInput("--speed paces the live view: give it with --watch")
     if args.watch:
+        from rich.console import Console
+
         from executive.watch import PacedRunner, WatchView
 
         try:
             runner = PacedRunner(args.speed)
         except ValueError as exc:
             raise BadInput(str(exc)) from None
-        seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
+        # with --json, stdout is the summary object's alone: the view goes to stderr
+        console = Console(stderr=True) if args.json else None
+        view = WatchView(console=console, sim_clock=lambda: runner.now)
+        seams = {"observers": [view], "tree_runner": runner}
     try:
         with MissionSession.prepare(
             spec, store=args.store, log_path=args.log, team=args.team, **seams
@@ -436,7 +441,8 @@ def _run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--watch",
         action="store_true",
-        help="the tree, the latest decisions and attempts, redrawn live as the mission runs",
+        help="the tree, the latest decisions and attempts, redrawn live as the mission runs "
+        "(on stderr with --json; where that is no terminal, only the last frame)",
     )
     p.add_argument("--json", action="store_true", help="the summary as one JSON object")
     p.add_argument(

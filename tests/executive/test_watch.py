@@ -144,3 +144,13 @@ def test_piped_the_summary_starts_on_a_line_of_its_own(tmp_path):
     assert done.returncode == 0
     before, found, _ = done.stdout.partition("mission square  seed")
     assert found and before.endswith("\n")  # not glued to the frame's last line
+
+
+def test_with_json_the_view_is_drawn_on_stderr_and_stdout_is_the_object_alone(tmp_path):
+    """`run --watch --json > out` put the view's frame before the object."""
+    done = executive("run", SQUARE, "--watch", "--json", "--log", tmp_path / "w.jsonl")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["status"] == "SUCCESS"  # nothing but the object
+    assert "latest decisions" in done.stderr and "square [✓]" in done.stderr
+    # piped, the view is its last frame, written once: no redraws
+    assert done.stderr.count("latest decisions") == 1 and "\x1b[" not in done.stderr
