@@ -270,15 +270,16 @@ PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 def check_plot_path(path: str, inputs: dict[str, str | None]) -> None:
     """A plot goes to a file of a format we write, in a folder that exists,
-    never over a file the command reads."""
-    from executive.outputs import check_output
+    never over a file the command reads, and only over nothing or an image
+    (`outputs.is_image`: a PNG, SVG or PDF by its content)."""
+    from executive.outputs import check_output, is_image
 
     if os.path.splitext(path)[1].lower() not in PLOT_FORMATS:
         raise BadInput(f"{path}: a plot is written as {', '.join(PLOT_FORMATS)}: name the file so")
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise BadInput(f"{path}: the folder {folder} does not exist")
-    check_output(path, "plot", inputs)
+    check_output(path, "plot", inputs, is_own_kind=is_image)
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:

@@ -135,6 +135,30 @@ def starts_with(prefix: bytes) -> Callable[[str], bool]:
     return test
 
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def is_image(path: str) -> bool:
+    """A kind test for plots: the file really is an image of a format a
+    plot is written as, by its content, not its name: a PNG (its
+    signature), a PDF (`%PDF-`) or an SVG (XML whose first element is
+    `<svg`, as matplotlib writes it)."""
+    try:
+        with open_regular(path, "rb") as handle:
+            head = handle.read(4096)
+    except OSError:
+        return False
+    if head.startswith((PNG_SIGNATURE, b"%PDF-")):
+        return True
+    text = head.removeprefix(b"\xef\xbb\xbf").lstrip()
+    while text.startswith((b"<?", b"<!")):  # the XML declaration, a DOCTYPE, a comment
+        end = text.find(b">")
+        if end < 0:
+            return False
+        text = text[end + 1 :].lstrip()
+    return text.startswith(b"<svg") and text[4:5] in (b" ", b">", b"\n", b"\t", b"\r")
+
+
 def make_parent(path: str) -> None:
     """Create the folders an output file's path names before it (`runs/`
     of `--log runs/square.jsonl`, as the README writes it), so that a

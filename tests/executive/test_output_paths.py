@@ -227,3 +227,55 @@ def test_a_fifo_as_the_store_is_refused_not_waited_on(fifo, tmp_path):
     run = cli("run", str(SQUARE), "--store", str(fifo), cwd=tmp_path)
     assert run.returncode == 2, run.stderr
     assert f"{fifo}: a FIFO, not a regular file, not a store file" in run.stderr
+
+
+# -- plots ------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def run_with_store(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("plotted")
+    log, store = folder / "run.jsonl", folder / "models.sqlite"
+    assert main(["run", str(SQUARE), "--log", str(log), "--store", str(store)]) == 0
+    return log, store
+
+
+@pytest.mark.parametrize("plot", ["timeline", "learning curve"])
+def test_a_plot_is_written_only_over_nothing_or_an_image(plot, run_with_store, tmp_path, capsys):
+    """`inspect --plot keep.png` destroyed a YAML file renamed keep.png."""
+    log, store = run_with_store
+    args = (["inspect", str(log)] if plot == "timeline"
+            else ["inspect", "--store", str(store), "--operator", "novice"])  # fmt: skip
+    for name in ("keep.png", "keep.svg", "keep.pdf"):
+        kept = tmp_path / name
+        kept.write_text("mission: mine\n")
+        assert main([*args, "--plot", str(kept)]) == 2
+        err = capsys.readouterr().err
+        assert f"{kept}: exists and is not a plot: refusing to overwrite it" in err
+        assert kept.read_text() == "mission: mine\n"
+    for name in ("p.png", "p.svg", "p.pdf"):  # a plot of ours is written over
+        made = tmp_path / name
+        assert main([*args, "--plot", str(made)]) == 0
+        first = made.stat().st_mtime_ns
+        assert main([*args, "--plot", str(made)]) == 0, capsys.readouterr().err
+        assert made.stat().st_mtime_ns >= first
+    capsys.readouterr()
+
+
+def test_an_image_is_told_by_its_content_not_its_name(tmp_path):
+    from executive.outputs import is_image
+
+    cases = {
+        b"\x89PNG\r\n\x1a\n....": True,
+        b"%PDF-1.4\n": True,
+        b'<?xml version="1.0"?>\n<!DOCTYPE svg PUBLIC "x"\n "y">\n<svg xmlns="z">': True,
+        b"<svg width='1'></svg>": True,
+        b'<?xml version="1.0"?>\n<html></html>': False,
+        b"<svgfoo>": False,
+        b"mission: mine\n": False,
+        b"PNG": False,
+    }
+    for i, (content, image) in enumerate(cases.items()):
+        path = tmp_path / f"f{i}.png"
+        path.write_bytes(content)
+        assert is_image(str(path)) is image, content
