@@ -135,6 +135,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         if of_a_log:  # refused, not dropped
             raise BadInput(f"{', '.join(of_a_log)}: views of a LOG, not of --store")
         if args.by_team:
+            if args.skill is not None:
+                raise BadInput("--skill chooses a learning curve's skill: --by-team shows the "
+                               "history of every skill")
             return _inspect_teams(args)
         return _inspect_learning(args)
     if args.by_team:
@@ -142,8 +145,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
                        "--operator")
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
-    if args.operator is not None:
+    if args.operator is not None or args.skill is not None:  # refused, not dropped
         raise BadInput("--operator and --skill choose a learning curve of --store")
+    if args.json and args.plot:
+        raise BadInput("--json prints a view of the LOG on stdout and --plot draws one into a "
+                       "file: give one of them at a time")
     stages, log = _read_log_in_stages("executive inspect", args.log)
     size = _size(args.log)
     if args.plot:
@@ -254,18 +260,20 @@ def _inspect_learning(args: argparse.Namespace) -> int:
     if not is_url(args.store) and not os.path.isfile(args.store):  # would make an empty store
         raise BadInput(f"{args.store}: no such model store")
     check_plot_path(args.plot, inputs={"store": args.store})
-    agent = args.skill.split(".", 1)[0]
+    skill = args.skill or DEFAULT_CURVE_SKILL
+    agent = skill.split(".", 1)[0]
     with _open_store(args.store) as store:
-        skills = [skill for _, skill in store.skills()]
-        if args.skill not in skills:  # an empty plot would say nothing
-            raise BadInput(f"the store holds no trial of skill {args.skill!r}"
-                           f"{did_you_mean(args.skill, skills)}")
-        n = inspection.plot_learning(store, args.operator, agent, args.skill, args.plot)
-    print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
+        skills = [held for _, held in store.skills()]
+        if skill not in skills:  # an empty plot would say nothing
+            raise BadInput(f"the store holds no trial of skill {skill!r}"
+                           f"{did_you_mean(skill, skills)}")
+        n = inspection.plot_learning(store, args.operator, agent, skill, args.plot)
+    print(f"learning curve of {args.operator} on {skill} ({n} trials) written to {args.plot}")
     return EXIT_OK
 
 
 PLOT_FORMATS = (".png", ".svg", ".pdf")
+DEFAULT_CURVE_SKILL = "manipulator.dock"  # the learning curve's skill without --skill
 
 
 def check_plot_path(path: str, inputs: dict[str, str | None]) -> None:
@@ -501,8 +509,8 @@ def _inspect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--skill",
         type=argtypes.skill,
-        default="manipulator.dock",
-        help="skill of the learning curve",
+        help=f"with --store and --operator: the learning curve's skill "
+        f"(default {DEFAULT_CURVE_SKILL})",
     )
 
 

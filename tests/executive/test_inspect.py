@@ -146,6 +146,11 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
         (("--store", store, "--operator", "novice", "--plot", plot), "not both"),
         (("--plot", plot, "--by-team"), "argument --by-team: not allowed with argument --plot"),
         (("--operator", "novice"), "learning curve of --store"),
+        # --skill without --store printed every skill's decisions, exit 0
+        (("--skill", "manipulator.dock"), "--operator and --skill choose a learning curve"),
+        # --json beside --plot was dropped: only the plot was written
+        (("--json", "--plot", plot), "--json prints a view of the LOG on stdout and --plot"),
+        (("--json", "--attempts", "--plot", plot), "give one of them at a time"),
     ]:
         refused = executive("inspect", log, *args)
         assert refused.returncode == 2 and said in refused.stderr, (args, refused.stderr)
@@ -156,6 +161,9 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
                             *view)  # fmt: skip
         assert refused.returncode == 2, (view, refused.stdout)
         assert f"{view[0]}: views of a LOG, not of --store" in refused.stderr
+    by_skill = executive("inspect", "--store", store, "--operator", "novice", "--by-team",
+                         "--skill", "manipulator.dock")  # fmt: skip
+    assert by_skill.returncode == 2 and "--by-team shows the history of every" in by_skill.stderr
     misspelt = executive("inspect", "--store", store, "--operator", "novice",
                          "--skill", "manipulator.dok", "--plot", plot)  # fmt: skip
     assert misspelt.returncode == 2 and "did you mean 'manipulator.dock'" in misspelt.stderr
