@@ -440,7 +440,7 @@ FAMILIES: dict[str, PolicyFamily] = {
                                lambda n, p, c: ModelPolicy("principled")),
     "lookahead": PolicyFamily("lookahead[:no-PART+...]", "may", True,
                               lambda n, p, c: LookaheadPolicy(n), swept=("lookahead",),
-                              pattern=f"^lookahead(:({_PART}(\\+{_PART})*)?)?$"),
+                              pattern=f"^lookahead(:{_PART}(\\+{_PART})*)?$"),
     "full": PolicyFamily("full", "no", True,
                          lambda n, p, c: ModelPolicy("full", p or UNIT_PRICES, c, full=True)),
     "autonomous": PolicyFamily("autonomous", "no", False,
@@ -479,6 +479,8 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
     implemented model, whose prices and c are fixed)."""
     if not isinstance(name, str):
         raise ValueError(f"policy name must be a string, got {name!r}")
+    if not name.strip():  # `--policy ""` ran the mission's own policy
+        raise ValueError(f"the policy name is empty; valid policies: {', '.join(policy_names())}")
     family = _family(name)
     if family is None:
         raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(policy_names())}"

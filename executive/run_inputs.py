@@ -76,7 +76,8 @@ def policy_for(plan: Plan, name: str | None) -> Policy:
     prices = chosen_prices(plan)
     take_back = settings.take_back if settings.take_back is not None else math.inf
     try:
-        return get_policy(name or settings.name, prices=prices, take_back=take_back)
+        chosen = settings.name if name is None else name  # "" is no policy, not the default
+        return get_policy(chosen, prices=prices, take_back=take_back)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
 

@@ -65,11 +65,15 @@ class LookaheadSettings:
     def parse(cls, name: str) -> LookaheadSettings:
         """`lookahead` or `lookahead:no-PART+no-PART...` (`+`, since a sweep's
         `--policies` list is comma-separated)."""
-        head, _, tail = name.partition(":")
+        head, colon, tail = name.partition(":")
         if head != "lookahead":
             raise ValueError(f"not a lookahead policy: {name!r}")
-        if not tail:
+        if not colon:
             return cls()
+        if not tail:  # `lookahead:` would be labelled as if it were another policy
+            valid = ", ".join(f"no-{p}" for p in PARTS)
+            raise ValueError(f"policy {name!r}: no setting after ':' (write 'lookahead' for "
+                             f"every part, or lookahead:no-PART+...; settings: {valid})")
         off: dict[str, Any] = {}  # the parts' flags
         for item in tail.split("+"):
             part = item.removeprefix("no-")

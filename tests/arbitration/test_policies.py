@@ -129,3 +129,11 @@ def test_full_with_default_prices_decides_as_principled(attempts, times, failure
     for key in ("e_t_r", "e_t_h", "handoff_at", "cost", "benefit"):
         a, b = getattr(full, key), getattr(principled, key)
         assert a == b or a == pytest.approx(b, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["", "  ", "lookahead:"])
+def test_an_empty_name_or_a_lookahead_colon_without_settings_is_no_policy(name):
+    """`--policy ""` ran the mission's own policy; `lookahead:` ran as
+    lookahead under a name of its own."""
+    with pytest.raises(ValueError, match=r"the policy name is empty|no setting after ':'"):
+        get_policy(name)

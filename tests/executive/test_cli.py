@@ -302,3 +302,13 @@ def test_quiet_and_verbose_together_are_refused(capsys):
         main(["-q", "-v", "run", SQUARE])
     assert exit_.value.code == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("policy", "said"), [
+    ("", "executive run: the policy name is empty; valid policies: principled, "),
+    ("lookahead:", "executive run: policy 'lookahead:': no setting after ':'"),
+])  # fmt: skip
+def test_an_empty_policy_or_lookahead_colon_is_refused_not_run(policy, said, tmp_path):
+    done = executive("run", SQUARE, "--policy", policy, "--log", tmp_path / "r.jsonl")
+    assert done.returncode == 2 and done.stderr.startswith(said), done.stderr
+    assert len(done.stderr.splitlines()) == 1 and not (tmp_path / "r.jsonl").exists()

@@ -342,7 +342,8 @@ def test_the_schema_accepts_every_policy_validate_accepts(validator, name):
     assert errors(validator, data) == []
 
 
-@pytest.mark.parametrize("name", ["lookahead:fatigue", "lookahead[:no-PART+...]", "threshold:K"])
+@pytest.mark.parametrize("name", ["lookahead:fatigue", "lookahead[:no-PART+...]", "threshold:K",
+                                  "lookahead:", "", " "])
 def test_the_schema_refuses_a_policy_validate_refuses(validator, name):
     from arbitration.policies import get_policy
 
@@ -373,3 +374,22 @@ def test_the_schema_points_at_a_bad_key_inside_a_node_and_at_bad_values(validato
     data = copy.deepcopy(square())
     data["tree"] = {"condition": "c", "check": "dockd", "params": {"side": 0, "end": "first"}}
     assert [p for p, _ in errors(validator, data)] == [["tree", "check"]]
+
+
+
+@pytest.mark.parametrize(("name", "said"), [
+    ('"lookahead:"', "policy 'lookahead:': no setting after ':' (write 'lookahead' for every"),
+    ('""', "the policy name is empty; valid policies: principled, "),
+])  # fmt: skip
+def test_a_missions_empty_policy_or_lookahead_colon_is_a_located_error(name, said):
+    """`lookahead:` ran as lookahead, labelled as if another policy."""
+    from trees.errors import MissionError
+    from trees.plan import load_plan
+
+    task = "{task: t, skill: manipulator.dock, params: {side: 0, end: first}}"
+    text = f"mission: m\nagents: [manipulator]\npolicy: {{name: {name}}}\ntree: {task}\n"
+    with pytest.raises(MissionError) as caught:
+        load_plan("m.yaml", text=text)
+    assert [e for e in map(str, caught.value.errors) if e.startswith("m.yaml:3:")] == [
+        f"m.yaml:3:16: {said}" + str(caught.value.errors[0]).partition(said)[2]
+    ]
