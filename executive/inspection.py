@@ -303,6 +303,17 @@ def tree_dot(log: LogContents, state: dict[str, str], t: float) -> str:
 NO_WORLD = "not in this log (it was written before logs kept the world's state)"
 
 
+def no_world_note(log: LogContents) -> str:
+    """Why a log holds no world state. A log's first world event follows its
+    header, so one with events after the header but none of the world's was
+    written before logs kept it (NO_WORLD); one of a header alone stops
+    early, cut off or still being written, before its first world state."""
+    if len(log.events) > 1:
+        return NO_WORLD
+    return "the log stops after its header, before its first world state (cut off, or still " \
+        "being written)"
+
+
 def world_states(log: LogContents) -> list[tuple[float, dict[str, Any]]]:
     """Each world event's time with the world's whole state then (the
     log's events folded: each holds what changed)."""
@@ -362,7 +373,7 @@ def world_heading(log: LogContents, t: float) -> str:
         return f"world at t = {t:g} s (logged at t = {found[0]:g} s)"
     events = log.of(WorldEvent)
     if not events:
-        return f"world at t = {t:g} s: {NO_WORLD}"
+        return f"world at t = {t:g} s: {no_world_note(log)}"
     return f"world at t = {t:g} s: not logged yet (its first state is at t = {events[0].t:g} s)"
 
 

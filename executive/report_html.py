@@ -156,7 +156,7 @@ def world_data(log: LogContents) -> dict[str, Any]:
     events = log.of(WorldEvent)
     layout = inspection.world_layout(log)
     if not events or layout is None:
-        return {"note": inspection.NO_WORLD, "layout": None, "keys": [], "words": [],
+        return {"note": inspection.no_world_note(log), "layout": None, "keys": [], "words": [],
                 "states": []}  # fmt: skip
     keys: list[str] = []
     words: dict[str, int] = {}

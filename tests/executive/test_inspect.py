@@ -334,3 +334,16 @@ def test_a_log_without_world_events_says_its_world_state_is_not_in_it(tmp_path):
     assert drawn.returncode == 0 and "not in this log" in drawn.stdout
     before = executive("inspect", log, "--at", "-1")  # before its first world state
     assert "world at t = -1 s: not logged yet (its first state is at t = 0 s)" in before.stdout
+
+
+def test_a_log_cut_before_its_first_world_state_says_it_stops_early(tmp_path):
+    """A current log cut after its header said its world state was missing
+    because it was written before logs kept it."""
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text(reference_log(tmp_path).read_text().splitlines(keepends=True)[0])
+    said = ("the log stops after its header, before its first world state (cut off, or still "
+            "being written)")  # fmt: skip
+    text = executive("inspect", cut, "--at", "5")
+    assert text.returncode == 0, text.stderr
+    assert text.stdout.rstrip("\n").endswith(f"\n\nworld at t = 5 s: {said}")
+    assert json.loads(executive("inspect", cut, "--at", "5", "--json").stdout)["world_note"] == said
