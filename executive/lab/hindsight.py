@@ -613,6 +613,13 @@ def table_text(summary: dict) -> str:
         lines.append(f"{o['operator'].rpartition(':')[2]:14s} {o['campaigns']:9d} "
                      f"{o['bound']['mean']:8.1f} {o['hindsight']['mean']:10.1f} "
                      f"{o['bound_over_hindsight']:15.2f}  {regrets}")
+    # the regrets' intervals, noted as the sweep's are (report.interval_note)
+    others = [(f"{o['operator'].rpartition(':')[2]} {p['policy']} regret", p["regret"]["method"])
+              for o in summary["operators"] for p in o["policies"]
+              if p["regret"]["method"] not in (None, "BCa")]  # fmt: skip
+    lines += ["", f"Intervals: {100 * summary['confidence']:.0f}% BCa bootstrap "
+              f"(scipy.stats.bootstrap, {report.N_RESAMPLES} resamples) over campaigns, paired "
+              f"by campaign.{report.not_bca_note(others)}"]  # fmt: skip
     return "\n".join(lines)
 
 

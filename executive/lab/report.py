@@ -485,19 +485,23 @@ def interval_note(summary: dict) -> str:
         f"(scipy.stats.bootstrap, {b['n_resamples']} resamples) over {b['over']}, "
         "paired where two policies are compared."
     )
-    others = not_bca(summary)
-    small = [(r, what) for r, what, method in others if method == "t"]
-    if small:
-        fewest = b.get("min_campaigns", MIN_BOOTSTRAP)
+    others = [(f"{r['operator']} {r['policy']} {what}", method)
+              for r, what, method in not_bca(summary)]  # fmt: skip
+    return text + not_bca_note(others, b.get("min_campaigns", MIN_BOOTSTRAP))
+
+
+def not_bca_note(others: list[tuple[str, str]], fewest: int = MIN_BOOTSTRAP) -> str:
+    """The part of an interval note that names the intervals not made by
+    BCa, given (what, method) of each: Student's t where there were fewer
+    than `fewest` campaigns, and every other exception by name, such as a
+    zero-width interval of one campaign, `(single)`. Empty if none."""
+    text = ""
+    if any(method == "t" for _, method in others):
         text += (
             f" With fewer than {fewest} campaigns a bootstrap is no interval: "
             "Student's t instead."
         )
-    exceptions = [
-        f"{r['operator']} {r['policy']} {what} ({method})"
-        for r, what, method in others
-        if method != "t"
-    ]
+    exceptions = [f"{what} ({method})" for what, method in others if method != "t"]
     if exceptions:
         text += (
             " Not BCa (degenerate: every campaign the same; single: one campaign; "

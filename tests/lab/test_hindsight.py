@@ -155,6 +155,27 @@ def test_the_summary_reads_regret_against_hindsight_from_the_rows():
     assert expert["bound_over_hindsight"] == pytest.approx(100 / ((400 + 430 + 445) / 3))
 
 
+def test_a_zero_width_regret_interval_of_one_campaign_is_noted_as_the_sweeps_are():
+    """`hindsight --campaigns 1` printed `+23.7 [+23.7, +23.7]` with no
+    word; the sweep's note names such an interval `(single)`."""
+    spec = SweepSpec(SQUARE, 1, ("principled", "operator"), ("expert",), seed=0, campaign=1)
+    sweep_rows = [
+        {"campaign": 0, "mission": 0, "policy": p, "operator": "expert", "status": "SUCCESS",
+         "cost": cost, "failure_cost": 0.0, "time_bound": 100.0}
+        for p, cost in (("principled", 500.0), ("operator", 450.0))
+    ]  # fmt: skip
+    rows = [{"campaign": 0, "operator": "expert", "hindsight": 400.0, "start_cost_replayed": 1.0,
+             "start_cost_now": 1.0, "start_cost_in_sweep": 1.0, "exhausted": False,
+             "replays": 10, "flips": 1, "decisions": 30}]  # fmt: skip
+    text = hindsight.table_text(hindsight.summarize(spec, rows, sweep_rows, Prices()))
+    assert "principled +100.0 [+100.0, +100.0]" in text
+    assert text.endswith(
+        "Not BCa (degenerate: every campaign the same; single: one campaign; percentile: BCa "
+        "undefined): expert principled regret (single); expert operator regret (single)."
+    )
+    assert text.splitlines()[-1].startswith("Intervals: 95% BCa bootstrap (scipy.stats.")
+
+
 def test_bad_input_is_located_without_a_traceback(tmp_path, capsys):
     def refused(*args):
         assert main(["hindsight", *map(str, args)]) == 2
