@@ -93,13 +93,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.speed is not None and not args.watch:
         raise BadInput("--speed paces the live view: give it with --watch")
     if args.watch:
+        from rich.console import Console
+
         from executive.watch import PacedRunner, WatchView
 
         try:
             runner = PacedRunner(args.speed)
         except ValueError as exc:
             raise BadInput(str(exc)) from None
-        seams = {"observers": [WatchView(sim_clock=lambda: runner.now)], "tree_runner": runner}
+        # with --json, stdout is the summary object's alone: the view goes to stderr
+        console = Console(stderr=True) if args.json else None
+        view = WatchView(console=console, sim_clock=lambda: runner.now)
+        seams = {"observers": [view], "tree_runner": runner}
     try:
         with MissionSession.prepare(
             spec, store=args.store, log_path=args.log, team=args.team, **seams
@@ -130,6 +135,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         if of_a_log:  # refused, not dropped
             raise BadInput(f"{', '.join(of_a_log)}: views of a LOG, not of --store")
         if args.by_team:
+            if args.skill is not None:
+                raise BadInput("--skill chooses a learning curve's skill: --by-team shows the "
+                               "history of every skill")
             return _inspect_teams(args)
         return _inspect_learning(args)
     if args.by_team:
@@ -137,8 +145,11 @@ def cmd_inspect(args: argparse.Namespace) -> int:
                        "--operator")
     if args.log is None:
         raise BadInput("give a LOG to read, or --store with --operator for a learning curve")
-    if args.operator is not None:
+    if args.operator is not None or args.skill is not None:  # refused, not dropped
         raise BadInput("--operator and --skill choose a learning curve of --store")
+    if args.json and args.plot:
+        raise BadInput("--json prints a view of the LOG on stdout and --plot draws one into a "
+                       "file: give one of them at a time")
     stages, log = _read_log_in_stages("executive inspect", args.log)
     size = _size(args.log)
     if args.plot:
@@ -249,31 +260,34 @@ def _inspect_learning(args: argparse.Namespace) -> int:
     if not is_url(args.store) and not os.path.isfile(args.store):  # would make an empty store
         raise BadInput(f"{args.store}: no such model store")
     check_plot_path(args.plot, inputs={"store": args.store})
-    agent = args.skill.split(".", 1)[0]
+    skill = args.skill or DEFAULT_CURVE_SKILL
+    agent = skill.split(".", 1)[0]
     with _open_store(args.store) as store:
-        skills = [skill for _, skill in store.skills()]
-        if args.skill not in skills:  # an empty plot would say nothing
-            raise BadInput(f"the store holds no trial of skill {args.skill!r}"
-                           f"{did_you_mean(args.skill, skills)}")
-        n = inspection.plot_learning(store, args.operator, agent, args.skill, args.plot)
-    print(f"learning curve of {args.operator} on {args.skill} ({n} trials) written to {args.plot}")
+        skills = [held for _, held in store.skills()]
+        if skill not in skills:  # an empty plot would say nothing
+            raise BadInput(f"the store holds no trial of skill {skill!r}"
+                           f"{did_you_mean(skill, skills)}")
+        n = inspection.plot_learning(store, args.operator, agent, skill, args.plot)
+    print(f"learning curve of {args.operator} on {skill} ({n} trials) written to {args.plot}")
     return EXIT_OK
 
 
 PLOT_FORMATS = (".png", ".svg", ".pdf")
+DEFAULT_CURVE_SKILL = "manipulator.dock"  # the learning curve's skill without --skill
 
 
 def check_plot_path(path: str, inputs: dict[str, str | None]) -> None:
     """A plot goes to a file of a format we write, in a folder that exists,
-    never over a file the command reads."""
-    from executive.outputs import check_output
+    never over a file the command reads, and only over nothing or an image
+    (`outputs.is_image`: a PNG, SVG or PDF by its content)."""
+    from executive.outputs import check_output, is_image
 
     if os.path.splitext(path)[1].lower() not in PLOT_FORMATS:
         raise BadInput(f"{path}: a plot is written as {', '.join(PLOT_FORMATS)}: name the file so")
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise BadInput(f"{path}: the folder {folder} does not exist")
-    check_output(path, "plot", inputs)
+    check_output(path, "plot", inputs, is_own_kind=is_image)
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
@@ -436,7 +450,8 @@ def _run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--watch",
         action="store_true",
-        help="the tree, the latest decisions and attempts, redrawn live as the mission runs",
+        help="the tree, the latest decisions and attempts, redrawn live as the mission runs "
+        "(on stderr with --json; where that is no terminal, only the last frame)",
     )
     p.add_argument("--json", action="store_true", help="the summary as one JSON object")
     p.add_argument(
@@ -494,8 +509,8 @@ def _inspect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--skill",
         type=argtypes.skill,
-        default="manipulator.dock",
-        help="skill of the learning curve",
+        help=f"with --store and --operator: the learning curve's skill "
+        f"(default {DEFAULT_CURVE_SKILL})",
     )
 
 

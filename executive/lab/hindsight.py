@@ -407,16 +407,9 @@ def campaign_unit(job: Job) -> dict:
 def _sweep_inputs(folder: str, mission: str | None) -> tuple[Any, str, list[dict]]:
     """The sweep's spec, the mission file to replay (its own, or `mission`
     if given; the same content either way) and its rows."""
+    spec = report.sweep_folder_spec(folder)
     spec_path = os.path.join(folder, sweep.SPEC_FILE)
-    if not os.path.isdir(folder):
-        raise BadInput(f"{folder}: no such folder (a sweep's output folder is needed)")
-    if not os.path.isfile(spec_path):
-        raise BadInput(f"{folder}: not a sweep's folder (it has no {sweep.SPEC_FILE})")
     saved = sweep._read_spec(spec_path)
-    try:
-        spec = report.spec_of(folder)
-    except (TypeError, KeyError, ValueError) as exc:
-        raise BadInput(f"{spec_path}: not a sweep's spec ({exc})") from None
     chosen = mission or spec.mission
     if not os.path.isfile(chosen):
         raise BadInput(f"{spec_path}: the swept mission {spec.mission} is not here: "
@@ -620,6 +613,13 @@ def table_text(summary: dict) -> str:
         lines.append(f"{o['operator'].rpartition(':')[2]:14s} {o['campaigns']:9d} "
                      f"{o['bound']['mean']:8.1f} {o['hindsight']['mean']:10.1f} "
                      f"{o['bound_over_hindsight']:15.2f}  {regrets}")
+    # the regrets' intervals, noted as the sweep's are (report.interval_note)
+    others = [(f"{o['operator'].rpartition(':')[2]} {p['policy']} regret", p["regret"]["method"])
+              for o in summary["operators"] for p in o["policies"]
+              if p["regret"]["method"] not in (None, "BCa")]  # fmt: skip
+    lines += ["", f"Intervals: {100 * summary['confidence']:.0f}% BCa bootstrap "
+              f"(scipy.stats.bootstrap, {report.N_RESAMPLES} resamples) over campaigns, paired "
+              f"by campaign.{report.not_bca_note(others)}"]  # fmt: skip
     return "\n".join(lines)
 
 

@@ -146,6 +146,11 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
         (("--store", store, "--operator", "novice", "--plot", plot), "not both"),
         (("--plot", plot, "--by-team"), "argument --by-team: not allowed with argument --plot"),
         (("--operator", "novice"), "learning curve of --store"),
+        # --skill without --store printed every skill's decisions, exit 0
+        (("--skill", "manipulator.dock"), "--operator and --skill choose a learning curve"),
+        # --json beside --plot was dropped: only the plot was written
+        (("--json", "--plot", plot), "--json prints a view of the LOG on stdout and --plot"),
+        (("--json", "--attempts", "--plot", plot), "give one of them at a time"),
     ]:
         refused = executive("inspect", log, *args)
         assert refused.returncode == 2 and said in refused.stderr, (args, refused.stderr)
@@ -156,6 +161,9 @@ def test_options_that_conflict_are_refused_not_dropped(tmp_path):
                             *view)  # fmt: skip
         assert refused.returncode == 2, (view, refused.stdout)
         assert f"{view[0]}: views of a LOG, not of --store" in refused.stderr
+    by_skill = executive("inspect", "--store", store, "--operator", "novice", "--by-team",
+                         "--skill", "manipulator.dock")  # fmt: skip
+    assert by_skill.returncode == 2 and "--by-team shows the history of every" in by_skill.stderr
     misspelt = executive("inspect", "--store", store, "--operator", "novice",
                          "--skill", "manipulator.dok", "--plot", plot)  # fmt: skip
     assert misspelt.returncode == 2 and "did you mean 'manipulator.dock'" in misspelt.stderr
@@ -326,3 +334,16 @@ def test_a_log_without_world_events_says_its_world_state_is_not_in_it(tmp_path):
     assert drawn.returncode == 0 and "not in this log" in drawn.stdout
     before = executive("inspect", log, "--at", "-1")  # before its first world state
     assert "world at t = -1 s: not logged yet (its first state is at t = 0 s)" in before.stdout
+
+
+def test_a_log_cut_before_its_first_world_state_says_it_stops_early(tmp_path):
+    """A current log cut after its header said its world state was missing
+    because it was written before logs kept it."""
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text(reference_log(tmp_path).read_text().splitlines(keepends=True)[0])
+    said = ("the log stops after its header, before its first world state (cut off, or still "
+            "being written)")  # fmt: skip
+    text = executive("inspect", cut, "--at", "5")
+    assert text.returncode == 0, text.stderr
+    assert text.stdout.rstrip("\n").endswith(f"\n\nworld at t = 5 s: {said}")
+    assert json.loads(executive("inspect", cut, "--at", "5", "--json").stdout)["world_note"] == said
