@@ -33,7 +33,15 @@ from trees.loader import SchemaErrors, load_mission_source
 from trees.plan_budget import MAX_PLAN_DEPTH, MAX_PLAN_NODES, _Budget
 from trees.plan_expand import _Expander
 from trees.plan_nodes import Plan, PlanNode, TaskPlan
-from trees.plan_params import PARAM_TYPES, Scope, _Typed, param_defaults, param_types
+from trees.plan_params import (
+    PARAM_TYPES,
+    Scope,
+    _Typed,
+    declared_scope,
+    fits,
+    param_defaults,
+    param_types,
+)
 from trees.schema import Mission
 from trees.source import Located
 
@@ -86,13 +94,13 @@ def _check(
     for name, definition in mission.subtrees.items():
         types = param_types(definition)
         for key, default in param_defaults(definition).items():
-            if type(default) is not types[key]:
+            if not fits(type(default), types[key]):
                 expander.fail(
                     ("subtrees", name, "params", key, "default"),
                     f"the default of parameter '{key}' must be {types[key].__name__}, "
                     f"got {default!r}",
                 )
-        scope: Scope = {p: _Typed(t) for p, t in types.items()}
+        scope: Scope = declared_scope(types, {p: _Typed(t) for p, t in types.items()})
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
     expander.definition_only = False
     root = expander.expand(mission.tree, ("tree",), {}, "", ())

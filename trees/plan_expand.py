@@ -15,7 +15,18 @@ from arbitration.policies import get_policy
 from trees.errors import SourceError, did_you_mean
 from trees.kinds import KIND_OF_MODEL, NodeKind
 from trees.plan_nodes import PlanNode
-from trees.plan_params import Scope, _param, _type_of, _Typed, param_defaults, param_types
+from trees.plan_params import (
+    Scope,
+    _param,
+    _type_of,
+    _Typed,
+    as_declared,
+    declared_scope,
+    fits,
+    param_defaults,
+    param_types,
+    variable_names,
+)
 from trees.plan_walk import _inner, _used_by
 from trees.schema import (
     ConditionNode,
@@ -156,6 +167,7 @@ class _Expander:
                 if node.var:
                     inner[node.var] = i
                     inner["@" + node.var] = (*path, "count")
+                    inner.pop("%" + node.var, None)  # a loop variable, not a parameter
                 child = self.expand(node.child, (*path, "child"), inner, node_id, stack, f"[{i}]")
                 children.append(child)
             return self.composite("sequence", name, node_id, path, children)
@@ -261,7 +273,7 @@ class _Expander:
         if isinstance(value, str) and value.startswith("$"):
             name = value[1:]
             if name not in scope:
-                known = [f"${k}" for k in scope]
+                known = [f"${k}" for k in variable_names(scope)]
                 self.fail(path, f"undefined variable '{value}'{did_you_mean(value, known)}")
                 return False, None
             return True, scope[name]
@@ -297,14 +309,14 @@ class _Expander:
                 ok = False  # reported at the repeat's count that made it
             else:
                 ok &= resolved and self.check_value(
-                    owner, key, value, expected[key], allowed.get(key), where
+                    owner, key, value, expected[key], allowed.get(key), where, raw, scope
                 )
-            bound[key] = value
+            bound[key] = as_declared(value, expected[key])
         for key, kind in expected.items():
             if key in given:
                 continue
             if key in defaults:
-                bound[key] = defaults[key]
+                bound[key] = as_declared(defaults[key], kind)
                 continue
             self.fail(path, f"{owner} needs parameter '{key}' ({kind.__name__})")
             ok = False
@@ -347,9 +359,25 @@ class _Expander:
         kind: type,
         allowed: tuple[object, ...] | None,
         path: Path,
+        raw: object,
+        scope: Scope,
     ) -> bool:
-        if _type_of(value) is not kind:
-            self.fail(path, f"parameter '{key}' of {owner} must be {kind.__name__}, got {value!r}")
+        if not fits(_type_of(value), kind):
+            wanted = f"parameter '{key}' of {owner} must be {kind.__name__}"
+            if not (isinstance(raw, str) and raw.startswith("$")):
+                self.fail(path, f"{wanted}, got {value!r}")
+                return False
+            # A variable's value: the mistake is the type it has, said once
+            # whatever its value (each copy of a repeat, each use of a subtree).
+            name = raw[1:]
+            declared = scope.get("%" + name)
+            if isinstance(declared, type):
+                what = f"subtree parameter '{name}' is declared {declared.__name__}"
+            else:
+                declared, what = int, f"loop variable '{name}' is an int"
+            if not fits(declared, kind):
+                self.fail(path, f"{wanted}, got {raw}: {what}")
+            # else a default of the wrong type, reported at the default
             return False
         if allowed is not None and not isinstance(value, _Typed) and value not in allowed:
             choices = ", ".join(map(repr, allowed))
@@ -442,6 +470,7 @@ class _Expander:
         )
         if inner is None:
             return None
+        inner = declared_scope(param_types(definition), inner)
         for key, raw in node.args.items():  # where the loop variables passed in come from
             if isinstance(raw, str) and raw.startswith("$") and "@" + raw[1:] in scope:
                 inner["@" + key] = scope["@" + raw[1:]]

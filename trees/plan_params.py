@@ -14,7 +14,10 @@ from trees.schema import ParamDef, ParamValue, SubtreeDef
 
 # The values of loop variables and subtree parameters; `@name` (never a
 # variable's name) holds where a loop variable's values come from: the path
-# of its repeat's `count`, so that a side out of range is reported there.
+# of its repeat's `count`, so that a side out of range is reported there;
+# `%name` the type a subtree parameter is declared with (a loop variable has
+# none: it is an int), so that a value of the wrong type is reported once,
+# as the declaration's mistake, not once per use or per value.
 Scope = dict[str, object]
 PARAM_TYPES: dict[str, type] = {"int": int, "float": float, "str": str, "bool": bool}
 
@@ -25,6 +28,31 @@ def param_types(definition: SubtreeDef) -> dict[str, type]:
         key: PARAM_TYPES[kind.type if isinstance(kind, ParamDef) else kind]
         for key, kind in definition.params.items()
     }
+
+
+def fits(actual: type, declared: type) -> bool:
+    """Does a value of type `actual` fit where `declared` is wanted? An int
+    fits a float, as in Python; a bool is no int (its type is bool)."""
+    return actual is declared or (actual is int and declared is float)
+
+
+def as_declared(value: object, declared: type) -> object:
+    """`value`, which fits `declared`, as that type: an int given for a
+    float becomes a float, so that a parameter holds its declared type."""
+    if declared is float and type(value) is int:
+        return float(value)
+    return value
+
+
+def declared_scope(types: dict[str, type], values: dict[str, object]) -> Scope:
+    """The scope inside a subtree: its parameters' `values` and the types
+    they are declared with (`%name`)."""
+    return {**values, **{"%" + key: kind for key, kind in types.items()}}
+
+
+def variable_names(scope: Scope) -> list[str]:
+    """The variables of `scope`, without the marks beside them (`@`, `%`)."""
+    return [k for k in scope if not k.startswith(("@", "%"))]
 
 
 def param_defaults(definition: SubtreeDef) -> dict[str, ParamValue]:

@@ -410,6 +410,71 @@ def test_a_default_of_the_wrong_type_is_located():
         "must be int, got 'first'" in errors  # fmt: skip
 
 
+def test_a_parameter_of_the_wrong_declared_type_is_one_mistake_said_in_words():
+    # Before: once with the value, once with an internal `_Typed(kind=...)`.
+    tree = """
+    subtrees:
+      grab:
+        params: {side: str}
+        tree: {task: grasp, skill: manipulator.grasp, params: {side: $side}}
+    tree:
+      sequence: s
+      children:
+        - {subtree: grab, args: {side: "0"}}
+    """
+    assert errors_of(tree) == [
+        f"m.yaml:{line_of(tree, 'params: {side: $side}')}:66: parameter 'side' of "
+        "manipulator.grasp must be int, got $side: subtree parameter 'side' is declared str"
+    ]
+
+
+def test_a_loop_variable_of_the_wrong_type_is_one_mistake_not_one_per_copy():
+    tree = """
+    subtrees:
+      look:
+        params: {end: str}
+        tree: {task: look, skill: eye.acquire, params: {side: 0, end: $end}}
+    tree:
+      repeat: r
+      count: 2
+      var: k
+      child: {subtree: look, args: {end: $k}}
+    """
+    assert errors_of(tree) == [
+        f"m.yaml:{line_of(tree, 'args: {end: $k}')}:38: parameter 'end' of subtree 'look' "
+        "must be str, got $k: loop variable 'k' is an int"
+    ]
+
+
+def test_a_default_of_the_wrong_type_is_not_reported_again_at_its_use():
+    tree = """
+    subtrees:
+      look:
+        params: {side: {type: int, default: first}}
+        tree: {task: look, skill: eye.acquire, params: {side: $side, end: first}}
+    tree:
+      sequence: s
+      children:
+        - {subtree: look}
+    """
+    [error] = errors_of(tree)
+    assert "the default of parameter 'side' must be int" in error
+
+
+def test_an_int_fits_a_float_parameter_as_in_python():
+    tree = """
+    subtrees:
+      wait:
+        params: {seconds: float, margin: {type: float, default: 2}}
+        tree: {task: look, skill: eye.acquire, params: {side: 0, end: first}}
+    tree:
+      sequence: s
+      children:
+        - {subtree: wait, args: {seconds: 1}}
+    """
+    assert [t.skill for t in plan_of(tree).tasks()] == ["eye.acquire"]
+
+
 # -- sides --------------------------------------------------------------------
 SIX = """
 tree:
