@@ -134,16 +134,34 @@ def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]
     return errors
 
 
+_EXPONENT = re.compile(r"([-+]?)(\d*)(\.?)(\d*)([eE])([-+]?)(\d+)")
+
+
 def _yaml11_hint(error: ErrorDetails) -> str:
-    """YAML 1.1 reads `1.0e300` as text (its floats need the exponent's
-    sign): say so when a number was wanted and such text was given."""
+    """YAML 1.1 (PyYAML) reads a number with an exponent as text unless it
+    has a dot and the exponent a sign (`1.0e+3`; `1e3`, `1e+3`, `1.0e3` are
+    text): say so, and what to write, when a number was wanted and such
+    text was given."""
     value = error.get("input")
     if not (isinstance(value, str) and error["type"].startswith(("float", "int"))):
         return ""
-    if not re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
+    match = _EXPONENT.fullmatch(value.strip())
+    if match is None or not (match[2] or match[4]):
         return ""
-    signed = re.sub(r"([eE])(\d)", r"\1+\2", value.strip())
-    return f" (YAML 1.1 reads {value} as text: write {signed}, the exponent with a sign)"
+    sign, whole, dot, fraction, e, exponent_sign, exponent = match.groups()
+    missing = [
+        *(["the number with a dot"] if not dot else []),
+        *(["the exponent with a sign"] if not exponent_sign else []),
+    ]
+    if not missing:  # a float as YAML 1.1 has it, quoted: the quotes made it text
+        return ""
+    if error["type"].startswith("int"):
+        number = float(value)
+        if not (number.is_integer() and abs(number) < 1e15):
+            return ""
+        return f" (YAML 1.1 reads {value} as text: write {int(number)})"
+    written = f"{sign}{whole or 0}.{fraction or 0}{e}{exponent_sign or '+'}{exponent}"
+    return f" (YAML 1.1 reads {value} as text: write {written}, {' and '.join(missing)})"
 
 
 def _node_kind_message(error: ErrorDetails) -> str:

@@ -4,6 +4,7 @@ past the limit, control characters, YAML 1.1 exponents, and trees whose
 unrolled size (repeats x subtree uses) is over the budget."""
 
 import pytest
+import yaml
 
 from trees import plan as plan_module
 from trees.errors import MissionError
@@ -78,6 +79,28 @@ def test_a_yaml_1_1_exponent_is_explained():
     [error] = errors_of(text)
     assert error.startswith("m.yaml:3:29: world.bodies.node_mass:")
     assert "write 1.0e+3, the exponent with a sign" in error
+
+
+@pytest.mark.parametrize(
+    ("value", "written"),
+    [("1e3", "1.0e+3"), ("1e+3", "1.0e+3"), ("2E+1", "2.0E+1"), ("1e+300", "1.0e+300"),
+     ("1.0e3", "1.0e+3"), ("-1e-3", "-1.0e-3"), (".5e3", "0.5e+3")],
+)  # fmt: skip
+def test_every_exponent_yaml_1_1_reads_as_text_gets_advice_that_works(value, written):
+    # Before: `1e3` was told to write `1e+3`, which PyYAML reads as text too.
+    assert isinstance(yaml.safe_load(value), str)
+    assert isinstance(yaml.safe_load(written), float)  # the advice, checked by PyYAML
+    child = "{task: t, skill: manipulator.dock, params: {side: 0, end: first}}"
+    timeout = f"{{timeout: w, seconds: {value}, child: {child}}}"
+    [error] = errors_of(HEAD + f"tree: {{sequence: s, children: [{timeout}]}}\n")
+    assert error.startswith("m.yaml:3:54: tree.children[0].seconds: Input should be a valid")
+    assert f"(YAML 1.1 reads {value} as text: write {written}, " in error
+
+
+def test_an_exponent_in_a_whole_number_field_is_advised_as_digits():
+    text = HEAD + "attempts: 1e3\ntree: {sequence: s, children: [" + DOCK + "]}\n"
+    [error] = errors_of(text)
+    assert error.endswith("(YAML 1.1 reads 1e3 as text: write 1000)")
 
 
 def test_a_quoted_number_gets_no_exponent_hint():
