@@ -11,6 +11,7 @@ converted as YAML says, and a value it cannot convert is a located error.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import yaml
@@ -156,6 +157,39 @@ def _is_tab(text: str, index: int) -> bool:
     return 0 <= index < len(text) and text[index] == "\t"
 
 
+def _syntax_problem(exc: yaml.MarkedYAMLError, text: str, what: str) -> str:
+    """PyYAML's error as one whole sentence. Its `problem` alone is half of
+    one where the `context` holds the first half ("expected a single
+    document in the stream" / "but found another document"), so the context
+    goes with it, and the two halves PyYAML says worst are said in our words."""
+    problem, context, mark = exc.problem or str(exc), exc.context, exc.problem_mark
+    if mark is not None and _is_tab(text, mark.index):
+        return "a tab character: YAML indents with spaces only (replace the tab with spaces)"
+    if mark is not None and problem == "but found another document":
+        rest = text[mark.index :].removeprefix("---")
+        empty = all(_EMPTY_LINE.fullmatch(line) for line in rest.splitlines())
+        remove = " (an empty one: remove the `---`)" if empty else ""
+        article = "an" if what[:1] in "aeiou" else "a"
+        return f"{article} {what} file holds one YAML document; another starts here{remove}"
+    if mark is not None and problem == "second occurrence" and exc.context_mark is not None:
+        anchor = _ANCHOR.match(text, mark.index)
+        name = anchor[0] if anchor else "an anchor"
+        first = exc.context_mark
+        return (
+            f"anchor {name} is defined twice (first at line {first.line + 1}, column "
+            f"{first.column + 1}); anchors and aliases (&name, *name) are not allowed in "
+            f"{what} files"
+        )
+    if context and exc.context_mark is not None:
+        where = exc.context_mark
+        return f"{problem} ({context} at line {where.line + 1}, column {where.column + 1})"
+    return f"{context}: {problem}" if context else problem
+
+
+_EMPTY_LINE = re.compile(r"\s*(#.*)?|\.\.\.\s*(#.*)?")  # blank, a comment, the end marker
+_ANCHOR = re.compile(r"&[^\s,\[\]{}]+")
+
+
 def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission") -> Located:
     """Read one YAML document as Located data; raise MissionError with every
     problem found. `text` overrides reading `path` (which then only names
@@ -189,9 +223,7 @@ def read_yaml(path: str, text: bytes | str | None = None, what: str = "mission")
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, column = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        problem = exc.problem or str(exc)
-        if mark is not None and _is_tab(decoded, mark.index):
-            problem = "a tab character: YAML indents with spaces only (replace the tab with spaces)"
+        problem = _syntax_problem(exc, decoded, what)
         raise MissionError([SourceError(path, line, column, f"invalid YAML: {problem}")]) from None
     except yaml.YAMLError as exc:
         raise MissionError([SourceError(path, 1, 1, f"invalid YAML: {exc}")]) from None

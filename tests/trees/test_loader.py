@@ -238,6 +238,26 @@ def test_hostile_or_broken_input_is_refused(name, text, message):
     assert any(message in e for e in errors), errors
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("mission: a\n---\nmission: b\n", "m.yaml:2:1: invalid YAML: a mission file holds one "
+         "YAML document; another starts here"),
+        ("mission: a\n---\n# the end\n", "m.yaml:2:1: invalid YAML: a mission file holds one "
+         "YAML document; another starts here (an empty one: remove the `---`)"),
+        ("mission: &a x\nagents: &a [eye]\n", "m.yaml:2:9: invalid YAML: anchor &a is defined "
+         "twice (first at line 1, column 10); anchors and aliases (&name, *name) are not allowed "
+         "in mission files"),
+        ("mission: [a\n", "m.yaml:2:1: invalid YAML: did not find expected ',' or ']' (while "
+         "parsing a flow sequence at line 1, column 10)"),
+    ],
+)  # fmt: skip
+def test_a_yaml_syntax_error_is_a_whole_sentence(text, message):
+    # Before: PyYAML's problem alone, half a sentence ("but found another
+    # document", "second occurrence"), its context dropped.
+    assert errors_of(text) == [message]
+
+
 def test_unreadable_path_is_a_located_error(tmp_path):
     errors = errors_of(None, str(tmp_path / "missing.yaml"))
     assert errors[0].startswith(f"{tmp_path / 'missing.yaml'}:1:1: cannot read")
