@@ -81,6 +81,8 @@ def name(value: object, what: str) -> str:
 
 def did_you_mean(word: str, choices: Iterable[str]) -> str:
     """' (did you mean 'x'?)' for a close match, else '' (for every message
-    that names a thing looked up by name)."""
-    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    that names a thing looked up by name). Never the word itself: where it
+    is one of the choices, what is wrong with it is not its spelling."""
+    others = [c for c in choices if c != str(word)]
+    close = difflib.get_close_matches(str(word), others, n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""

@@ -408,7 +408,8 @@ class PolicyFamily:
     `fixed`: a baseline whose choice is a rule (the evaluation's fixed
     policies); `swept`: the names a sweep runs by default (none: its form);
     `pattern`: its names as a regular expression, for the JSON Schema (None:
-    its form is its one name)."""
+    its form is its one name); `variant_help`: what its variant is, for the
+    error of a name without the variant it must have."""
 
     form: str
     variant: str
@@ -417,6 +418,7 @@ class PolicyFamily:
     fixed: bool = False
     swept: tuple[str, ...] = ()
     pattern: str | None = None
+    variant_help: str = ""
 
 
 def _threshold(name: str) -> Policy:
@@ -449,7 +451,9 @@ FAMILIES: dict[str, PolicyFamily] = {
                              fixed=True),
     "threshold": PolicyFamily("threshold:K", "must", False, lambda n, p, c: _threshold(n),
                               fixed=True, swept=("threshold:1", "threshold:2", "threshold:3"),
-                              pattern="^threshold:[0-9]+$"),
+                              pattern="^threshold:[0-9]+$",
+                              variant_help="K a whole number (the operator is asked after "
+                                           "K autonomous failures)"),
     "oracle": PolicyFamily("oracle", "no", False, lambda n, p, c: OraclePolicy()),
 }  # fmt: skip
 
@@ -481,9 +485,24 @@ def get_policy(name: str, prices: Prices | None = None, take_back: float = math.
         raise ValueError(f"policy name must be a string, got {name!r}")
     family = _family(name)
     if family is None:
-        raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(policy_names())}"
-                         f"{checks.did_you_mean(name, FAMILIES)}")
+        raise ValueError(_not_a_policy(name))
     return family.make(name, prices, take_back)
+
+
+def _not_a_policy(name: str) -> str:
+    """Why `name` is no policy: a family's name without the variant it must
+    have (`threshold`) or with one it takes none of (`full:2`) is said so,
+    not suggested back; else it is unknown, with the nearest name."""
+    base, colon, _ = name.partition(":")
+    family = FAMILIES.get(base)
+    if family is not None and not colon:
+        placeholder = family.form.partition(":")[2]
+        help_ = f", {family.variant_help}" if family.variant_help else ""
+        return f"policy {name!r} needs its {placeholder}: write {family.form}{help_}"
+    if family is not None:
+        return f"policy {base!r} takes no variant: write {base}"
+    return (f"unknown policy {name!r}; valid policies: {', '.join(policy_names())}"
+            f"{checks.did_you_mean(name, FAMILIES)}")
 
 
 def reads_models(name: str) -> bool:

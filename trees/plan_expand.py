@@ -122,9 +122,12 @@ class _Expander:
             self.fail(path, self.unknown_agent(agent), at_key)
             return None
         if agent not in self.mission.agents:
-            hint = did_you_mean(agent, self.mission.agents)
+            # A world's agent, so not a misspelling here (a misspelt one in
+            # `agents` is reported there): it is missing from the list.
             listed = ", ".join(self.mission.agents)
-            message = f"agent not in this mission: '{agent}'{hint}; its agents: {listed}"
+            message = (
+                f"agent '{agent}' is not in this mission's `agents` ({listed}): add it there"
+            )
             self.fail(path, message, at_key)
             return None
         spec = ACTIONS.get(skill)

@@ -304,6 +304,41 @@ tree:
     ]
 
 
+def test_a_policy_without_its_variant_is_told_the_variant_not_its_own_name():
+    # Before: "unknown policy 'threshold' ... (did you mean 'threshold'?)".
+    text = """mission: m
+agents: [eye]
+policy: {name: threshold}
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}, policy: "full:2"}
+"""
+    assert errors_of(text) == [
+        "m.yaml:3:16: policy 'threshold' needs its K: write threshold:K, K a whole number "
+        "(the operator is asked after K autonomous failures)",
+        "m.yaml:7:76: policy 'full' takes no variant: write full",
+    ]
+
+
+def test_a_world_s_agent_missing_from_agents_is_said_missing_not_misspelt():
+    # Before: "agent not in this mission: 'eye' (did you mean 'eyes'?)",
+    # pointing at the typo in `agents` as if it were right.
+    text = """mission: m
+agents: [manipulator, eyes]
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:2:23: unknown agent 'eyes' (did you mean 'eye'?); the world's agents: "
+        "manipulator, crane, eye",
+        "m.yaml:6:24: agent 'eye' is not in this mission's `agents` (manipulator, eyes): "
+        "add it there",
+    ]
+
+
 def test_subtree_arguments_are_checked_like_parameters():
     text = """mission: m
 agents: [eye]
