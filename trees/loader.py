@@ -18,10 +18,12 @@ from trees.schema import (
     TAG_PREFIX,
     Mission,
     Node,
+    ParamDef,
     SkillSettings,
     SubtreeDef,
     SubtreeNode,
 )
+from trees.schema_base import PATTERN_WORDS
 from trees.source import Located, Path, read_yaml
 from world.settings import LayoutSettings, WorldSettings
 
@@ -31,10 +33,10 @@ def _step(annotation: object, element: str | int) -> object:
     annotation = _bare(annotation)
     origin = get_origin(annotation)
     if isinstance(element, str) and element.startswith(TAG_PREFIX):
-        kind = element.removeprefix(TAG_PREFIX)
+        kind = element.removeprefix(TAG_PREFIX)  # a node kind, or a member's class
         for option in get_args(annotation):
             model = _model(option)
-            if model is not None and kind in model.model_fields:
+            if model is not None and (kind in model.model_fields or kind == model.__name__):
                 return model
         return None
     if origin is list:
@@ -67,11 +69,16 @@ def _model(annotation: object) -> type[BaseModel] | None:
     return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
-def _keys_of(loc: Path) -> list[str]:
+def _annotation(loc: Path) -> object:
+    """The annotation of the value at an error's location."""
     annotation: object = Mission
     for element in loc:
         annotation = _step(annotation, element)
-    model = _model(annotation)
+    return annotation
+
+
+def _keys_of(loc: Path) -> list[str]:
+    model = _model(_annotation(loc))
     return list(model.model_fields) if model is not None else []
 
 
@@ -105,33 +112,152 @@ def _where(path: Path) -> str:
 
 
 def _located_errors(located: Located, exc: ValidationError) -> list[SourceError]:
+    """Every pydantic error as a located message in the mission's words: the
+    one place where the schema's errors are translated. The errors of a
+    union's members (pydantic names each: `literal['all','one']`,
+    `ParamDef`) are gathered by the value that matched none of them."""
     errors = []
-    alternatives: dict[Path, list[str]] = {}  # a value that matched no member of a union
+    unions: dict[Path, list[ErrorDetails]] = {}
     for error in exc.errors(include_url=False):
-        loc = tuple(error["loc"])
-        path = _data_path(loc)
-        kind = error["type"]
-        if kind == "extra_forbidden":
-            key = path[-1]
-            valid = _keys_of(loc[:-1])
-            hint = did_you_mean(str(key), valid)
-            listed = f"; valid keys: {', '.join(valid)}" if valid else ""
-            message = f"{_where(path[:-1])}unknown key '{key}'{hint}{listed}"
-            errors.append(located.error(path, message, at_key=True))
-        elif kind == "missing":
-            errors.append(located.error(path[:-1], f"{_where(path[:-1])}missing key '{path[-1]}'"))
-        elif kind == "node_kind":
-            errors.append(located.error(path, f"{_where(path)}{_node_kind_message(error)}"))
-        elif _exists(located.data, path) < len(path):
-            real = path[: _exists(located.data, path)]
-            alternatives.setdefault(real, []).append(str(path[len(real)]))
+        path = _data_path(tuple(error["loc"]))
+        member = _member_of_union(located.data, path, error)
+        if member is None:
+            errors.append(_located_error(located, error))
         else:
-            message = f"{_where(path)}{error['msg']}{_yaml11_hint(error)}"
-            errors.append(located.error(path, message))
-    for path, kinds in alternatives.items():
-        message = f"{_where(path)}expected a value of type {' or '.join(kinds)}"
-        errors.append(located.error(path, message))
+            unions.setdefault(path[:member], []).append(error)
+    for path, members in unions.items():
+        errors.extend(_union_errors(located, path, members))
     return errors
+
+
+def _member_of_union(data: object, path: Path, error: ErrorDetails) -> int | None:
+    """Where in `path` pydantic named a union's member, if it did: the first
+    element with no data, unless it is the key the error is about (a
+    missing key, a key of a mapping)."""
+    depth = _exists(data, path)
+    if depth == len(path) or path[-1] == "[key]":
+        return None
+    if depth == len(path) - 1 and error["type"] in ("missing", "extra_forbidden"):
+        return None
+    return depth
+
+
+def _located_error(located: Located, error: ErrorDetails) -> SourceError:
+    loc = tuple(error["loc"])
+    path = _data_path(loc)
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        key = path[-1]
+        valid = _keys_of(loc[:-1])
+        hint = did_you_mean(str(key), valid)
+        listed = f"; valid keys: {', '.join(valid)}" if valid else ""
+        message = f"{_where(path[:-1])}unknown key '{key}'{hint}{listed}"
+        return located.error(path, message, at_key=True)
+    if kind == "missing":
+        model = _model(_annotation(loc[:-1]))
+        words = _MISSING_WORDS.get((model, path[-1])) if model else None
+        said = words or f"missing key '{path[-1]}'"
+        return located.error(path[:-1], f"{_where(path[:-1])}{said}")
+    if kind == "node_kind":
+        return located.error(path, f"{_where(path)}{_node_kind_message(error)}")
+    if path and path[-1] == "[key]":  # a key of a mapping, not its value
+        key_path = path[:-1]
+        said = _in_words(error) or error["msg"]
+        message = f"{_where(key_path[:-1])}{said}"
+        return located.error(key_path, message, at_key=True)
+    said = _in_words(error) or f"{error['msg']}{_yaml11_hint(error)}"
+    return located.error(path, f"{_where(path)}{said}")
+
+
+def _in_words(error: ErrorDetails) -> str | None:
+    """What to write, for errors whose pydantic message names internals (a
+    model's class, a regular expression); None where its message serves."""
+    value = error.get("input")
+    ctx = error.get("ctx") or {}
+    if error["type"] == "string_pattern_mismatch" and ctx.get("pattern") in PATTERN_WORDS:
+        return f"{PATTERN_WORDS[ctx['pattern']]}, got {value!r}"
+    if error["type"] == "model_type":
+        loc = tuple(error["loc"])
+        keys = ", ".join(_keys_of(loc))
+        name = next((str(e) for e in reversed(loc) if isinstance(e, str)), "")
+        example = (
+            f" (write `{name}: {{name: {value}}}`)"
+            if isinstance(value, str) and "name" in _keys_of(loc)
+            else ""
+        )
+        return f"must be a mapping of its settings ({keys}), got {value!r}{example}"
+    return None
+
+
+def _union_errors(
+    located: Located, path: Path, members: list[ErrorDetails]
+) -> list[SourceError]:
+    """The errors of a value that matched no member of a union. The value's
+    shape picks the members meant: a mapping, those that are mappings (their
+    own errors, as if the union were not there); else the others, said as
+    one list of what the value may be."""
+    value = _value_at(located.data, path)
+    depth = len(path)
+    inside = [e for e in members if len(_data_path(tuple(e["loc"]))) > depth + 1]
+    if isinstance(value, dict) and inside:
+        return [_located_error(located, _without_member(e, depth)) for e in inside]
+    scalar = [e for e in members if e not in inside and e["type"] != "model_type"]
+    if len(scalar) == 1:
+        return [_located_error(located, _without_member(scalar[0], depth))]
+    ways = [_way(e, path, located.data) for e in scalar or members]
+    listed = ", ".join(ways[:-1]) + f" or {ways[-1]}" if len(ways) > 1 else ways[0]
+    return [located.error(path, f"{_where(path)}must be {listed}, got {value!r}")]
+
+
+def _without_member(error: ErrorDetails, depth: int) -> ErrorDetails:
+    """`error` with the union member's name (the data path's element at
+    `depth`) made a tag: left out of its data path, kept in its location to
+    find the member's keys."""
+    loc = list(error["loc"])
+    seen = -1
+    for i, element in enumerate(loc):
+        if not (isinstance(element, str) and element.startswith(TAG_PREFIX)):
+            seen += 1
+            if seen == depth:
+                loc[i] = TAG_PREFIX + str(element)
+                break
+    return {**error, "loc": tuple(loc)}
+
+
+def _way(error: ErrorDetails, path: Path, data: object) -> str:
+    """One member of a union, as a value that fits it: `all, one` for a
+    literal, a whole number (of a parallel's children) for an int."""
+    ctx = error.get("ctx") or {}
+    if error["type"] == "literal_error":
+        return ", ".join(re.findall(r"'([^']*)'", str(ctx.get("expected", ""))))
+    tag = str(error["loc"][-1]) if error["loc"] else ""
+    if "int" in tag or error["type"].startswith(("int", "greater")):
+        words = _WHOLE_NUMBER_WORDS.get(str(path[-1])) if path else None
+        return words(_value_at(data, path[:-1])) if words else "a whole number"
+    if error["type"] == "model_type":
+        return f"a mapping ({', '.join(_keys_of(tuple(error['loc'])))})"
+    return tag
+
+
+def _value_at(data: object, path: Path) -> object:
+    for element in path:
+        data = data[element] if isinstance(data, dict | list) else None  # type: ignore[index]
+    return data
+
+
+def _children_words(node: object) -> str:
+    children = node.get("children") if isinstance(node, dict) else None
+    count = len(children) if isinstance(children, list) else 0
+    return f"a whole number of children from 1 to {count}" if count else "a whole number >= 1"
+
+
+# The whole numbers of a union said by what they count, by the field's name.
+_WHOLE_NUMBER_WORDS = {"success": _children_words}
+# Missing keys that need more than their name, by (model, key).
+_MISSING_WORDS: dict[tuple[type[BaseModel], object], str] = {
+    (ParamDef, "default"): "a parameter's long form needs a `default` (`{type: int, default: "
+    "0}`); without one, write its type alone (`side: int`)",
+}
 
 
 _EXPONENT = re.compile(r"([-+]?)(\d*)(\.?)(\d*)([eE])([-+]?)(\d+)")
@@ -248,14 +374,11 @@ def _salvage(data: dict[str, object]) -> tuple[Mission | None, frozenset[str]]:
             if name in ("subtrees", "skills") and isinstance(raw, dict):
                 # Keep the entries that fit; a broken subtree is remembered so
                 # that its uses are not reported as unknown.
-                entry: type[SubtreeDef | SkillSettings] = (
-                    SubtreeDef if name == "subtrees" else SkillSettings
-                )
                 entries: dict[str, SubtreeDef | SkillSettings] = {}
                 values[name] = entries
                 for key, body in raw.items():
-                    try:
-                        entries[key] = entry.model_validate(body)
+                    try:  # the key too: a skill is agent.action, a subtree's name a Name
+                        entries[key] = TypeAdapter(field_type).validate_python({key: body})[key]
                     except ValidationError:
                         if name == "subtrees":
                             broken.add(str(key))

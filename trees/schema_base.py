@@ -8,8 +8,16 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-Name = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
-SkillName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*$")]
+NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+SKILL_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*$"
+Name = Annotated[str, Field(pattern=NAME_PATTERN, max_length=64)]
+SkillName = Annotated[str, Field(pattern=SKILL_PATTERN)]
+# Each pattern in words, for the error of a value that does not match it
+# (pydantic's own message shows the regular expression).
+PATTERN_WORDS = {
+    NAME_PATTERN: "a name is letters, digits and _, not starting with a digit",
+    SKILL_PATTERN: "a skill is agent.action, e.g. manipulator.dock",
+}
 ParamValue = bool | int | float | str
 Mode = Literal["autonomous", "operator"]
 DEFAULT_ATTEMPTS = 20  # a task's attempt limit when neither it nor the mission sets one

@@ -339,6 +339,47 @@ tree:
     ]
 
 
+@pytest.mark.parametrize(
+    ("lines", "message"),
+    [
+        ("policy: full\n", "m.yaml:3:9: policy: must be a mapping of its settings (name, prices, "
+         "take_back), got 'full' (write `policy: {name: full}`)"),
+        ("subtrees:\n  a:\n    params: {side: {type: int}}\n    tree: {sequence: s, children: ["
+         "{task: b, skill: eye.acquire, params: {side: $side, end: first}}]}\n",
+         "m.yaml:5:20: subtrees.a.params.side: a parameter's long form needs a `default` (`{type: "
+         "int, default: 0}`); without one, write its type alone (`side: int`)"),
+        ("skills: {eye: {operator_prior: 20.0}}\n",
+         "m.yaml:3:10: skills: a skill is agent.action, e.g. manipulator.dock, got 'eye'"),
+    ],
+)  # fmt: skip
+def test_schema_errors_say_what_to_write_not_pydantic_s_internals(lines, message):
+    # Before: "Input should be a valid dictionary or instance of
+    # PolicySettings"; "...ParamDef: missing key 'default'" beside a
+    # "literal[...]" message; a raw regular expression (and, for a skill's
+    # key, a traceback from the checks after the schema).
+    task = "{task: a, skill: eye.acquire, params: {side: 0, end: first}}"
+    tree = f"tree: {{sequence: s, children: [{task}]}}\n"
+    assert errors_of("mission: m\nagents: [eye]\n" + lines + tree) == [message]
+
+
+def test_a_parallel_s_success_and_a_task_s_skill_are_said_in_words():
+    text = """mission: m
+agents: [manipulator, eye]
+tree:
+  parallel: p
+  success: some
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+    - {task: b, skill: manipulator, params: {side: 0}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:5:12: tree.success: must be all, one or a whole number of children from 1 to 2, "
+        "got 'some'",
+        "m.yaml:8:24: tree.children[1].skill: a skill is agent.action, e.g. manipulator.dock, "
+        "got 'manipulator'",
+    ]
+
+
 def test_subtree_arguments_are_checked_like_parameters():
     text = """mission: m
 agents: [eye]
