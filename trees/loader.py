@@ -25,6 +25,7 @@ from trees.schema import (
 )
 from trees.schema_base import PATTERN_WORDS
 from trees.source import Located, Path, read_yaml
+from world import AGENTS
 from world.settings import LayoutSettings, WorldSettings
 
 
@@ -362,8 +363,10 @@ def _salvage(data: dict[str, object]) -> tuple[Mission | None, frozenset[str]]:
     broken: set[str] = set()
     for name, field in Mission.model_fields.items():
         if name not in data:
-            if field.is_required():
-                return None, frozenset()
+            if field.is_required():  # its own error is reported: `missing key`
+                values[name] = _stand_in(name, None)
+            if name == "tree":
+                broken.add(BROKEN_NODE)
             continue
         raw = data[name]
         # The field's type is known at run time only, hence Any to mypy.
@@ -397,8 +400,22 @@ def _salvage(data: dict[str, object]) -> tuple[Mission | None, frozenset[str]]:
             elif not field.is_required():
                 continue  # a default stands in; its own error is reported
             else:
-                return None, frozenset()  # without agents, nothing else can be checked
+                values[name] = _stand_in(name, raw)
     return Mission.model_construct(**values), frozenset(broken)
+
+
+def _stand_in(name: str, raw: object) -> Any:
+    """A required field of the mission that is missing or does not fit (its
+    own error is reported): a stand-in adding no error of its own, so that
+    the rest of the mission is still checked in the same go. For `agents`,
+    every agent of the world: no task is then said to use an agent outside
+    the mission (that check waits for the list to fit), and nothing else
+    reads the list; for the tree, the broken node's stand-in."""
+    if name == "agents":
+        return list(AGENTS)
+    if name == "tree":
+        return _salvage_node(raw)
+    return name  # the mission's name: no check reads it
 
 
 def parse_mission(located: Located) -> Mission:

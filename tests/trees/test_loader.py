@@ -380,6 +380,35 @@ tree:
     ]
 
 
+def test_a_missing_agents_list_hides_no_mistake_of_the_tree():
+    # Before: `agent:` for `agents:` was the only error reported; the world's
+    # agents stand in for the list, so nothing is said about it but its key.
+    text = """mission: m
+agent: [manipulator]
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: manipulator.dokc, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:1:1: missing key 'agents'",
+        "m.yaml:2:1: unknown key 'agent' (did you mean 'agents'?); valid keys: mission, "
+        "description, world, agents, skills, policy, attempts, calibration, subtrees, tree",
+        "m.yaml:6:24: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: grasp, "
+        "dock, release, move",
+    ]
+
+
+def test_a_missing_tree_or_name_hides_no_other_mistake():
+    text = "agents: [manipulator]\nskills: {manipulator.dokc: {}}\n"
+    assert errors_of(text) == [
+        "m.yaml:1:1: missing key 'mission'",
+        "m.yaml:1:1: missing key 'tree'",
+        "m.yaml:2:10: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: grasp, "
+        "dock, release, move",
+    ]
+
+
 def test_subtree_arguments_are_checked_like_parameters():
     text = """mission: m
 agents: [eye]
