@@ -15,10 +15,10 @@
   is checked without a word of it here; a selector is fine when one branch is,
   and nothing under a `force_success` is reported (its author expects
   failure).
-- Warning: no `calibration:` while a model policy (principled, full,
-  lookahead and its variants: `arbitration.policies.FAMILIES`) decides a
-  task: the system model has no data, so that policy never hands a task to
-  the operator.
+- Warning: no `calibration:` (or an empty one, or a calibration file that
+  holds no attempts) while a model policy (principled, full, lookahead and
+  its variants: `arbitration.policies.FAMILIES`) decides a task: the system
+  model has no data, so that policy never hands a task to the operator.
 - Warning: a skill with no `operator_prior` decided by a model policy: the
   human model has no estimate before the operator's first trial of it
   (unless the store has other operators' trials), so it is never handed to
@@ -61,11 +61,14 @@ class Findings:
     warnings: tuple[SourceError, ...]
 
 
-def check_plan(root: PlanNode, mission: Mission, located: Located) -> Findings:
-    """The errors and warnings of an expanded plan (each location once)."""
+def check_plan(
+    root: PlanNode, mission: Mission, located: Located, empty_calibration: bool = False
+) -> Findings:
+    """The errors and warnings of an expanded plan (each location once);
+    `empty_calibration`: the calibration file was read and holds no attempts."""
     warnings = [
         *_Ordering(located, mission.world.layout.sides).walk(root),
-        *_model_inputs(root, mission, located),
+        *_model_inputs(root, mission, located, empty_calibration),
     ]
     return Findings(tuple(structure_errors(root, located)), tuple(_once(warnings)))
 
@@ -291,7 +294,9 @@ def _params(node: PlanNode) -> str:
 
 
 # -- what the models need ---------------------------------------------------
-def _model_inputs(root: PlanNode, mission: Mission, located: Located) -> Iterator[SourceError]:
+def _model_inputs(
+    root: PlanNode, mission: Mission, located: Located, empty_calibration: bool
+) -> Iterator[SourceError]:
     modelled = [
         t
         for t in _tasks(root)
@@ -299,16 +304,31 @@ def _model_inputs(root: PlanNode, mission: Mission, located: Located) -> Iterato
     ]
     if not modelled:
         return
-    if mission.calibration is None:
+    if mission.calibration is None or empty_calibration:
         names = sorted({t.policy or mission.policy.name for t in modelled})
+        key = ("calibration",) in located.key_positions
         yield located.error(
-            ("mission",),
-            f"no `calibration:`: the system model has no data, so the {' and '.join(names)} "
-            "policy never hands a task to the operator (the system attempts every task, "
-            "failures or not, until its own attempts calibrate it); make the data with "
-            "`executive calibrate` and name the file here",
+            ("calibration",) if key else ("mission",),
+            f"{_no_data(mission, empty_calibration, not key)}: the system model has no data, so "
+            f"the {' and '.join(names)} policy never hands a task to the operator (the system "
+            "attempts every task, failures or not, until its own attempts calibrate it); make "
+            "the data with `executive calibrate` and name the file here",
             at_key=True,
         )
+    yield from _priors(modelled, mission, located)
+
+
+def _no_data(mission: Mission, empty_calibration: bool, named: bool) -> str:
+    """Why the system model has no data: no `calibration:`, an empty one, or
+    a file that holds no attempts."""
+    if empty_calibration:
+        return f"calibration file {mission.calibration} holds no attempts"
+    return "no `calibration:`" if named else "`calibration:` names no file"
+
+
+def _priors(
+    modelled: list[PlanNode], mission: Mission, located: Located
+) -> Iterator[SourceError]:
     priors = {k for k, s in mission.skills.items() if s.operator_prior is not None}
     reported: set[str] = set()
     for task in modelled:

@@ -73,6 +73,7 @@ def _check(
     expander = _Expander(mission, located, broken)
     expander.check_header()
     calibration = None
+    empty = False  # the calibration file was read and holds no attempts
     if mission.calibration is not None:
         base = os.path.dirname(os.path.abspath(located.path))
         calibration = os.path.normpath(os.path.join(base, mission.calibration))
@@ -82,7 +83,7 @@ def _check(
             from arbitration.calibration import read_trials
 
             try:
-                read_trials(calibration)
+                empty = not read_trials(calibration)
             except ValueError as exc:  # read_trials' one error: every bad line, said
                 expander.fail(("calibration",), f"calibration data unreadable: {exc}")
     too_big = _Budget(mission, located).errors()
@@ -109,7 +110,7 @@ def _check(
     if expander.errors or expander.partial or root is None:
         shape = [] if root is None else structure_errors(root, located)
         return [*expander.errors, *shape], None
-    findings = check_plan(root, mission, located)
+    findings = check_plan(root, mission, located, empty)
     if findings.errors:
         return list(findings.errors), None
     return [], Plan(located.path, mission, root, calibration, findings.warnings)

@@ -234,6 +234,38 @@ def test_a_missing_calibration_and_a_missing_prior_are_warnings():
     ]
 
 
+DOCK_TREE = """
+tree:
+  sequence: s
+  children:
+    - {task: grasp, skill: manipulator.grasp, params: {side: 0}}
+    - {task: dock, skill: manipulator.dock, params: {side: 0, end: first}}
+"""
+
+
+def test_an_empty_calibration_file_is_warned_of_at_its_key(tmp_path):
+    # Before: `ok`, no warning, while a mission with no `calibration:` gets one.
+    (tmp_path / "none.jsonl").write_text("\n")
+    header = HEADER.replace(f"calibration: {CALIBRATION}", "calibration: none.jsonl")
+    path = tmp_path / "m.yaml"
+    path.write_text(header + DOCK_TREE)
+    from trees.plan import load_plan
+
+    warnings = [str(w) for w in load_plan(str(path), read_calibration=True).warnings]
+    assert warnings == [
+        f"{path}:3:1: calibration file none.jsonl holds no attempts: the system model has no "
+        "data, so the principled policy never hands a task to the operator (the system attempts "
+        "every task, failures or not, until its own attempts calibrate it); make the data with "
+        "`executive calibrate` and name the file here"
+    ]
+
+
+def test_an_empty_calibration_value_is_warned_of_at_its_key_not_at_1_1():
+    header = HEADER.replace(f"calibration: {CALIBRATION}", "calibration:")
+    [warning] = warnings_of(DOCK_TREE, header)
+    assert warning.startswith("m.yaml:3:1: `calibration:` names no file: the system model has")
+
+
 def test_the_model_warnings_concern_only_tasks_a_model_policy_decides():
     header = NO_CALIBRATION
     tree = """
