@@ -33,7 +33,15 @@ from trees.loader import SchemaErrors, load_mission_source
 from trees.plan_budget import MAX_PLAN_DEPTH, MAX_PLAN_NODES, _Budget
 from trees.plan_expand import _Expander
 from trees.plan_nodes import Plan, PlanNode, TaskPlan
-from trees.plan_params import PARAM_TYPES, Scope, _Typed, param_defaults, param_types
+from trees.plan_params import (
+    PARAM_TYPES,
+    Scope,
+    _Typed,
+    declared_scope,
+    fits,
+    param_defaults,
+    param_types,
+)
 from trees.schema import Mission
 from trees.source import Located
 
@@ -65,6 +73,7 @@ def _check(
     expander = _Expander(mission, located, broken)
     expander.check_header()
     calibration = None
+    empty = False  # the calibration file was read and holds no attempts
     if mission.calibration is not None:
         base = os.path.dirname(os.path.abspath(located.path))
         calibration = os.path.normpath(os.path.join(base, mission.calibration))
@@ -74,7 +83,7 @@ def _check(
             from arbitration.calibration import read_trials
 
             try:
-                read_trials(calibration)
+                empty = not read_trials(calibration)
             except ValueError as exc:  # read_trials' one error: every bad line, said
                 expander.fail(("calibration",), f"calibration data unreadable: {exc}")
     too_big = _Budget(mission, located).errors()
@@ -86,13 +95,13 @@ def _check(
     for name, definition in mission.subtrees.items():
         types = param_types(definition)
         for key, default in param_defaults(definition).items():
-            if type(default) is not types[key]:
+            if not fits(type(default), types[key]):
                 expander.fail(
                     ("subtrees", name, "params", key, "default"),
                     f"the default of parameter '{key}' must be {types[key].__name__}, "
                     f"got {default!r}",
                 )
-        scope: Scope = {p: _Typed(t) for p, t in types.items()}
+        scope: Scope = declared_scope(types, {p: _Typed(t) for p, t in types.items()})
         expander.expand(definition.tree, ("subtrees", name, "tree"), scope, name, (name,))
     expander.definition_only = False
     root = expander.expand(mission.tree, ("tree",), {}, "", ())
@@ -101,7 +110,7 @@ def _check(
     if expander.errors or expander.partial or root is None:
         shape = [] if root is None else structure_errors(root, located)
         return [*expander.errors, *shape], None
-    findings = check_plan(root, mission, located)
+    findings = check_plan(root, mission, located, empty)
     if findings.errors:
         return list(findings.errors), None
     return [], Plan(located.path, mission, root, calibration, findings.warnings)

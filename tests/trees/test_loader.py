@@ -238,6 +238,26 @@ def test_hostile_or_broken_input_is_refused(name, text, message):
     assert any(message in e for e in errors), errors
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("mission: a\n---\nmission: b\n", "m.yaml:2:1: invalid YAML: a mission file holds one "
+         "YAML document; another starts here"),
+        ("mission: a\n---\n# the end\n", "m.yaml:2:1: invalid YAML: a mission file holds one "
+         "YAML document; another starts here (an empty one: remove the `---`)"),
+        ("mission: &a x\nagents: &a [eye]\n", "m.yaml:2:9: invalid YAML: anchor &a is defined "
+         "twice (first at line 1, column 10); anchors and aliases (&name, *name) are not allowed "
+         "in mission files"),
+        ("mission: [a\n", "m.yaml:2:1: invalid YAML: did not find expected ',' or ']' (while "
+         "parsing a flow sequence at line 1, column 10)"),
+    ],
+)  # fmt: skip
+def test_a_yaml_syntax_error_is_a_whole_sentence(text, message):
+    # Before: PyYAML's problem alone, half a sentence ("but found another
+    # document", "second occurrence"), its context dropped.
+    assert errors_of(text) == [message]
+
+
 def test_unreadable_path_is_a_located_error(tmp_path):
     errors = errors_of(None, str(tmp_path / "missing.yaml"))
     assert errors[0].startswith(f"{tmp_path / 'missing.yaml'}:1:1: cannot read")
@@ -281,6 +301,111 @@ tree:
         "m.yaml:5:23: world.physics.substeps: Input should be a valid integer",
         "m.yaml:5:28: world.physics: unknown key 'substep' (did you mean 'substeps'?); valid "
         "keys: control_dt, substeps, iterations, settle_speed",
+    ]
+
+
+def test_a_policy_without_its_variant_is_told_the_variant_not_its_own_name():
+    # Before: "unknown policy 'threshold' ... (did you mean 'threshold'?)".
+    text = """mission: m
+agents: [eye]
+policy: {name: threshold}
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}, policy: "full:2"}
+"""
+    assert errors_of(text) == [
+        "m.yaml:3:16: policy 'threshold' needs its K: write threshold:K, K a whole number "
+        "(the operator is asked after K autonomous failures)",
+        "m.yaml:7:76: policy 'full' takes no variant: write full",
+    ]
+
+
+def test_a_world_s_agent_missing_from_agents_is_said_missing_not_misspelt():
+    # Before: "agent not in this mission: 'eye' (did you mean 'eyes'?)",
+    # pointing at the typo in `agents` as if it were right.
+    text = """mission: m
+agents: [manipulator, eyes]
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:2:23: unknown agent 'eyes' (did you mean 'eye'?); the world's agents: "
+        "manipulator, crane, eye",
+        "m.yaml:6:24: agent 'eye' is not in this mission's `agents` (manipulator, eyes): "
+        "add it there",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("lines", "message"),
+    [
+        ("policy: full\n", "m.yaml:3:9: policy: must be a mapping of its settings (name, prices, "
+         "take_back), got 'full' (write `policy: {name: full}`)"),
+        ("subtrees:\n  a:\n    params: {side: {type: int}}\n    tree: {sequence: s, children: ["
+         "{task: b, skill: eye.acquire, params: {side: $side, end: first}}]}\n",
+         "m.yaml:5:20: subtrees.a.params.side: a parameter's long form needs a `default` (`{type: "
+         "int, default: 0}`); without one, write its type alone (`side: int`)"),
+        ("skills: {eye: {operator_prior: 20.0}}\n",
+         "m.yaml:3:10: skills: a skill is agent.action, e.g. manipulator.dock, got 'eye'"),
+    ],
+)  # fmt: skip
+def test_schema_errors_say_what_to_write_not_pydantic_s_internals(lines, message):
+    # Before: "Input should be a valid dictionary or instance of
+    # PolicySettings"; "...ParamDef: missing key 'default'" beside a
+    # "literal[...]" message; a raw regular expression (and, for a skill's
+    # key, a traceback from the checks after the schema).
+    task = "{task: a, skill: eye.acquire, params: {side: 0, end: first}}"
+    tree = f"tree: {{sequence: s, children: [{task}]}}\n"
+    assert errors_of("mission: m\nagents: [eye]\n" + lines + tree) == [message]
+
+
+def test_a_parallel_s_success_and_a_task_s_skill_are_said_in_words():
+    text = """mission: m
+agents: [manipulator, eye]
+tree:
+  parallel: p
+  success: some
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+    - {task: b, skill: manipulator, params: {side: 0}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:5:12: tree.success: must be all, one or a whole number of children from 1 to 2, "
+        "got 'some'",
+        "m.yaml:8:24: tree.children[1].skill: a skill is agent.action, e.g. manipulator.dock, "
+        "got 'manipulator'",
+    ]
+
+
+def test_a_missing_agents_list_hides_no_mistake_of_the_tree():
+    # Before: `agent:` for `agents:` was the only error reported; the world's
+    # agents stand in for the list, so nothing is said about it but its key.
+    text = """mission: m
+agent: [manipulator]
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: manipulator.dokc, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:1:1: missing key 'agents'",
+        "m.yaml:2:1: unknown key 'agent' (did you mean 'agents'?); valid keys: mission, "
+        "description, world, agents, skills, policy, attempts, calibration, subtrees, tree",
+        "m.yaml:6:24: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: grasp, "
+        "dock, release, move",
+    ]
+
+
+def test_a_missing_tree_or_name_hides_no_other_mistake():
+    text = "agents: [manipulator]\nskills: {manipulator.dokc: {}}\n"
+    assert errors_of(text) == [
+        "m.yaml:1:1: missing key 'mission'",
+        "m.yaml:1:1: missing key 'tree'",
+        "m.yaml:2:10: manipulator cannot 'dokc' (did you mean 'dock'?); its actions: grasp, "
+        "dock, release, move",
     ]
 
 
