@@ -87,6 +87,10 @@ def plot_learning(store: ModelStore, operator: str, agent: str, skill: str, path
 
     curve = learning_curve(store, operator, agent, skill)
     times = curve.times
+    if not times:  # an empty plot would say nothing
+        theirs = [s for a, s in store.skills() if learning_curve(store, operator, a, s).times]
+        raise BadInput(f"{store.path}: operator '{operator}' has no trial of {skill} "
+                       f"(theirs: {', '.join(theirs)})")  # fmt: skip
     fig, ax = plt.subplots(figsize=(8, 4.5))
     k = np.arange(1, len(times) + 1)
     ax.plot(k, times, "o-", label="observed trial time")

@@ -12,7 +12,10 @@ import json
 import re
 from pathlib import Path
 
+import pytest
+
 from executive import inspection
+from executive.errors import BadInput
 from executive.log import read_log
 from executive.progress import ProgressLines, Stages
 from tests.executive.test_cli import ROOT, SQUARE, executive
@@ -134,6 +137,13 @@ def test_a_rising_fit_is_called_out_and_trials_are_whole_numbers(tmp_path, monke
     assert n >= 2 and (tmp_path / "curve.png").exists()
     (shown,) = ticks
     assert shown and all(t.is_integer() for t in shown)
+    # a skill the store holds, but none of this operator's trials: no empty plot
+    refused = pytest.raises(BadInput, match="operator 'novice' has no trial of crane.brace "
+                            r"\(theirs: manipulator\.dock, manipulator\.grasp\)")  # fmt: skip
+    with ModelStore(store_path) as store, refused:
+        inspection.plot_learning(store, "novice", "crane", "crane.brace",
+                                 str(tmp_path / "empty.png"))  # fmt: skip
+    assert not (tmp_path / "empty.png").exists()
 
 
 def test_options_that_conflict_are_refused_not_dropped(tmp_path):
