@@ -175,6 +175,8 @@ def _in_words(error: ErrorDetails) -> str | None:
     model's class, a regular expression); None where its message serves."""
     value = error.get("input")
     ctx = error.get("ctx") or {}
+    if error["type"] == "value_error" and ctx.get("error") is not None:
+        return str(ctx["error"])  # a validator's own words, without pydantic's "Value error, "
     if error["type"] == "string_pattern_mismatch" and ctx.get("pattern") in PATTERN_WORDS:
         return f"{PATTERN_WORDS[ctx['pattern']]}, got {value!r}"
     if error["type"] == "model_type":

@@ -311,6 +311,19 @@ class ClutterSettings(_Model):
         "(seeing the clutter exactly); false keeps every draw",
     )
 
+    @model_validator(mode="after")
+    def _not_both(self) -> ClutterSettings:
+        """A view both occluded and clear, or a corner both cluttered and
+        clear, cannot be had: said, not settled by whichever list wins."""
+        views = sorted({(v.side, v.end) for v in self.occluded_views}
+                       & {(v.side, v.end) for v in self.clear_views})  # fmt: skip
+        corners = sorted(set(self.cluttered_corners) & set(self.clear_corners))
+        both = [*(f"view side {k} {end} in occluded_views and clear_views" for k, end in views),
+                *(f"corner {c} in cluttered_corners and clear_corners" for c in corners)]
+        if both:
+            raise ValueError(f"each of these is in both lists: {'; '.join(both)}")
+        return self
+
 
 class MoveSettings(_Model):
     open_speed: float = Field(

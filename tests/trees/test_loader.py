@@ -304,6 +304,31 @@ tree:
     ]
 
 
+def test_a_view_or_corner_in_both_of_its_lists_is_refused_in_the_validators_own_words():
+    # Before: accepted, whichever list the world read last winning; and a
+    # validator's message came with pydantic's "Value error, " before it.
+    text = """mission: m
+agents: [eye]
+world:
+  crane: {stuck_from: 0.9, stuck_until: 0.2}
+  clutter:
+    occluded_views: [{side: 0, end: first}, {side: 1, end: second}]
+    clear_views: [{side: 1, end: second}, {side: 0, end: second}]
+    cluttered_corners: [3, 2]
+    clear_corners: [2, 3]
+tree:
+  sequence: s
+  children:
+    - {task: a, skill: eye.acquire, params: {side: 0, end: first}}
+"""
+    assert errors_of(text) == [
+        "m.yaml:4:10: world.crane: crane.stuck_from must not exceed crane.stuck_until",
+        "m.yaml:6:5: world.clutter: each of these is in both lists: view side 1 second in "
+        "occluded_views and clear_views; corner 2 in cluttered_corners and clear_corners; "
+        "corner 3 in cluttered_corners and clear_corners",
+    ]
+
+
 def test_a_policy_without_its_variant_is_told_the_variant_not_its_own_name():
     # Before: "unknown policy 'threshold' ... (did you mean 'threshold'?)".
     text = """mission: m
