@@ -66,6 +66,26 @@ def _press(driver, key):
     ActionChains(driver).send_keys(key).perform()
 
 
+def _chord(driver, modifier, key):
+    """Press `key` with `modifier` (Keys.CONTROL, ALT, META) held, as a person does."""
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    ActionChains(driver).key_down(modifier).send_keys(key).key_up(modifier).perform()
+
+
+def _record_sent(driver):
+    """From now on, keep every message the page sends (window.consoleSent)."""
+    driver.execute_script(
+        "window.consoleSent = []; const send = WebSocket.prototype.send;"
+        "WebSocket.prototype.send = function (data) {"
+        "  window.consoleSent.push(JSON.parse(data)); return send.call(this, data); };"
+    )
+
+
+def _sent(driver):
+    return driver.execute_script("return window.consoleSent")
+
+
 def _hold_mouse(driver, at, seconds):
     """Hold the mouse button on the map at world point `at` for `seconds`."""
     from selenium.webdriver.common.action_chains import ActionChains
@@ -166,3 +186,42 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
     inspected = executive("inspect", log, "--attempts")
     assert inspected.returncode == 0, inspected.stderr
     assert "grace" in inspected.stdout and "aborted" in inspected.stdout
+
+
+@pytest.mark.slow
+def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
+    """Ctrl+C (copy) in a crane.brace once sent `clamp`, Ctrl+G a `grip`:
+    a key with Ctrl, Alt or Meta held sends nothing; the task goes on."""
+    from selenium.webdriver.common.keys import Keys
+
+    with headless_chromium(1280, 1100) as driver, console(
+        MISSION, "--operator", "grace", "--speed", "0.5"
+    ) as running:
+        driver.get(running.url)
+        _until(driver, lambda s: s["offer"])
+        _record_sent(driver)
+        for modifier, key in ((Keys.CONTROL, "y"), (Keys.ALT, "y"), (Keys.META, "y")):
+            _chord(driver, modifier, key)
+        time.sleep(0.5)
+        assert _sent(driver) == []
+        _press(driver, "y")  # a plain Y accepts
+        _until(driver, lambda s: s["active"])
+        assert [m for m in _sent(driver) if m["op"] != "drive"] == [{"op": "accept"}]
+        for modifier, key in ((Keys.CONTROL, "c"), (Keys.CONTROL, "g"), (Keys.ALT, "g"),
+                              (Keys.META, "g"), (Keys.CONTROL, " "), (Keys.CONTROL, "t"),
+                              (Keys.CONTROL, "r"), (Keys.CONTROL, "v")):  # fmt: skip
+            _chord(driver, modifier, key)
+        time.sleep(1.0)
+        sent = [m for m in _sent(driver) if m["op"] != "drive"]
+        assert sent == [{"op": "accept"}]
+        assert all(m["vx"] == m["vy"] == m["w"] == 0 for m in _sent(driver) if m["op"] == "drive")
+        assert [m for m in _log(driver) if m["op"] in ("result", "error")] == []
+        assert _state(driver)["active"]["running"]
+        # Shift still drives finely: held with an arrow it moves the hand
+        before = _state(driver)["world"]["agents"]["manipulator"]["arm"]["x"]
+        _hold(driver, Keys.ARROW_RIGHT, 0.5, fine=True)
+        time.sleep(0.3)
+        after = _state(driver)["world"]["agents"]["manipulator"]["arm"]["x"]
+        assert after > before
+        drives = [m for m in _sent(driver) if m["op"] == "drive" and m["vx"] > 0]
+        assert drives and drives[0]["vx"] == pytest.approx(0.2 * _state(driver)["active"]["speed"])
