@@ -32,7 +32,7 @@ _FIELDS: dict[str, dict[str, Any]] = {
     "decline": {"node": str},
     "drive": {"agent": str, "vx": float, "vy": float, "w": float},
     "act": {"action": str},
-    "take_over": {"agent": str},
+    "take_over": {"agent": str, "node": str},
 }
 _REQUIRED = {"drive": {"agent", "vx", "vy"}, "act": {"action"}}
 
@@ -194,7 +194,11 @@ SCHEMA: dict[str, Any] = {
             "w": {**_NUMBER, "maximum": MAX_VELOCITY, "minimum": -MAX_VELOCITY},
         }, ["agent", "vx", "vy"]),
         "act": _message("act", {"action": {"enum": ACTIONS}}, ["action"]),
-        "take_over": _message("take_over", {"agent": {"enum": AGENTS}}, []),
+        "take_over": _message("take_over", {
+            "agent": {"enum": AGENTS},
+            "node": {"type": "string",
+                     "description": "the robot task's node: refused unless that task runs now"},
+        }, []),
     },
 }  # fmt: skip
 

@@ -19,9 +19,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from arbitration.performer import Performer
 from arbitration.store import ModelStore
 from executive.console.hub import Hub
-from executive.console.picture import Board, state_message
+from executive.console.picture import Board, state_message, tasks
 from executive.console.protocol import error
 from executive.run import MissionSession, RunResult, RunSpec
 from trees.runtime import TreeRunner
@@ -111,9 +112,28 @@ class ConsoleRunner(TreeRunner):
         if op == "take_over":
             if self.session is None:
                 return "the mission has not started"
-            runs = list(self.session.world.active)
-            return person.request_takeover(runs, message.get("agent"))  # type: ignore[arg-type]
+            agent, node = message.get("agent"), message.get("node")
+            if node is None:
+                runs = list(self.session.world.active)
+            else:  # the task the page showed, or nothing: never another that runs now
+                refusal, runs = self._robot_run_at(node, agent)
+                if refusal is not None:
+                    return refusal
+            return person.request_takeover(runs, agent)  # type: ignore[arg-type]
         return f"unknown op {op!r}"  # pragma: no cover - parse lets none through
+
+    def _robot_run_at(self, node: str, agent: str | None) -> tuple[str | None, list[Any]]:
+        """The robot's running attempt at `node` (of `agent`, if given), or
+        the refusal's text: that task no longer runs, or is not the robots'."""
+        assert self.session is not None
+        task = next((t for t in tasks(self.session.root) if t.node_id == node), None)
+        robots = task is not None and task.performer is Performer.SYSTEM
+        run = task.autonomous.run if task is not None and robots else None
+        if task is None or run is None or run.done:
+            return f"take over: no robot task runs at {node} now (nothing was taken over)", []
+        if agent is not None and task.plan.agent != agent:
+            return f"take over: the task at {node} is {task.plan.agent}'s, not {agent}'s", []
+        return None, [run]
 
     # -- the page's state --------------------------------------------------
     def curve(self) -> dict[str, list[float]]:

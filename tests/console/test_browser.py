@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import time
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from tests.executive.test_cli import executive
 
 ROOT = Path(__file__).resolve().parents[2]
 MISSION = ROOT / "tests" / "console" / "data" / "take_back.yaml"
+TWO_ROBOTS = ROOT / "tests" / "console" / "data" / "two_robots.yaml"
 SCREENSHOT = ROOT / "docs" / "console.png"
 
 
@@ -225,3 +227,68 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
         assert after > before
         drives = [m for m in _sent(driver) if m["op"] == "drive" and m["vx"] > 0]
         assert drives and drives[0]["vx"] == pytest.approx(0.2 * _state(driver)["active"]["speed"])
+
+
+def _robot_nodes(state):
+    return sorted(t["node"] for t in state["tasks"] if t["by"] == "system" and t["running"])
+
+
+@pytest.mark.slow
+def test_a_person_takes_over_the_robot_task_they_click_and_a_stale_click_is_refused(tmp_path):
+    """Two robot tasks at once: each has its own Take over, naming its agent
+    and node; T does not guess which. A click on a task that has ended
+    since the page drew it is refused (shown on the page), taking nothing."""
+    from selenium.webdriver.common.by import By
+    from websockets.sync.client import connect
+
+    log = tmp_path / "run.jsonl"
+    with headless_chromium(1280, 1100) as driver, console(
+        TWO_ROBOTS, "--operator", "hal", "--log", log
+    ) as running:
+        driver.get(running.url)
+        _until(driver, lambda s: len(_robot_nodes(s)) == 2)
+        buttons = driver.find_elements(By.CSS_SELECTOR, "#robots button")
+        named = {b.get_attribute("data-agent"): b.get_attribute("data-node") for b in buttons}
+        assert sorted(named) == ["crane", "eye"]
+        _record_sent(driver)
+        _press(driver, "t")  # two run: the page does not guess which
+        time.sleep(0.3)
+        assert _sent(driver) == []
+        assert "more than one robot task runs" in driver.find_element(By.ID, "flash").text
+        # the page stops drawing (as a slow page would) while the crane's brace ends
+        driver.execute_script(
+            "const on = ws.onmessage;"
+            "ws.onmessage = (e) => {"
+            "  if (JSON.parse(e.data).op !== 'state' || !window.frozen) on(e); };"
+            "window.frozen = true;"
+        )
+        with connect(running.ws, max_size=2**22) as watcher:  # the server's own view
+            deadline = time.monotonic() + 30
+            while named["crane"] in _robot_nodes(json.loads(watcher.recv(timeout=10))):
+                assert time.monotonic() < deadline, "the brace did not end"
+            (brace,) = [b for b in buttons if b.get_attribute("data-agent") == "crane"]
+            brace.click()  # the brace the page still shows
+            until = time.monotonic() + 10
+            while not [m for m in _log(driver) if m["op"] == "error"]:
+                assert time.monotonic() < until, "no refusal"
+                time.sleep(0.05)
+            time.sleep(0.5)
+            late = json.loads(watcher.recv(timeout=10))
+        assert _sent(driver) == [{"op": "take_over", "agent": "crane", "node": named["crane"]}]
+        (refusal,) = [m for m in _log(driver) if m["op"] == "error"]
+        assert refusal["to"] == "take_over" and named["crane"] in refusal["message"]
+        assert driver.find_element(By.ID, "flash").text == refusal["message"]
+        assert late["active"] is None  # nothing was taken over: not the eye's task either
+        driver.execute_script("window.frozen = false;")
+        _until(driver, lambda s: _robot_nodes(s) == [named["eye"]])
+        (take,) = driver.find_elements(By.CSS_SELECTOR, "#robots button")
+        assert take.text == "Take over (T)"
+        take.click()
+        mine = _until(driver, lambda s: s["active"])
+        assert (mine["agent"], mine["node"]) == ("eye", named["eye"])
+        assert _sent(driver)[1] == {"op": "take_over", "agent": "eye", "node": named["eye"]}
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
+    decisions = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"kind":"takeover"' in line]  # fmt: skip
+    assert [(d["node"], d["initiator"]) for d in decisions] == [(named["eye"], "operator")]

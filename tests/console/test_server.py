@@ -82,12 +82,16 @@ def test_bad_messages_are_refused_a_watcher_watches_and_a_lost_driver_is_survive
         a.say({"op": "take_over"})
         a.say({"op": "drive", "agent": "eye", "vx": 0.1, "vy": 0})
         a.say({"op": "accept", "node": "no/such/task"})
-        why = [e["message"] for e in a.errors(5)]
+        a.say({"op": "take_over", "agent": "eye", "node": "side_0/acquire_first"})
+        why = [e["message"] for e in a.errors(6)]
         assert why[0] == "you have no task to act in"
         assert "cannot be declined" in why[1]
         assert why[2].startswith("no robot task to take over")
         assert why[3] == "you have no task to drive"
         assert why[4] == "no offer of no/such/task is open"
+        # a take-over naming a robot task that does not run (yet, or any more)
+        assert why[5] == ("take over: no robot task runs at side_0/acquire_first now "
+                          "(nothing was taken over)")  # fmt: skip
         # a second client watches, and may not drive
         b = Client(running.ws)
         b.until(_state_of("watcher"))
