@@ -171,6 +171,12 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 40)
         assert driver.find_element(By.ID, "status").text == "mission SUCCESS"
         assert running.wait() == 0
+        # the server has stopped: the page keeps the mission's outcome shown
+        stopped = "mission SUCCESS — the console has stopped"
+        deadline = time.monotonic() + 10
+        while driver.find_element(By.ID, "status").text != stopped:
+            assert time.monotonic() < deadline, driver.find_element(By.ID, "status").text
+            time.sleep(0.1)
         assert [m for m in _log(driver) if m["op"] == "error"] == []
     if os.environ.get("UPDATE_DOCS_SCREENSHOT"):
         shutil.copy(screenshot, SCREENSHOT)
