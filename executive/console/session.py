@@ -77,7 +77,9 @@ class ConsoleRunner(TreeRunner):
 
     def _arrived(self, kind: str, client: int, message: dict[str, Any] | None) -> None:
         if kind == "connect":
-            if self.driver is None and not self.person.connected:
+            # the driver left in this batch: their attempt is aborted at the
+            # next step, even if they come back at once; only then a new one drives
+            if self.driver is None and not self.person.connected and not self._left:
                 self.driver = client
                 self.person.connected = True
             else:

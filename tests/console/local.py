@@ -52,9 +52,10 @@ def run_local(
     decline: bool = False,
     seed: int = 0,
     team: str | None = None,
+    hub_type: type[LocalHub] = LocalHub,
 ) -> tuple[RunResult, LocalHub]:
     steering = Steering(decline)
-    hub = LocalHub(steering)
+    hub = hub_type(steering)
     clock = {"now": 0.0}
     person = Person(name, clock=lambda: clock["now"])
     session, runner = prepare(

@@ -165,3 +165,38 @@ def test_inspect_and_report_show_the_persons_curve(square, tmp_path):
     with ModelStore(str(store)) as models:
         docks = models.human_history("ada", "manipulator", "manipulator.dock").times
     assert all(json.dumps(t) in html for t in docks)  # the curve's points are the person's
+
+
+def test_a_driver_who_disconnects_and_reconnects_at_once_loses_their_attempt(tmp_path):
+    """The disconnect and the new connection drained in one batch: the
+    attempt is aborted all the same (docs/console.md), and the new console
+    drives after it."""
+    from tests.console.local import LocalHub
+    from world.driven import DISCONNECTED
+
+    class Reconnecting(LocalHub):
+        client = 1
+
+        def send(self, client, message):
+            if client != self.client:
+                return  # gone
+            active = message.get("active") if message["op"] == "state" else None
+            if self.client == 1 and active and active["running"]:  # mid-attempt: tab reloaded
+                self.items += [("disconnect", 1, None), ("connect", 2, None)]
+                self.client = 2
+                return
+            super().send(client, message)
+
+        def broadcast(self, message):
+            self.send(self.client, message)
+
+    mission = str(ROOT / "tests" / "console" / "data" / "take_back.yaml")
+    log = tmp_path / "run.jsonl"
+    result, hub = run_local(mission, log=str(log), hub_type=Reconnecting)
+    assert result.status == "SUCCESS"
+    first, *_ = [e for e in read_log(str(log)).events if type(e).__name__ == "AttemptEvent"]
+    assert (first.by, first.outcome, first.detail) == ("ada", "failure", DISCONNECTED)
+    # the new console is told of it, then drives: the grasp offered again, done
+    lost, *rest = hub.steering.results
+    assert (lost["outcome"], lost["detail"]) == ("failure", DISCONNECTED)
+    assert [r["outcome"] for r in rest][:1] == ["success"]
