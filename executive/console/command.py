@@ -12,7 +12,7 @@ import argparse
 import sys
 
 from executive import argtypes
-from executive.errors import EXIT_INTERRUPTED, BadInput
+from executive.errors import BadInput
 
 
 def person_name(text: str) -> str:
@@ -81,8 +81,8 @@ def command(args: argparse.Namespace) -> int:
             print("waiting for a console to connect (Ctrl-C to stop)", file=sys.stderr)
             try:
                 runner.wait_for_driver()
-            except KeyboardInterrupt:
-                return EXIT_INTERRUPTED
+            except KeyboardInterrupt:  # the log (if any) gets its header and end all the same
+                runner.stopped = True
             try:
                 result = session.run()
             except RunCrashed as exc:

@@ -58,6 +58,7 @@ class ConsoleRunner(TreeRunner):
         self._curve: dict[str, list[float]] = {}
         self._curve_seen = -1
         self._left = False  # the driver left, and the world has not stepped since
+        self.stopped = False  # interrupted before the mission started: it runs no step
         person.listener = self._told
 
     # -- the clients ---------------------------------------------------------
@@ -185,6 +186,11 @@ class ConsoleRunner(TreeRunner):
         elif ahead < -1.0:  # far behind (a slow step): pace on from here
             self._origin = (wall, world.now, rate)
         self.publish()
+
+    def run(self, root: Any, runtime: Any, tracker: Any, *args: Any, **kwargs: Any) -> None:
+        if self.stopped:  # Ctrl-C before any console came: the run is interrupted at once
+            raise KeyboardInterrupt
+        super().run(root, runtime, tracker, *args, **kwargs)
 
     def wait_for_driver(self, interrupted: Callable[[], bool] = lambda: False) -> bool:
         """Before the mission starts: wait for the first console to connect."""

@@ -172,3 +172,27 @@ def test_the_scripted_person_completes_the_square_over_the_websocket(tmp_path):
     decisions = [json.loads(line) for line in (tmp_path / "two.jsonl").read_text().splitlines()
                  if '"event":"decision"' in line and '"kind":"policy"' in line]  # fmt: skip
     assert decisions and all(d["predictor"] not in ("prior", None) for d in decisions)
+
+
+def test_ctrl_c_before_any_console_connects_leaves_a_valid_log(tmp_path):
+    """Interrupted while waiting for the first browser: the log has its
+    header and an end INTERRUPTED (as an interrupted run's), `inspect` reads
+    it, the store is intact, and the exit is 130 saying so."""
+    import signal
+
+    from executive.log import read_log
+
+    store, log = tmp_path / "store.sqlite", tmp_path / "run.jsonl"
+    with console(MISSION, "--operator", "lin", "--store", store, "--log", log) as running:
+        time.sleep(1.0)  # waiting for a console
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
+    assert "interrupted: the log and the store are intact" in running.stderr
+    assert "Traceback" not in running.stderr
+    contents = read_log(str(log))
+    assert contents.header.operator == "lin" and not contents.damage
+    assert contents.events[-1].status == "INTERRUPTED"
+    inspected = executive("inspect", log)
+    assert inspected.returncode == 0, inspected.stderr
+    with ModelStore(str(store)) as models:
+        assert not models.human_history("lin", "manipulator", "manipulator.grasp").times
