@@ -334,7 +334,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             return Status.RUNNING
         runtime = self.runtime
         if child.declined:
-            self._declined()
+            self._declined(child.decline_reason)
             return None
         run = child.run
         trial = self._current_trial()
@@ -361,14 +361,16 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
             self.operator_trials.append(self.open_trial)
         return None  # the operator tries again
 
-    def _declined(self) -> None:
-        """The operator declined the task: the system has it, and the trial
-        the hand-off opened ends with no attempt (nothing to record)."""
+    def _declined(self, why: str | None = None) -> None:
+        """The operator declined the task (`why`: their reason, if they gave
+        one): the system has it, and the trial the hand-off opened ends with
+        no attempt (nothing to record)."""
         if self.open_trial is not None and not self.open_trial.attempts:
             self.operator_trials.remove(self.open_trial)
         self.open_trial = None
         self.runtime.release_operator(self.node_id)
-        self._hand_to(self._unarbitrated(DecisionKind.DECLINE, SYSTEM, "the operator declined"))
+        reason = why or "the operator declined"
+        self._hand_to(self._unarbitrated(DecisionKind.DECLINE, SYSTEM, reason))
 
     def _take_back(self, run: RunLike) -> None:
         """The operator is over c*N: abort their attempt and give the task to

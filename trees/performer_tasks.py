@@ -100,6 +100,7 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
         self.asked = False  # the next offer is of a task the operator took over
         self.run: RunLike | None = None  # the attempt of this activation, once started
         self.declined = False
+        self.decline_reason: str | None = None  # the operator's own why, if they gave one
         self.queued_at: float | None = None  # waiting for the operator since
         self.offered = False
         # the operator's switch-in: when it began and when the attempt starts
@@ -112,6 +113,7 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
     def initialise(self) -> None:
         self.run = None
         self.declined = self.offered = False
+        self.decline_reason = None
         self.queued_at = self.starts_at = None
 
     def waiting(self) -> bool:
@@ -151,6 +153,9 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
                 self.offered = False
                 if reply == DECLINE and self.may_decline:
                     self.declined = True
+                    # an operator may say why (a person's console that went away)
+                    why = getattr(runtime.operator, "decline_reason", None)
+                    self.decline_reason = why(self.plan.id) if callable(why) else None
                     runtime.operator.withdraw(self.plan.id)  # answered: no longer open
                     return Status.FAILURE
                 # the operator is ours and takes the task: switch in

@@ -29,6 +29,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from world.interface import OutcomeLike, RunLike, WorldLike
 
 # The actions a person takes in each skill's attempt (the console's `act`).
+# Why an offer was declined with no one at the controls (the decline's reason).
+LEFT = "the operator's console disconnected"
+
 ACTS: dict[str, tuple[str, ...]] = {
     "manipulator.grasp": ("grip",),
     "eye.acquire": ("acquire",),
@@ -83,6 +86,7 @@ class Person:
         self.listener: Listener | None = None  # told of offers and results
         self.offers: dict[str, TaskOffer] = {}  # by node, until answered or withdrawn
         self._replies: dict[str, str] = {}
+        self._left: set[str] = set()  # offers declined because no one was at the controls
         self._takeover_run: int | None = None  # the robot's run the person asked for
         self._trials: dict[str, int] = {}
         self.run: RunLike | None = None  # the person's attempt, while it runs
@@ -95,6 +99,7 @@ class Person:
     # -- the operator interface ------------------------------------------
     def offer(self, offer: TaskOffer) -> None:
         self._replies.pop(offer.node, None)
+        self._left.discard(offer.node)
         if offer.asked:  # they took it over: taken at once
             self._takeover_run = None
             self._replies[offer.node] = ACCEPT
@@ -105,16 +110,23 @@ class Person:
                              "may_decline": offer.may_decline})  # fmt: skip
 
     def reply(self, node: str) -> str | None:
+        self._left.discard(node)  # said again at each asking
         reply = self._replies.get(node)
         if reply is None and not self.connected:
             offer = self.offers.get(node)
             if offer is not None and offer.may_decline:
+                self._left.add(node)
                 return DECLINE  # no one at the controls: the system goes on
         return reply
+
+    def decline_reason(self, node: str) -> str | None:
+        """Why `node`'s offer was declined, if not by the person's own N."""
+        return LEFT if node in self._left else None
 
     def withdraw(self, node: str) -> None:
         self.offers.pop(node, None)
         self._replies.pop(node, None)
+        self._left.discard(node)
 
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         from world.core import World

@@ -79,6 +79,7 @@ def test_a_person_who_declines_hands_the_tasks_to_the_robots(tmp_path):
                  if '"event":"decision"' in line]  # fmt: skip
     declines = [d for d in decisions if d["kind"] == "decline"]
     assert declines and all(d["initiator"] == "operator" and d["choice"] == "autonomous"
+                            and d["reason"] == "the operator declined"
                             for d in declines)  # fmt: skip
     # only what cannot be declined (the pre-scripted grasps) was the person's
     people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
@@ -200,3 +201,33 @@ def test_a_driver_who_disconnects_and_reconnects_at_once_loses_their_attempt(tmp
     lost, *rest = hub.steering.results
     assert (lost["outcome"], lost["detail"]) == ("failure", DISCONNECTED)
     assert [r["outcome"] for r in rest][:1] == ["success"]
+
+
+def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
+    """The tab closed with an offer open: the decline is the operator's, as
+    the kind and schema have it, but its reason is not a person's N."""
+    from tests.console.local import LocalHub
+
+    class Leaving(LocalHub):
+        client = 1
+
+        def send(self, client, message):
+            if client != self.client:
+                return
+            if self.client == 1 and message["op"] == "offer" and message["may_decline"]:
+                self.items += [("disconnect", 1, None), ("connect", 2, None)]
+                self.client = 2  # the tab closed; another opens
+                return
+            super().send(client, message)
+
+        def broadcast(self, message):
+            self.send(self.client, message)
+
+    log = tmp_path / "run.jsonl"
+    result, _ = run_local(SQUARE, "operator", log=str(log), hub_type=Leaving)
+    assert result.status == "SUCCESS"
+    lines = log.read_text().splitlines()
+    declines = [json.loads(line) for line in lines if '"kind":"decline"' in line]
+    assert [(d["initiator"], d["choice"], d["reason"]) for d in declines] == [
+        ("operator", "autonomous", "the operator's console disconnected")]  # fmt: skip
+    assert not read_log(str(log)).damage  # the log's schema holds
