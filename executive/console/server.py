@@ -30,6 +30,14 @@ from executive.console.hub import Hub
 from executive.console.protocol import SCHEMA, ProtocolError, error, parse
 
 STARTUP_TIMEOUT = 10.0  # s for uvicorn to listen
+# uvicorn says nothing of its own (a port in use is the console's clear error)
+QUIET: dict[str, Any] = {
+    "version": 1,
+    "disable_existing_loggers": False,
+    "handlers": {"null": {"class": "logging.NullHandler"}},
+    "loggers": {name: {"handlers": ["null"], "propagate": False}
+                for name in ("uvicorn", "uvicorn.error", "uvicorn.access", "uvicorn.asgi")},
+}  # fmt: skip
 
 
 def is_loopback(host: str) -> bool:
@@ -101,7 +109,7 @@ class ConsoleServer:
         if not is_loopback(host):
             raise ValueError(f"{host}: the console serves on a loopback address only")
         config = uvicorn.Config(make_app(hub), host=host, port=port, ws="websockets-sansio",
-                                lifespan="off", log_level="warning")  # fmt: skip
+                                lifespan="off", log_config=QUIET, log_level="warning")  # fmt: skip
         self.host = host
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, name="console-server", daemon=True)

@@ -196,3 +196,17 @@ def test_ctrl_c_before_any_console_connects_leaves_a_valid_log(tmp_path):
     assert inspected.returncode == 0, inspected.stderr
     with ModelStore(str(store)) as models:
         assert not models.human_history("lin", "manipulator", "manipulator.grasp").times
+
+
+def test_a_port_in_use_is_one_clear_line_and_exit_2():
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        refused = executive("console", MISSION, "--port", port)
+    assert refused.returncode == 2
+    assert refused.stderr.splitlines() == [
+        f"executive console: --port {port}: the console could not listen on 127.0.0.1:{port}"
+    ], refused.stderr
