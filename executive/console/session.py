@@ -31,6 +31,7 @@ from world.interface import ACCEPT, DECLINE, WorldLike
 from world.person import Person
 
 PUBLISH_EVERY = 0.1  # s of wall time between two `state` messages
+JITTER = 0.01  # s early on the grid a step may end and still publish (the clock's jitter)
 REAL_TIME = 1.0
 
 
@@ -54,7 +55,7 @@ class ConsoleRunner(TreeRunner):
         self.driver: int | None = None
         self.watchers: list[int] = []
         self._origin: tuple[float, float, float] | None = None  # (wall, sim, rate)
-        self._published = -float("inf")
+        self._next = -float("inf")
         self._curve: dict[str, list[float]] = {}
         self._curve_seen = -1
         self._left = False  # the driver left, and the world has not stepped since
@@ -65,14 +66,14 @@ class ConsoleRunner(TreeRunner):
     def _told(self, op: str, body: dict[str, Any]) -> None:
         """The person's interface tells them of an offer or a result."""
         self.hub.broadcast({"op": op, **body})
-        self._published = -float("inf")  # and the page's state follows at once
+        self._next = -float("inf")  # and the page's state follows at once
 
     def pump(self) -> None:
         """Apply what the clients said since the last step."""
         if self.driver is None and self.watchers and not self._left:
             self.driver = self.watchers.pop(0)  # a watcher drives now
             self.person.connected = True
-            self._published = -float("inf")
+            self._next = -float("inf")
         for kind, client, message in self.hub.drain():
             self._arrived(kind, client, message)
 
@@ -85,7 +86,7 @@ class ConsoleRunner(TreeRunner):
                 self.person.connected = True
             else:
                 self.watchers.append(client)
-            self._published = -float("inf")
+            self._next = -float("inf")
         elif kind == "disconnect":
             if client == self.driver:
                 self.driver = None
@@ -154,10 +155,19 @@ class ConsoleRunner(TreeRunner):
         return self._curve
 
     def publish(self, force: bool = False) -> None:
+        """The page's `state`, when due: on a grid of PUBLISH_EVERY of wall
+        time (a step that ends up to JITTER early on it publishes too, so a
+        step of 0.1 s at real time publishes each time; one more than a
+        period late starts the grid afresh)."""
         now = self.clock()
-        if self.session is None or (not force and now - self._published < PUBLISH_EVERY):
+        if self.session is None or (not force and now < self._next - JITTER):
             return
-        self._published = now
+        late = now - self._next >= PUBLISH_EVERY
+        self._next = now + PUBLISH_EVERY if late else self._next + PUBLISH_EVERY
+        self._send_state()
+
+    def _send_state(self) -> None:
+        assert self.session is not None
         world, root = self.session.world, self.session.root
         common = (world, root, self.person, self.board, self.curve())
         if self.driver is not None:

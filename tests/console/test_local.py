@@ -3,6 +3,7 @@ square through the protocol's messages alone, every message the session
 sends is one the schema allows, the person's trials reach the store under
 their name, and the next mission's decisions predict from them."""
 
+import itertools
 import json
 from pathlib import Path
 
@@ -231,3 +232,37 @@ def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
     assert [(d["initiator"], d["choice"], d["reason"]) for d in declines] == [
         ("operator", "autonomous", "the operator's console disconnected")]  # fmt: skip
     assert not read_log(str(log)).damage  # the log's schema holds
+
+
+class JitteryClock(FakeClock):
+    """A sleep that overshoots by 2 ms every other time, as a real one may."""
+
+    def sleep(self, seconds):
+        super().sleep(seconds + (0.002 if len(self.slept) % 2 else 0.0))
+
+
+@pytest.mark.parametrize("speed", [1.0, 4.0])
+def test_the_state_goes_out_ten_times_a_second_of_wall_time(speed, monkeypatch):
+    """The page's `state` about ten times a second (docs/console.md), at real
+    time (a step of 0.1 s each 0.1 s) or faster, however the sleeps jitter."""
+    from types import SimpleNamespace
+
+    from executive.console import session as console_session
+    from executive.console.session import ConsoleRunner
+    from tests.trees.fakes import FakeWorld
+    from world.person import Person
+
+    clock, world = JitteryClock(), FakeWorld({}, dt=0.1)
+    sent: list[float] = []
+    hub = SimpleNamespace(drain=list, send=lambda client, message: sent.append(clock.now))
+    runner = ConsoleRunner(hub, Person("ada"), speed=speed, clock=clock,  # type: ignore[arg-type]
+                           sleep=clock.sleep)  # fmt: skip
+    runner.session = SimpleNamespace(world=world, root=None)  # type: ignore[assignment]
+    runner.driver = 1
+    runner.curve = dict  # type: ignore[method-assign]
+    monkeypatch.setattr(console_session, "state_message", lambda *args: {"op": "state"})
+    while clock.now < 10.0:
+        runner.step(world)
+    assert len(sent) / clock.now == pytest.approx(10.0, abs=0.2)
+    gaps = [b - a for a, b in itertools.pairwise(sent)]
+    assert max(gaps) < 0.1 + 0.03
