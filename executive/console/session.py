@@ -19,9 +19,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from arbitration.performer import Performer
 from arbitration.store import ModelStore
 from executive.console.hub import Hub
-from executive.console.picture import Board, state_message
+from executive.console.picture import Board, state_message, tasks
 from executive.console.protocol import error
 from executive.run import MissionSession, RunResult, RunSpec
 from trees.runtime import TreeRunner
@@ -30,6 +31,7 @@ from world.interface import ACCEPT, DECLINE, WorldLike
 from world.person import Person
 
 PUBLISH_EVERY = 0.1  # s of wall time between two `state` messages
+JITTER = 0.01  # s early on the grid a step may end and still publish (the clock's jitter)
 REAL_TIME = 1.0
 
 
@@ -53,35 +55,38 @@ class ConsoleRunner(TreeRunner):
         self.driver: int | None = None
         self.watchers: list[int] = []
         self._origin: tuple[float, float, float] | None = None  # (wall, sim, rate)
-        self._published = -float("inf")
+        self._next = -float("inf")
         self._curve: dict[str, list[float]] = {}
         self._curve_seen = -1
         self._left = False  # the driver left, and the world has not stepped since
+        self.stopped = False  # interrupted before the mission started: it runs no step
         person.listener = self._told
 
     # -- the clients ---------------------------------------------------------
     def _told(self, op: str, body: dict[str, Any]) -> None:
         """The person's interface tells them of an offer or a result."""
         self.hub.broadcast({"op": op, **body})
-        self._published = -float("inf")  # and the page's state follows at once
+        self._next = -float("inf")  # and the page's state follows at once
 
     def pump(self) -> None:
         """Apply what the clients said since the last step."""
         if self.driver is None and self.watchers and not self._left:
             self.driver = self.watchers.pop(0)  # a watcher drives now
             self.person.connected = True
-            self._published = -float("inf")
+            self._next = -float("inf")
         for kind, client, message in self.hub.drain():
             self._arrived(kind, client, message)
 
     def _arrived(self, kind: str, client: int, message: dict[str, Any] | None) -> None:
         if kind == "connect":
-            if self.driver is None and not self.person.connected:
+            # the driver left in this batch: their attempt is aborted at the
+            # next step, even if they come back at once; only then a new one drives
+            if self.driver is None and not self.person.connected and not self._left:
                 self.driver = client
                 self.person.connected = True
             else:
                 self.watchers.append(client)
-            self._published = -float("inf")
+            self._next = -float("inf")
         elif kind == "disconnect":
             if client == self.driver:
                 self.driver = None
@@ -111,9 +116,28 @@ class ConsoleRunner(TreeRunner):
         if op == "take_over":
             if self.session is None:
                 return "the mission has not started"
-            runs = list(self.session.world.active)
-            return person.request_takeover(runs, message.get("agent"))  # type: ignore[arg-type]
+            agent, node = message.get("agent"), message.get("node")
+            if node is None:
+                runs = list(self.session.world.active)
+            else:  # the task the page showed, or nothing: never another that runs now
+                refusal, runs = self._robot_run_at(node, agent)
+                if refusal is not None:
+                    return refusal
+            return person.request_takeover(runs, agent)  # type: ignore[arg-type]
         return f"unknown op {op!r}"  # pragma: no cover - parse lets none through
+
+    def _robot_run_at(self, node: str, agent: str | None) -> tuple[str | None, list[Any]]:
+        """The robot's running attempt at `node` (of `agent`, if given), or
+        the refusal's text: that task no longer runs, or is not the robots'."""
+        assert self.session is not None
+        task = next((t for t in tasks(self.session.root) if t.node_id == node), None)
+        robots = task is not None and task.performer is Performer.SYSTEM
+        run = task.autonomous.run if task is not None and robots else None
+        if task is None or run is None or run.done:
+            return f"take over: no robot task runs at {node} now (nothing was taken over)", []
+        if agent is not None and task.plan.agent != agent:
+            return f"take over: the task at {node} is {task.plan.agent}'s, not {agent}'s", []
+        return None, [run]
 
     # -- the page's state --------------------------------------------------
     def curve(self) -> dict[str, list[float]]:
@@ -131,10 +155,19 @@ class ConsoleRunner(TreeRunner):
         return self._curve
 
     def publish(self, force: bool = False) -> None:
+        """The page's `state`, when due: on a grid of PUBLISH_EVERY of wall
+        time (a step that ends up to JITTER early on it publishes too, so a
+        step of 0.1 s at real time publishes each time; one more than a
+        period late starts the grid afresh)."""
         now = self.clock()
-        if self.session is None or (not force and now - self._published < PUBLISH_EVERY):
+        if self.session is None or (not force and now < self._next - JITTER):
             return
-        self._published = now
+        late = now - self._next >= PUBLISH_EVERY
+        self._next = now + PUBLISH_EVERY if late else self._next + PUBLISH_EVERY
+        self._send_state()
+
+    def _send_state(self) -> None:
+        assert self.session is not None
         world, root = self.session.world, self.session.root
         common = (world, root, self.person, self.board, self.curve())
         if self.driver is not None:
@@ -163,6 +196,11 @@ class ConsoleRunner(TreeRunner):
         elif ahead < -1.0:  # far behind (a slow step): pace on from here
             self._origin = (wall, world.now, rate)
         self.publish()
+
+    def run(self, root: Any, runtime: Any, tracker: Any, *args: Any, **kwargs: Any) -> None:
+        if self.stopped:  # Ctrl-C before any console came: the run is interrupted at once
+            raise KeyboardInterrupt
+        super().run(root, runtime, tracker, *args, **kwargs)
 
     def wait_for_driver(self, interrupted: Callable[[], bool] = lambda: False) -> bool:
         """Before the mission starts: wait for the first console to connect."""

@@ -3,6 +3,7 @@ square through the protocol's messages alone, every message the session
 sends is one the schema allows, the person's trials reach the store under
 their name, and the next mission's decisions predict from them."""
 
+import itertools
 import json
 from pathlib import Path
 
@@ -79,6 +80,7 @@ def test_a_person_who_declines_hands_the_tasks_to_the_robots(tmp_path):
                  if '"event":"decision"' in line]  # fmt: skip
     declines = [d for d in decisions if d["kind"] == "decline"]
     assert declines and all(d["initiator"] == "operator" and d["choice"] == "autonomous"
+                            and d["reason"] == "the operator declined"
                             for d in declines)  # fmt: skip
     # only what cannot be declined (the pre-scripted grasps) was the person's
     people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
@@ -165,3 +167,102 @@ def test_inspect_and_report_show_the_persons_curve(square, tmp_path):
     with ModelStore(str(store)) as models:
         docks = models.human_history("ada", "manipulator", "manipulator.dock").times
     assert all(json.dumps(t) in html for t in docks)  # the curve's points are the person's
+
+
+def test_a_driver_who_disconnects_and_reconnects_at_once_loses_their_attempt(tmp_path):
+    """The disconnect and the new connection drained in one batch: the
+    attempt is aborted all the same (docs/console.md), and the new console
+    drives after it."""
+    from tests.console.local import LocalHub
+    from world.driven import DISCONNECTED
+
+    class Reconnecting(LocalHub):
+        client = 1
+
+        def send(self, client, message):
+            if client != self.client:
+                return  # gone
+            active = message.get("active") if message["op"] == "state" else None
+            if self.client == 1 and active and active["running"]:  # mid-attempt: tab reloaded
+                self.items += [("disconnect", 1, None), ("connect", 2, None)]
+                self.client = 2
+                return
+            super().send(client, message)
+
+        def broadcast(self, message):
+            self.send(self.client, message)
+
+    mission = str(ROOT / "tests" / "console" / "data" / "take_back.yaml")
+    log = tmp_path / "run.jsonl"
+    result, hub = run_local(mission, log=str(log), hub_type=Reconnecting)
+    assert result.status == "SUCCESS"
+    first, *_ = [e for e in read_log(str(log)).events if type(e).__name__ == "AttemptEvent"]
+    assert (first.by, first.outcome, first.detail) == ("ada", "failure", DISCONNECTED)
+    # the new console is told of it, then drives: the grasp offered again, done
+    lost, *rest = hub.steering.results
+    assert (lost["outcome"], lost["detail"]) == ("failure", DISCONNECTED)
+    assert [r["outcome"] for r in rest][:1] == ["success"]
+
+
+def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
+    """The tab closed with an offer open: the decline is the operator's, as
+    the kind and schema have it, but its reason is not a person's N."""
+    from tests.console.local import LocalHub
+
+    class Leaving(LocalHub):
+        client = 1
+
+        def send(self, client, message):
+            if client != self.client:
+                return
+            if self.client == 1 and message["op"] == "offer" and message["may_decline"]:
+                self.items += [("disconnect", 1, None), ("connect", 2, None)]
+                self.client = 2  # the tab closed; another opens
+                return
+            super().send(client, message)
+
+        def broadcast(self, message):
+            self.send(self.client, message)
+
+    log = tmp_path / "run.jsonl"
+    result, _ = run_local(SQUARE, "operator", log=str(log), hub_type=Leaving)
+    assert result.status == "SUCCESS"
+    lines = log.read_text().splitlines()
+    declines = [json.loads(line) for line in lines if '"kind":"decline"' in line]
+    assert [(d["initiator"], d["choice"], d["reason"]) for d in declines] == [
+        ("operator", "autonomous", "the operator's console disconnected")]  # fmt: skip
+    assert not read_log(str(log)).damage  # the log's schema holds
+
+
+class JitteryClock(FakeClock):
+    """A sleep that overshoots by 2 ms every other time, as a real one may."""
+
+    def sleep(self, seconds):
+        super().sleep(seconds + (0.002 if len(self.slept) % 2 else 0.0))
+
+
+@pytest.mark.parametrize("speed", [1.0, 4.0])
+def test_the_state_goes_out_ten_times_a_second_of_wall_time(speed, monkeypatch):
+    """The page's `state` about ten times a second (docs/console.md), at real
+    time (a step of 0.1 s each 0.1 s) or faster, however the sleeps jitter."""
+    from types import SimpleNamespace
+
+    from executive.console import session as console_session
+    from executive.console.session import ConsoleRunner
+    from tests.trees.fakes import FakeWorld
+    from world.person import Person
+
+    clock, world = JitteryClock(), FakeWorld({}, dt=0.1)
+    sent: list[float] = []
+    hub = SimpleNamespace(drain=list, send=lambda client, message: sent.append(clock.now))
+    runner = ConsoleRunner(hub, Person("ada"), speed=speed, clock=clock,  # type: ignore[arg-type]
+                           sleep=clock.sleep)  # fmt: skip
+    runner.session = SimpleNamespace(world=world, root=None)  # type: ignore[assignment]
+    runner.driver = 1
+    runner.curve = dict  # type: ignore[method-assign]
+    monkeypatch.setattr(console_session, "state_message", lambda *args: {"op": "state"})
+    while clock.now < 10.0:
+        runner.step(world)
+    assert len(sent) / clock.now == pytest.approx(10.0, abs=0.2)
+    gaps = [b - a for a, b in itertools.pairwise(sent)]
+    assert max(gaps) < 0.1 + 0.03

@@ -82,12 +82,16 @@ def test_bad_messages_are_refused_a_watcher_watches_and_a_lost_driver_is_survive
         a.say({"op": "take_over"})
         a.say({"op": "drive", "agent": "eye", "vx": 0.1, "vy": 0})
         a.say({"op": "accept", "node": "no/such/task"})
-        why = [e["message"] for e in a.errors(5)]
+        a.say({"op": "take_over", "agent": "eye", "node": "side_0/acquire_first"})
+        why = [e["message"] for e in a.errors(6)]
         assert why[0] == "you have no task to act in"
         assert "cannot be declined" in why[1]
         assert why[2].startswith("no robot task to take over")
         assert why[3] == "you have no task to drive"
         assert why[4] == "no offer of no/such/task is open"
+        # a take-over naming a robot task that does not run (yet, or any more)
+        assert why[5] == ("take over: no robot task runs at side_0/acquire_first now "
+                          "(nothing was taken over)")  # fmt: skip
         # a second client watches, and may not drive
         b = Client(running.ws)
         b.until(_state_of("watcher"))
@@ -168,3 +172,41 @@ def test_the_scripted_person_completes_the_square_over_the_websocket(tmp_path):
     decisions = [json.loads(line) for line in (tmp_path / "two.jsonl").read_text().splitlines()
                  if '"event":"decision"' in line and '"kind":"policy"' in line]  # fmt: skip
     assert decisions and all(d["predictor"] not in ("prior", None) for d in decisions)
+
+
+def test_ctrl_c_before_any_console_connects_leaves_a_valid_log(tmp_path):
+    """Interrupted while waiting for the first browser: the log has its
+    header and an end INTERRUPTED (as an interrupted run's), `inspect` reads
+    it, the store is intact, and the exit is 130 saying so."""
+    import signal
+
+    from executive.log import read_log
+
+    store, log = tmp_path / "store.sqlite", tmp_path / "run.jsonl"
+    with console(MISSION, "--operator", "lin", "--store", store, "--log", log) as running:
+        time.sleep(1.0)  # waiting for a console
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
+    assert "interrupted: the log and the store are intact" in running.stderr
+    assert "Traceback" not in running.stderr
+    contents = read_log(str(log))
+    assert contents.header.operator == "lin" and not contents.damage
+    assert contents.events[-1].status == "INTERRUPTED"
+    inspected = executive("inspect", log)
+    assert inspected.returncode == 0, inspected.stderr
+    with ModelStore(str(store)) as models:
+        assert not models.human_history("lin", "manipulator", "manipulator.grasp").times
+
+
+def test_a_port_in_use_is_one_clear_line_and_exit_2():
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        refused = executive("console", MISSION, "--port", port)
+    assert refused.returncode == 2
+    assert refused.stderr.splitlines() == [
+        f"executive console: --port {port}: the console could not listen on 127.0.0.1:{port}"
+    ], refused.stderr
