@@ -154,8 +154,7 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
                 if reply == DECLINE and self.may_decline:
                     self.declined = True
                     # an operator may say why (a person's console that went away)
-                    why = getattr(runtime.operator, "decline_reason", None)
-                    self.decline_reason = why(self.plan.id) if callable(why) else None
+                    self.decline_reason = runtime.operator.decline_reason(self.plan.id)
                     runtime.operator.withdraw(self.plan.id)  # answered: no longer open
                     return Status.FAILURE
                 # the operator is ours and takes the task: switch in

@@ -138,6 +138,11 @@ class OperatorLike(Protocol):
         """The offer of `node`'s task is no longer open (the task was stopped)."""
         ...
 
+    def decline_reason(self, node: str) -> str | None:
+        """Why `node`'s offer was declined, where it was not the operator's
+        own answer (a person's console that went away); None otherwise."""
+        ...
+
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         """Start the operator's attempt of (skill, params) in `world`."""
         ...

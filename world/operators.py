@@ -299,6 +299,9 @@ class SimulatedOperator:
     def withdraw(self, node: str) -> None:
         pass
 
+    def decline_reason(self, node: str) -> str | None:
+        return None  # a simulated operator's decline is always their own
+
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         """A teleoperated attempt: the skill's controller at this operator's
         pace and precision (world.skills)."""

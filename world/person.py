@@ -28,10 +28,10 @@ from world.interface import ACCEPT, DECLINE, TaskOffer
 if TYPE_CHECKING:  # pragma: no cover
     from world.interface import OutcomeLike, RunLike, WorldLike
 
-# The actions a person takes in each skill's attempt (the console's `act`).
 # Why an offer was declined with no one at the controls (the decline's reason).
 LEFT = "the operator's console disconnected"
 
+# The actions a person takes in each skill's attempt (the console's `act`).
 ACTS: dict[str, tuple[str, ...]] = {
     "manipulator.grasp": ("grip",),
     "eye.acquire": ("acquire",),

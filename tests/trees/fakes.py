@@ -205,6 +205,9 @@ class FakeOperator:
     def withdraw(self, node: str) -> None:
         self.withdrawn.append(node)
 
+    def decline_reason(self, node: str) -> str | None:
+        return None
+
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         return world.start(skill, params, operator=self)
 
