@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/decision_latency.py
 	$(BIN)/python benchmarks/world_speed.py
 	$(BIN)/python benchmarks/report_speed.py
+	$(BIN)/python benchmarks/lookahead_parts.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info mutants
