@@ -101,8 +101,9 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     figures = shares(args.seed)
-    if args.json:
-        print(json.dumps(figures))
+    if args.json:  # the parts by name, without the text's indentation
+        print(json.dumps({**figures, "shares": {what.strip(): share for what, share
+                                                in figures["shares"].items()}}))  # fmt: skip
         return
     print(f"{figures['decisions']} decisions, {figures['profiled_seconds'] * 1e3:.1f} ms "
           "profiled (the profiler's own time included): each part's share")  # fmt: skip
