@@ -31,6 +31,13 @@ RIVALS = (PRINCIPLED, "full")  # always rivals; a fixed policy is one if it fail
 HINDSIGHT_COLUMNS = (LOOKAHEAD, savings.MYOPIC, PRINCIPLED, "full")
 
 
+def shipped(operator: str) -> bool:
+    """A shipped operator profile (operators.yaml's NAME), not one of a
+    file of its own (`FILE.yaml:NAME`, the unseen profiles): the issue's
+    test is on the shipped ones."""
+    return ":" not in operator
+
+
 def counted(n: int, noun: str) -> str:
     """`1 campaign`, `2 campaigns`."""
     return f"{n} {noun}{'' if n == 1 else 's'}"
@@ -217,7 +224,7 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
             checked.append(sweep)
             shipped_losses += [
                 f"{s.operator} at {sweep.horizon} (seed {sweep.seed})"
-                for s in losing if ":" not in s.operator
+                for s in losing if shipped(s.operator)
             ]
     if checked:
         sets = sorted({(s.seed_set, s.seed) for s in checked})
@@ -233,7 +240,7 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
             + ", ".join(str(seed) for _, seed in sets) + f"), {verdict}."
         )]
         for sweep in fours:
-            ahead = [s for s in standings(sweep) if ":" not in s.operator
+            ahead = [s for s in standings(sweep) if shipped(s.operator)
                      and s.principled is not None and _clearly_costlier(s.principled)]
             lines.append(
                 f"At 4 missions (sweep seed {sweep.seed}) `lookahead` is clearly cheaper than "
@@ -281,9 +288,9 @@ def largest_losses(directory: str, sweeps: list[Sweep]) -> worst.Found:
     for sweep in sweeps:
         runs = runs_of(directory, sweep)
         if runs is not None:
-            shipped = [o for o in runs[0].operators if ":" not in o]
+            ours = [o for o in runs[0].operators if shipped(o)]
             found.append((sweep.horizon, sweep.seed,
-                          worst.largest_losses(*runs, _prices(sweep), shipped)))  # fmt: skip
+                          worst.largest_losses(*runs, _prices(sweep), ours)))  # fmt: skip
     return found
 
 

@@ -417,20 +417,23 @@ def test_subtree_parameters_take_their_defaults():
     assert dict(two.params) == {"side": 1, "end": "first"}
 
 
-def test_a_default_of_the_wrong_type_is_located():
-    tree = """
+@pytest.mark.parametrize("use", ["{subtree: look, args: {side: 1}}", "{subtree: look}"])
+def test_a_default_of_the_wrong_type_is_located_and_not_reported_again_at_its_use(use):
+    tree = f"""
     subtrees:
       look:
-        params: {side: {type: int, default: first}}
-        tree: {task: look, skill: eye.acquire, params: {side: $side, end: first}}
+        params: {{side: {{type: int, default: first}}}}
+        tree: {{task: look, skill: eye.acquire, params: {{side: $side, end: first}}}}
     tree:
       sequence: s
       children:
-        - {subtree: look, args: {side: 1}}
+        - {use}
     """
     errors = errors_of(tree)
     assert f"m.yaml:{line_of(tree, 'default: first')}:41: the default of parameter 'side' " \
         "must be int, got 'first'" in errors  # fmt: skip
+    [error] = errors
+    assert "the default of parameter 'side' must be int" in error
 
 
 def test_a_parameter_of_the_wrong_declared_type_is_one_mistake_said_in_words():
@@ -468,20 +471,6 @@ def test_a_loop_variable_of_the_wrong_type_is_one_mistake_not_one_per_copy():
         "must be str, got $k: loop variable 'k' is an int"
     ]
 
-
-def test_a_default_of_the_wrong_type_is_not_reported_again_at_its_use():
-    tree = """
-    subtrees:
-      look:
-        params: {side: {type: int, default: first}}
-        tree: {task: look, skill: eye.acquire, params: {side: $side, end: first}}
-    tree:
-      sequence: s
-      children:
-        - {subtree: look}
-    """
-    [error] = errors_of(tree)
-    assert "the default of parameter 'side' must be int" in error
 
 
 def test_an_int_fits_a_float_parameter_as_in_python():
