@@ -31,6 +31,11 @@ if TYPE_CHECKING:  # pragma: no cover
 # Why an offer was declined with no one at the controls (the decline's reason).
 LEFT = "the operator's console disconnected"
 
+
+def unanswered(seconds: float) -> str:
+    """Why an offer was declined that the person left unanswered for `seconds`."""
+    return f"no answer within {seconds:g} s"
+
 # The actions a person takes in each skill's attempt (the console's `act`).
 ACTS: dict[str, tuple[str, ...]] = {
     "manipulator.grasp": ("grip",),
@@ -78,15 +83,30 @@ Listener = Callable[[str, dict[str, Any]], None]  # (op, message body)
 class Person:
     """A person at the console, as the tree's operator."""
 
-    def __init__(self, name: str, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        name: str,
+        clock: Callable[[], float] = time.monotonic,
+        answer_within: float | None = None,
+    ) -> None:
+        """`answer_within`: seconds of `clock` after which an offer the
+        person may decline and has not answered is declined for them (the
+        robots go on); None: it waits for their answer."""
+        if answer_within is not None and not (math.isfinite(answer_within) and answer_within > 0):
+            raise ValueError(f"answer_within must be a positive number of seconds, "
+                             f"got {answer_within!r}")  # fmt: skip
         self.name = name
         self.clock = clock  # the person's attempts are timed on it
+        self.answer_within = answer_within
         self.controls = Controls()
         self.connected = False  # is someone at the controls (a driving console)?
         self.listener: Listener | None = None  # told of offers and results
         self.offers: dict[str, TaskOffer] = {}  # by node, until answered or withdrawn
+        self._opened: dict[str, float] = {}  # when each open offer was made, by `clock`
         self._replies: dict[str, str] = {}
-        self._left: set[str] = set()  # offers declined because no one was at the controls
+        # offers declined for the person (no one at the controls, no answer in
+        # time), with why
+        self._declined_for: dict[str, str] = {}
         self._takeover_run: int | None = None  # the robot's run the person asked for
         self._trials: dict[str, int] = {}
         self.run: RunLike | None = None  # the person's attempt, while it runs
@@ -99,34 +119,48 @@ class Person:
     # -- the operator interface ------------------------------------------
     def offer(self, offer: TaskOffer) -> None:
         self._replies.pop(offer.node, None)
-        self._left.discard(offer.node)
+        self._declined_for.pop(offer.node, None)
         if offer.asked:  # they took it over: taken at once
             self._takeover_run = None
             self._replies[offer.node] = ACCEPT
             return
         self.offers[offer.node] = offer
-        self._tell("offer", {"node": offer.node, "agent": offer.agent, "skill": offer.skill,
-                             "params": dict(offer.params), "reason": offer.reason,
-                             "may_decline": offer.may_decline})  # fmt: skip
+        self._opened[offer.node] = self.clock()
+        self._tell("offer", self.offer_body(offer))
+
+    def offer_body(self, offer: TaskOffer) -> dict[str, Any]:
+        """An open offer as the console shows it (docs/console.md): the task,
+        the decision's reason, whether it may be declined, the seconds the
+        person has to answer (None: no limit) and has waited so far."""
+        waited = self.clock() - self._opened.get(offer.node, self.clock())
+        return {"node": offer.node, "agent": offer.agent, "skill": offer.skill,
+                "params": dict(offer.params), "reason": offer.reason,
+                "may_decline": offer.may_decline, "answer_within": self.answer_within,
+                "waited": round(max(0.0, waited), 3)}  # fmt: skip
 
     def reply(self, node: str) -> str | None:
-        self._left.discard(node)  # said again at each asking
+        self._declined_for.pop(node, None)  # said again at each asking
         reply = self._replies.get(node)
-        if reply is None and not self.connected:
-            offer = self.offers.get(node)
-            if offer is not None and offer.may_decline:
-                self._left.add(node)
-                return DECLINE  # no one at the controls: the system goes on
-        return reply
+        offer = self.offers.get(node)
+        if reply is not None or offer is None or not offer.may_decline:
+            return reply
+        # the person has not answered an offer they may decline
+        if not self.connected:
+            self._declined_for[node] = LEFT  # no one at the controls: the system goes on
+        elif self.answer_within is not None and \
+                self.clock() - self._opened[node] >= self.answer_within:  # fmt: skip
+            self._declined_for[node] = unanswered(self.answer_within)
+        return DECLINE if node in self._declined_for else None
 
     def decline_reason(self, node: str) -> str | None:
         """Why `node`'s offer was declined, if not by the person's own N."""
-        return LEFT if node in self._left else None
+        return self._declined_for.get(node)
 
     def withdraw(self, node: str) -> None:
         self.offers.pop(node, None)
+        self._opened.pop(node, None)
         self._replies.pop(node, None)
-        self._left.discard(node)
+        self._declined_for.pop(node, None)
 
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         from world.core import World
@@ -171,6 +205,7 @@ class Person:
         if reply == DECLINE and not offer.may_decline:
             return f"{offer.skill} at {node} cannot be declined: it is the operator's"
         del self.offers[node]
+        self._opened.pop(node, None)
         self._replies[node] = reply
         return None
 

@@ -37,6 +37,14 @@ def port(text: str) -> int:
     return value
 
 
+def answer_within(text: str) -> float:
+    """Seconds a person has to answer an offer: a finite number above 0."""
+    value = argtypes.finite(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"seconds to answer must be more than 0, got {text}")
+    return value
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("mission", metavar="MISSION")
     p.add_argument("--operator", type=person_name, default="person",
@@ -54,6 +62,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=port, default=8765, help="0 picks a free one (default 8765)")
     p.add_argument("--speed", type=argtypes.speed, default=1.0, metavar="X",
                    help="robot-only stretches at X times real time; the person's at real time")
+    p.add_argument("--answer-within", type=answer_within, default=None, metavar="S",
+                   help="an offer the person may decline and leaves unanswered for S seconds "
+                   "is declined for them and the robots go on (default: it waits)")
 
 
 def command(args: argparse.Namespace) -> int:
@@ -68,7 +79,7 @@ def command(args: argparse.Namespace) -> int:
         raise BadInput(f"--host {args.host}: the console serves on a loopback address only")
     spec = RunSpec(resolve_mission(args.mission), seed=args.seed, operator=args.operator,
                    policy=args.policy)  # fmt: skip
-    hub, person = Hub(), Person(args.operator)
+    hub, person = Hub(), Person(args.operator, answer_within=args.answer_within)
     session, runner = prepare(spec, person, hub, args.speed, args.store, args.log, args.team)
     with session:
         server = ConsoleServer(hub, args.host, args.port)

@@ -163,10 +163,7 @@ def state_message(
         "world": scene(world),
         "active": active,
         "tasks": rows,
-        "offer": None if offer is None else {
-            "node": offer.node, "agent": offer.agent, "skill": offer.skill,
-            "params": dict(offer.params), "reason": offer.reason,
-            "may_decline": offer.may_decline},
+        "offer": None if offer is None else person.offer_body(offer),
         "tree": tree_rows(root, board),
         "decisions": list(board.decisions),
         "curve": curve,

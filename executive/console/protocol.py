@@ -111,6 +111,10 @@ _OFFER_BODY = {
     "params": _PARAMS,
     "reason": {"type": "string"},
     "may_decline": {"type": "boolean"},
+    "answer_within": {"type": ["number", "null"],
+                      "description": "s to answer before it is declined for the person "
+                      "(only one they may decline); null: no limit"},
+    "waited": {**_NUMBER, "description": "s it has been open (server's clock)"},
 }
 _TASK = {
     "type": "object",

@@ -53,11 +53,12 @@ def run_local(
     seed: int = 0,
     team: str | None = None,
     hub_type: type[LocalHub] = LocalHub,
+    answer_within: float | None = None,
 ) -> tuple[RunResult, LocalHub]:
     steering = Steering(decline)
     hub = hub_type(steering)
     clock = {"now": 0.0}
-    person = Person(name, clock=lambda: clock["now"])
+    person = Person(name, clock=lambda: clock["now"], answer_within=answer_within)
     session, runner = prepare(
         RunSpec(mission, seed=seed, operator=name, policy=policy), person, hub, 1.0, store, log,
         team,

@@ -25,6 +25,7 @@ from tests.executive.test_cli import executive
 ROOT = Path(__file__).resolve().parents[2]
 MISSION = ROOT / "tests" / "console" / "data" / "take_back.yaml"
 TWO_ROBOTS = ROOT / "tests" / "console" / "data" / "two_robots.yaml"
+SLOW_HAND = ROOT / "tests" / "console" / "data" / "slow_hand.yaml"
 SCREENSHOT = ROOT / "docs" / "console.png"
 
 
@@ -206,7 +207,7 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
         MISSION, "--operator", "grace", "--speed", "0.5"
     ) as running:
         driver.get(running.url)
-        _until(driver, lambda s: s["offer"])
+        offer = _until(driver, lambda s: s["offer"])
         _record_sent(driver)
         for modifier, key in ((Keys.CONTROL, "y"), (Keys.ALT, "y"), (Keys.META, "y")):
             _chord(driver, modifier, key)
@@ -214,14 +215,15 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
         assert _sent(driver) == []
         _press(driver, "y")  # a plain Y accepts
         _until(driver, lambda s: s["active"])
-        assert [m for m in _sent(driver) if m["op"] != "drive"] == [{"op": "accept"}]
+        accept = {"op": "accept", "node": offer["node"]}  # the offer it shows, by its node
+        assert [m for m in _sent(driver) if m["op"] != "drive"] == [accept]
         for modifier, key in ((Keys.CONTROL, "c"), (Keys.CONTROL, "g"), (Keys.ALT, "g"),
                               (Keys.META, "g"), (Keys.CONTROL, " "), (Keys.CONTROL, "t"),
                               (Keys.CONTROL, "r"), (Keys.CONTROL, "v")):  # fmt: skip
             _chord(driver, modifier, key)
         time.sleep(1.0)
         sent = [m for m in _sent(driver) if m["op"] != "drive"]
-        assert sent == [{"op": "accept"}]
+        assert sent == [accept]
         assert all(m["vx"] == m["vy"] == m["w"] == 0 for m in _sent(driver) if m["op"] == "drive")
         assert [m for m in _log(driver) if m["op"] in ("result", "error")] == []
         assert _state(driver)["active"]["running"]
@@ -233,6 +235,49 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
         assert after > before
         drives = [m for m in _sent(driver) if m["op"] == "drive" and m["vx"] > 0]
         assert drives and drives[0]["vx"] == pytest.approx(0.2 * _state(driver)["active"]["speed"])
+
+
+@pytest.mark.slow
+def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp_path):
+    """`--answer-within 3`: the offer shows the seconds left, counting down;
+    the person waits too long, the offer closes, the robot moves and the
+    decisions say why; a late Y is refused (it names the closed offer) and
+    accepts nothing."""
+    from selenium.webdriver.common.by import By
+
+    log = tmp_path / "run.jsonl"
+    with headless_chromium(1280, 1100) as driver, console(
+        SLOW_HAND, "--operator", "grace", "--log", log, "--answer-within", "3", "--speed", "4"
+    ) as running:
+        driver.get(running.url)
+        offer = _until(driver, lambda s: s["offer"])
+        assert offer["skill"] == "manipulator.move" and offer["may_decline"]
+        assert offer["answer_within"] == 3
+        text = driver.find_element(By.ID, "offer-text").text
+        assert "answer within" in text and "or the robots do it" in text, text
+        first = int(text.split("answer within ")[1].split()[0])
+        time.sleep(1.5)  # a slow hand: still thinking
+        later = driver.find_element(By.ID, "offer-text").text
+        assert int(later.split("answer within ")[1].split()[0]) < first, (text, later)
+        _until(driver, lambda s: s["offer"] is None, 10)
+        robots = _until(driver, lambda s: [t for t in s["tasks"] if t["by"] == "system"], 10)
+        assert robots[0]["skill"] == "manipulator.move"
+        _record_sent(driver)
+        _press(driver, "y")  # too late: the page knows no offer now
+        time.sleep(0.5)
+        assert [m for m in _sent(driver) if m["op"] in ("accept", "decline")] == []
+        assert "no task is offered to you now" in driver.find_element(By.ID, "flash").text
+        panel = driver.find_element(By.ID, "decisions").text
+        assert "no answer within 3 s" in panel, panel
+        _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 60)
+        assert running.wait() == 0
+    decisions = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    assert [(d["kind"], d["choice"], d["reason"]) for d in decisions][:2] == [
+        ("policy", "operator", decisions[0]["reason"]),
+        ("decline", "autonomous", "no answer within 3 s")]  # fmt: skip
+    assert 3.0 <= decisions[1]["t"] - decisions[0]["t"] <= 3.5
+    assert not [line for line in log.read_text().splitlines() if '"by":"grace"' in line]
 
 
 def _robot_nodes(state):

@@ -234,6 +234,83 @@ def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
     assert not read_log(str(log)).damage  # the log's schema holds
 
 
+def test_an_offer_left_unanswered_is_declined_at_answer_within_and_says_so(tmp_path):
+    """A slow hand: the person answers no offer they may decline. Each is
+    declined for them once it has been open `answer_within` seconds (the
+    person's clock), the robots do it, the log says why; what they may not
+    decline (the pre-scripted grasps) still waits for them and is done."""
+    from tests.console.local import LocalHub
+
+    class Silent(LocalHub):
+        """Answers only what cannot be declined: the page shows the rest, unanswered."""
+
+        def send(self, client, message):
+            offer = message.get("offer") if message["op"] == "state" else \
+                message if message["op"] == "offer" else None  # fmt: skip
+            if offer is not None and offer["may_decline"]:
+                self.sent.append(json.loads(json.dumps(message)))
+                return
+            super().send(client, message)
+
+    log = tmp_path / "run.jsonl"
+    # (the robots may fail the mission without the person: only the offers matter here)
+    _, hub = run_local(SQUARE, "operator", log=str(log), hub_type=Silent, answer_within=4.0)
+    decisions = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"event":"decision"' in line]  # fmt: skip
+    declines = [d for d in decisions if d["kind"] == "decline"]
+    assert declines and {(d["initiator"], d["choice"], d["reason"]) for d in declines} == {
+        ("operator", "autonomous", "no answer within 4 s")}  # fmt: skip
+    # each was declined 4 s (of the person's clock, here the simulated one)
+    # after its offer, to within a step
+    offers = {m["node"]: m for m in hub.sent if m["op"] == "offer" and m["may_decline"]}
+    assert {m["answer_within"] for m in offers.values()} == {4.0}
+    for asked, declined in itertools.pairwise(decisions):
+        if declined["kind"] == "decline":  # each follows the decision that asked
+            assert (asked["node"], asked["choice"]) == (declined["node"], "operator")
+            assert 4.0 <= declined["t"] - asked["t"] <= 4.0 + 0.25
+    # the page's offer counts its time open up to the limit
+    waited = [m["offer"]["waited"] for m in hub.sent if m["op"] == "state" and m["offer"]
+              and m["offer"]["may_decline"]]  # fmt: skip
+    assert waited and max(waited) <= 4.0 + 0.25 and min(waited) < 1.0
+    people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
+    assert people == {"grasp"}  # only what cannot be declined was the person's
+    assert not read_log(str(log)).damage
+
+
+def test_answer_within_declines_only_an_open_offer_they_may_decline_once_it_is_due():
+    from world.interface import TaskOffer
+    from world.person import Person
+
+    clock = {"now": 100.0}
+    person = Person("ada", clock=lambda: clock["now"], answer_within=2.5)
+    person.connected = True
+    person.offer(TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True))
+    person.offer(TaskOffer("m/grasp", "manipulator", "manipulator.grasp", {}, "why", False))
+    clock["now"] = 102.4
+    assert person.reply("m/dock") is None and person.decline_reason("m/dock") is None
+    assert person.offer_body(person.offers["m/dock"])["waited"] == pytest.approx(2.4)
+    clock["now"] = 102.5
+    assert person.reply("m/dock") == "decline"
+    assert person.decline_reason("m/dock") == "no answer within 2.5 s"
+    clock["now"] = 1000.0
+    assert person.reply("m/grasp") is None  # the operator's: it waits for them
+    person.withdraw("m/dock")
+    assert person.answer("accept") is None  # the grasp, the one open offer left
+    # a new offer of the same node starts its own time; an answer in time stands
+    person.offer(TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True))
+    clock["now"] = 1002.0
+    assert person.answer("accept") is None and person.reply("m/dock") == "accept"
+    assert person.decline_reason("m/dock") is None
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("inf"), float("nan")])
+def test_answer_within_is_a_positive_finite_number_of_seconds(bad):
+    from world.person import Person
+
+    with pytest.raises(ValueError, match="answer_within must be a positive number"):
+        Person("ada", answer_within=bad)
+
+
 class JitteryClock(FakeClock):
     """A sleep that overshoots by 2 ms every other time, as a real one may."""
 

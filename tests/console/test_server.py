@@ -136,6 +136,10 @@ def test_the_console_refuses_an_address_that_is_not_loopback():
     assert "loopback" in refused.stderr and "Traceback" not in refused.stderr
     assert executive("console", MISSION, "--speed", "0").returncode == 2
     assert executive("console", MISSION, "--port", "70000").returncode == 2
+    for seconds in ("0", "-2", "inf", "soon"):
+        refused = executive("console", MISSION, "--answer-within", seconds, "--port", "0")
+        assert refused.returncode == 2 and "Traceback" not in refused.stderr
+        assert "--answer-within" in refused.stderr, refused.stderr
 
 
 @pytest.mark.slow
