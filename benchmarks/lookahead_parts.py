@@ -6,11 +6,12 @@ its outlook, then deciding), and each part's share of it printed.
     python benchmarks/lookahead_parts.py [--seed 1] [--json]
 
 The profiler slows every Python call alike, so the shares, not the
-seconds, are the figures to read (issue 24's speed target is on the
-unprofiled path, `executive bench`'s `decision_lookahead_us_median`). A
-part's share is its cumulative time: the parts nest (the rollout's walk is
-inside its plans), so the shares do not add up to one. Figures are
-printed, never asserted.
+seconds, are the figures to read, with the calls: every call a decision
+makes against the tasks it prices, the work's overhead against the work
+(issue 24's speed target is on the unprofiled path, `executive bench`'s
+`decision_lookahead_us_median`). A part's share is its cumulative time:
+the parts nest (the rollout's walk is inside its plans), so the shares do
+not add up to one. Figures are printed, never asserted.
 """
 
 from __future__ import annotations
@@ -88,11 +89,23 @@ def shares(seed: int) -> dict[str, Any]:
     stats = pstats.Stats(_ProfiledPolicy.profiler).stats  # type: ignore[attr-defined]
     total = sum(tt for _, _, tt, _, _ in stats.values())  # every profiled second, once
     cumulative: dict[str, float] = {}
+    calls: dict[str, float] = {}
     for what, ending, function in PARTS:
-        cumulative[what] = sum(ct for (file, _, name), (_, _, _, ct, _) in stats.items()
-                               if file.endswith(ending) and name == function)  # fmt: skip
+        rows = [(ct, nc) for (file, _, name), (_, nc, _, ct, _) in stats.items()
+                if file.endswith(ending) and name == function]  # fmt: skip
+        cumulative[what] = sum(ct for ct, _ in rows)
+        calls[what] = sum(nc for _, nc in rows) / decisions
+    # The work itself against its overhead: every Python-level call a decision
+    # makes (C builtins included), and how many tasks the rollout's priced
+    # steps and the repricings price (_price's calls) among them.
+    every_call = sum(nc for _, nc, _, _, _ in stats.values()) / decisions
+    rollout = "arbitration/lookahead/rollout.py"
+    priced = sum(nc for (file, _, name), (_, nc, _, _, _) in stats.items()
+                 if file.endswith(rollout) and name == "_price")  # fmt: skip
     return {"decisions": decisions, "profiled_seconds": total, "mission_wall_seconds": wall,
-            "shares": {what: ct / total for what, ct in cumulative.items()}}  # fmt: skip
+            "shares": {what: ct / total for what, ct in cumulative.items()},
+            "calls_per_decision": calls, "every_call_per_decision": every_call,
+            "tasks_priced_per_decision": priced / decisions}  # fmt: skip
 
 
 def main() -> None:
@@ -102,13 +115,18 @@ def main() -> None:
     args = parser.parse_args()
     figures = shares(args.seed)
     if args.json:  # the parts by name, without the text's indentation
-        print(json.dumps({**figures, "shares": {what.strip(): share for what, share
-                                                in figures["shares"].items()}}))  # fmt: skip
+        print(json.dumps({**figures, **{key: {what.strip(): value for what, value
+                                              in figures[key].items()}
+                                        for key in ("shares", "calls_per_decision")}}))  # fmt: skip
         return
     print(f"{figures['decisions']} decisions, {figures['profiled_seconds'] * 1e3:.1f} ms "
-          "profiled (the profiler's own time included): each part's share")  # fmt: skip
+          "profiled (the profiler's own time included): each part's share and its calls "
+          "a decision")  # fmt: skip
     for what, share in figures["shares"].items():
-        print(f"  {what:44s} {100 * share:5.1f}%")
+        print(f"  {what:44s} {100 * share:5.1f}%  {figures['calls_per_decision'][what]:7.1f}")
+    print(f"a decision makes {figures['every_call_per_decision']:.0f} calls (builtins "
+          f"included) and prices {figures['tasks_priced_per_decision']:.0f} tasks "
+          "(the rollout's and the repricings' _price)")  # fmt: skip
 
 
 if __name__ == "__main__":
