@@ -36,6 +36,7 @@ def unanswered(seconds: float) -> str:
     """Why an offer was declined that the person left unanswered for `seconds`."""
     return f"no answer within {seconds:g} s"
 
+
 # The actions a person takes in each skill's attempt (the console's `act`).
 ACTS: dict[str, tuple[str, ...]] = {
     "manipulator.grasp": ("grip",),
