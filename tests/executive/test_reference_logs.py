@@ -46,6 +46,29 @@ CASES = {
         ),
         1,
     ),
+    # the lookahead on a store its operator has learnt in (the third mission
+    # of a campaign), for the decision path's speed-ups (issue 24)
+    "square_seed11_noisy_lookahead_third": (
+        RunSpec(
+            str(ROOT / "missions" / "square.yaml"),
+            seed=11,
+            operator="noisy",
+            policy="lookahead",
+            missions_ahead=3,
+        ),
+        3,
+    ),
+    # the lookahead with a shared operator's queue (its expected wait)
+    "parallel_seed5_expert_lookahead": (
+        RunSpec(
+            str(ROOT / "missions" / "square_parallel.yaml"),
+            seed=5,
+            operator="expert",
+            policy="lookahead",
+            missions_ahead=1,
+        ),
+        1,
+    ),
 }
 
 
