@@ -7,7 +7,7 @@ its outlook, then deciding), and each part's share of it printed.
 
 The profiler slows every Python call alike, so the shares, not the
 seconds, are the figures to read, with the calls: every call a decision
-makes against the tasks it prices, the work's overhead against the work
+makes against the prices it works out, the work's overhead against the work
 (issue 24's speed target is on the unprofiled path, `executive bench`'s
 `decision_lookahead_us_median`). A part's share is its cumulative time:
 the parts nest (the rollout's walk is inside its plans), so the shares do
@@ -96,8 +96,9 @@ def shares(seed: int) -> dict[str, Any]:
         cumulative[what] = sum(ct for ct, _ in rows)
         calls[what] = sum(nc for _, nc in rows) / decisions
     # The work itself against its overhead: every Python-level call a decision
-    # makes (C builtins included), and how many tasks the rollout's priced
-    # steps and the repricings price (_price's calls) among them.
+    # makes (C builtins included), and the prices the rollout's walks and
+    # repricings work out among them (_price's calls: a walk reads back a
+    # price already made for the same trial number and last performer).
     every_call = sum(nc for _, nc, _, _, _ in stats.values()) / decisions
     rollout = "arbitration/lookahead/rollout.py"
     priced = sum(nc for (file, _, name), (_, nc, _, _, _) in stats.items()
@@ -105,7 +106,7 @@ def shares(seed: int) -> dict[str, Any]:
     return {"decisions": decisions, "profiled_seconds": total, "mission_wall_seconds": wall,
             "shares": {what: ct / total for what, ct in cumulative.items()},
             "calls_per_decision": calls, "every_call_per_decision": every_call,
-            "tasks_priced_per_decision": priced / decisions}  # fmt: skip
+            "prices_per_decision": priced / decisions}  # fmt: skip
 
 
 def main() -> None:
@@ -125,7 +126,7 @@ def main() -> None:
     for what, share in figures["shares"].items():
         print(f"  {what:44s} {100 * share:5.1f}%  {figures['calls_per_decision'][what]:7.1f}")
     print(f"a decision makes {figures['every_call_per_decision']:.0f} calls (builtins "
-          f"included) and prices {figures['tasks_priced_per_decision']:.0f} tasks "
+          f"included) and works out {figures['prices_per_decision']:.0f} prices "
           "(the rollout's and the repricings' _price)")  # fmt: skip
 
 

@@ -153,7 +153,8 @@ class OperatorTask(Identified, py_trees.behaviour.Behaviour):
                 self.offered = False
                 if reply == DECLINE and self.may_decline:
                     self.declined = True
-                    # an operator may say why (a person's console that went away)
+                    # an operator may say why (a person's console that went away,
+                    # or their time to answer ran out)
                     self.decline_reason = runtime.operator.decline_reason(self.plan.id)
                     runtime.operator.withdraw(self.plan.id)  # answered: no longer open
                     return Status.FAILURE

@@ -140,7 +140,8 @@ class OperatorLike(Protocol):
 
     def decline_reason(self, node: str) -> str | None:
         """Why `node`'s offer was declined, where it was not the operator's
-        own answer (a person's console that went away); None otherwise."""
+        own answer (a person's console that went away, or their time to
+        answer ran out); None otherwise."""
         ...
 
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:

@@ -34,7 +34,7 @@ LEFT = "the operator's console disconnected"
 
 def unanswered(seconds: float) -> str:
     """Why an offer was declined that the person left unanswered for `seconds`."""
-    return f"no answer within {seconds:g} s"
+    return f"no answer within {seconds:.15g} s"
 
 
 # The actions a person takes in each skill's attempt (the console's `act`).
@@ -103,7 +103,9 @@ class Person:
         self.connected = False  # is someone at the controls (a driving console)?
         self.listener: Listener | None = None  # told of offers and results
         self.offers: dict[str, TaskOffer] = {}  # by node, until answered or withdrawn
-        self._opened: dict[str, float] = {}  # when each open offer was made, by `clock`
+        # each open offer's number (one more for each offer made) and when it was made
+        self._opened: dict[str, tuple[int, float]] = {}
+        self._offers_made = 0
         self._replies: dict[str, str] = {}
         # offers declined for the person (no one at the controls, no answer in
         # time), with why
@@ -126,18 +128,21 @@ class Person:
             self._replies[offer.node] = ACCEPT
             return
         self.offers[offer.node] = offer
-        self._opened[offer.node] = self.clock()
+        self._offers_made += 1
+        self._opened[offer.node] = (self._offers_made, self.clock())
         self._tell("offer", self.offer_body(offer))
 
     def offer_body(self, offer: TaskOffer) -> dict[str, Any]:
         """An open offer as the console shows it (docs/console.md): the task,
-        the decision's reason, whether it may be declined, the seconds the
-        person has to answer (None: no limit) and has waited so far."""
-        waited = self.clock() - self._opened.get(offer.node, self.clock())
+        the decision's reason, whether it may be declined, its number, the
+        seconds the person has to answer it (None: no limit, or they may
+        not decline it) and has waited so far."""
+        number, opened = self._opened[offer.node]
+        within = self.answer_within if offer.may_decline else None
         return {"node": offer.node, "agent": offer.agent, "skill": offer.skill,
                 "params": dict(offer.params), "reason": offer.reason,
-                "may_decline": offer.may_decline, "answer_within": self.answer_within,
-                "waited": round(max(0.0, waited), 3)}  # fmt: skip
+                "may_decline": offer.may_decline, "id": number, "answer_within": within,
+                "waited": round(max(0.0, self.clock() - opened), 3)}  # fmt: skip
 
     def reply(self, node: str) -> str | None:
         self._declined_for.pop(node, None)  # said again at each asking
@@ -149,7 +154,7 @@ class Person:
         if not self.connected:
             self._declined_for[node] = LEFT  # no one at the controls: the system goes on
         elif self.answer_within is not None and \
-                self.clock() - self._opened[node] >= self.answer_within:  # fmt: skip
+                self.clock() - self._opened[node][1] >= self.answer_within:  # fmt: skip
             self._declined_for[node] = unanswered(self.answer_within)
         return DECLINE if node in self._declined_for else None
 
@@ -198,11 +203,21 @@ class Person:
         self._trials[skill] = self._trials.get(skill, 0) + 1
 
     # -- what the person says ----------------------------------------------
-    def answer(self, reply: str) -> str | None:
-        """The person's reply to the open offer; an error's text if refused."""
+    def answer(self, reply: str, node: str | None = None, number: int | None = None) -> str | None:
+        """The person's reply to the open offer (of `node`, numbered
+        `number`, where given: an offer that has closed, answered or
+        declined for them, is never taken for the next); an error's text if
+        refused."""
         if not self.offers:
             return "no task is offered to you now"
-        node, offer = next(iter(self.offers.items()))
+        if node is None:
+            node = next(iter(self.offers))
+        offer = self.offers.get(node)
+        if offer is None:
+            return f"no offer of {node} is open"
+        open_number = self._opened[node][0]
+        if number is not None and number != open_number:
+            return f"offer {number} of {node} is no longer open (offer {open_number} is)"
         if reply == DECLINE and not offer.may_decline:
             return f"{offer.skill} at {node} cannot be declined: it is the operator's"
         del self.offers[node]

@@ -27,9 +27,11 @@ class ProtocolError(ValueError):
     """A client's message that is refused; the text says why."""
 
 
+MAX_OFFER = 2**53  # an offer's number (the `offer` of accept, decline) is below it
+
 _FIELDS: dict[str, dict[str, Any]] = {
-    "accept": {"node": str},
-    "decline": {"node": str},
+    "accept": {"node": str, "offer": int},
+    "decline": {"node": str, "offer": int},
     "drive": {"agent": str, "vx": float, "vy": float, "w": float},
     "act": {"action": str},
     "take_over": {"agent": str, "node": str},
@@ -72,6 +74,11 @@ def parse(text: str | bytes) -> dict[str, Any]:
             if not math.isfinite(value) or abs(value) > MAX_VELOCITY:
                 raise ProtocolError(f"{op}: {name} must be finite, at most {MAX_VELOCITY:g}")
             checked[name] = float(value)
+        elif fields[name] is int:
+            if isinstance(value, bool) or not isinstance(value, int) or \
+                    not 0 < value < MAX_OFFER:  # fmt: skip
+                raise ProtocolError(f"{op}: {name} must be a whole number from 1")
+            checked[name] = value
         else:
             if not isinstance(value, str) or not 0 < len(value) <= 200:
                 raise ProtocolError(f"{op}: {name} must be a non-empty string")
@@ -111,11 +118,15 @@ _OFFER_BODY = {
     "params": _PARAMS,
     "reason": {"type": "string"},
     "may_decline": {"type": "boolean"},
-    "answer_within": {"type": ["number", "null"],
-                      "description": "s to answer before it is declined for the person "
-                      "(only one they may decline); null: no limit"},
-    "waited": {**_NUMBER, "description": "s it has been open (server's clock)"},
+    "id": {"type": "integer", "minimum": 1,
+           "description": "this offer's number (a task offered again has a new one)"},
+    "answer_within": {"oneOf": [{"type": "number", "exclusiveMinimum": 0}, {"type": "null"}],
+                      "description": "s to answer an offer they may decline before it is "
+                      "declined for them; null: no limit (or it may not be declined)"},
+    "waited": {**_NUMBER, "minimum": 0, "description": "s it has been open (server's clock)"},
 }
+_OFFER = {"type": "object", "required": list(_OFFER_BODY), "properties": _OFFER_BODY,
+          "additionalProperties": False}  # fmt: skip
 _TASK = {
     "type": "object",
     "required": ["node", "agent", "skill", "params", "by", "running"],
@@ -163,8 +174,7 @@ SCHEMA: dict[str, Any] = {
             "world": {"type": "object", "required": ["beams", "nodes", "agents"]},
             "active": {"oneOf": [_TASK, {"type": "null"}]},
             "tasks": {"type": "array", "items": _TASK},
-            "offer": {"oneOf": [{"type": "object", "properties": _OFFER_BODY,
-                                 "required": list(_OFFER_BODY)}, {"type": "null"}]},
+            "offer": {"oneOf": [_OFFER, {"type": "null"}]},
             "tree": {"type": "array", "items": {"type": "object",
                      "required": ["id", "name", "parent", "status"]}},
             "decisions": {"type": "array", "items": {"type": "object"}},
@@ -189,8 +199,11 @@ SCHEMA: dict[str, Any] = {
             "to": _NULLABLE_STR,
         }, ["message", "to"]),
         # client -> server
-        "accept": _message("accept", {"node": {"type": "string"}}, []),
-        "decline": _message("decline", {"node": {"type": "string"}}, []),
+        **{op: _message(op, {
+            "node": {"type": "string", "description": "refused unless the open offer's"},
+            "offer": {"type": "integer", "minimum": 1, "maximum": MAX_OFFER - 1,
+                      "description": "the offer's id: refused unless the open offer's"},
+        }, []) for op in ("accept", "decline")},
         "drive": _message("drive", {
             "agent": {"enum": AGENTS},
             "vx": {**_NUMBER, "maximum": MAX_VELOCITY, "minimum": -MAX_VELOCITY},

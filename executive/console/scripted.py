@@ -57,7 +57,7 @@ class Steering:
 
     def answer(self, offer: dict[str, Any]) -> dict[str, Any]:
         op = "decline" if self.decline and offer["may_decline"] else "accept"
-        return {"op": op, "node": offer["node"]}
+        return {"op": op, "node": offer["node"], "offer": offer["id"]}  # this very offer
 
     def on_message(self, message: dict[str, Any]) -> list[dict[str, Any]]:
         op = message.get("op")

@@ -105,10 +105,8 @@ class ConsoleRunner(TreeRunner):
             return "you are watching: another console drives"
         person, op = self.person, message["op"]
         if op in ("accept", "decline"):
-            node = message.get("node")
-            if node is not None and node not in person.offers:
-                return f"no offer of {node} is open"
-            return person.answer(ACCEPT if op == "accept" else DECLINE)
+            return person.answer(ACCEPT if op == "accept" else DECLINE, message.get("node"),
+                                 message.get("offer"))  # fmt: skip
         if op == "drive":
             return person.drive(message["agent"], message["vx"], message["vy"], message["w"])
         if op == "act":

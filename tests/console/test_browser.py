@@ -215,7 +215,7 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
         assert _sent(driver) == []
         _press(driver, "y")  # a plain Y accepts
         _until(driver, lambda s: s["active"])
-        accept = {"op": "accept", "node": offer["node"]}  # the offer it shows, by its node
+        accept = {"op": "accept", "node": offer["node"], "offer": offer["id"]}  # the one shown
         assert [m for m in _sent(driver) if m["op"] != "drive"] == [accept]
         for modifier, key in ((Keys.CONTROL, "c"), (Keys.CONTROL, "g"), (Keys.ALT, "g"),
                               (Keys.META, "g"), (Keys.CONTROL, " "), (Keys.CONTROL, "t"),
@@ -241,8 +241,9 @@ def test_keys_with_ctrl_alt_or_meta_are_the_browsers_not_the_tasks(tmp_path):
 def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp_path):
     """`--answer-within 3`: the offer shows the seconds left, counting down;
     the person waits too long, the offer closes, the robot moves and the
-    decisions say why; a late Y is refused (it names the closed offer) and
-    accepts nothing."""
+    decisions say why; a late Y sends nothing (the page shows no offer) and
+    tells the person so. (The server's refusal of a late answer naming a
+    closed offer is tests/console/test_local.py's.)"""
     from selenium.webdriver.common.by import By
 
     log = tmp_path / "run.jsonl"
@@ -276,7 +277,8 @@ def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp
     assert [(d["kind"], d["choice"], d["reason"]) for d in decisions][:2] == [
         ("policy", "operator", decisions[0]["reason"]),
         ("decline", "autonomous", "no answer within 3 s")]  # fmt: skip
-    assert 3.0 <= decisions[1]["t"] - decisions[0]["t"] <= 3.5
+    # 3 s of the server's clock; simulated time may lag it on a busy machine
+    assert 2.0 <= decisions[1]["t"] - decisions[0]["t"] <= 6.0
     assert not [line for line in log.read_text().splitlines() if '"by":"grace"' in line]
 
 

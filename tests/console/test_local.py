@@ -239,15 +239,29 @@ def test_an_offer_left_unanswered_is_declined_at_answer_within_and_says_so(tmp_p
     declined for them once it has been open `answer_within` seconds (the
     person's clock), the robots do it, the log says why; what they may not
     decline (the pre-scripted grasps) still waits for them and is done."""
+    from dataclasses import dataclass, field
+
     from tests.console.local import LocalHub
 
+    @dataclass
     class Silent(LocalHub):
-        """Answers only what cannot be declined: the page shows the rest, unanswered."""
+        """Answers only what cannot be declined: the page shows the rest,
+        unanswered. When a task is offered again, a late accept of its
+        earlier offer comes, naming that one."""
+
+        seen: dict = field(default_factory=dict)  # each node's last offer's number
+        late: tuple | None = None  # (node, the earlier offer's number, the open one's)
 
         def send(self, client, message):
             offer = message.get("offer") if message["op"] == "state" else \
                 message if message["op"] == "offer" else None  # fmt: skip
             if offer is not None and offer["may_decline"]:
+                earlier = self.seen.setdefault(offer["node"], offer["id"])
+                if earlier != offer["id"] and self.late is None:
+                    self.late = (offer["node"], earlier, offer["id"])
+                    self.say(json.dumps({"op": "accept", "node": offer["node"],
+                                         "offer": earlier}))  # fmt: skip
+                self.seen[offer["node"]] = offer["id"]
                 self.sent.append(json.loads(json.dumps(message)))
                 return
             super().send(client, message)
@@ -274,6 +288,10 @@ def test_an_offer_left_unanswered_is_declined_at_answer_within_and_says_so(tmp_p
     assert waited and max(waited) <= 4.0 + 0.25 and min(waited) < 1.0
     people = {r["node"].rsplit("/", 1)[1] for r in hub.steering.results}
     assert people == {"grasp"}  # only what cannot be declined was the person's
+    # the late accept of a task's earlier offer did not take its new one
+    (late,) = [m for m in hub.sent if m["op"] == "error" and m["to"] == "accept"]
+    node, earlier, number = hub.late
+    assert late["message"] == f"offer {earlier} of {node} is no longer open (offer {number} is)"
     assert not read_log(str(log)).damage
 
 
@@ -295,12 +313,20 @@ def test_answer_within_declines_only_an_open_offer_they_may_decline_once_it_is_d
     clock["now"] = 1000.0
     assert person.reply("m/grasp") is None  # the operator's: it waits for them
     person.withdraw("m/dock")
-    assert person.answer("accept") is None  # the grasp, the one open offer left
-    # a new offer of the same node starts its own time; an answer in time stands
+    grasp = person.offer_body(person.offers["m/grasp"])
+    assert grasp["answer_within"] is None  # they may not decline it: no time limit shown
+    assert person.answer("accept", "m/dock") == "no offer of m/dock is open"
+    assert person.answer("accept", "m/grasp", grasp["id"]) is None
+    # a new offer of the same node has a new number and starts its own time
     person.offer(TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True))
+    dock = person.offer_body(person.offers["m/dock"])
+    assert dock["id"] == grasp["id"] + 1 and dock["waited"] == 0.0
     clock["now"] = 1002.0
-    assert person.answer("accept") is None and person.reply("m/dock") == "accept"
-    assert person.decline_reason("m/dock") is None
+    assert person.reply("m/dock") is None
+    stale = person.answer("accept", "m/dock", dock["id"] - 2)  # the first dock offer's
+    assert stale == f"offer {dock['id'] - 2} of m/dock is no longer open (offer {dock['id']} is)"
+    assert person.answer("accept", "m/dock", dock["id"]) is None  # in time: it stands
+    assert person.reply("m/dock") == "accept" and person.decline_reason("m/dock") is None
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("inf"), float("nan")])

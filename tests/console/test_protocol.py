@@ -15,6 +15,8 @@ GOOD = [
     {"op": "accept"},
     {"op": "accept", "node": "square/side[0]/grasp"},
     {"op": "decline"},
+    {"op": "decline", "node": "square/side[0]/dock_first", "offer": 3},
+    {"op": "accept", "offer": 2**53 - 1},
     {"op": "drive", "agent": "eye", "vx": 0.1, "vy": -0.2},
     {"op": "drive", "agent": "manipulator", "vx": 0, "vy": 0, "w": 0.3},
     {"op": "act", "action": "grip"},
@@ -34,13 +36,17 @@ BAD = [
     '{"op": "drive", "agent": "robot", "vx": 0, "vy": 0}',
     '{"op": "act"}', '{"op": "act", "action": "jump"}', '{"op": "act", "action": ""}',
     '{"op": "take_over", "agent": 7}', '{"op": "accept", "node": ["a"]}',
+    '{"op": "accept", "offer": 0}', '{"op": "accept", "offer": -1}',
+    '{"op": "accept", "offer": true}', '{"op": "accept", "offer": 1.5}',
+    '{"op": "accept", "offer": "3"}', '{"op": "decline", "offer": 9007199254740992}',
     "[" * 100_000, '{"op": "accept", "node": "' + "x" * 5000 + '"}', b"\xff\xfe",
 ]  # fmt: skip
 
 
 @pytest.mark.parametrize("message", GOOD)
 def test_what_a_client_may_say_parses_and_is_in_the_schema(message):
-    assert parse(json.dumps(message))["op"] == message["op"]
+    assert parse(json.dumps(message)) == {**message, **({"w": 0.0} if message["op"] == "drive"
+                                                        and "w" not in message else {})}
     jsonschema.Draft202012Validator(SCHEMA).validate(message)
 
 

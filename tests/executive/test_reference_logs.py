@@ -46,8 +46,8 @@ CASES = {
         ),
         1,
     ),
-    # the lookahead on a store its operator has learnt in (the third mission
-    # of a campaign), for the decision path's speed-ups (issue 24)
+    # the lookahead on a store its operator has learnt in (the same mission
+    # run a third time on one store), for the decision path's speed-ups (issue 24)
     "square_seed11_noisy_lookahead_third": (
         RunSpec(
             str(ROOT / "missions" / "square.yaml"),
