@@ -282,6 +282,8 @@ class MissionSession:
     summary: Summary
     tree_runner: TreeRunner
     owned: list[Any]  # what close() closes: the log, a store the session opened
+    # a person's seconds to answer an offer (executive console --answer-within)
+    answer_within: float | None = None
 
     @classmethod
     def prepare(
@@ -346,7 +348,8 @@ class MissionSession:
             for resource in reversed(owned):
                 resource.close()
             raise
-        return cls(spec, plan, world, runtime, root, summary, tree_runner or TreeRunner(), owned)
+        return cls(spec, plan, world, runtime, root, summary, tree_runner or TreeRunner(), owned,
+                   None if person is None else person.answer_within)  # fmt: skip
 
     def header(self) -> HeaderEvent:
         return HeaderEvent(
@@ -363,6 +366,7 @@ class MissionSession:
             started_at=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             tree=describe(self.root),
             prices=dataclasses.asdict(chosen_prices(self.plan)),
+            answer_within=self.answer_within,
         )
 
     def run(self) -> RunResult:

@@ -123,6 +123,14 @@ class HeaderEvent(Event):
     # the mission's prices as the run had them, so a reader never re-reads
     # the mission file (None: a log written before the header carried them)
     prices: dict[str, float] | None = None
+    # a person's seconds to answer an offer they may decline (executive
+    # console --answer-within): in the log only when set
+    answer_within: float | None = None
+
+    def log_fields(self) -> Iterator[tuple[str, object]]:
+        for key, value in super().log_fields():
+            if key != "answer_within" or value is not None:
+                yield key, value
 
 
 @dataclass(frozen=True)

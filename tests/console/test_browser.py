@@ -279,6 +279,7 @@ def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp
         ("decline", "autonomous", "no answer within 3 s")]  # fmt: skip
     # 3 s of the server's clock; simulated time may lag it on a busy machine
     assert 2.0 <= decisions[1]["t"] - decisions[0]["t"] <= 6.0
+    assert json.loads(log.read_text().splitlines()[0])["answer_within"] == 3.0
     assert not [line for line in log.read_text().splitlines() if '"by":"grace"' in line]
 
 

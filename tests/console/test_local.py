@@ -232,6 +232,7 @@ def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
     assert [(d["initiator"], d["choice"], d["reason"]) for d in declines] == [
         ("operator", "autonomous", "the operator's console disconnected")]  # fmt: skip
     assert not read_log(str(log)).damage  # the log's schema holds
+    assert '"answer_within"' not in lines[0]  # no time to answer set: none in the header
 
 
 def test_an_offer_left_unanswered_is_declined_at_answer_within_and_says_so(tmp_path):
@@ -292,7 +293,8 @@ def test_an_offer_left_unanswered_is_declined_at_answer_within_and_says_so(tmp_p
     (late,) = [m for m in hub.sent if m["op"] == "error" and m["to"] == "accept"]
     node, earlier, number = hub.late
     assert late["message"] == f"offer {earlier} of {node} is no longer open (offer {number} is)"
-    assert not read_log(str(log)).damage
+    contents = read_log(str(log))
+    assert not contents.damage and contents.header.answer_within == 4.0  # the header says so
 
 
 def test_answer_within_declines_only_an_open_offer_they_may_decline_once_it_is_due():
