@@ -62,6 +62,12 @@ def _optional_number(value: object) -> float | None:
     return None if value is None else number(value)
 
 
+def only_when_set() -> Any:
+    """A field of an event that defaults to None and is in its log line
+    only when set (a log without the key reads it as None)."""
+    return dataclasses.field(default=None, metadata={"only_when_set": True})
+
+
 @dataclass(frozen=True)
 class TaskRef:
     """Which task an event is about: its stable node id, agent and skill."""
@@ -75,13 +81,16 @@ class TaskRef:
 class Event:
     """An event of a run. Subclasses name their log kind in `EVENT`; their
     fields, in order, are the log line's keys (a `TaskRef` field stands for
-    its three keys, a field's `key` metadata renames it)."""
+    its three keys, a field's `key` metadata renames it, and a field made by
+    `only_when_set` is in the line only when it is not None)."""
 
     EVENT: ClassVar[str]
 
     def log_fields(self) -> Iterator[tuple[str, object]]:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
+            if value is None and f.metadata.get("only_when_set"):
+                continue
             if isinstance(value, TaskRef):
                 yield from dataclasses.asdict(value).items()
             else:
@@ -124,13 +133,8 @@ class HeaderEvent(Event):
     # the mission file (None: a log written before the header carried them)
     prices: dict[str, float] | None = None
     # a person's seconds to answer an offer they may decline (executive
-    # console --answer-within): in the log only when set
-    answer_within: float | None = None
-
-    def log_fields(self) -> Iterator[tuple[str, object]]:
-        for key, value in super().log_fields():
-            if key != "answer_within" or value is not None:
-                yield key, value
+    # console --answer-within)
+    answer_within: float | None = only_when_set()
 
 
 @dataclass(frozen=True)
@@ -386,19 +390,7 @@ class EndEvent(Event):
     requests: int
     attempts: int
     wall_seconds: float
-    error: str | None = None  # a crash's error; the key is in the log only then
-
-    def log_fields(self) -> Iterator[tuple[str, object]]:
-        for key, value in super().log_fields():
-            if key != "error" or value is not None:
-                yield key, value
-
-    @classmethod
-    def from_fields(cls, obj: Mapping[str, Any]) -> Event:
-        return cls(
-            **{f.name: obj[f.name] for f in dataclasses.fields(cls) if f.name != "error"},
-            error=obj.get("error"),
-        )
+    error: str | None = only_when_set()  # a crash's error
 
 
 EVENT_TYPES: dict[str, type[Event]] = {
