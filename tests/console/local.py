@@ -43,6 +43,29 @@ class LocalHub:
         self.send(1, message)
 
 
+class TabChange(LocalHub):
+    """The person's tab closes at the first message `closes` is true of
+    (which that tab then never gets) and another opens: the disconnect and
+    the new connection in one batch, as a reloaded tab makes them."""
+
+    client = 1
+
+    def closes(self, message: dict[str, Any]) -> bool:
+        raise NotImplementedError
+
+    def send(self, client: int, message: dict[str, Any]) -> None:
+        if client != self.client:
+            return  # a closed tab
+        if self.client == 1 and self.closes(message):
+            self.items += [("disconnect", 1, None), ("connect", 2, None)]
+            self.client = 2
+            return
+        super().send(client, message)
+
+    def broadcast(self, message: dict[str, Any]) -> None:
+        self.send(self.client, message)
+
+
 def run_local(
     mission: str,
     policy: str | None = None,

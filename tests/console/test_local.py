@@ -173,24 +173,13 @@ def test_a_driver_who_disconnects_and_reconnects_at_once_loses_their_attempt(tmp
     """The disconnect and the new connection drained in one batch: the
     attempt is aborted all the same (docs/console.md), and the new console
     drives after it."""
-    from tests.console.local import LocalHub
+    from tests.console.local import TabChange
     from world.driven import DISCONNECTED
 
-    class Reconnecting(LocalHub):
-        client = 1
-
-        def send(self, client, message):
-            if client != self.client:
-                return  # gone
+    class Reconnecting(TabChange):
+        def closes(self, message):  # mid-attempt: the tab reloaded
             active = message.get("active") if message["op"] == "state" else None
-            if self.client == 1 and active and active["running"]:  # mid-attempt: tab reloaded
-                self.items += [("disconnect", 1, None), ("connect", 2, None)]
-                self.client = 2
-                return
-            super().send(client, message)
-
-        def broadcast(self, message):
-            self.send(self.client, message)
+            return bool(active and active["running"])
 
     mission = str(ROOT / "tests" / "console" / "data" / "take_back.yaml")
     log = tmp_path / "run.jsonl"
@@ -207,22 +196,11 @@ def test_a_driver_who_disconnects_and_reconnects_at_once_loses_their_attempt(tmp
 def test_an_offer_declined_because_the_console_went_away_says_so(tmp_path):
     """The tab closed with an offer open: the decline is the operator's, as
     the kind and schema have it, but its reason is not a person's N."""
-    from tests.console.local import LocalHub
+    from tests.console.local import TabChange
 
-    class Leaving(LocalHub):
-        client = 1
-
-        def send(self, client, message):
-            if client != self.client:
-                return
-            if self.client == 1 and message["op"] == "offer" and message["may_decline"]:
-                self.items += [("disconnect", 1, None), ("connect", 2, None)]
-                self.client = 2  # the tab closed; another opens
-                return
-            super().send(client, message)
-
-        def broadcast(self, message):
-            self.send(self.client, message)
+    class Leaving(TabChange):
+        def closes(self, message):  # an offer they may decline is open
+            return message["op"] == "offer" and message["may_decline"]
 
     log = tmp_path / "run.jsonl"
     result, _ = run_local(SQUARE, "operator", log=str(log), hub_type=Leaving)
