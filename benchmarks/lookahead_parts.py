@@ -12,16 +12,26 @@ makes against the prices it works out, the work's overhead against the work
 `decision_lookahead_us_median`). A part's share is its cumulative time:
 the parts nest (the rollout's walk is inside its plans), so the shares do
 not add up to one. Figures are printed, never asserted.
+
+Then the same run again without the profiler, a few parts timed by
+wrappers (their own cost, measured on an empty call, taken off): each
+part's median microseconds a decision, beside the bench's target. What
+the decision path cannot go below without doing less: the hot loop's
+steps (a few hundred, each a handful of Python operations) and building
+the paper's situation, which `principled` needs too.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import importlib
 import json
 import pstats
+import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -109,16 +119,105 @@ def shares(seed: int) -> dict[str, Any]:
             "prices_per_decision": priced / decisions}  # fmt: skip
 
 
+# (what, module, object in it or None, attribute): the parts timed without
+# the profiler, each patched where it is called from
+TIMED = (
+    ("building the situation (outlook included)", "trees.runtime", "Runtime", "situation"),
+    ("  the outlook", "trees.runtime", "Runtime", "outlook"),
+    ("deciding", "arbitration.policies", None, "decide_lookahead"),
+    ("  the value ahead", "arbitration.lookahead.decision", None, "_value_ahead"),
+    ("    the hot loop (_chain)", "arbitration.lookahead.rollout", "Rollout", "_chain"),
+)
+TARGET_US = 100.0  # issue 24's decision_lookahead_us_median
+
+
+class _Part:
+    """One part's time and calls since the last decision, and its wrapper."""
+
+    def __init__(self) -> None:
+        self.spent, self.calls = 0.0, 0
+
+    def wrap(self, function: Callable[..., Any]) -> Callable[..., Any]:
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            self.calls += 1
+            start = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self.spent += time.perf_counter() - start
+
+        return timed
+
+
+def _overhead() -> float:
+    """A wrapper's own cost a call (s): the least of five timings of an
+    empty call wrapped as the parts are."""
+    wrapped, best = _Part().wrap(lambda: None), float("inf")
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(10_000):
+            wrapped()
+        best = min(best, (time.perf_counter() - start) / 10_000)
+    return best
+
+
+def unprofiled(seed: int) -> dict[str, Any]:
+    """Each part's median microseconds a decision with the profiler off
+    (its wrappers' own cost taken off), after a warm-up run: the parts'
+    time since the decision before, read as each decision ends (its
+    situation is built just before it)."""
+    parts = {what: _Part() for what, *_ in TIMED}
+    saved = []
+    for what, module_name, owner_name, attribute in TIMED:
+        module = importlib.import_module(module_name)
+        owner = module if owner_name is None else getattr(module, owner_name)
+        saved.append((owner, attribute, getattr(owner, attribute)))
+        setattr(owner, attribute, parts[what].wrap(getattr(owner, attribute)))
+    overhead = _overhead()
+    per: dict[str, list[float]] = {what: [] for what in parts}
+    calls: dict[str, list[int]] = {what: [] for what in parts}
+    real_decide = bench._TimedPolicy.decide
+    reading = [False]
+
+    def decide(self: Any, situation: Any) -> Any:
+        decision = real_decide(self, situation)
+        for what, part in parts.items():
+            if reading[0]:
+                per[what].append(max(0.0, part.spent - part.calls * overhead))
+                calls[what].append(part.calls)
+            part.spent, part.calls = 0.0, 0
+        return decision
+
+    try:
+        bench._TimedPolicy.decide = decide  # type: ignore[method-assign]
+        bench._lookahead_paths(MISSION, seed)  # warm-up, as the profiled run's
+        reading[0] = True
+        for part in parts.values():  # the warm-up's pass over its store's tasks
+            part.spent, part.calls = 0.0, 0
+        paths = bench._lookahead_paths(MISSION, seed)
+    finally:
+        bench._TimedPolicy.decide = real_decide  # type: ignore[method-assign]
+        for owner, attribute, original in reversed(saved):
+            setattr(owner, attribute, original)
+    return {"decisions": len(paths), "wrapper_us": overhead * 1e6,
+            "path_us_median": statistics.median(paths) * 1e6,
+            "median_us": {what: statistics.median(v) * 1e6 for what, v in per.items()},
+            "calls_median": {what: statistics.median(v) for what, v in calls.items()}}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    figures = shares(args.seed)
+    figures, plain = shares(args.seed), unprofiled(args.seed)
     if args.json:  # the parts by name, without the text's indentation
-        print(json.dumps({**figures, **{key: {what.strip(): value for what, value
-                                              in figures[key].items()}
-                                        for key in ("shares", "calls_per_decision")}}))  # fmt: skip
+        def named(table: dict[str, Any]) -> dict[str, Any]:
+            return {what.strip(): value for what, value in table.items()}
+
+        profiled = {key: named(figures[key]) for key in ("shares", "calls_per_decision")}
+        timed = {key: named(plain[key]) for key in ("median_us", "calls_median")}
+        print(json.dumps({**figures, **profiled, "unprofiled": {**plain, **timed}}))
         return
     print(f"{figures['decisions']} decisions, {figures['profiled_seconds'] * 1e3:.1f} ms "
           "profiled (the profiler's own time included): each part's share and its calls "
@@ -128,6 +227,12 @@ def main() -> None:
     print(f"a decision makes {figures['every_call_per_decision']:.0f} calls (builtins "
           f"included) and works out {figures['prices_per_decision']:.0f} prices "
           "(the rollout's and the repricings' _price)")  # fmt: skip
+
+    print(f"\nwithout the profiler, {plain['decisions']} decisions: the whole path's median "
+          f"{plain['path_us_median']:.0f} us (target {TARGET_US:.0f}); each part's median us "
+          f"and calls a decision (a wrapper's {plain['wrapper_us']:.2f} us a call taken off)")
+    for what, us in plain["median_us"].items():
+        print(f"  {what:44s} {us:7.1f} us  {plain['calls_median'][what]:5.0f}")
 
 
 if __name__ == "__main__":
