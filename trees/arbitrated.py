@@ -204,7 +204,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         if self._operator.status == Status.RUNNING and run is not None and not run.done:
             outcome = run.abort()
             self._log_attempt(OPERATOR, outcome, "aborted", why)
-            self.runtime.operator.ended(self.node_id, outcome, "aborted")
+            self.runtime.operator.ended(self.node_id, outcome, "aborted", why)
         run = self.autonomous.run
         if self.autonomous.status == Status.RUNNING and run is not None and not run.done:
             self.autonomous.stop(Status.INVALID)  # aborts the autonomous attempt
@@ -340,7 +340,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         trial = self._current_trial()
         outcome = _ended(run)
         self._log_attempt(OPERATOR, outcome, outcome.result)
-        runtime.operator.ended(self.node_id, outcome, outcome.result)
+        runtime.operator.ended(self.node_id, outcome, outcome.result, outcome.detail)
         if not outcome.noop:  # nor practice: the operator's record skips it
             trial.attempts.append(self._attempt_record(trial.attempts, outcome))
         if outcome.success:
@@ -379,8 +379,11 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         deadline = self._deadline()
         outcome = run.abort()
         self._operator.stop(Status.INVALID)
-        self._log_attempt(OPERATOR, outcome, "aborted")
-        self.runtime.operator.ended(self.node_id, outcome, "aborted")
+        over = (f"c*N = {deadline:.1f} s" if trial.take_back_after is None
+                else f"the policy's deadline {deadline:.1f} s")  # fmt: skip
+        why = f"taken back: the operator was over {over}"
+        self._log_attempt(OPERATOR, outcome, "aborted", why)
+        self.runtime.operator.ended(self.node_id, outcome, "aborted", why)
         # Taking too long is how a take-back shows (Eq 8): the aborted attempt
         # is the operator's failure, and the trial ran over c*N.
         trial.attempts.append(self._attempt_record(trial.attempts, outcome, aborted=True))
@@ -388,10 +391,7 @@ class Arbitrated(Identified, py_trees.decorators.Decorator):
         # The cooldown: the system gets as long as the operator had.
         self.no_takeover_before = self.runtime.now + trial.time
         self.runtime.release_operator(self.node_id)
-        if trial.take_back_after is None:
-            reason = f"take-back: operator over c*N = {deadline:.1f} s"
-        else:
-            reason = f"take-back: operator over the policy's deadline {deadline:.1f} s"
+        reason = f"take-back: operator over {over}"
         self._hand_to(self._unarbitrated(DecisionKind.TAKE_BACK, SYSTEM, reason))
 
     def _current_trial(self) -> _OperatorTrial:

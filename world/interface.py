@@ -148,9 +148,10 @@ class OperatorLike(Protocol):
         """Start the operator's attempt of (skill, params) in `world`."""
         ...
 
-    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
-        """The operator's attempt at `node`'s task ended: `result` as the log
-        says it (``aborted`` for a take-back)."""
+    def ended(self, node: str, outcome: OutcomeLike, result: str, detail: str) -> None:
+        """The operator's attempt at `node`'s task ended: `result` and
+        `detail` as the log says them (``aborted`` for a take-back, with why
+        it was cut short)."""
         ...
 
     def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:

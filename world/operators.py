@@ -307,7 +307,7 @@ class SimulatedOperator:
         pace and precision (world.skills)."""
         return world.start(skill, params, operator=self)
 
-    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+    def ended(self, node: str, outcome: OutcomeLike, result: str, detail: str) -> None:
         pass
 
     # -- learning ----------------------------------------------------------

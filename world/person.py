@@ -30,6 +30,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 # Why an offer was declined with no one at the controls (the decline's reason).
 LEFT = "the operator's console disconnected"
+# Why an open offer closed when the tree stopped its task (a timeout, a parallel that ended).
+STOPPED = "the task was stopped"
 
 
 def unanswered(seconds: float) -> str:
@@ -101,7 +103,7 @@ class Person:
         self.answer_within = answer_within
         self.controls = Controls()
         self.connected = False  # is someone at the controls (a driving console)?
-        self.listener: Listener | None = None  # told of offers and results
+        self.listener: Listener | None = None  # told of offers, closed offers and results
         self.offers: dict[str, TaskOffer] = {}  # by node, until answered or withdrawn
         # each open offer's number (one more for each offer made) and when it was made
         self._opened: dict[str, tuple[int, float]] = {}
@@ -163,6 +165,12 @@ class Person:
         return self._declined_for.get(node)
 
     def withdraw(self, node: str) -> None:
+        offer = self.offers.get(node)
+        if offer is not None:  # closed with no answer of the person's: say why
+            why = self._declined_for.get(node)
+            self._tell("closed", {"node": node, "skill": offer.skill,
+                                  "id": self._opened[node][0], "declined": why is not None,
+                                  "reason": why or STOPPED})  # fmt: skip
         self.offers.pop(node, None)
         self._opened.pop(node, None)
         self._replies.pop(node, None)
@@ -181,10 +189,10 @@ class Person:
         self.run = world.start_driven(skill, params, self)
         return self.run
 
-    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+    def ended(self, node: str, outcome: OutcomeLike, result: str, detail: str) -> None:
         self.run, self.node = None, None
         self.controls.clear()
-        self._tell("result", {"node": node, "outcome": result, "detail": outcome.detail,
+        self._tell("result", {"node": node, "outcome": result, "detail": detail,
                               "duration": round(outcome.duration - outcome.repair, 3)})  # fmt: skip
 
     def wants_control(self, run: RunLike, world: WorldLike[Any]) -> bool:

@@ -80,7 +80,8 @@ def _speed(world: World, skill: str) -> float:
 def task_rows(root: py_trees.behaviour.Behaviour, world: World, person: Person) -> list[dict]:
     """Each task under way: its node, agent, skill, params, who has it, and
     for the person's own attempt its goal pose, actions, top speeds, working
-    time so far and take-back deadline (c*N, s; None: none)."""
+    time so far, take-back deadline (c*N, s; None: none) and the mending the
+    world does first, before they drive (`_mending`)."""
     rows = []
     for task in tasks(root):
         row: dict[str, Any] = {
@@ -102,9 +103,21 @@ def task_rows(root: py_trees.behaviour.Behaviour, world: World, person: Person) 
                 turn=TURN_SPEED,
                 spent=round(task.operator_time(), 3),
                 deadline=None if math.isinf(deadline) else round(deadline, 3),
+                repair=_mending(run, world),
             )
         rows.append(row)
     return rows
+
+
+def _mending(run: Any, world: World) -> dict[str, Any] | None:
+    """What the world mends at the start of the person's attempt before
+    their controls move anything (a stuck crane freed, a dropped beam
+    recovered: the attempt's repair), with the simulated seconds left; None
+    once they drive."""
+    if getattr(run, "phase", None) != "repair":
+        return None
+    left = run.repair - (world.now - run.t_start)
+    return {"detail": run.repair_detail, "left": round(max(0.0, left), 3)}
 
 
 class Board:

@@ -144,6 +144,13 @@ _TASK = {
         "turn": {**_NUMBER, "description": "top turn rate, rad/s"},
         "spent": {**_NUMBER, "description": "the person's working time on the trial, s"},
         "deadline": {"type": ["number", "null"], "description": "take-back at c*N, s"},
+        "repair": {"oneOf": [{
+            "type": "object", "required": ["detail", "left"], "additionalProperties": False,
+            "properties": {"detail": {"type": "string"},
+                           "left": {**_NUMBER, "minimum": 0, "description": "simulated s"}},
+        }, {"type": "null"}], "description": "what the world mends before the person's "
+            "controls move anything (a stuck crane freed, a dropped beam recovered); null: "
+            "they drive"},
     },
 }  # fmt: skip
 
@@ -162,7 +169,7 @@ SCHEMA: dict[str, Any] = {
     "title": "executive console protocol",
     "description": "Every message on /ws, either way: a JSON object with an op.",
     "oneOf": [{"$ref": f"#/$defs/{op}"} for op in (
-        "state", "offer", "result", "end", "error",
+        "state", "offer", "closed", "result", "end", "error",
         "accept", "decline", "drive", "act", "take_over")],
     "$defs": {
         # server -> client
@@ -183,6 +190,14 @@ SCHEMA: dict[str, Any] = {
         }, ["t", "role", "operator", "speed", "world", "active", "tasks", "offer", "tree",
             "decisions", "curve"]),
         "offer": _message("offer", _OFFER_BODY, list(_OFFER_BODY)),
+        "closed": _message("closed", {
+            "node": {"type": "string"},
+            "skill": {"type": "string"},
+            "id": {"type": "integer", "minimum": 1, "description": "the offer's number"},
+            "declined": {"type": "boolean", "description": "declined for the person (the "
+                         "robots do it); false: withdrawn, the tree stopped the task"},
+            "reason": {"type": "string"},
+        }, ["node", "skill", "id", "declined", "reason"]),
         "result": _message("result", {
             "node": {"type": "string"},
             "outcome": {"enum": ["success", "failure", "catastrophic", "aborted"]},

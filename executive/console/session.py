@@ -7,7 +7,8 @@ times real time while only the robots work, real time while the person has
 a task or an offer) and sends the page its `state` about ten times a
 second. The first client to connect drives; the others watch; when the
 driver leaves, their attempt is aborted (the world's driven run sees no one
-at the controls) and the next watcher drives.
+at the controls) and the next watcher drives, told first what ended while
+no one drove (the aborted attempt's result, the offers declined for them).
 
 The log and the store rows are those of `executive run`: the same session,
 with the person as the operator under their name.
@@ -59,21 +60,36 @@ class ConsoleRunner(TreeRunner):
         self._curve: dict[str, list[float]] = {}
         self._curve_seen = -1
         self._left = False  # the driver left, and the world has not stepped since
+        # results and closed offers told while no one drove, for the next
+        # driver, with the watchers that saw them
+        self._unseen: list[tuple[dict[str, Any], frozenset[int]]] = []
         self.stopped = False  # interrupted before the mission started: it runs no step
         person.listener = self._told
 
     # -- the clients ---------------------------------------------------------
     def _told(self, op: str, body: dict[str, Any]) -> None:
-        """The person's interface tells them of an offer or a result."""
-        self.hub.broadcast({"op": op, **body})
+        """The person's interface tells them of an offer, a closed offer or a
+        result."""
+        message = {"op": op, **body}
+        self.hub.broadcast(message)
+        if self.driver is None and op != "offer":  # an open offer is in every state
+            self._unseen.append((message, frozenset(self.watchers)))
         self._next = -float("inf")  # and the page's state follows at once
+
+    def _drives(self, client: int) -> None:
+        """`client` drives now, told first what ended while no one drove."""
+        self.driver = client
+        self.person.connected = True
+        for message, seen_by in self._unseen:
+            if client not in seen_by:
+                self.hub.send(client, message)
+        self._unseen.clear()
+        self._next = -float("inf")
 
     def pump(self) -> None:
         """Apply what the clients said since the last step."""
         if self.driver is None and self.watchers and not self._left:
-            self.driver = self.watchers.pop(0)  # a watcher drives now
-            self.person.connected = True
-            self._next = -float("inf")
+            self._drives(self.watchers.pop(0))  # a watcher drives now
         for kind, client, message in self.hub.drain():
             self._arrived(kind, client, message)
 
@@ -82,11 +98,10 @@ class ConsoleRunner(TreeRunner):
             # the driver left in this batch: their attempt is aborted at the
             # next step, even if they come back at once; only then a new one drives
             if self.driver is None and not self.person.connected and not self._left:
-                self.driver = client
-                self.person.connected = True
+                self._drives(client)
             else:
                 self.watchers.append(client)
-            self._next = -float("inf")
+                self._next = -float("inf")
         elif kind == "disconnect":
             if client == self.driver:
                 self.driver = None

@@ -95,7 +95,10 @@ def _hold_mouse(driver, at, seconds):
     from selenium.webdriver.common.by import By
 
     canvas = driver.find_element(By.ID, "world")
-    x, y = driver.execute_script("return window.consoleView.px(arguments[0], arguments[1])", *at)
+    x, y = driver.execute_script(  # the canvas's pixels, as the page shows them
+        "const c = document.getElementById('world'), r = c.getBoundingClientRect();"
+        "const p = window.consoleView.px(arguments[0], arguments[1]);"
+        "return [p[0] * r.width / c.width, p[1] * r.height / c.height];", *at)
     width, height = canvas.size["width"], canvas.size["height"]
     chain = ActionChains(driver).move_to_element_with_offset(canvas, x - width / 2, y - height / 2)
     chain.click_and_hold().pause(seconds).release().perform()
@@ -147,6 +150,8 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         _until(driver, lambda s: any(m["op"] == "result" for m in _log(driver)))
         (grasped,) = [m for m in _log(driver) if m["op"] == "result"]
         assert grasped["outcome"] == "success", grasped
+        said = driver.find_element(By.ID, "flash")
+        assert said.text.startswith("side_0/grasp: success") and said.get_attribute("class") == "ok"
         # the robot's acquisition: take it over with T, then idle
         _until(driver, lambda s: any(t["by"] == "system" and t["running"] for t in s["tasks"]))
         _press(driver, "t")
@@ -169,6 +174,9 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         results = _until(driver, two_results, 40)
         assert results[1]["outcome"] == "aborted"
         assert results[1]["duration"] > 11.5  # the person's working time, on the server's clock
+        why = "taken back: the operator was over c*N = 11.5 s"
+        assert results[1]["detail"] == why  # as the log says it
+        assert f"aborted ({why})" in driver.find_element(By.ID, "flash").text
         _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 40)
         assert driver.find_element(By.ID, "status").text == "mission SUCCESS"
         assert running.wait() == 0
@@ -263,6 +271,11 @@ def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp
         _until(driver, lambda s: s["offer"] is None, 10)
         robots = _until(driver, lambda s: [t for t in s["tasks"] if t["by"] == "system"], 10)
         assert robots[0]["skill"] == "manipulator.move"
+        # the page says the offer closed, and why
+        closed = [m for m in _log(driver) if m["op"] == "closed"]
+        assert [(m["id"], m["declined"]) for m in closed] == [(offer["id"], True)]
+        told = driver.find_element(By.ID, "flash").text
+        assert "declined for you (no answer within 3 s): the robots do it" in told, told
         _record_sent(driver)
         _press(driver, "y")  # too late: the page knows no offer now
         time.sleep(0.5)
@@ -281,6 +294,94 @@ def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp
     assert 2.0 <= decisions[1]["t"] - decisions[0]["t"] <= 6.0
     assert json.loads(log.read_text().splitlines()[0])["answer_within"] == 3.0
     assert not [line for line in log.read_text().splitlines() if '"by":"grace"' in line]
+
+
+@pytest.mark.slow
+def test_a_person_who_leaves_the_page_and_comes_back_drives_again(tmp_path):
+    """The person goes to another address in the same tab mid-grasp: the
+    page closes its connection as it leaves (a page the browser keeps for
+    its back button held the controls, and a new page only watched), so
+    the server takes it as the person leaving: their attempt is aborted.
+    Back at the console's address, the new page drives, is told how the
+    attempt they left ended, and the grasp, offered again, is theirs."""
+    from selenium.webdriver.common.by import By
+
+    log = tmp_path / "run.jsonl"
+    with headless_chromium(1280, 1100) as driver, console(
+        MISSION, "--operator", "grace", "--log", log, "--speed", "0.5"
+    ) as running:
+        driver.get(running.url)
+        first = _until(driver, lambda s: s["offer"])
+        _press(driver, "y")
+        _until(driver, lambda s: s["active"])
+        driver.get("about:blank")  # another address, in the same tab
+        time.sleep(2.0)
+        driver.get(running.url)  # and back
+        again = _until(driver, lambda s: s["role"] == "driver" and s["offer"] and s)["offer"]
+        assert again["node"] == first["node"] and again["id"] > first["id"]
+        assert driver.find_element(By.ID, "role").text == "you drive"
+        (left,) = [m for m in _log(driver) if m["op"] == "result"]  # told on coming back
+        assert (left["outcome"], left["detail"]) == (
+            "failure", "aborted: the operator's console disconnected")
+        assert "aborted: the operator's console disconnected" in \
+            driver.find_element(By.ID, "flash").text  # fmt: skip
+        _press(driver, "y")
+        mine = _until(driver, lambda s: s["active"])
+        assert mine["node"] == first["node"] and mine["spent"] < 2.0  # a new attempt
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
+    attempts = [json.loads(line) for line in log.read_text().splitlines()
+                if '"event":"attempt"' in line and '"by":"grace"' in line]  # fmt: skip
+    assert attempts[0]["detail"] == "aborted: the operator's console disconnected"
+    assert executive("inspect", log).returncode == 0
+
+
+@pytest.mark.slow
+def test_on_a_small_window_the_page_fits_and_the_map_holds_still_while_the_person_drives(
+    tmp_path,
+):
+    """A laptop's half screen (1024 x 700): nothing is cut off at the side;
+    the task says what it asks; the map, drawn smaller, keeps its frame
+    while the hand moves, and the mouse held on it still steers toward the
+    world point under it."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    with headless_chromium(1024, 700) as driver, console(
+        MISSION, "--operator", "grace", "--speed", "0.5"
+    ) as running:
+        driver.get(running.url)
+        _until(driver, lambda s: s["offer"])
+        _press(driver, "y")
+        _until(driver, lambda s: s["active"])
+        time.sleep(0.3)
+        width = driver.execute_script(
+            "const d = document.documentElement; return [d.scrollWidth, d.clientWidth];")
+        assert width[0] <= width[1], width  # no part of the page off to the side
+        for panel in ("task-text", "hint", "offer-text"):
+            right = driver.execute_script(
+                "return document.getElementById(arguments[0]).getBoundingClientRect().right;",
+                panel)  # fmt: skip
+            assert right <= width[1], (panel, right)
+        hint = driver.find_element(By.ID, "hint").text
+        assert "then G to grip" in hint, hint
+        canvas = driver.find_element(By.ID, "world")
+        assert canvas.size["width"] < 640  # drawn smaller than its pixels
+        origin = driver.execute_script("return window.consoleView.px(0, 0)")
+        arm = _state(driver)["world"]["agents"]["manipulator"]["arm"]
+        _hold(driver, Keys.ARROW_LEFT, 1.0)
+        time.sleep(0.3)
+        moved = _state(driver)["world"]["agents"]["manipulator"]["arm"]
+        assert moved["x"] < arm["x"] - 0.02  # the hand moved
+        assert driver.execute_script("return window.consoleView.px(0, 0)") == origin
+        target = (moved["x"] + 0.1, moved["y"])
+        _hold_mouse(driver, target, 1.0)
+        time.sleep(0.3)
+        steered = _state(driver)["world"]["agents"]["manipulator"]["arm"]
+        assert abs(steered["x"] - target[0]) < abs(moved["x"] - target[0]) - 0.03
+        assert abs(steered["y"] - target[1]) < 0.03  # toward the point under the mouse
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
 
 
 def _robot_nodes(state):

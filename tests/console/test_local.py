@@ -107,7 +107,20 @@ def test_offers_made_while_no_one_is_at_the_controls_are_declined_and_closed(tmp
     assert person.offers == {} and runner.rate() == 8.0
     person.offer(TaskOffer("m/grasp", "manipulator", "manipulator.grasp", {}, "why", False))
     assert person.reply("m/grasp") is None  # waits for someone to take it
-    assert [m["op"] for m in hub.sent] == ["offer", "offer"]  # each told to the clients
+    # each told to the clients, and why the first closed
+    assert [m["op"] for m in hub.sent] == ["offer", "closed", "offer"]
+    closed = hub.sent[1]
+    assert closed == {"op": "closed", "node": "m/dock", "skill": "manipulator.dock", "id": 1,
+                      "declined": True, "reason": "the operator's console disconnected"}
+    # no one drove when it closed: the next driver is told of it, once
+    before = len(hub.sent)
+    runner._arrived("connect", 7, None)
+    assert runner.driver == 7 and hub.sent[before:] == [closed]
+    runner._arrived("disconnect", 7, None)
+    runner._arrived("connect", 8, None)
+    runner._left = False  # as the world's next step leaves it
+    runner.pump()
+    assert runner.driver == 8 and [m for m in hub.sent[before + 1:] if m["op"] == "closed"] == []
 
 
 def test_the_oracle_is_refused_for_a_person():
@@ -309,6 +322,38 @@ def test_answer_within_declines_only_an_open_offer_they_may_decline_once_it_is_d
     assert person.reply("m/dock") == "accept" and person.decline_reason("m/dock") is None
 
 
+def test_an_offer_that_closes_with_no_answer_of_the_persons_says_why_and_one_they_answered_not():
+    """`closed` for an offer declined for the person (the robots do it) and
+    for one the tree withdrew (it stopped the task); none for an offer the
+    person answered, nor for a withdrawal of what is no longer open."""
+    from world.interface import TaskOffer
+    from world.person import Person
+
+    told = []
+    clock = {"now": 0.0}
+    person = Person("ada", clock=lambda: clock["now"], answer_within=2.0)
+    person.listener = lambda op, body: told.append((op, body))
+    person.connected = True
+    dock = TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True)
+    person.offer(dock)
+    clock["now"] = 2.0
+    assert person.reply("m/dock") == "decline"
+    person.withdraw("m/dock")  # as the tree does once it has the decline
+    person.offer(TaskOffer("m/brace", "crane", "crane.brace", {}, "why", True))
+    person.withdraw("m/brace")  # the tree stopped the task (a timeout above it)
+    person.offer(dock)
+    assert person.answer("decline", "m/dock") is None  # the person's own N
+    person.withdraw("m/dock")
+    person.withdraw("m/dock")  # nothing open: nothing to say
+    assert [body for op, body in told if op == "closed"] == [
+        {"node": "m/dock", "skill": "manipulator.dock", "id": 1, "declined": True,
+         "reason": "no answer within 2 s"},
+        {"node": "m/brace", "skill": "crane.brace", "id": 2, "declined": False,
+         "reason": "the task was stopped"},
+    ]  # fmt: skip
+    assert [op for op, _ in told] == ["offer", "closed", "offer", "closed", "offer"]
+
+
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("inf"), float("nan")])
 def test_answer_within_is_a_positive_finite_number_of_seconds(bad):
     from world.person import Person
@@ -349,3 +394,37 @@ def test_the_state_goes_out_ten_times_a_second_of_wall_time(speed, monkeypatch):
     assert len(sent) / clock.now == pytest.approx(10.0, abs=0.2)
     gaps = [b - a for a, b in itertools.pairwise(sent)]
     assert max(gaps) < 0.1 + 0.03
+
+
+def test_the_page_is_shown_what_the_world_mends_before_the_persons_controls_move(tmp_path):
+    """The robot's brace sticks; the person's dock begins by freeing the
+    crane by hand (the attempt's repair, on the simulated clock): every
+    state of the dock meanwhile names it, with the seconds left falling to
+    0, and the hand stays where it was until it is done; then `repair` is
+    null and the person drives the dock home."""
+    log = tmp_path / "run.jsonl"
+    result, hub = run_local(str(ROOT / "tests" / "console" / "data" / "stuck_crane.yaml"),
+                            log=str(log))  # fmt: skip
+    assert result.status == "SUCCESS", hub.steering.errors
+    docks = [m for m in hub.sent if m["op"] == "state" and m["active"]
+             and m["active"]["skill"] == "manipulator.dock"]  # fmt: skip
+    mending = [m for m in docks if m["active"]["repair"] is not None]
+    assert mending and docks[0] is mending[0]  # from the dock's start
+    (repair,) = [json.loads(line) for line in log.read_text().splitlines()
+                 if '"event":"repair"' in line]  # fmt: skip
+    assert repair["detail"] == "the operator freed the stuck crane"
+    spent = repair["t_end"] - repair["t_start"]
+    lefts = [m["active"]["repair"]["left"] for m in mending]
+    assert {m["active"]["repair"]["detail"] for m in mending} == {repair["detail"]}
+    assert lefts == sorted(lefts, reverse=True) and 0 <= lefts[-1] < 0.2
+    for m in mending:  # the seconds left are the repair's, on the state's clock
+        assert m["active"]["repair"]["left"] == pytest.approx(repair["t_end"] - m["t"], abs=0.11)
+    hands = {(m["world"]["agents"]["manipulator"]["arm"]["x"],
+              m["world"]["agents"]["manipulator"]["arm"]["y"]) for m in mending}  # fmt: skip
+    assert len(hands) == 1  # nothing moves it meanwhile
+    after = docks[len(mending):]
+    assert after and all(m["active"]["repair"] is None for m in after)
+    assert spent > 0 and hub.steering.results[-1]["outcome"] == "success"
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    for message in docks:
+        validator.validate(message)

@@ -211,7 +211,7 @@ class FakeOperator:
     def start(self, world: WorldLike[Any], skill: str, params: dict[str, Any]) -> RunLike:
         return world.start(skill, params, operator=self)
 
-    def ended(self, node: str, outcome: OutcomeLike, result: str) -> None:
+    def ended(self, node: str, outcome: OutcomeLike, result: str, detail: str) -> None:
         self.results.append((node, result))
 
     def set_trials_done(self, skill: str, n: int) -> None:
