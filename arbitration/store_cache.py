@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -34,6 +35,9 @@ from arbitration.system import Attempt, SystemModel
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock, or for the server
 CATCH_UP_LIMIT = 2000  # trials by others appended to the cache; more: read anew
 _NO_BOUND = 2**63 - 1
+# a URL of a scheme other than postgresql's (a path never starts so): refused,
+# not taken for a file path
+_OTHER_URL = re.compile(r"[A-Za-z][A-Za-z0-9+.-]*://")
 
 _T = TypeVar("_T")
 
@@ -69,6 +73,10 @@ class CachedStore:
         self._db = None
         if is_url(location):
             self._db = PostgresDatabase(location, self.timeout)
+        elif isinstance(location, str) and _OTHER_URL.match(location):
+            scheme = location.partition(":")[0]
+            raise StoreError(f"{scheme}://...: not a store this executive opens (give a file "
+                             "path, :memory: or a postgresql:// URL)")
         else:
             self._db = SqliteDatabase(location, self.timeout)
         self.path = self._db.location  # what messages name (a URL without its password)

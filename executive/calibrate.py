@@ -14,7 +14,7 @@ import os
 
 from executive.errors import BadInput
 from executive.examples import default_profiles
-from executive.outputs import check_output, first_line_has
+from executive.outputs import check_output, first_line_has, make_parent
 from executive.run import RunSpec, open_store, run_once
 from trees.plan import load_plan
 
@@ -36,9 +36,15 @@ def calibrate(mission: str, runs: int, out: str, seed: int = 0) -> dict:
         {"mission": plan.path, "operator profile": default_profiles()},
         is_own_kind=first_line_has(("skill", "attempts")),  # a trial, not a run log
     )
+    try:
+        make_parent(out)  # its folders, as --log and report -o make theirs
+    except (FileExistsError, NotADirectoryError):
+        raise BadInput(f"{out}: a file is where its folder goes") from None
+    except OSError as exc:
+        raise BadInput(f"{out}: cannot make its folder: {exc.strerror}") from None
     directory = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(directory) or not os.access(directory, os.W_OK):
-        raise BadInput(f"{out}: cannot write there")
+    if not os.access(directory, os.W_OK):
+        raise BadInput(f"{out}: cannot write there (the folder {directory} is not writable)")
     statuses: dict[str, int] = {}
     with open_store(None, plan, calibrate=False) as store:
         for i in range(runs):

@@ -342,13 +342,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
         description="Behaviour-tree mission executive with principled sliding autonomy.",
     )
     parser.add_argument("--version", action="version", version=f"executive {_version()}")
-    talk = parser.add_mutually_exclusive_group()
-    talk.add_argument("-q", "--quiet", dest="be_quiet", action="store_true",
-                      help="nothing on stdout, no progress: errors and warnings only, "
-                      "the exit status says how it went")  # fmt: skip
-    talk.add_argument("-v", "--verbose", dest="be_verbose", action="store_true",
-                      help="also the versions in use, and each decision of a run as it is "
-                      "made (on stderr)")  # fmt: skip
+    _talk_arguments(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     def command(name: str, handler: Callable, help_text: str) -> argparse.ArgumentParser:
@@ -390,7 +384,24 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
             module = importlib.import_module(f"executive.lab.{name}")
             module.add_arguments(p)
             p.set_defaults(handler=module.command)
+    for p in sub.choices.values():  # -q and -v after the command too
+        _talk_arguments(p, argparse.SUPPRESS)
     return parser
+
+
+def _talk_arguments(p: argparse.ArgumentParser, default: Any = False) -> None:
+    """-q and -v, before the command (`default` False) or after it
+    (SUPPRESS: the top level's value stands unless given). A lab command
+    with a `--quiet` of its own (no progress) keeps it: there only -q is
+    the executive's."""
+    talk = p.add_mutually_exclusive_group()
+    quiet = ["-q"] if "--quiet" in p._option_string_actions else ["-q", "--quiet"]
+    talk.add_argument(*quiet, dest="be_quiet", action="store_true", default=default,
+                      help="nothing on stdout, no progress: errors and warnings only, "
+                      "the exit status says how it went")  # fmt: skip
+    talk.add_argument("-v", "--verbose", dest="be_verbose", action="store_true", default=default,
+                      help="also the versions in use, and each decision of a run as it is "
+                      "made (on stderr)")  # fmt: skip
 
 
 def _validate_arguments(p: argparse.ArgumentParser) -> None:
@@ -551,6 +562,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return EXIT_OK
+        if args.be_quiet and args.be_verbose:  # one before the command, one after it
+            parser.error("-q/--quiet and -v/--verbose are not allowed together")
         from executive import verbosity
 
         if args.be_verbose:

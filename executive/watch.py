@@ -21,6 +21,7 @@ from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
+from executive.inspection import ABORTED_BY
 from trees.events import (
     AttemptEvent,
     DecisionEvent,
@@ -87,6 +88,9 @@ class WatchView:
         self._state: dict[str, str] = {}
         self._decisions: deque[DecisionEvent] = deque(maxlen=LATEST)
         self._attempts: deque[AttemptEvent] = deque(maxlen=LATEST)
+        # what cut an attempt short, by (node, time): a takeover or a
+        # take-back (the decision comes just after the attempt it cut)
+        self._cut_by: dict[tuple[str, float], str] = {}
         self._title = ""
         self._operator = "the operator"
         self._holders: dict[str, str] = {}  # task node -> who has it now
@@ -106,6 +110,8 @@ class WatchView:
                 line = event.to_json()
                 who = self._operator if line["choice"] == "operator" else "system"
                 self._holders[event.task.node] = who
+                if event.decision.kind in ABORTED_BY:
+                    self._cut_by[(event.task.node, event.t)] = ABORTED_BY[event.decision.kind]
             elif isinstance(event, AttemptEvent):
                 self._attempts.append(event)
                 self._t = max(self._t, event.t_end)
@@ -215,8 +221,11 @@ class WatchView:
                              no_wrap=True, overflow="ellipsis")  # fmt: skip
         for a in list(self._attempts)[-rows:]:
             style = "" if a.outcome == "success" else "red"
+            detail = a.detail
+            if a.outcome == "aborted":  # what cut it short, as `inspect --attempts` says
+                detail = self._cut_by.get((a.task.node, a.t_end), detail)
             table.add_row(f"{a.t_end:.1f}", _short(a.task.node), a.by, Text(a.outcome, style),
-                          a.detail)  # fmt: skip
+                          detail)  # fmt: skip
         return table
 
 

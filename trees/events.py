@@ -85,6 +85,11 @@ class Event:
     `only_when_set` is in the line only when it is not None)."""
 
     EVENT: ClassVar[str]
+    # Keys a run always writes that a log may lack and still be read, with
+    # the value read for them: the wall clock and the versions, which no
+    # reader needs and which a log stripped to compare logs lacks
+    # (docs/determinism.md).
+    READ_IF_MISSING: ClassVar[Mapping[str, object]] = {}
 
     def log_fields(self) -> Iterator[tuple[str, object]]:
         for f in dataclasses.fields(self):
@@ -103,6 +108,7 @@ class Event:
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
         """The event of a log line's object (the inverse of `log_fields`)."""
+        obj = {**cls.READ_IF_MISSING, **obj}
         values: dict[str, object] = {}
         for f in dataclasses.fields(cls):
             key = f.metadata.get("key", f.name)
@@ -135,6 +141,7 @@ class HeaderEvent(Event):
     # a person's seconds to answer an offer they may decline (executive
     # console --answer-within)
     answer_within: float | None = only_when_set()
+    READ_IF_MISSING: ClassVar[Mapping[str, object]] = {"versions": {}, "started_at": ""}
 
 
 @dataclass(frozen=True)
@@ -391,6 +398,7 @@ class EndEvent(Event):
     attempts: int
     wall_seconds: float
     error: str | None = only_when_set()  # a crash's error
+    READ_IF_MISSING: ClassVar[Mapping[str, object]] = {"wall_seconds": 0.0}
 
 
 EVENT_TYPES: dict[str, type[Event]] = {

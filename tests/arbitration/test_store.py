@@ -593,6 +593,13 @@ def test_unusable_paths_are_refused_at_open(tmp_path):
         ModelStore(tmp_path / "plain" / "store.db")
     with pytest.raises(ValueError, match="':memory:' or a file path"):
         ModelStore("")
+    for url in ("mysql://u:secret@host/db", "sqlite:///tmp/x.db", "https://example.org/s"):
+        with pytest.raises(ValueError) as refused:  # not taken for a file path
+            ModelStore(url)
+        scheme = url.partition(":")[0]
+        assert str(refused.value) == (f"{scheme}://...: not a store this executive opens "
+                                      "(give a file path, :memory: or a postgresql:// URL)")
+    assert not (tmp_path / "mysql:").exists() and not Path("mysql:").exists()
 
 
 @pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux /proc")

@@ -295,13 +295,37 @@ def test_verbose_names_the_versions_and_follows_each_decision_as_it_is_made(tmp_
                                                     d["reason"])  # fmt: skip
 
 
-def test_quiet_and_verbose_together_are_refused(capsys):
+def test_quiet_and_verbose_work_after_the_command_too(tmp_path, capsys):
+    """Where a user types them: `executive run X -q` as `executive -q run X`;
+    after `sweep`, whose --quiet is its own (no progress), -q is the
+    executive's."""
+    from executive.cli import main
+
+    log = tmp_path / "q.jsonl"
+    assert main(["run", SQUARE, "--seed", "1", "--log", str(log), "-q"]) == 0
+    assert capsys.readouterr() == ("", "")
+    assert main(["run", SQUARE, "--seed", "1", "--quiet"]) == 0
+    assert capsys.readouterr() == ("", "")
+    assert main(["run", SQUARE, "--seed", "2", "-v"]) == 0
+    out, err = capsys.readouterr()
+    assert "SUCCESS" in out and err.startswith("versions: ")
+    sweep = tmp_path / "sweep"
+    assert main(["sweep", SQUARE, "--runs", "1", "--policies", "autonomous", "--operators",
+                 "expert", "--out", str(sweep), "--no-plots", "-q"]) == 0  # fmt: skip
+    out, err = capsys.readouterr()
+    assert out == "" and err == "" and (sweep / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("argv", [["-q", "-v", "run", SQUARE], ["run", SQUARE, "-q", "-v"],
+                                  ["-q", "run", SQUARE, "-v"], ["-v", "run", SQUARE, "-q"]])
+def test_quiet_and_verbose_together_are_refused(argv, capsys):
     from executive.cli import main
 
     with pytest.raises(SystemExit) as exit_:
-        main(["-q", "-v", "run", SQUARE])
+        main(argv)
     assert exit_.value.code == 2
-    assert "not allowed with" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "not allowed with" in err or "not allowed together" in err, err
 
 
 @pytest.mark.parametrize(("policy", "said"), [

@@ -215,13 +215,23 @@ def test_the_tree_at_a_time_in_ascii_or_as_a_status_coloured_dot(tmp_path):
 
 
 def reference_log(tmp_path: Path, name: str = "square_seed0_novice") -> Path:
-    """A committed reference log as a run writes it (they are kept without
-    the header's versions and start time, which a reader needs)."""
-    lines = (REFERENCE / f"{name}.jsonl").read_text(encoding="utf-8").splitlines()
-    header = {**json.loads(lines[0]), "versions": {}, "started_at": "2026-01-01T00:00:00+00:00"}
-    path = tmp_path / f"{name}.jsonl"
-    path.write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n", encoding="utf-8")
-    return path
+    """A committed reference log, as it is kept: without the wall clock's
+    keys and the header's versions, which no reader needs."""
+    return REFERENCE / f"{name}.jsonl"
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in REFERENCE.glob("*.jsonl")))
+def test_a_log_stripped_of_its_wall_clock_and_versions_reads_as_any_other(name, tmp_path):
+    """What docs/determinism.md strips to compare two logs: every command
+    that reads a log still reads it whole."""
+    log = REFERENCE / f"{name}.jsonl"
+    contents = read_log(str(log))
+    assert contents.damage is None and contents.header.versions == {}
+    assert contents.events[-1].EVENT == "end"
+    for command in (("inspect", log), ("inspect", log, "--attempts"),
+                    ("report", log, "-o", tmp_path / "r.html")):  # fmt: skip
+        done = executive(*command)
+        assert done.returncode == 0 and done.stderr == "", (command, done.stderr)
 
 
 def implied_by_the_attempts(attempts: list[dict], repairs: list[dict], t: float) -> dict:

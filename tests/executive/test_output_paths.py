@@ -132,6 +132,18 @@ def test_calibrate_into_a_folder_is_bad_input(tmp_path, capsys):
     assert os.listdir(tmp_path) == []
 
 
+def test_calibrate_makes_the_folders_of_its_output_as_log_does(tmp_path, capsys):
+    out = tmp_path / "cal" / "square.jsonl"  # cal/ is not there yet
+    assert main(["calibrate", str(SQUARE), "--runs", "1", "--out", str(out)]) in (0, 1)
+    assert out.read_text().count("\n") > 0
+    (tmp_path / "plain").write_text("x")
+    blocked = tmp_path / "plain" / "square.jsonl"
+    capsys.readouterr()
+    assert main(["calibrate", str(SQUARE), "--runs", "1", "--out", str(blocked)]) == 2
+    assert capsys.readouterr().err == (
+        f"executive calibrate: {blocked}: a file is where its folder goes\n")
+
+
 def test_a_report_or_plot_is_not_written_onto_a_device(tmp_path, capsys):
     null = device(tmp_path)
     log = tmp_path / "run.jsonl"

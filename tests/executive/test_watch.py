@@ -72,6 +72,32 @@ def test_the_view_shows_tree_decisions_and_attempts():
     assert "side[3]/move_on" in shown  # the last attempts are the latest ones
 
 
+def test_an_attempt_cut_short_says_what_cut_it_as_inspect_does():
+    """A takeover's aborted system attempt reads "the operator took over"
+    in the latest attempts, not the world's bare "aborted"."""
+    from trees.events import DecisionEvent
+
+    view = WatchView(console=Console(file=io.StringIO()))
+    shown = []
+
+    class Probe:
+        def callback(self, event):  # the view has had the event: what it draws now
+            if isinstance(event, DecisionEvent) and event.decision.kind.value == "takeover":
+                console = Console(record=True, width=200, file=io.StringIO())
+                console.print(view.render())
+                shown.append(console.export_text())
+
+        def flush(self):
+            pass
+
+    run_once(RunSpec(SQUARE), observers=[view, Probe()])  # the novice takes over twice
+    assert len(shown) == 2
+    for text in shown:
+        (row,) = [line for line in text.splitlines() if " system " in line and "aborted" in line
+                  and "/dock_" in line]  # fmt: skip
+        assert row.rstrip().endswith("aborted  the operator took over"), row
+
+
 def test_watch_in_a_terminal(tmp_path):
     log = tmp_path / "watched.jsonl"
     controller, terminal = pty.openpty()
