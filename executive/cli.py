@@ -30,6 +30,7 @@ from executive.errors import (
     BadInput,
     sigterm_interrupts,
 )
+from executive.words import counted
 from trees.errors import MissionError, SourceError, did_you_mean
 
 if TYPE_CHECKING:
@@ -55,9 +56,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
             status = EXIT_BAD_INPUT
             continue
         _print_warnings(plan.warnings)
-        warned = f", {len(plan.warnings)} warnings" if plan.warnings else ""
-        count = len(plan.tasks())
-        print(f"{path}: ok ({count} task{'s' if count != 1 else ''}{warned})")
+        warned = f", {counted(len(plan.warnings), 'warning')}" if plan.warnings else ""
+        print(f"{path}: ok ({counted(len(plan.tasks()), 'task')}{warned})")
     return status
 
 

@@ -24,6 +24,7 @@ from arbitration.policies import is_fixed
 from executive.lab import losses, report, savings, worst
 from executive.lab.report import LOOKAHEAD, PRINCIPLED
 from executive.lab.sweep import SweepSpec
+from executive.words import counted, listed
 
 FOLDER = "horizon"
 SWEEP = re.compile(r"K([0-9]+)")
@@ -36,16 +37,6 @@ def shipped(operator: str) -> bool:
     file of its own (`FILE.yaml:NAME`, the unseen profiles): the issue's
     test is on the shipped ones."""
     return ":" not in operator
-
-
-def counted(n: int, noun: str) -> str:
-    """`1 campaign`, `2 campaigns`."""
-    return f"{n} {noun}{'' if n == 1 else 's'}"
-
-
-def listed(items: list[str]) -> str:
-    """`a`, `a and b`, `a, b and c`."""
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ from arbitration.policies import swept_policies
 from executive import argtypes
 from executive.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, BadInput
 from executive.outputs import check_output_folder
+from executive.words import counted
 from trees.events import DecisionEvent, Event
 
 if TYPE_CHECKING:
@@ -786,8 +787,9 @@ def command(args: argparse.Namespace) -> int:
         summary = report.write_outputs(spec, args.out, plots=not args.no_plots)
     print(report.table_text(summary))
     print(
-        f"\n{counts['ran']} units run, {counts['skipped']} already done "
-        f"({spec.campaign} missions each) on {args.engine} with {engine.workers} workers "
+        f"\n{counted(counts['ran'], 'unit')} run, {counts['skipped']} already done "
+        f"({counted(spec.campaign, 'mission')} each) on {args.engine} with "
+        f"{counted(engine.workers, 'worker')} "
         f"in {counts['wall_seconds']:.1f} s; results in {args.out}/"
     )
     return EXIT_OK
