@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from arbitration.checks import did_you_mean
@@ -29,4 +29,12 @@ class MissionError(Exception):
         super().__init__("\n".join(str(e) for e in self.errors))
 
 
-__all__ = ["MissionError", "SourceError", "did_you_mean"]
+def unknown_key(where: str, key: str, valid: Sequence[str]) -> str:
+    """An unknown key as every file read here says it (a mission's, an
+    operator profile's): `where` names its mapping ('tree: ', or '' at the
+    top), then a close valid key, then all of them."""
+    listed = f"; valid keys: {', '.join(valid)}" if valid else ""
+    return f"{where}unknown key '{key}'{did_you_mean(key, valid)}{listed}"
+
+
+__all__ = ["MissionError", "SourceError", "did_you_mean", "unknown_key"]

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 from pydantic import BaseModel, TypeAdapter, ValidationError
 from pydantic_core import ErrorDetails
 
-from trees.errors import MissionError, SourceError, did_you_mean
+from trees.errors import MissionError, SourceError, did_you_mean, unknown_key
 from trees.kinds import KINDS
 from trees.schema import (
     NODE_KINDS,
@@ -149,10 +149,7 @@ def _located_error(located: Located, error: ErrorDetails) -> SourceError:
     kind = error["type"]
     if kind == "extra_forbidden":
         key = path[-1]
-        valid = _keys_of(loc[:-1])
-        hint = did_you_mean(str(key), valid)
-        listed = f"; valid keys: {', '.join(valid)}" if valid else ""
-        message = f"{_where(path[:-1])}unknown key '{key}'{hint}{listed}"
+        message = unknown_key(_where(path[:-1]), str(key), _keys_of(loc[:-1]))
         return located.error(path, message, at_key=True)
     if kind == "missing":
         model = _model(_annotation(loc[:-1]))

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from world.actions import ACTIONS, SYSTEM, TIME_EPS
+from world.actions import ACTIONS, AGENTS, SYSTEM, TIME_EPS
 from world.interface import ACCEPT
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -101,6 +101,11 @@ class ExponentialCurve(_AsymptoticCurve):
 
 
 Curve = Annotated[LogCurve | PowerCurve | ExponentialCurve, Field(discriminator="family")]
+CURVES: dict[str, type[_Model]] = {  # by family
+    "log": LogCurve,
+    "power": PowerCurve,
+    "exponential": ExponentialCurve,
+}
 
 
 class SkillProfile(_Model):
@@ -159,16 +164,28 @@ class OperatorProfile(_Model):
 @dataclass(frozen=True)
 class ProfileIssue:
     """One problem of profile data, where it stands in the data: ``at_key``
-    when the key at ``path`` is what is wrong (an unknown one), not its value."""
+    when the key at ``path`` is what is wrong (an unknown one), not its value.
+    ``choices``, when a word is not one of them (an unknown key, a curve's
+    family): what it may be, ``given`` the word, for a reader to say so."""
 
     path: tuple[str | int, ...]
     message: str
     at_key: bool = False
+    choices: tuple[str, ...] = ()
+    given: str = ""
 
     def __str__(self) -> str:
-        # a key is shown as written, or escaped if printing it would not show it
-        shown = (str(p) if str(p).isprintable() and str(p) else ascii(p) for p in self.path)
-        return f"{'.'.join(shown) or '(top level)'}: {self.message}"
+        return f"{dotted(self.path)}: {self.message}"
+
+
+def shown(part: object) -> str:
+    """A key as written, or escaped if printing it would not show it."""
+    return str(part) if str(part).isprintable() and str(part) else ascii(part)
+
+
+def dotted(path: tuple[str | int, ...]) -> str:
+    """`novice.skills.crane` for a path in profile data."""
+    return ".".join(map(shown, path)) or "(top level)"
 
 
 OPERATOR_NAME_CHARS = 64
@@ -209,32 +226,84 @@ _MESSAGES = {
     "less_than_equal": "must be <= {le}",
     "missing": "field required",
     "extra_forbidden": "unknown field",
+    "union_tag_not_found": f"field required (one of {', '.join(CURVES)})",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+    "dict_type": "must be a mapping",
 }
 
 
 def _issues(prefix: str, exc: ValidationError) -> list[ProfileIssue]:
     out = []
     for err in exc.errors():
-        loc = list(err["loc"])
-        # drop the discriminator tag pydantic inserts into a union's location
-        if "curve" in loc:
-            i = loc.index("curve")
-            if i + 1 < len(loc) and loc[i + 1] in ("log", "power", "exponential"):
-                del loc[i + 1]
-        template = _MESSAGES.get(err["type"])
-        ctx = {k: (f"{v:g}" if isinstance(v, float) else v)
-               for k, v in (err.get("ctx") or {}).items()}
-        if template is not None:
-            try:
-                msg = template.format(**ctx)
-            except (KeyError, IndexError):
-                msg = err["msg"]
+        loc = tuple(err["loc"])
+        path = (prefix, *_data_path(loc))
+        if err["type"] == "extra_forbidden":
+            keys = _keys_at(loc[:-1])
+            out.append(ProfileIssue(path, "unknown field", True, keys, str(loc[-1])))
+        elif err["type"] == "union_tag_invalid":  # a curve's family
+            family = err["input"]["family"]
+            message = f"{family!r} is not one of {', '.join(CURVES)}"
+            out.append(ProfileIssue((*path, "family"), message, False, tuple(CURVES), str(family)))
+        elif err["type"] == "union_tag_not_found":
+            out.append(ProfileIssue((*path, "family"), _message(err)))
         else:
-            msg = err["msg"]
-            if msg.startswith("Value error, "):
-                msg = msg[len("Value error, ") :]
-        out.append(ProfileIssue((prefix, *loc), msg, at_key=err["type"] == "extra_forbidden"))
+            out.append(ProfileIssue(path, _message(err)))
     return out
+
+
+def _message(err: Mapping[str, Any]) -> str:
+    template = _MESSAGES.get(err["type"])
+    ctx = {k: (f"{v:g}" if isinstance(v, float) else v) for k, v in (err.get("ctx") or {}).items()}
+    if template is not None:
+        try:
+            return template.format(**ctx)
+        except (KeyError, IndexError):
+            pass
+    return err["msg"].removeprefix("Value error, ")
+
+
+def _data_path(loc: tuple[str | int, ...]) -> tuple[str | int, ...]:
+    """A pydantic location as a path in the data: without the family tag
+    it puts after a skill's curve."""
+    match loc:
+        case ("skills", agent, action, "curve", family, *rest) if family in CURVES:
+            return ("skills", agent, action, "curve", *rest)
+    return loc
+
+
+def _keys_at(loc: tuple[str | int, ...]) -> tuple[str, ...]:
+    """The keys the mapping at pydantic location `loc` of a profile may have."""
+    match loc:
+        case ():
+            model: type[BaseModel] = OperatorProfile
+        case ("fatigue",):
+            model = FatigueProfile
+        case ("skills", _, _):
+            model = SkillProfile
+        case ("skills", _, _, "curve", str(family)) if family in CURVES:
+            model = CURVES[family]
+        case _:
+            return ()
+    return tuple(model.model_fields)
+
+
+def _skill_issues(name: str, skills: dict[Any, Any]) -> list[ProfileIssue]:
+    """The agents and actions of a profile's `skills` the world has not."""
+    issues = []
+    for agent, actions in skills.items():
+        where = (name, "skills", agent)
+        if agent not in AGENTS:
+            message = f"unknown agent (known: {', '.join(AGENTS)})"
+            issues.append(ProfileIssue(where, message, True, AGENTS, str(agent)))
+        elif not isinstance(actions, dict):
+            issues.append(ProfileIssue(where, "must be a mapping of action -> skill"))
+        else:
+            known = tuple(spec.action for spec in ACTIONS.values() if spec.agent == agent)
+            message = f"unknown skill (known: {', '.join(ACTIONS)})"
+            issues.extend(ProfileIssue((*where, action), message, True, known, str(action))
+                          for action in actions if action not in known)  # fmt: skip
+    return issues
 
 
 def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorProfile]:
@@ -253,16 +322,7 @@ def parse_operator_profiles(data: Any, source: str = "") -> dict[str, OperatorPr
             issues.append(ProfileIssue((name,), problem, at_key=True))
             continue
         if isinstance(raw, dict) and isinstance(raw.get("skills"), dict):
-            for agent, actions in raw["skills"].items():
-                if not isinstance(actions, dict):
-                    message = "must be a mapping of action -> skill"
-                    issues.append(ProfileIssue((name, "skills", agent), message))
-                    continue
-                for action in actions:
-                    if f"{agent}.{action}" not in ACTIONS:
-                        message = f"unknown skill (known: {', '.join(ACTIONS)})"
-                        where = (name, "skills", agent, action)
-                        issues.append(ProfileIssue(where, message, at_key=True))
+            issues.extend(_skill_issues(name, raw["skills"]))
         try:
             profiles[name] = OperatorProfile.model_validate(raw)
         except ValidationError as exc:

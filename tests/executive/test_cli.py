@@ -80,6 +80,35 @@ def test_bad_input_never_shows_a_traceback(tmp_path):
         assert "Traceback" not in done.stderr and done.stderr.strip(), args
 
 
+def refused(*args) -> str:
+    """stderr of a command that must refuse its input: exit 2, no traceback."""
+    done = executive(*args)
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    return done.stderr
+
+
+def test_an_operator_profile_file_is_refused_as_a_mission_file_is(tmp_path):
+    """Each error located, in the mission loader's words: a close key and
+    every valid one, a curve's families (not pydantic's tag wording)."""
+    profiles = tmp_path / "op1.yaml"
+    profiles.write_text(
+        "novice:\n"
+        "  nosie: 0.25\n"
+        "  skills:\n"
+        "    manipulatr:\n"
+        "      grasp: {curve: {family: lgo, a: -8.0, b: 40.0, floor: 12.0}}\n"
+    )
+    assert refused("run", SQUARE, "--operator", f"{profiles}:novice").splitlines() == [
+        f"{profiles}:2:3: novice: unknown key 'nosie' (did you mean 'noise'?); valid keys: "
+        "description, noise, failure_rate, drop_rate, precision, hand_mass, notice_delay, "
+        "takeover_rate, switch_in_time, fatigue, skills",
+        f"{profiles}:4:5: novice.skills: unknown key 'manipulatr' (did you mean "
+        "'manipulator'?); valid keys: manipulator, crane, eye",
+        f"{profiles}:5:31: novice.skills.manipulatr.grasp.curve.family: 'lgo' is not one of "
+        "log, power, exponential (did you mean 'log'?)",
+    ]
+
+
 def test_show_and_schema():
     shown = executive("show", SQUARE)
     assert shown.returncode == 0 and shown.stdout.count("dock_first") == 4

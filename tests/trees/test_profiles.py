@@ -7,7 +7,7 @@ import pytest
 
 from trees.errors import MissionError
 from trees.profiles import load_operator_profiles
-from world import ACTIONS
+from world import ACTIONS, OperatorProfile
 
 SHIPPED = Path(__file__).resolve().parents[2] / "missions" / "operators.yaml"
 
@@ -91,13 +91,64 @@ def test_profile_errors_are_located_and_reported_at_once():
     )
     errors = errors_of(text)
     assert errors[0] == "ops.yaml:2:14: novice.hand_mass: must be >= 0.01"
-    assert errors[1] == "ops.yaml:3:3: novice.noize: unknown field"
-    assert errors[2].startswith("ops.yaml:6:7: novice.skills.manipulator.dokc: unknown skill")
+    assert errors[1] == (
+        "ops.yaml:3:3: novice: unknown key 'noize' (did you mean 'noise'?); valid keys: "
+        + ", ".join(OperatorProfile.model_fields)
+    )
+    assert errors[2] == (
+        "ops.yaml:6:7: novice.skills.manipulator: unknown key 'dokc' (did you mean 'dock'?); "
+        "valid keys: grasp, dock, release, move"
+    )
     # a missing key is reported at the mapping that lacks it; the curve's
     # discriminator tag is no part of the path
     assert errors[3] == "ops.yaml:8:22: novice.skills.crane.brace.curve.rate: field required"
     assert errors[4] == "ops.yaml:10:3: expert.skills: field required"
     assert len(errors) == 5, errors
+
+
+def test_an_unknown_agent_is_one_error_at_its_key_as_a_mission_says_it():
+    """Not one `unknown skill` line per action under the misspelt agent."""
+    assert errors_of(GOOD.replace("    crane:", "    crnae:")) == [
+        "ops.yaml:6:5: novice.skills: unknown key 'crnae' (did you mean 'crane'?); "
+        "valid keys: manipulator, crane, eye"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("curve", "expected"),
+    [
+        (
+            "{family: lgo, a: -20, b: 90, floor: 25}",
+            "ops.yaml:5:30: novice.skills.manipulator.dock.curve.family: 'lgo' is not one of "
+            "log, power, exponential (did you mean 'log'?)",
+        ),
+        (
+            "{family: 5, a: -20, b: 90, floor: 25}",
+            "ops.yaml:5:30: novice.skills.manipulator.dock.curve.family: 5 is not one of "
+            "log, power, exponential",
+        ),
+        (
+            "{a: -20, b: 90, floor: 25}",
+            "ops.yaml:5:21: novice.skills.manipulator.dock.curve.family: field required "
+            "(one of log, power, exponential)",
+        ),
+        ("log", "ops.yaml:5:21: novice.skills.manipulator.dock.curve: must be a mapping"),
+    ],
+)
+def test_a_curve_says_its_families_and_keys_in_words(curve, expected):
+    """Not pydantic's `Input tag 'lgo' found using 'family' does not match
+    any of the expected tags` nor `Unable to extract tag`."""
+    text = GOOD.replace("{family: log, a: -20, b: 90, floor: 25}", curve)
+    assert errors_of(text) == [expected]
+
+
+def test_an_unknown_key_of_a_curve_names_the_keys_of_its_family():
+    text = GOOD.replace("floor: 25}", "flor: 25}")
+    assert errors_of(text) == [
+        "ops.yaml:5:21: novice.skills.manipulator.dock.curve.floor: field required",
+        "ops.yaml:5:50: novice.skills.manipulator.dock.curve: unknown key 'flor' "
+        "(did you mean 'floor'?); valid keys: family, a, b, floor",
+    ]
 
 
 def test_a_file_that_is_not_a_mapping_of_profiles_is_refused():

@@ -75,7 +75,8 @@ def test_negative_mass_is_refused_naming_the_field():
     ("curve", "field"),
     [
         ({"family": "power", "first": 40, "asymptote": 15}, "curve.rate: field required"),
-        ({"family": "cubic", "a": 1}, "curve: "),
+        ({"family": "cubic", "a": 1},
+         "curve.family: 'cubic' is not one of log, power, exponential"),
         ({"family": "log", "a": 5, "b": 90, "floor": 25}, "curve.a: must be <= 0"),
         ({"family": "exponential", "first": 10, "asymptote": 15, "rate": 0.2},
          "curve: asymptote must not exceed first"),
