@@ -6,7 +6,8 @@ column. The plain data is then validated by the world's own profile model
 (`world.parse_operator_profiles`), and every problem it names by data path is
 mapped back to where that path stands in the file, an unknown key or a
 curve's unknown family said as the mission loader says it. All errors come
-at once, as one MissionError of `path:line:col: message` lines.
+at once, as one MissionError of `path:line:col: message` lines. A mission
+file given for a profile file is said to be one, in one line.
 """
 
 from __future__ import annotations
@@ -23,8 +24,16 @@ def load_operator_profiles(
     """The profiles of the file at `path` (or of `text`, `path` then only
     naming it), keyed by operator name; MissionError with every problem."""
     located = read_yaml(path, text, what="operator profile")
+    data = located.data
+    if isinstance(data, dict) and isinstance(data.get("mission"), str):  # a profile is a mapping
+        has = " and ".join(f"{key}:" for key in ("mission", "tree") if key in data)
+        message = (
+            f"not an operator profile file: it looks like a mission (it has {has}), "
+            "not a mapping of operator name -> profile"
+        )
+        raise MissionError([located.error(("mission",), message, at_key=True)])
     try:
-        return parse_operator_profiles(located.data)
+        return parse_operator_profiles(data)
     except ProfileError as exc:
         errors = [located.error(i.path, _in_words(i), at_key=i.at_key) for i in exc.issues]
         raise MissionError(errors) from None

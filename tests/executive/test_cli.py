@@ -109,6 +109,13 @@ def test_an_operator_profile_file_is_refused_as_a_mission_file_is(tmp_path):
     ]
 
 
+def test_a_mission_given_for_an_operator_profile_file_is_said_to_be_one():
+    assert refused("run", SQUARE, "--operator", f"{SQUARE}:novice") == (
+        f"{SQUARE}:5:1: not an operator profile file: it looks like a mission (it has "
+        "mission: and tree:), not a mapping of operator name -> profile\n"
+    )
+
+
 def test_show_and_schema():
     shown = executive("show", SQUARE)
     assert shown.returncode == 0 and shown.stdout.count("dock_first") == 4

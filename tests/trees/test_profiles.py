@@ -151,6 +151,21 @@ def test_an_unknown_key_of_a_curve_names_the_keys_of_its_family():
     ]
 
 
+def test_a_mission_file_is_said_to_be_one_in_one_line():
+    mission = SHIPPED.parent / "square.yaml"
+    with pytest.raises(MissionError) as info:
+        load_operator_profiles(str(mission))
+    assert [str(e) for e in info.value.errors] == [
+        f"{mission}:5:1: not an operator profile file: it looks like a mission (it has "
+        "mission: and tree:), not a mapping of operator name -> profile"
+    ]
+
+
+def test_an_operator_named_mission_is_still_a_profile():
+    profiles = load_operator_profiles("ops.yaml", GOOD.replace("novice:", "mission:"))
+    assert list(profiles) == ["mission"]
+
+
 def test_a_file_that_is_not_a_mapping_of_profiles_is_refused():
     assert errors_of("- novice\n") == [
         "ops.yaml:1:1: (top level): must be a mapping of operator name -> profile"
