@@ -26,6 +26,7 @@ from arbitration.store import ModelStore
 from arbitration.store_errors import StoreError
 from executive.errors import BadInput
 from executive.examples import default_profiles
+from trees.errors import MissionError
 from trees.plan import Plan
 from trees.profiles import load_operator_profiles
 from world import SimulatedOperator
@@ -42,9 +43,22 @@ def load_operator(spec: str) -> SimulatedOperator:
         path, name = default_profiles(), spec
     profiles = load_operator_profiles(path)
     if name not in profiles:
-        raise BadInput(f"{path}: no operator profile '{name}'{did_you_mean(name, profiles)} "
-                       f"(profiles: {', '.join(profiles)})")
+        known = f"{did_you_mean(name, profiles)} (profiles: {', '.join(profiles)})"
+        raise BadInput(f"{path}: no operator profile '{name}'{_as_file(spec) or known}")
     return SimulatedOperator(profiles[name], name)
+
+
+def _as_file(spec: str) -> str:
+    """For an `--operator NAME` that names a file: how to take its
+    profiles (those it holds, if it is a profile file); else ''."""
+    if ":" in spec or not (os.path.isfile(spec) or spec.endswith((".yaml", ".yml"))):
+        return ""
+    hint = "; for a profile of a file, write FILE.yaml:NAME"
+    try:
+        names = list(load_operator_profiles(spec))
+    except MissionError:
+        return hint
+    return f"{hint}, e.g. {spec}:{names[0]} (its profiles: {', '.join(names)})"
 
 
 def operator_file(spec: str) -> str:

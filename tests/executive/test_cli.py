@@ -116,6 +116,17 @@ def test_a_mission_given_for_an_operator_profile_file_is_said_to_be_one():
     )
 
 
+def test_an_operator_file_without_a_name_is_shown_the_file_name_form(tmp_path):
+    profiles = tmp_path / "operators.yaml"
+    profiles.write_text((ROOT / "missions" / "operators.yaml").read_text())
+    error = refused("run", SQUARE, "--operator", profiles)
+    assert error.startswith("executive run: ") and error.endswith(
+        f"operators.yaml: no operator profile '{profiles}'; for a profile of a file, write "
+        f"FILE.yaml:NAME, e.g. {profiles}:novice (its profiles: novice, intermediate, expert, "
+        "noisy, tired)\n"
+    )
+
+
 def test_show_and_schema():
     shown = executive("show", SQUARE)
     assert shown.returncode == 0 and shown.stdout.count("dock_first") == 4
