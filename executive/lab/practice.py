@@ -7,7 +7,8 @@ The data is a tidy CSV, one trial a row: `person,task,trial,time` (a
 header in any column order; trials numbered 1..n within each person's
 task, n up to MAX_TRIAL; times positive up to MAX_TIME, in one unit
 throughout: every error is relative, so the unit cancels). Bad input is
-reported as `path:line:col: message`, every problem of the file at once.
+reported as `path:line:col: message`, every problem of the file at once; a
+file with no series of NEEDED trials (4: too few to score) is refused.
 
 On each (person, task) series every predictor predicts trial j + 1 from
 trials 1..j, as the simulated study does (executive/lab/study.py):
@@ -57,6 +58,9 @@ COLUMNS = ("person", "task", "trial", "time")
 MAX_TRIAL = 1_000_000  # a trial number above it is refused (no one practises a million times)
 MAX_TIME = 1e12  # a time above it is refused, in any unit: the fits overflow long before 1e308
 START = 3  # the overall table scores predictions from this many trials seen
+# The trials a series needs for every predictor to be scored on it: START
+# seen (and each curve fit's points), and the trial they predict.
+NEEDED = max(START, *(family.min_points for family in FAMILIES.values())) + 1
 PAPER, LOOKAHEAD = "paper", "lookahead"
 PREDICTORS = (PAPER, *FAMILIES, LOOKAHEAD, "mean so far", "last trial")
 RETRIES = 1.0  # attempts per trial the lookahead's model is told: one recorded attempt
@@ -148,8 +152,6 @@ def load_practice(path: str) -> PracticeData:
     series = _series(path, lines, index, errors)
     if errors:
         raise MissionError(errors)
-    if not any(len(s.times) > 1 for s in series):
-        raise BadInput(f"{path}: no series of two or more trials: nothing to predict")
     return PracticeData(path, tuple(series))
 
 
@@ -345,7 +347,19 @@ def predictors() -> dict[str, Predictor]:
 
 def run_practice_study(data: PracticeData) -> dict:
     """Relative one-step-ahead errors on `data`: overall (j >= START), by
-    trials seen, and each predictor against the paper's, paired by person."""
+    trials seen, and each predictor against the paper's, paired by person.
+    BadInput if no series is long enough to score (NEEDED trials)."""
+    longest = max((len(s.times) for s in data.series), default=0)
+    if longest < NEEDED:
+        raise BadInput(
+            f"{data.path}: too few trials: a series needs at least {NEEDED} to score the "
+            f"predictors (predicting trial {NEEDED} from the {NEEDED - 1} before it), "
+            f"and the longest here has {longest}"
+        )
+    return _study(data)
+
+
+def _study(data: PracticeData) -> dict:
     # errors[predictor][(person, task, j)] -> relative error predicting trial j + 1
     errors: Errors = {p: {} for p in PREDICTORS}
     for name, predictor in predictors().items():

@@ -274,22 +274,28 @@ def _practice_command(args: argparse.Namespace) -> int:
         raise BadInput(f"{', '.join(simulated)}: for simulated operators, not with --dataset")
     dataset = practice.load_practice(args.dataset)
     if args.out:
-        _make_folder(args.out)
-    result = practice.run_practice_study(dataset)
+        _check_folder(args.out)  # before the study's work
+    result = practice.run_practice_study(dataset)  # or BadInput, before a folder is made
     if args.out:
+        _make_folder(args.out)
         with open(os.path.join(args.out, "real.json"), "w", encoding="utf-8") as f:
             json.dump(result, f, indent=1)
     print(json.dumps(result) if args.json else practice.text(result))
     return EXIT_OK
 
 
-def _make_folder(path: str) -> None:
+def _check_folder(path: str) -> None:
     """The study writes study.json, real.json and a plot into `path`: a
     new folder, an empty one or an earlier study's (the one rule of
     executive.outputs), never a folder of the user's."""
     from executive.outputs import check_output_folder
 
     check_output_folder(path, "study folder", ("study.json", "real.json"))
+
+
+def _make_folder(path: str) -> None:
+    """`path` checked (`_check_folder`) and made."""
+    _check_folder(path)
     try:
         os.makedirs(path, exist_ok=True)
     except OSError as exc:

@@ -104,11 +104,34 @@ def test_a_bad_header_is_located(tmp_path):
         practice.load_practice(str(bad))
 
 
-def test_nothing_to_predict_and_no_file_are_bad_input(tmp_path):
-    with pytest.raises(BadInput, match="nothing to predict"):
-        practice.load_practice(write(tmp_path, "person,task,trial,time\na,t,1,3\nb,t,1,4\n"))
+def test_no_file_is_bad_input(tmp_path):
     with pytest.raises(BadInput, match="no such file"):
         practice.load_practice(str(tmp_path / "absent.csv"))
+
+
+def test_too_few_trials_to_score_exits_2_saying_how_many_a_series_needs(tmp_path, capsys):
+    """It printed a table of nan and named a winner, exit 0."""
+    assert practice.NEEDED == 4  # 3 seen (the quadratic's, exponential's, power's points)
+    rows = "a,t,1,10\na,t,2,8\nb,t,1,12\nb,t,2,9\nb,t,3,7\nb,u,1,5\n"  # 3 at most
+    path = write(tmp_path, "person,task,trial,time\n" + rows)
+    assert main(["study", "--dataset", path, "--out", path + ".out"]) == 2
+    assert not Path(path + ".out").exists()  # refused before a folder is made
+    assert capsys.readouterr() == ("", (
+        f"executive study: {path}: too few trials: a series needs at least 4 to score the "
+        "predictors (predicting trial 4 from the 3 before it), and the longest here has 3\n"
+    ))  # fmt: skip
+
+
+def test_one_series_long_enough_is_scored_with_no_nan(tmp_path):
+    rows = "a,t,1,10\na,t,2,8\na,t,3,7\na,t,4,6\nb,t,1,12\nb,t,2,9\nb,t,3,7\nc,t,1,5\n"
+    result = practice.run_practice_study(
+        practice.load_practice(write(tmp_path, "person,task,trial,time\n" + rows))
+    )
+    assert {r["predictor"]: r["predictions"] for r in result["overall"]} == dict.fromkeys(
+        practice.PREDICTORS, 1
+    )  # a's trial 4, by every predictor
+    assert all(r["method"] == "single" for r in result["against_paper"])  # a alone
+    assert "nan" not in practice.text(result)
 
 
 def test_a_malformed_row_exits_2_with_its_location_and_no_traceback(tmp_path, capsys):
