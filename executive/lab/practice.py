@@ -37,7 +37,7 @@ import functools
 import math
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -348,7 +348,9 @@ def predictors() -> dict[str, Predictor]:
 def run_practice_study(data: PracticeData) -> dict:
     """Relative one-step-ahead errors on `data`: overall (j >= START), by
     trials seen, and each predictor against the paper's, paired by person.
-    BadInput if no series is long enough to score (NEEDED trials)."""
+    BadInput if no series is long enough to score (NEEDED trials), or if a
+    number would not be finite: times so far apart, in orders of magnitude,
+    that a prediction, an error or a mean overflows."""
     longest = max((len(s.times) for s in data.series), default=0)
     if longest < NEEDED:
         raise BadInput(
@@ -356,7 +358,28 @@ def run_practice_study(data: PracticeData) -> dict:
             f"predictors (predicting trial {NEEDED} from the {NEEDED - 1} before it), "
             f"and the longest here has {longest}"
         )
-    return _study(data)
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            result = _study(data)
+    except OverflowError:
+        result = None
+    if result is None or not all(math.isfinite(x) for x in _numbers(result)):
+        low = min(min(s.times) for s in data.series)
+        high = max(max(s.times) for s in data.series)
+        raise BadInput(
+            f"{data.path}: the times, from {low:g} to {high:g}, are too far apart to score: "
+            "the predictions overflow (are they all in one unit?)"
+        )
+    return result
+
+
+def _numbers(value: object) -> Iterator[float]:
+    """Every float of a result, however deep."""
+    if isinstance(value, float):
+        yield value
+    elif isinstance(value, dict | list):
+        for item in value.values() if isinstance(value, dict) else value:
+            yield from _numbers(item)
 
 
 def _study(data: PracticeData) -> dict:

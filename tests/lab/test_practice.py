@@ -134,6 +134,25 @@ def test_one_series_long_enough_is_scored_with_no_nan(tmp_path):
     assert "nan" not in practice.text(result)
 
 
+@pytest.mark.parametrize(
+    ("times", "shown"),
+    [
+        ("10,10,1,5e-324", "4.94066e-324 to 10"),  # an error of trial 4 is inf
+        ("1e-300,1,1,1", "1e-300 to 1"),  # the lookahead's prediction overflows
+    ],
+)
+def test_times_too_far_apart_to_score_exit_2_not_nan_or_a_traceback(
+    tmp_path, capsys, times, shown
+):
+    rows = "".join(f"a,t,{k},{t}\n" for k, t in enumerate(times.split(","), start=1))
+    path = write(tmp_path, "person,task,trial,time\n" + rows)
+    assert main(["study", "--dataset", path]) == 2
+    assert capsys.readouterr() == ("", (
+        f"executive study: {path}: the times, from {shown}, are too far apart to score: the "
+        "predictions overflow (are they all in one unit?)\n"
+    ))  # fmt: skip
+
+
 def test_a_malformed_row_exits_2_with_its_location_and_no_traceback(tmp_path, capsys):
     path = write(tmp_path, "person,task,trial,time\n01,a,1,5\n01,a,2,fast\n")
     assert main(["study", "--dataset", path]) == 2
