@@ -80,6 +80,53 @@ def test_bad_input_never_shows_a_traceback(tmp_path):
         assert "Traceback" not in done.stderr and done.stderr.strip(), args
 
 
+def refused(*args) -> str:
+    """stderr of a command that must refuse its input: exit 2, no traceback."""
+    done = executive(*args)
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    return done.stderr
+
+
+def test_an_operator_profile_file_is_refused_as_a_mission_file_is(tmp_path):
+    """Each error located, in the mission loader's words: a close key and
+    every valid one, a curve's families (not pydantic's tag wording)."""
+    profiles = tmp_path / "op1.yaml"
+    profiles.write_text(
+        "novice:\n"
+        "  nosie: 0.25\n"
+        "  skills:\n"
+        "    manipulatr:\n"
+        "      grasp: {curve: {family: lgo, a: -8.0, b: 40.0, floor: 12.0}}\n"
+    )
+    assert refused("run", SQUARE, "--operator", f"{profiles}:novice").splitlines() == [
+        f"{profiles}:2:3: novice: unknown key 'nosie' (did you mean 'noise'?); valid keys: "
+        "description, noise, failure_rate, drop_rate, precision, hand_mass, notice_delay, "
+        "takeover_rate, switch_in_time, fatigue, skills",
+        f"{profiles}:4:5: novice.skills: unknown key 'manipulatr' (did you mean "
+        "'manipulator'?); valid keys: manipulator, crane, eye",
+        f"{profiles}:5:31: novice.skills.manipulatr.grasp.curve.family: 'lgo' is not one of "
+        "log, power, exponential (did you mean 'log'?)",
+    ]
+
+
+def test_a_mission_given_for_an_operator_profile_file_is_said_to_be_one():
+    assert refused("run", SQUARE, "--operator", f"{SQUARE}:novice") == (
+        f"{SQUARE}:5:1: not an operator profile file: it looks like a mission (it has "
+        "mission: and tree:), not a mapping of operator name -> profile\n"
+    )
+
+
+def test_an_operator_file_without_a_name_is_shown_the_file_name_form(tmp_path):
+    profiles = tmp_path / "operators.yaml"
+    profiles.write_text((ROOT / "missions" / "operators.yaml").read_text())
+    error = refused("run", SQUARE, "--operator", profiles)
+    assert error.startswith("executive run: ") and error.endswith(
+        f"operators.yaml: no operator profile '{profiles}'; for a profile of a file, write "
+        f"FILE.yaml:NAME, e.g. {profiles}:novice (its profiles: novice, intermediate, expert, "
+        "noisy, tired)\n"
+    )
+
+
 def test_show_and_schema():
     shown = executive("show", SQUARE)
     assert shown.returncode == 0 and shown.stdout.count("dock_first") == 4
