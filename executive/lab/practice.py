@@ -48,6 +48,7 @@ from arbitration.files import open_regular
 from arbitration.learning import predict
 from arbitration.lookahead import Others, TrialTimeModel
 from executive.errors import BadInput
+from executive.words import counted
 from trees.errors import MissionError, SourceError, did_you_mean
 from trees.source import decode_utf8
 
@@ -500,8 +501,8 @@ def text(result: dict) -> str:
     low, high = result["trials_per_series"]
     lines = [
         f"one-step-ahead relative error on real people: {result['dataset']}",
-        f"{result['persons']} people, {len(result['tasks'])} task"
-        f"{'s' if len(result['tasks']) != 1 else ''}, {result['trials']} trials "
+        f"{counted(result['persons'], 'person', 'people')}, "
+        f"{counted(len(result['tasks']), 'task')}, {counted(result['trials'], 'trial')} "
         f"({low}..{high} a series); predicting trial {result['start'] + 1} on",
         f"{'predictor':14s}{'error':>8s}   minus paper, by person [95% interval]",
     ]
