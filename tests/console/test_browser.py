@@ -150,7 +150,7 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         _until(driver, lambda s: any(m["op"] == "result" for m in _log(driver)))
         (grasped,) = [m for m in _log(driver) if m["op"] == "result"]
         assert grasped["outcome"] == "success", grasped
-        said = driver.find_element(By.ID, "flash")
+        said = driver.find_element(By.ID, "outcome")
         assert said.text.startswith("side_0/grasp: success") and said.get_attribute("class") == "ok"
         # the robot's acquisition: take it over with T, then idle
         _until(driver, lambda s: any(t["by"] == "system" and t["running"] for t in s["tasks"]))
@@ -176,7 +176,7 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         assert results[1]["duration"] > 11.5  # the person's working time, on the server's clock
         why = "taken back: the operator was over c*N = 11.5 s"
         assert results[1]["detail"] == why  # as the log says it
-        assert f"aborted ({why})" in driver.find_element(By.ID, "flash").text
+        assert f"aborted ({why})" in driver.find_element(By.ID, "outcome").text
         _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 40)
         assert driver.find_element(By.ID, "status").text == "mission SUCCESS"
         assert running.wait() == 0
@@ -274,13 +274,14 @@ def test_a_slow_hand_sees_the_time_left_and_the_robot_takes_the_task_it_left(tmp
         # the page says the offer closed, and why
         closed = [m for m in _log(driver) if m["op"] == "closed"]
         assert [(m["id"], m["declined"]) for m in closed] == [(offer["id"], True)]
-        told = driver.find_element(By.ID, "flash").text
+        told = driver.find_element(By.ID, "outcome").text
         assert "declined for you (no answer within 3 s): the robots do it" in told, told
         _record_sent(driver)
         _press(driver, "y")  # too late: the page knows no offer now
         time.sleep(0.5)
         assert [m for m in _sent(driver) if m["op"] in ("accept", "decline")] == []
         assert "no task is offered to you now" in driver.find_element(By.ID, "flash").text
+        assert driver.find_element(By.ID, "outcome").text == told  # what happened stays shown
         panel = driver.find_element(By.ID, "decisions").text
         assert "no answer within 3 s" in panel, panel
         _until(driver, lambda s: any(m["op"] == "end" for m in _log(driver)), 60)
@@ -324,7 +325,7 @@ def test_a_person_who_leaves_the_page_and_comes_back_drives_again(tmp_path):
         assert (left["outcome"], left["detail"]) == (
             "failure", "aborted: the operator's console disconnected")
         assert "aborted: the operator's console disconnected" in \
-            driver.find_element(By.ID, "flash").text  # fmt: skip
+            driver.find_element(By.ID, "outcome").text  # fmt: skip
         _press(driver, "y")
         mine = _until(driver, lambda s: s["active"])
         assert mine["node"] == first["node"] and mine["spent"] < 2.0  # a new attempt
@@ -337,17 +338,21 @@ def test_a_person_who_leaves_the_page_and_comes_back_drives_again(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("window", [(1024, 700), (600, 900)])
 def test_on_a_small_window_the_page_fits_and_the_map_holds_still_while_the_person_drives(
-    tmp_path,
+    window, tmp_path,
 ):
-    """A laptop's half screen (1024 x 700): nothing is cut off at the side;
-    the task says what it asks; the map, drawn smaller, keeps its frame
-    while the hand moves, and the mouse held on it still steers toward the
-    world point under it."""
+    """A laptop's half screen (1024 x 700) and a narrow window (600 wide,
+    the columns stacked): nothing is cut off at the side, and the task
+    (what it asks, how it ended) is in view without scrolling; the map,
+    drawn smaller, keeps its frame while the hand moves, and the mouse held
+    on it still steers toward the world point under it; a click on the
+    grip button, held as a hand holds it, sends the grip once."""
+    from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    with headless_chromium(1024, 700) as driver, console(
+    with headless_chromium(*window) as driver, console(
         MISSION, "--operator", "grace", "--speed", "0.5"
     ) as running:
         driver.get(running.url)
@@ -365,6 +370,12 @@ def test_on_a_small_window_the_page_fits_and_the_map_holds_still_while_the_perso
             assert right <= width[1], (panel, right)
         hint = driver.find_element(By.ID, "hint").text
         assert "then G to grip" in hint, hint
+        height = driver.execute_script("return window.innerHeight")
+        for panel in ("task-text", "hint", "acts", "outcome"):
+            bottom = driver.execute_script(
+                "return document.getElementById(arguments[0]).getBoundingClientRect().bottom;",
+                panel)  # fmt: skip
+            assert bottom <= height, (panel, bottom, height)  # in view, no scrolling
         canvas = driver.find_element(By.ID, "world")
         assert canvas.size["width"] < 640  # drawn smaller than its pixels
         origin = driver.execute_script("return window.consoleView.px(0, 0)")
@@ -380,6 +391,11 @@ def test_on_a_small_window_the_page_fits_and_the_map_holds_still_while_the_perso
         steered = _state(driver)["world"]["agents"]["manipulator"]["arm"]
         assert abs(steered["x"] - target[0]) < abs(moved["x"] - target[0]) - 0.03
         assert abs(steered["y"] - target[1]) < 0.03  # toward the point under the mouse
+        _record_sent(driver)
+        grip = driver.find_element(By.CSS_SELECTOR, "#acts button")
+        ActionChains(driver).click_and_hold(grip).pause(0.3).release().perform()
+        _until(driver, lambda s: any(m["op"] == "result" for m in _log(driver)))
+        assert [m for m in _sent(driver) if m["op"] == "act"] == [{"op": "act", "action": "grip"}]
         running.process.send_signal(signal.SIGINT)
         assert running.wait() == 130
 
