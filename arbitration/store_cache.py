@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -28,16 +27,13 @@ from arbitration.human import HumanTrial
 from arbitration.performer import Performer
 from arbitration.records import AttemptRecord, TrialRecord
 from arbitration.store_errors import StoreError
-from arbitration.store_pg import PostgresDatabase, is_url
+from arbitration.store_pg import PostgresDatabase, check_scheme, is_url
 from arbitration.store_sqlite import SqliteDatabase
 from arbitration.system import Attempt, SystemModel
 
 BUSY_TIMEOUT = 30.0  # seconds a writer waits for another writer's lock, or for the server
 CATCH_UP_LIMIT = 2000  # trials by others appended to the cache; more: read anew
 _NO_BOUND = 2**63 - 1
-# a URL of a scheme other than postgresql's (a path never starts so): refused,
-# not taken for a file path
-_OTHER_URL = re.compile(r"[A-Za-z][A-Za-z0-9+.-]*://")
 
 _T = TypeVar("_T")
 
@@ -71,12 +67,9 @@ class CachedStore:
         self._pid = os.getpid()  # a connection must not be used across fork()
         self._db: SqliteDatabase | PostgresDatabase | None
         self._db = None
+        check_scheme(location)
         if is_url(location):
             self._db = PostgresDatabase(location, self.timeout)
-        elif isinstance(location, str) and _OTHER_URL.match(location):
-            scheme = location.partition(":")[0]
-            raise StoreError(f"{scheme}://...: not a store this executive opens (give a file "
-                             "path, :memory: or a postgresql:// URL)")
         else:
             self._db = SqliteDatabase(location, self.timeout)
         self.path = self._db.location  # what messages name (a URL without its password)

@@ -183,6 +183,20 @@ def is_url(location: object) -> bool:
     return isinstance(location, str) and location.startswith(("postgresql://", "postgres://"))
 
 
+# a URL's scheme (two characters at least: `C://` is a Windows path)
+_SCHEME = re.compile(r"([A-Za-z][A-Za-z0-9+.-]+)://")
+
+
+def check_scheme(location: object) -> None:
+    """Refuse a URL of a scheme other than postgresql's (`mysql://`,
+    `sqlite://`), which would otherwise be taken for a file path; named by
+    its scheme alone, since a URL may hold a password."""
+    found = _SCHEME.match(location) if isinstance(location, str) else None
+    if found is not None and not is_url(location):
+        raise StoreError(f"{found.group(1)}://...: not a store this executive opens (give a "
+                         "file path, :memory: or a postgresql:// URL)")
+
+
 def shown(url: str) -> str:
     """The URL as messages show it: without a password (in the user part
     or as a `password=` parameter)."""

@@ -149,6 +149,17 @@ class _Part:
         return timed
 
 
+def _nested(names: list[str], i: int) -> list[str]:
+    """The parts indented under names[i], up to the next one at its depth."""
+    depth = len(names[i]) - len(names[i].lstrip())
+    inner = []
+    for name in names[i + 1:]:
+        if len(name) - len(name.lstrip()) <= depth:
+            break
+        inner.append(name)
+    return inner
+
+
 def _overhead() -> float:
     """A wrapper's own cost a call (s): the least of five timings of an
     empty call wrapped as the parts are."""
@@ -179,12 +190,22 @@ def unprofiled(seed: int) -> dict[str, Any]:
     real_decide = bench._TimedPolicy.decide
     reading = [False]
 
+    names = list(parts)
+    # the parts each part's time holds (its own and those indented under it):
+    # their wrappers' cost is in it too, and taken off
+    within = {what: [what, *_nested(names, i)] for i, what in enumerate(names)}
+    paths: list[float] = []
+
     def decide(self: Any, situation: Any) -> Any:
         decision = real_decide(self, situation)
+        if reading[0]:
+            paths.append(self.paths[-1] - sum(p.calls for p in parts.values()) * overhead)
         for what, part in parts.items():
             if reading[0]:
-                per[what].append(max(0.0, part.spent - part.calls * overhead))
+                wrapped = sum(parts[inner].calls for inner in within[what])
+                per[what].append(max(0.0, part.spent - wrapped * overhead))
                 calls[what].append(part.calls)
+        for part in parts.values():
             part.spent, part.calls = 0.0, 0
         return decision
 
@@ -194,7 +215,7 @@ def unprofiled(seed: int) -> dict[str, Any]:
         reading[0] = True
         for part in parts.values():  # the warm-up's pass over its store's tasks
             part.spent, part.calls = 0.0, 0
-        paths = bench._lookahead_paths(MISSION, seed)
+        bench._lookahead_paths(MISSION, seed)
     finally:
         bench._TimedPolicy.decide = real_decide  # type: ignore[method-assign]
         for owner, attribute, original in reversed(saved):

@@ -18,7 +18,7 @@ import importlib
 import json
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 from arbitration.policies import policy_names
@@ -253,12 +253,11 @@ def _inspect_teams(args: argparse.Namespace) -> int:
 
 def _inspect_learning(args: argparse.Namespace) -> int:
     from executive import inspection
-    from executive.stores import is_url
+    from executive.stores import check_existing
 
     if not (args.operator and args.plot):
         raise BadInput("a learning curve needs --store, --operator and --plot FILE.png")
-    if not is_url(args.store) and not os.path.isfile(args.store):  # would make an empty store
-        raise BadInput(f"{args.store}: no such model store")
+    check_existing(args.store)  # before the plot's path is checked
     check_plot_path(args.plot, inputs={"store": args.store})
     skill = args.skill or DEFAULT_CURVE_SKILL
     agent = skill.split(".", 1)[0]
@@ -384,9 +383,18 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
             module = importlib.import_module(f"executive.lab.{name}")
             module.add_arguments(p)
             p.set_defaults(handler=module.command)
-    for p in sub.choices.values():  # -q and -v after the command too
+    for p in _commands(parser):  # -q and -v after the command too (store migrate's)
         _talk_arguments(p, argparse.SUPPRESS)
     return parser
+
+
+def _commands(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
+    """Every command's parser below `parser`, a command's own commands too."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for command in action.choices.values():
+                yield command
+                yield from _commands(command)
 
 
 def _talk_arguments(p: argparse.ArgumentParser, default: Any = False) -> None:

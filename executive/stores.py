@@ -31,13 +31,25 @@ def is_url(location: str) -> bool:
     return url(location)
 
 
-def open_existing(location: str) -> ModelStore:
-    """A store to read: a file that exists (opening a missing path would
-    make an empty store) or a database URL."""
-    from arbitration.store import ModelStore
+def check_existing(location: str) -> None:
+    """BadInput unless `location` is a store to read: a file that exists
+    (opening a missing path would make an empty store) or a database URL
+    (a URL of another scheme is not taken for a missing path)."""
+    from arbitration.store_pg import check_scheme
 
+    try:
+        check_scheme(location)
+    except StoreError as exc:
+        raise BadInput(str(exc)) from None
     if not is_url(location) and not os.path.exists(location):
         raise BadInput(f"{location}: no such model store")
+
+
+def open_existing(location: str) -> ModelStore:
+    """The store at `location`, to read (`check_existing`)."""
+    from arbitration.store import ModelStore
+
+    check_existing(location)
     try:
         return ModelStore(location)
     except StoreError as exc:

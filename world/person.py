@@ -32,6 +32,8 @@ if TYPE_CHECKING:  # pragma: no cover
 LEFT = "the operator's console disconnected"
 # Why an open offer closed when the tree stopped its task (a timeout, a parallel that ended).
 STOPPED = "the task was stopped"
+# Why an action is refused while the world mends what it mends first (a stuck crane).
+MENDING = "wait: the world mends first, then your controls move"
 
 
 def unanswered(seconds: float) -> str:
@@ -256,6 +258,8 @@ class Person:
         if name not in ACTS[run.skill]:
             allowed = ", ".join(ACTS[run.skill]) or "none: drive it"
             return f"{name!r} is no action of {run.skill} (its actions: {allowed})"
+        if getattr(run, "phase", None) == "repair":  # it would be taken the moment that ends
+            return MENDING
         self.controls.actions.append(name)
         return None
 

@@ -61,10 +61,12 @@ class Hub:
     def send(self, client: int, message: dict[str, Any]) -> None:
         self._post([client], message)
 
-    def broadcast(self, message: dict[str, Any]) -> None:
+    def broadcast(self, message: dict[str, Any]) -> list[int]:
+        """To every client connected now; which they are."""
         with self._lock:
             clients = list(self._outboxes)
         self._post(clients, message)
+        return clients
 
     def _post(self, clients: list[int], message: dict[str, Any]) -> None:
         loop = self.loop

@@ -17,6 +17,7 @@ with the person as the operator under their name.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -33,6 +34,7 @@ from world.person import Person
 
 PUBLISH_EVERY = 0.1  # s of wall time between two `state` messages
 JITTER = 0.01  # s early on the grid a step may end and still publish (the clock's jitter)
+UNSEEN = 16  # results and closed offers kept for a driver who missed them
 REAL_TIME = 1.0
 
 
@@ -60,9 +62,10 @@ class ConsoleRunner(TreeRunner):
         self._curve: dict[str, list[float]] = {}
         self._curve_seen = -1
         self._left = False  # the driver left, and the world has not stepped since
-        # results and closed offers told while no one drove, for the next
-        # driver, with the watchers that saw them
-        self._unseen: list[tuple[dict[str, Any], frozenset[int]]] = []
+        # results and closed offers the driver did not get (no one drove,
+        # or the driver's tab had gone), for the next driver, with the
+        # clients that got them; the latest UNSEEN
+        self._unseen: deque[tuple[dict[str, Any], frozenset[int]]] = deque(maxlen=UNSEEN)
         self.stopped = False  # interrupted before the mission started: it runs no step
         person.listener = self._told
 
@@ -71,9 +74,9 @@ class ConsoleRunner(TreeRunner):
         """The person's interface tells them of an offer, a closed offer or a
         result."""
         message = {"op": op, **body}
-        self.hub.broadcast(message)
-        if self.driver is None and op != "offer":  # an open offer is in every state
-            self._unseen.append((message, frozenset(self.watchers)))
+        got = frozenset(self.hub.broadcast(message))
+        if op != "offer" and self.driver not in got:  # an open offer is in every state
+            self._unseen.append((message, got))
         self._next = -float("inf")  # and the page's state follows at once
 
     def _drives(self, client: int) -> None:

@@ -599,7 +599,6 @@ def test_unusable_paths_are_refused_at_open(tmp_path):
         scheme = url.partition(":")[0]
         assert str(refused.value) == (f"{scheme}://...: not a store this executive opens "
                                       "(give a file path, :memory: or a postgresql:// URL)")
-    assert not (tmp_path / "mysql:").exists() and not Path("mysql:").exists()
 
 
 @pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux /proc")

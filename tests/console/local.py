@@ -39,8 +39,9 @@ class LocalHub:
         except ProtocolError as exc:
             self.send(client, error(str(exc)))
 
-    def broadcast(self, message: dict[str, Any]) -> None:
+    def broadcast(self, message: dict[str, Any]) -> list[int]:
         self.send(1, message)
+        return [1]
 
 
 class TabChange(LocalHub):
@@ -62,8 +63,10 @@ class TabChange(LocalHub):
             return
         super().send(client, message)
 
-    def broadcast(self, message: dict[str, Any]) -> None:
-        self.send(self.client, message)
+    def broadcast(self, message: dict[str, Any]) -> list[int]:
+        client = self.client
+        self.send(client, message)
+        return [client] if self.client == client else []  # the tab that closed got nothing
 
 
 def run_local(

@@ -150,7 +150,7 @@ def test_a_person_grasps_by_keys_takes_over_and_is_taken_back(tmp_path):
         _until(driver, lambda s: any(m["op"] == "result" for m in _log(driver)))
         (grasped,) = [m for m in _log(driver) if m["op"] == "result"]
         assert grasped["outcome"] == "success", grasped
-        said = driver.find_element(By.ID, "outcome")
+        said = driver.find_element(By.CSS_SELECTOR, "#outcome div:last-child")
         assert said.text.startswith("side_0/grasp: success") and said.get_attribute("class") == "ok"
         # the robot's acquisition: take it over with T, then idle
         _until(driver, lambda s: any(t["by"] == "system" and t["running"] for t in s["tasks"]))
@@ -335,6 +335,46 @@ def test_a_person_who_leaves_the_page_and_comes_back_drives_again(tmp_path):
                 if '"event":"attempt"' in line and '"by":"grace"' in line]  # fmt: skip
     assert attempts[0]["detail"] == "aborted: the operator's console disconnected"
     assert executive("inspect", log).returncode == 0
+
+
+@pytest.mark.slow
+def test_a_watching_tab_that_comes_to_drive_answers_the_offer_it_watched(tmp_path):
+    """Two tabs: the second watches, and its Y on the grasp (which no one
+    may decline, so it stays open for whoever drives) sends nothing and
+    says why. The first tab closes: the second drives, and its Y now
+    accepts that same offer."""
+    from selenium.webdriver.common.by import By
+
+    with headless_chromium(1280, 1100) as driver, console(
+        MISSION, "--operator", "grace", "--speed", "0.5"
+    ) as running:
+        driver.get(running.url)
+        offer = _until(driver, lambda s: s["offer"])
+        first = driver.current_window_handle
+        driver.switch_to.new_window("tab")
+        driver.get(running.url)
+        _until(driver, lambda s: s["role"] == "watcher" and s["offer"])
+        assert driver.find_element(By.ID, "offer-title").text.lower() == \
+            "offered to the console that drives"  # fmt: skip
+        _record_sent(driver)
+        _press(driver, "y")
+        time.sleep(0.3)
+        assert _sent(driver) == []
+        said = driver.find_element(By.ID, "flash").text
+        assert said == "you are watching: another console drives"
+        second = driver.current_window_handle
+        driver.switch_to.window(first)
+        driver.close()  # the driving tab
+        driver.switch_to.window(second)
+        _until(driver, lambda s: s["role"] == "driver")
+        assert _state(driver)["offer"]["id"] == offer["id"]  # the same offer, still open
+        _press(driver, "y")
+        mine = _until(driver, lambda s: s["active"])
+        assert mine["node"] == offer["node"]
+        assert [m for m in _sent(driver) if m["op"] == "accept"] == [
+            {"op": "accept", "node": offer["node"], "offer": offer["id"]}]  # fmt: skip
+        running.process.send_signal(signal.SIGINT)
+        assert running.wait() == 130
 
 
 @pytest.mark.slow

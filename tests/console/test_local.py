@@ -123,6 +123,39 @@ def test_offers_made_while_no_one_is_at_the_controls_are_declined_and_closed(tmp
     assert runner.driver == 8 and [m for m in hub.sent[before + 1:] if m["op"] == "closed"] == []
 
 
+def test_what_a_driver_whose_tab_has_gone_was_told_goes_to_the_next_driver():
+    """The driver's tab closed, and the server has not yet heard: a closed
+    offer told meanwhile reached no one, so the next driver gets it."""
+    from executive.console.scripted import Steering
+    from executive.console.session import ConsoleRunner
+    from tests.console.local import LocalHub
+    from world.interface import TaskOffer
+    from world.person import Person
+
+    class Gone(LocalHub):
+        def broadcast(self, message):
+            self.sent.append(message)
+            return []  # the driver's outbox has gone with its tab
+
+    clock = {"now": 0.0}
+    person = Person("ada", clock=lambda: clock["now"], answer_within=1.0)
+    hub = Gone(Steering(), items=[("connect", 5, None)])
+    runner = ConsoleRunner(hub, person)  # type: ignore[arg-type]
+    runner.pump()
+    assert runner.driver == 5
+    person.offer(TaskOffer("m/dock", "manipulator", "manipulator.dock", {}, "why", True))
+    clock["now"] = 1.0
+    assert person.reply("m/dock") == "decline"
+    person.withdraw("m/dock")
+    (closed,) = [m for m in hub.sent if m["op"] == "closed"]
+    runner._arrived("disconnect", 5, None)
+    runner._arrived("connect", 6, None)
+    runner._left = False  # as the world's next step leaves it
+    before = len(hub.sent)
+    runner.pump()
+    assert runner.driver == 6 and hub.sent[before:][:1] == [closed]
+
+
 def test_the_oracle_is_refused_for_a_person():
     from executive.errors import BadInput
 
@@ -428,3 +461,15 @@ def test_the_page_is_shown_what_the_world_mends_before_the_persons_controls_move
     validator = jsonschema.Draft202012Validator(SCHEMA)
     for message in docks:
         validator.validate(message)
+
+
+def test_an_action_while_the_world_mends_first_is_refused_not_kept_for_later():
+    from types import SimpleNamespace
+
+    from world.person import MENDING, Person
+
+    person = Person("ada")
+    person.run = SimpleNamespace(done=False, skill="manipulator.dock", phase="repair")
+    assert person.act("insert") == MENDING and person.controls.actions == []
+    person.run.phase = "drive"  # mended: the insert is taken
+    assert person.act("insert") is None and person.controls.actions == ["insert"]

@@ -351,8 +351,11 @@ def test_quiet_and_verbose_work_after_the_command_too(tmp_path, capsys):
     log = tmp_path / "q.jsonl"
     assert main(["run", SQUARE, "--seed", "1", "--log", str(log), "-q"]) == 0
     assert capsys.readouterr() == ("", "")
-    assert main(["run", SQUARE, "--seed", "1", "--quiet"]) == 0
+    store = tmp_path / "s.sqlite"
+    assert main(["run", SQUARE, "--seed", "1", "--quiet", "--store", str(store)]) == 0
     assert capsys.readouterr() == ("", "")
+    assert main(["store", "migrate", str(store), str(tmp_path / "t.sqlite"), "-q"]) == 0
+    assert capsys.readouterr() == ("", "")  # a command's own command too
     assert main(["run", SQUARE, "--seed", "2", "-v"]) == 0
     out, err = capsys.readouterr()
     assert "SUCCESS" in out and err.startswith("versions: ")
@@ -383,3 +386,19 @@ def test_an_empty_policy_or_lookahead_colon_is_refused_not_run(policy, said, tmp
     done = executive("run", SQUARE, "--policy", policy, "--log", tmp_path / "r.jsonl")
     assert done.returncode == 2 and done.stderr.startswith(said), done.stderr
     assert len(done.stderr.splitlines()) == 1 and not (tmp_path / "r.jsonl").exists()
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", SQUARE, "--store", "mysql://u:secret@host/db"],
+    ["inspect", "--store", "mysql://u:secret@host/db", "--operator", "a", "--plot", "{tmp}/x.png"],
+    ["inspect", "--store", "mysql://u:secret@host/db", "--operator", "a", "--by-team"],
+    ["store", "migrate", "mysql://u:secret@host/db", "{tmp}/copy.sqlite"],
+])  # fmt: skip
+def test_a_store_url_of_another_scheme_is_refused_by_its_scheme_alone(argv, tmp_path):
+    """Every command that opens a store says the same, and never the
+    URL's password; nothing is made on disk."""
+    done = executive(*(a.format(tmp=tmp_path) for a in argv))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.endswith("mysql://...: not a store this executive opens (give a file path, "
+                                ":memory: or a postgresql:// URL)\n"), done.stderr
+    assert "secret" not in done.stderr and os.listdir(tmp_path) == []
