@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -122,24 +123,26 @@ ABORTED_BY = {  # a decision that cuts an attempt short, in words
 }
 
 
-def attempts_with_causes(log: LogContents) -> list[tuple[AttemptEvent, str | None]]:
-    """Every attempt with why it did not succeed (the world's words; for an
-    aborted attempt, the takeover or take-back that cut it short), None for
+def cuts(decisions: Iterable[DecisionEvent]) -> dict[tuple[str, float], str]:
+    """What cut attempts short, by (node, time): the takeovers and
+    take-backs among `decisions` (each at the end of the attempt it cut)."""
+    return {(e.task.node, e.t): ABORTED_BY[e.decision.kind]
+            for e in decisions if e.decision.kind in ABORTED_BY}  # fmt: skip
+
+
+def cause_of(attempt: AttemptEvent, cut_by: Mapping[tuple[str, float], str]) -> str | None:
+    """Why `attempt` did not succeed (the world's words; for an aborted
+    one, the takeover or take-back in `cut_by` that cut it short), None for
     a success."""
-    cut_by = {
-        (e.task.node, e.t): ABORTED_BY[e.decision.kind]
-        for e in log.of(DecisionEvent)
-        if e.decision.kind in ABORTED_BY
-    }
-    found = []
-    for a in log.of(AttemptEvent):
-        cause = None
-        if a.outcome == "aborted":
-            cause = cut_by.get((a.task.node, a.t_end), a.detail)
-        elif a.outcome != "success":
-            cause = a.detail
-        found.append((a, cause))
-    return found
+    if attempt.outcome == "aborted":
+        return cut_by.get((attempt.task.node, attempt.t_end), attempt.detail)
+    return None if attempt.outcome == "success" else attempt.detail
+
+
+def attempts_with_causes(log: LogContents) -> list[tuple[AttemptEvent, str | None]]:
+    """Every attempt with why it did not succeed (`cause_of`)."""
+    cut_by = cuts(log.of(DecisionEvent))
+    return [(a, cause_of(a, cut_by)) for a in log.of(AttemptEvent)]
 
 
 def attempt_json(attempt: AttemptEvent, cause: str | None) -> dict[str, object]:

@@ -21,7 +21,7 @@ from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
-from executive.inspection import ABORTED_BY
+from executive.inspection import cause_of, cuts
 from trees.events import (
     AttemptEvent,
     DecisionEvent,
@@ -110,8 +110,7 @@ class WatchView:
                 line = event.to_json()
                 who = self._operator if line["choice"] == "operator" else "system"
                 self._holders[event.task.node] = who
-                if event.decision.kind in ABORTED_BY:
-                    self._cut_by[(event.task.node, event.t)] = ABORTED_BY[event.decision.kind]
+                self._cut_by.update(cuts([event]))
             elif isinstance(event, AttemptEvent):
                 self._attempts.append(event)
                 self._t = max(self._t, event.t_end)
@@ -221,9 +220,8 @@ class WatchView:
                              no_wrap=True, overflow="ellipsis")  # fmt: skip
         for a in list(self._attempts)[-rows:]:
             style = "" if a.outcome == "success" else "red"
-            detail = a.detail
-            if a.outcome == "aborted":  # what cut it short, as `inspect --attempts` says
-                detail = self._cut_by.get((a.task.node, a.t_end), detail)
+            # what cut it short, as `inspect --attempts` says
+            detail = cause_of(a, self._cut_by) if a.outcome == "aborted" else a.detail
             table.add_row(f"{a.t_end:.1f}", _short(a.task.node), a.by, Text(a.outcome, style),
                           detail)  # fmt: skip
         return table

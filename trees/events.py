@@ -108,7 +108,8 @@ class Event:
     @classmethod
     def from_fields(cls, obj: Mapping[str, Any]) -> Event:
         """The event of a log line's object (the inverse of `log_fields`)."""
-        obj = {**cls.READ_IF_MISSING, **obj}
+        if cls.READ_IF_MISSING:  # (most kinds have none: no copy of their line)
+            obj = {**cls.READ_IF_MISSING, **obj}
         values: dict[str, object] = {}
         for f in dataclasses.fields(cls):
             key = f.metadata.get("key", f.name)

@@ -30,6 +30,7 @@ from executive.errors import BadInput
 from executive.lab import horizons, report, study
 from executive.lab.report import PRINCIPLED
 from executive.outputs import check_output
+from executive.words import counted
 
 # A hand-written figure: a number of seconds, milliseconds or percent (what
 # the before-stop hook looks for in notes.md, with `%` matched before any
@@ -430,8 +431,8 @@ def practice_section(result: dict) -> str:
     readme = os.path.join(os.path.dirname(result["dataset"]), "README.md")
     lines = [
         f"`executive study --dataset {result['dataset']}`: {result['persons']} people, "
-        f"{result['trials']} trials ({low} to {high} a person, {len(result['tasks'])} "
-        f"task{'s' if len(result['tasks']) != 1 else ''}; the data's source and licence: "
+        f"{result['trials']} trials ({low} to {high} a person, "
+        f"{counted(len(result['tasks']), 'task')}; the data's source and licence: "
         f"`{readme}`). Mean relative one-step-ahead error predicting trial "
         f"{result['start'] + 1} on (lowest in bold), and each predictor's difference to the "
         "paper's predictor, paired by person, with a 95% bootstrap interval over people:",

@@ -197,7 +197,7 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
         losing = [s for s in table if s.beaten_by]
         ahead = [s for s in table if s.principled is not None and _clearly_costlier(s.principled)]
         part = (
-            f"- **{sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} a campaign, sweep "
+            f"- **{counted(sweep.horizon, 'mission')} a campaign, sweep "
             f"seed {sweep.seed}** ({counted(sweep.campaigns, 'campaign')}): no rival is clearly "
             f"cheaper than `lookahead` for {len(table) - len(losing)} of {len(table)} operators."
         )
@@ -235,7 +235,7 @@ def horizon_reading(sweeps: list[Sweep]) -> str:
                      and s.principled is not None and _clearly_costlier(s.principled)]
             lines.append(
                 f"At 4 missions (sweep seed {sweep.seed}) `lookahead` is clearly cheaper than "
-                f"`principled` for {len(ahead)} shipped operator{'s' if len(ahead) != 1 else ''}"
+                f"`principled` for {counted(len(ahead), 'shipped operator')}"
                 + (f" ({', '.join(s.operator for s in ahead)})" if ahead else "")
                 + ("; the issue asks for at least three." if len(ahead) < 3 else
                    ", at least three as the issue asks.")
@@ -393,7 +393,7 @@ def heavy_tailed_reading(directory: str) -> str:
         rows = [r for r in sweep.summary["rows"] if r["policy"] != LOOKAHEAD]
         against = "; ".join(f"`{r['policy']}` − `lookahead` {_difference(r)}" for r in rows)
         parts.append(
-            f"- **{sweep.seed_set}, {sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} "
+            f"- **{sweep.seed_set}, {counted(sweep.horizon, 'mission')} "
             f"a campaign** ({counted(sweep.campaigns, 'campaign')}, sweep seed {sweep.seed}): "
             f"`lookahead` cut {backs:,} trials in {missions:,} missions; {against}."
         )
@@ -456,7 +456,7 @@ def hindsight_reading(sweeps: list[Sweep]) -> str:
         beaten = [f"{report.operator_name(o['operator'])} `{p['policy']}` ({p['beats_hindsight']})"
                   for o in operators for p in o["policies"] if p["beats_hindsight"]]  # fmt: skip
         parts.append(
-            f"- **{sweep.horizon} mission{'s' if sweep.horizon != 1 else ''} a campaign, sweep "
+            f"- **{counted(sweep.horizon, 'mission')} a campaign, sweep "
             f"seed {sweep.seed}**: {counted(campaigns, 'campaign')} searched with at most "
             f"{h['budget']} replays each ({exhausted} stopped by that budget, "
             f"{campaigns - exhausted} when a whole pass of flips found nothing cheaper). The "

@@ -25,6 +25,7 @@ from arbitration.policies import is_fixed
 from executive.lab import report
 from executive.lab.report import LOOKAHEAD, Key
 from executive.lab.sweep import SweepSpec
+from executive.words import counted
 
 
 @dataclass(frozen=True)
@@ -120,7 +121,7 @@ def reading(found: Found) -> str:
     not that."""
     lines = []
     for horizon, seed, worst in found:
-        where = f"**{horizon} mission{'' if horizon == 1 else 's'} a campaign, sweep seed {seed}**"
+        where = f"**{counted(horizon, 'mission')} a campaign, sweep seed {seed}**"
         safe = [f"`{w.policy}`" for w in worst if w.loss is None]
         beaten = sorted((w for w in worst if w.loss is not None), key=lambda w: -(w.loss or 0.0))
         if safe:
